@@ -1,0 +1,73 @@
+"""Checks at the library's edges: every bad argument raises a ``ValueError`` that says what
+was wrong and what is expected."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+
+def as_patterns(P, name: str = "P", min_rows: int = 1) -> np.ndarray:
+    """Return ``P`` as a finite float64 array of shape (n, d).
+
+    Raises
+    ------
+    ValueError
+        If ``P`` is not two-dimensional, has fewer than ``min_rows`` rows, no columns, or
+        holds NaN or infinite values.
+    """
+    try:
+        arr = np.asarray(P, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a numeric array of shape (n, d): {exc}") from None
+    if arr.ndim != 2:
+        raise ValueError(f"{name} must have shape (n, d); got an array of shape {arr.shape}")
+    if arr.shape[1] == 0:
+        raise ValueError(f"{name} must have at least one column; got shape {arr.shape}")
+    if arr.shape[0] < min_rows:
+        raise ValueError(f"{name} needs at least {min_rows} rows; got {arr.shape[0]}")
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        row = int(np.argwhere(bad)[0][0])
+        raise ValueError(f"{name} must be finite; row {row} holds NaN or inf")
+    return arr
+
+
+def as_points(x, d: int, name: str = "x") -> tuple[np.ndarray, bool]:
+    """Return ``x`` as a finite (n, d) array and whether it was a single (d,) vector."""
+    arr = np.asarray(x, dtype=np.float64)
+    single = arr.ndim == 1
+    if single:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != d:
+        raise ValueError(f"{name} must have shape ({d},) or (n, {d}); got {np.shape(x)}")
+    if not np.isfinite(arr).all():
+        raise ValueError(f"{name} must be finite; it holds NaN or inf")
+    return arr, single
+
+
+def positive_int(value, name: str, minimum: int = 1) -> int:
+    """Return ``value`` as an int no smaller than ``minimum``."""
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        raise ValueError(f"{name} must be an integer >= {minimum}; got {value!r}")
+    if value < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}; got {value}")
+    return int(value)
+
+
+def decay_pair(value, name: str) -> tuple[float, float]:
+    """Return a (start, end) schedule of two positive finite floats."""
+    if not isinstance(value, Sequence) or len(value) != 2:
+        raise ValueError(f"{name} must be a pair (start, end); got {value!r}")
+    start, end = (float(v) for v in value)
+    if not (np.isfinite(start) and np.isfinite(end) and start > 0 and end > 0):
+        raise ValueError(f"{name} must hold two positive finite numbers; got {value!r}")
+    return start, end
+
+
+def choice(value, name: str, options: Sequence[str]) -> str:
+    """Return ``value`` if it is one of ``options``."""
+    if value not in options:
+        raise ValueError(f"{name} must be one of {list(options)}; got {value!r}")
+    return value

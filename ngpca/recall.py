@@ -1,0 +1,120 @@
+"""Pattern completion in a constrained space, the paper's recall (section 2.3, eq. 8-11, 15).
+
+The input is an offset ``p`` and a matrix ``M`` (eq. 9): the candidate patterns are
+``z(eta) = M eta + p``. For every unit the potential of eq. 8 along that space is a convex
+quadratic in ``eta`` whose minimiser is ``eta_j = A_j (p - c_j)`` (eq. 10) with
+``A_j = -(M^T D_j M)^-1 M^T D_j`` and ``D_j = W Lambda^-1 W^T + (I - W W^T) / sigma^2``
+(eq. 11). The winner ``j*`` has the smallest potential at its own minimiser, log terms
+included, and the completed pattern is ``z* = M eta_j* + p`` (eq. 15).
+
+For one unit this is the conditional mean of the Gaussian with covariance
+``C = W Lambda W^T + sigma^2 (I - W W^T)``, so ``D = C^-1``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .potentials import log_volume_terms
+
+
+def precision_matrices(W: np.ndarray, lam: np.ndarray, sigma2: np.ndarray) -> np.ndarray:
+    """``D_j = W Lambda^-1 W^T + (I - W W^T) / sigma^2`` of eq. 11.
+
+    Parameters
+    ----------
+    W : ndarray, shape (m, d, q)
+    lam : ndarray, shape (m, q)
+    sigma2 : ndarray, shape (m,)
+
+    Returns
+    -------
+    ndarray, shape (m, d, d)
+    """
+    d = W.shape[1]
+    inside = np.einsum("mdq,mq,meq->mde", W, 1.0 / lam, W)
+    projector = np.eye(d)[None] - np.einsum("mdq,meq->mde", W, W)
+    return inside + projector / sigma2[:, None, None]
+
+
+class ConstrainedRecall:
+    """The per-unit matrices of eq. 10-11 for one constraint matrix ``M``, computed once.
+
+    A reproduction step then costs a few small matrix products (``complete``).
+
+    Parameters
+    ----------
+    centers : ndarray, shape (m, d)
+    W : ndarray, shape (m, d, q)
+    lam : ndarray, shape (m, q)
+    sigma2 : ndarray, shape (m,)
+    M : ndarray, shape (d, s)
+        Full column rank; its columns span the free directions.
+
+    Attributes
+    ----------
+    A : ndarray, shape (m, s, d)
+        ``A_j`` of eq. 11.
+    G : ndarray, shape (m, d, d)
+        ``(I + M A_j)^T D_j (I + M A_j)``: the quadratic part of eq. 8 at the minimiser as a
+        function of ``p - c_j``.
+    log_terms : ndarray, shape (m,)
+        ``ln det Lambda_j + (d - q) ln sigma_j^2``.
+    """
+
+    def __init__(self, centers, W, lam, sigma2, M):
+        M = np.asarray(M, dtype=float)
+        d = centers.shape[1]
+        if M.ndim != 2 or M.shape[0] != d or M.shape[1] < 1 or M.shape[1] > d:
+            raise ValueError(f"M must have shape ({d}, s) with 1 <= s <= {d}; got {M.shape}")
+        if not np.isfinite(M).all() or np.linalg.matrix_rank(M) < M.shape[1]:
+            raise ValueError("M must be finite and have full column rank")
+        D = precision_matrices(W, lam, sigma2)
+        MtD = np.einsum("ds,mde->mse", M, D)
+        MtDM = np.einsum("mse,et->mst", MtD, M)
+        self.A = -np.linalg.solve(MtDM, MtD)  # eq. 11
+        B = np.eye(d)[None] + np.einsum("ds,mse->mde", M, self.A)
+        self.G = np.einsum("mdi,mde,mej->mij", B, D, B)
+        self.G = 0.5 * (self.G + self.G.transpose(0, 2, 1))
+        self.log_terms = log_volume_terms(lam, sigma2, d)
+        self.centers = centers
+        self.M = M
+
+    def unit_potentials(self, p: np.ndarray) -> np.ndarray:
+        """Eq. 8 at every unit's own minimiser, shape (n, m), for offsets ``p`` (n, d)."""
+        pi = p[:, None, :] - self.centers[None]
+        return np.einsum("nmi,mij,nmj->nm", pi, self.G, pi) + self.log_terms
+
+    def complete(self, p: np.ndarray):
+        """Completed patterns ``z*`` (n, d) and winning units (n,) for offsets ``p`` (n, d)."""
+        energies = self.unit_potentials(p)
+        winner = np.argmin(energies, axis=1)
+        pi = p - self.centers[winner]
+        eta = np.einsum("nsd,nd->ns", self.A[winner], pi)  # eq. 10
+        return eta @ self.M.T + p, winner  # eq. 15
+
+
+def mask_constraint(known: np.ndarray, x: np.ndarray):
+    """``M`` and ``p`` of eq. 9 from a boolean mask of known dimensions.
+
+    The free dimensions are the unknown ones: ``M`` holds the corresponding columns of the
+    identity, ``p`` is ``x`` with the unknown entries set to zero (as in eq. 16 and 21).
+
+    Parameters
+    ----------
+    known : ndarray of bool, shape (d,)
+    x : ndarray, shape (n, d)
+
+    Returns
+    -------
+    M : ndarray, shape (d, s)
+    p : ndarray, shape (n, d)
+    """
+    known = np.asarray(known)
+    if known.dtype != bool or known.ndim != 1 or known.shape[0] != x.shape[1]:
+        raise ValueError(f"known must be a boolean mask of shape ({x.shape[1]},); got {known!r}")
+    if known.all() or not known.any():
+        raise ValueError("known must mark at least one known and one unknown dimension")
+    M = np.eye(x.shape[1])[:, ~known]
+    p = np.where(known[None, :], x, 0.0)
+    return M, p
