@@ -35,7 +35,9 @@ class NGPCA:
     n_components : int, default=2
         Principal components per unit ``q``; must be smaller than the pattern dimension.
     n_iter : int, default=30_000
-        Training steps ``t_max`` (online) or epochs (batch).
+        Training steps ``t_max`` of the online solver.
+    n_epochs : int, default=30
+        Passes over the data of the batch solver.
     eps : (float, float), default=(0.5, 0.001)
         Learning rate of eq. 1, decayed exponentially from start to end.
     rho : (float, float), default=(2.0, 0.01)
@@ -91,6 +93,7 @@ class NGPCA:
         n_units: int = 20,
         n_components: int = 2,
         n_iter: int = 30_000,
+        n_epochs: int = 30,
         eps: tuple[float, float] = (0.5, 0.001),
         rho: tuple[float, float] = (2.0, 0.01),
         ranking: str = "volume",
@@ -103,6 +106,7 @@ class NGPCA:
         self.n_units = n_units
         self.n_components = n_components
         self.n_iter = n_iter
+        self.n_epochs = n_epochs
         self.eps = eps
         self.rho = rho
         self.ranking = ranking
@@ -120,6 +124,7 @@ class NGPCA:
             "n_units": self.n_units,
             "n_components": self.n_components,
             "n_iter": self.n_iter,
+            "n_epochs": self.n_epochs,
             "eps": list(self.eps),
             "rho": list(self.rho),
             "ranking": self.ranking,
@@ -134,6 +139,7 @@ class NGPCA:
         positive_int(self.n_units, "n_units")
         positive_int(self.n_components, "n_components")
         positive_int(self.n_iter, "n_iter")
+        positive_int(self.n_epochs, "n_epochs")
         positive_int(self.callback_every, "callback_every")
         if self.n_components >= d:
             raise ValueError(

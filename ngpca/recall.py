@@ -85,6 +85,11 @@ class ConstrainedRecall:
         pi = p[:, None, :] - self.centers[None]
         return np.einsum("nmi,mij,nmj->nm", pi, self.G, pi) + self.log_terms
 
+    def complete_one(self, p: np.ndarray):
+        """Completed pattern ``z*`` (d,) and winning unit (int) for one offset ``p`` (d,)."""
+        z, winner = self.complete(p[None, :])
+        return z[0], int(winner[0])
+
     def complete(self, p: np.ndarray):
         """Completed patterns ``z*`` (n, d) and winning units (n,) for offsets ``p`` (n, d)."""
         energies = self.unit_potentials(p)
