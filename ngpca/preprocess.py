@@ -1,0 +1,103 @@
+"""Preparing a hand-recorded demonstration for sequence learning.
+
+Raw samples of a hand-guided path are noisy on the scale of the step between samples, and
+the hand's speed varies. Pairs of raw samples then teach the model to stand still: the mean
+step inside a unit is smaller than the spread, so the completion (eq. 15) has a fixed point
+inside the unit. Smoothing along time and resampling at a steady spacing along the path
+give pairs whose step is a constant, known fraction of the units' size.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from scipy.ndimage import gaussian_filter1d
+
+from ._validation import as_patterns
+
+
+@dataclass(frozen=True)
+class Preprocessing:
+    """How a demonstration is prepared before pairs are built.
+
+    Parameters
+    ----------
+    smoothing : float
+        Standard deviation of the Gaussian smoothing along time, in samples (0: none).
+    spacing : float or None
+        Distance between resampled points along the path, metres; ``None`` picks
+        ``extent / points_per_extent``.
+    points_per_extent : float
+        Used when ``spacing`` is None: resampled points per maximum dimension of the path.
+    """
+
+    smoothing: float = 4.0
+    spacing: float | None = None
+    points_per_extent: float = 30.0
+
+    def __post_init__(self):
+        if not (np.isfinite(self.smoothing) and self.smoothing >= 0):
+            raise ValueError(f"smoothing must be >= 0 samples; got {self.smoothing!r}")
+        if self.spacing is not None and not (np.isfinite(self.spacing) and self.spacing > 0):
+            raise ValueError(f"spacing must be a positive distance in metres or None; got "
+                             f"{self.spacing!r}")
+        if not (np.isfinite(self.points_per_extent) and self.points_per_extent >= 2):
+            raise ValueError(f"points_per_extent must be >= 2; got {self.points_per_extent!r}")
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def extent(X: np.ndarray) -> float:
+    """Maximum dimension of a path: the largest distance between two of its points (eq. 20)."""
+    X = np.asarray(X, dtype=float)
+    if len(X) > 2000:
+        X = X[np.linspace(0, len(X) - 1, 2000).astype(int)]
+    diff = X[:, None, :] - X[None, :, :]
+    return float(np.sqrt((diff**2).sum(-1).max()))
+
+
+def smooth(X: np.ndarray, sigma: float) -> np.ndarray:
+    """Gaussian smoothing of a sampled path along time; ``sigma`` in samples, shape kept."""
+    if sigma <= 0:
+        return X.copy()
+    return gaussian_filter1d(X, sigma, axis=0, mode="nearest")
+
+
+def resample(X: np.ndarray, spacing: float) -> np.ndarray:
+    """Points at a constant arc-length ``spacing`` along the polyline ``X`` (N, D)."""
+    seg = np.linalg.norm(np.diff(X, axis=0), axis=1)
+    s = np.r_[0.0, np.cumsum(seg)]
+    if s[-1] < 2 * spacing:
+        raise ValueError(f"the path is {s[-1] * 1000:.1f} mm long; at least two steps of "
+                         f"{spacing * 1000:.1f} mm are needed")
+    keep = np.r_[True, seg > 0]
+    targets = np.arange(0.0, s[-1], spacing)
+    return np.column_stack([np.interp(targets, s[keep], X[keep, k]) for k in range(X.shape[1])])
+
+
+def prepare(X, settings: Preprocessing | None = Preprocessing()) -> tuple[np.ndarray, float]:
+    """Smooth and resample a demonstration.
+
+    Parameters
+    ----------
+    X : array-like, shape (N, D)
+    settings : Preprocessing or None
+        ``None`` keeps the raw samples (the paper's path).
+
+    Returns
+    -------
+    Y : ndarray, shape (N', D)
+        The prepared path.
+    spacing : float
+        The spacing used (for raw samples: their median step).
+    """
+    X = as_patterns(X, "demonstration", min_rows=3)
+    if settings is None:
+        return X.copy(), float(np.median(np.linalg.norm(np.diff(X, axis=0), axis=1)))
+    Y = smooth(X, settings.smoothing)
+    spacing = settings.spacing or extent(Y) / settings.points_per_extent
+    if spacing <= 0:
+        raise ValueError("the demonstration does not move: all samples are the same point")
+    return resample(Y, spacing), float(spacing)

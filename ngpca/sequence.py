@@ -1,0 +1,343 @@
+"""Sequences with NGPCA: learn a motion from patterns of consecutive points and reproduce it
+forward or reversed from the same model (paper sections 3 and 5).
+
+A pattern is a window of ``k`` consecutive points, ``(x_i, ..., x_{i+k-1})``; the paper's
+pairs ``p_i = (x_i, x_{i+1})`` (eq. 12, 14) are ``k = 2``. Forward, the first ``k - 1``
+points are known and the last is completed (eq. 16-17: ``p = (x_i, 0)``, ``M = [0; I]``);
+reversed, the last ``k - 1`` are known and the first is completed (eq. 21:
+``p = (0, x_i)``, ``M = [I; 0]``). A window longer than a pair gives the state some memory,
+which tells the branches of a self-crossing path apart (section 3's longer-term
+prediction).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._validation import as_patterns, positive_int
+from .model import NGPCA
+from .preprocess import Preprocessing, extent, prepare
+
+Plant = Callable[[np.ndarray, float, np.random.Generator], np.ndarray]
+E_TH = 1e-3  # the paper's threshold E_th = 0.1 cm (eq. 19), in metres
+
+
+def windows(X, window: int = 2) -> np.ndarray:
+    """Patterns of ``window`` consecutive points (eq. 12, 14 for ``window=2``).
+
+    Parameters
+    ----------
+    X : array-like, shape (N, D)
+    window : int
+
+    Returns
+    -------
+    ndarray, shape (N - window + 1, window * D)
+        Row ``i`` is ``(x_i, ..., x_{i+window-1})``.
+    """
+    X = as_patterns(X, "X")
+    window = positive_int(window, "window", minimum=2)
+    if len(X) < window:
+        raise ValueError(f"need at least {window} points for windows of {window}; got {len(X)}")
+    n = len(X) - window + 1
+    return np.hstack([X[k : k + n] for k in range(window)])
+
+
+def pairs(X) -> np.ndarray:
+    """The paper's patterns ``p_i = (x_i, x_{i+1})``, eq. 12 and 14; shape (N - 1, 2 D)."""
+    return windows(X, 2)
+
+
+def window_of(model: NGPCA) -> int:
+    """Points per pattern of a sequence model (2 unless it was trained on longer windows)."""
+    return int(model.metadata_.get("window", 2))
+
+
+def point_dim(model: NGPCA) -> int:
+    """Dimension ``D`` of one point of a sequence model's patterns."""
+    model._check_fitted()
+    k = window_of(model)
+    if model.n_features_in_ % k:
+        raise ValueError(f"model of dimension {model.n_features_in_} is not made of {k} points")
+    return model.n_features_in_ // k
+
+
+def step_constraint(d: int, point: int, reverse: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Mask of known dimensions and ``M`` for one reproduction step.
+
+    Forward the last point of the window is free (``M = [0; I]``, eq. 17); reversed the first
+    (``M = [I; 0]``, eq. 21).
+
+    Returns
+    -------
+    known : ndarray of bool, shape (d,)
+    M : ndarray, shape (d, point)
+    """
+    known = np.ones(d, dtype=bool)
+    free = slice(0, point) if reverse else slice(d - point, d)
+    known[free] = False
+    return known, np.eye(d)[:, ~known]
+
+
+def identity_plant(target: np.ndarray, noise: float = 0.0, rng=None) -> np.ndarray:
+    """A plant that goes exactly where it is told; feedback noise as eq. 18 on the position.
+
+    ``x = x_hat (1 + e (rand - 0.5))`` per coordinate, with ``rand ~ U[0, 1)``.
+    """
+    if noise == 0.0:
+        return np.array(target, dtype=float)
+    rng = rng if rng is not None else np.random.default_rng()
+    return target * (1.0 + noise * (rng.random(target.shape) - 0.5))
+
+
+class Reproducer:
+    """Step-by-step reproduction with a sequence model: predict, then observe.
+
+    Parameters
+    ----------
+    model : NGPCA
+        Trained on windows of consecutive points (:func:`fit_sequence` or :func:`windows`).
+    x0 : array-like, shape (D,)
+        Start point; the memory of a longer window starts filled with it.
+    reverse : bool
+        Reproduce the sequence backwards (eq. 21).
+    """
+
+    def __init__(self, model: NGPCA, x0, reverse: bool = False):
+        self.model = model
+        self.point = point_dim(model)
+        self.window = window_of(model)
+        self.reverse = bool(reverse)
+        d = model.n_features_in_
+        known, M = step_constraint(d, self.point, self.reverse)
+        self._recall = model.recall(M)
+        self._p = np.zeros(d)
+        self._known_slice = slice(self.point, d) if self.reverse else slice(0, d - self.point)
+        self._free_slice = slice(0, self.point) if self.reverse else slice(d - self.point, d)
+        self.reset(x0)
+
+    def reset(self, x0) -> None:
+        """Start again from ``x0`` (D,), forgetting the memory."""
+        x0 = np.asarray(x0, dtype=float).reshape(-1)
+        if x0.shape != (self.point,) or not np.isfinite(x0).all():
+            raise ValueError(f"start point must be {self.point} finite numbers; got {x0!r}")
+        self.recent = deque([x0.copy()] * (self.window - 1), maxlen=self.window - 1)
+
+    def predict(self) -> tuple[np.ndarray, int]:
+        """The next point (D,) of the sequence and the winning unit (eq. 15)."""
+        memory = list(self.recent)
+        if self.reverse:
+            memory.reverse()  # newest first: they come later in the demonstrated order
+        self._p[self._known_slice] = np.concatenate(memory)
+        z, winner = self._recall.complete_one(self._p)
+        return z[self._free_slice].copy(), winner
+
+    def observe(self, x) -> None:
+        """Feed back the measured position (D,) reached after the last prediction."""
+        self.recent.append(np.asarray(x, dtype=float).reshape(self.point))
+
+
+def next_point(model: NGPCA, x, reverse: bool = False) -> np.ndarray:
+    """The point following (or, reversed, preceding) ``x`` in the learned sequence.
+
+    Parameters
+    ----------
+    model : NGPCA
+    x : array-like, shape (D,) or (k - 1, D)
+        The current point, or the last ``k - 1`` points (oldest first) for a model trained on
+        windows of ``k``.
+
+    Returns
+    -------
+    ndarray, shape (D,)
+    """
+    x = np.asarray(x, dtype=float)
+    history = x.reshape(-1, point_dim(model))
+    reproducer = Reproducer(model, history[0], reverse)
+    for point in history[1:]:
+        reproducer.observe(point)
+    return reproducer.predict()[0]
+
+
+@dataclass
+class Rollout:
+    """A reproduced sequence.
+
+    Attributes
+    ----------
+    positions : ndarray, shape (n_steps + 1, D)
+        Measured positions, starting with ``x0``.
+    targets : ndarray, shape (n_steps, D)
+        What the model asked for at each step.
+    winners : ndarray of int, shape (n_steps,)
+        The winning unit of each step.
+    """
+
+    positions: np.ndarray
+    targets: np.ndarray
+    winners: np.ndarray
+
+
+def rollout(model: NGPCA, x0, n_steps: int, reverse: bool = False, plant: Plant | None = None,
+            noise: float = 0.0, rng=None) -> Rollout:
+    """Reproduce the learned sequence in a closed loop (Fig. 2).
+
+    At every step the model predicts the next point (eq. 15), the ``plant`` moves there and
+    reports a measured position, which becomes the next input.
+
+    Parameters
+    ----------
+    model : NGPCA
+    x0 : array-like, shape (D,)
+    n_steps : int
+    reverse : bool
+    plant : callable, optional
+        ``plant(target, noise, rng) -> measured position``; the identity by default
+        (:func:`identity_plant`), the arm's closed loop in the app.
+    noise : float
+        Feedback noise amplitude ``e`` of eq. 18, in [0, 1].
+    rng : numpy Generator or int, optional
+
+    Returns
+    -------
+    Rollout
+    """
+    n_steps = positive_int(n_steps, "n_steps", minimum=0)
+    if not (0.0 <= noise <= 1.0):
+        raise ValueError(f"noise e must lie in [0, 1] (eq. 18); got {noise!r}")
+    rng = np.random.default_rng(rng)
+    plant = plant or identity_plant
+    reproducer = Reproducer(model, x0, reverse)
+    D = reproducer.point
+    positions = np.empty((n_steps + 1, D))
+    targets = np.empty((n_steps, D))
+    winners = np.empty(n_steps, dtype=int)
+    positions[0] = reproducer.recent[-1]
+    for i in range(n_steps):
+        targets[i], winners[i] = reproducer.predict()
+        positions[i + 1] = plant(targets[i], noise, rng)
+        reproducer.observe(positions[i + 1])
+    return Rollout(positions, targets, winners)
+
+
+# -- the paper's measures ---------------------------------------------------------------
+def distance_to_path(points, path) -> np.ndarray:
+    """Euclidean distance of every point to the polyline ``path``.
+
+    Parameters
+    ----------
+    points : array-like, shape (n, D)
+    path : array-like, shape (N, D)
+
+    Returns
+    -------
+    ndarray, shape (n,)
+    """
+    points = np.atleast_2d(np.asarray(points, dtype=float))
+    path = np.asarray(path, dtype=float)
+    a, b = path[:-1], path[1:]
+    ab = b - a
+    length2 = np.maximum((ab**2).sum(1), 1e-300)
+    out = np.empty(len(points))
+    for start in range(0, len(points), 256):
+        chunk = points[start : start + 256]
+        ap = chunk[:, None, :] - a[None]
+        f = np.clip((ap * ab[None]).sum(-1) / length2, 0.0, 1.0)
+        nearest = a[None] + f[..., None] * ab[None]
+        out[start : start + 256] = np.sqrt(((chunk[:, None, :] - nearest) ** 2).sum(-1).min(1))
+    return out
+
+
+def steps_to_reach(positions, path, threshold: float = E_TH) -> int | None:
+    """Steps until the reproduction is within ``threshold`` of the path (eq. 19).
+
+    Returns the first index ``i`` with ``E_i < E_th``, or None if it never gets there.
+    """
+    close = np.flatnonzero(distance_to_path(positions, path) < threshold)
+    return int(close[0]) if len(close) else None
+
+
+def path_center(path) -> np.ndarray:
+    """Centre of a path: the mean of its points."""
+    return np.asarray(path, dtype=float).mean(axis=0)
+
+
+def ddr(start, path) -> float:
+    """Distance over dimension ratio of a start point, eq. 20: ``DDR = d / m_d``.
+
+    ``d`` is the distance from the path's centre, ``m_d`` the path's maximum dimension.
+    """
+    return float(np.linalg.norm(np.asarray(start, float) - path_center(path)) / extent(path))
+
+
+def start_at_ddr(path, ratio: float, direction) -> np.ndarray:
+    """The start point at distance-over-dimension ratio ``ratio`` in ``direction`` (eq. 20)."""
+    direction = np.asarray(direction, dtype=float)
+    norm = np.linalg.norm(direction)
+    if not np.isfinite(norm) or norm == 0:
+        raise ValueError(f"direction must be a non-zero finite vector; got {direction!r}")
+    if not (np.isfinite(ratio) and ratio >= 0):
+        raise ValueError(f"DDR must be a non-negative number; got {ratio!r}")
+    return path_center(path) + ratio * extent(path) * direction / norm
+
+
+# -- learning ---------------------------------------------------------------------------
+@dataclass(frozen=True)
+class SequenceSettings:
+    """How a demonstration becomes training patterns and recall floors.
+
+    Parameters
+    ----------
+    preprocessing : Preprocessing or None
+        Smoothing and resampling; ``None`` trains on the raw samples (the paper's path).
+    window : int
+        Points per pattern; 2 is the paper's pairs.
+    sigma_floor : float
+        Floor on every unit's minor standard deviation, as a multiple of the resampled
+        spacing (0: only the numerical floor). It keeps units from collapsing into thin
+        lines on clean paths, which makes recall attract from far away (see the module
+        docstring of :mod:`ngpca.preprocess` and the notes in the README).
+    """
+
+    preprocessing: Preprocessing | None = Preprocessing()
+    window: int = 2
+    sigma_floor: float = 1.0
+
+
+def fit_sequence(X, settings: SequenceSettings = SequenceSettings(), callback=None,
+                 **params) -> NGPCA:
+    """Learn a motion from a demonstration.
+
+    Parameters
+    ----------
+    X : array-like, shape (N, D)
+        The demonstrated positions, in order.
+    settings : SequenceSettings
+    callback : callable, optional
+        Passed to :meth:`NGPCA.fit`.
+    **params
+        :class:`NGPCA` parameters.
+
+    Returns
+    -------
+    NGPCA
+        Fitted; ``metadata_`` records the window, point dimension, spacing and settings.
+    """
+    Y, spacing = prepare(X, settings.preprocessing)
+    P = windows(Y, settings.window)
+    if settings.sigma_floor > 0:
+        params.setdefault("min_variance", (settings.sigma_floor * spacing) ** 2)
+    model = NGPCA(**params)
+    model.metadata_ = {
+        "window": settings.window,
+        "point_dim": Y.shape[1],
+        "spacing": spacing,
+        "sigma_floor": settings.sigma_floor,
+        "preprocessing": None if settings.preprocessing is None
+        else settings.preprocessing.to_dict(),
+    }
+    return model.fit(P, callback=callback)
