@@ -1,0 +1,373 @@
+"""Kinematics of the simulated MiniARM: forward kinematics, Jacobian and inverse kinematics.
+
+The MiniARM block of the paper's Fig. 2 is controlled in the operating space: a target point
+goes through inverse kinematics to joint angles, and the measured joint angles go back through
+forward kinematics to a point (eq. 13). This module gives both directions for the serial chain
+of ``robot/miniarm.urdf``:
+
+* ``Arm.fk`` evaluates the chain from the URDF joint origins and axes in numpy, vectorised over
+  any number of configurations (yourdfpy is used only to parse the file);
+* ``Arm.jacobian`` is the analytic position Jacobian, column ``i`` = axis_i x (x_ee - o_i);
+* ``Arm.ik`` is damped least squares with that Jacobian, joint limits respected (joints at a
+  limit that the step would push further are frozen, then the result is clamped), and motion
+  in the null space of the task toward the comfortable ``home`` posture. Warm-started from the
+  previous solution, consecutive targets give smooth joint motion.
+
+Units are SI: metres and radians.
+"""
+
+from __future__ import annotations
+
+import math
+import pathlib
+from dataclasses import dataclass
+
+import numpy as np
+import yourdfpy
+
+URDF_PATH: pathlib.Path = pathlib.Path(__file__).resolve().parents[1] / "robot" / "miniarm.urdf"
+EE_LINK = "ee_link"
+# Elbow up, forearm forward, pen pointing straight down: the tip at (0.25, 0, 0.20) m.
+HOME = np.array([0.0, 0.4185, 0.0, 1.5083, 0.0, 1.2148, 0.0])
+
+_DAMPING = 1e-2  # lambda of the damped least squares, metres
+_NULL_DAMPING = 1e-6  # mu, regularises the null-space projector only, metres
+_NULL_GAIN = 0.2  # fraction of the way to `home` moved in the null space per iteration
+_MAX_TASK_STEP = 0.05  # largest Cartesian correction asked for in one iteration, metres
+_MAX_JOINT_STEP = 0.3  # largest joint change in one iteration, radians
+
+
+@dataclass
+class IKResult:
+    """The outcome of one inverse-kinematics solve.
+
+    Attributes
+    ----------
+    q : ndarray, shape (7,)
+        Joint angles, within the joint limits, radians.
+    position : ndarray, shape (3,)
+        Forward kinematics of ``q``, metres.
+    error : float
+        Distance from ``position`` to the target, metres.
+    reached : bool
+        ``error <= tol``.
+    iterations : int
+        Damped-least-squares iterations used.
+    """
+
+    q: np.ndarray
+    position: np.ndarray
+    error: float
+    reached: bool
+    iterations: int = 0
+
+
+@dataclass(frozen=True)
+class _Chain:
+    """The actuated chain base -> EE as numpy arrays (n joints).
+
+    ``R0``/``p0`` (n, 3, 3)/(n, 3) are each joint's origin in its parent's frame (fixed joints
+    before it folded in) and ``axis0`` (n, 3) its axis in the parent's frame. With ``K`` the
+    skew matrix of the axis in the joint frame, the child's orientation in the parent's frame
+    is ``R0 (I + sin(q) K + (1 - cos(q)) K^2)`` (Rodrigues): ``R0K = R0 K``, ``R0K2 = R0 K^2``.
+    ``tip`` (3,) is the EE origin in the last joint's frame.
+    """
+
+    R0: np.ndarray
+    p0: np.ndarray
+    axis0: np.ndarray
+    R0K: np.ndarray
+    R0K2: np.ndarray
+    tip: np.ndarray
+
+
+def _skew(a: np.ndarray) -> np.ndarray:
+    """Cross-product matrix of a (3,) vector, shape (3, 3)."""
+    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+
+
+def _chain_joints(urdf: yourdfpy.URDF, base_link: str, ee_link: str) -> list:
+    """The URDF joints from ``base_link`` to ``ee_link`` in chain order."""
+    by_child = {j.child: j for j in urdf.robot.joints}
+    joints, link = [], ee_link
+    while link != base_link:
+        if link not in by_child:
+            raise ValueError(f"link {link!r} is not connected to the base link {base_link!r}")
+        joints.append(by_child[link])
+        link = by_child[link].parent
+    return joints[::-1]
+
+
+def _build_chain(joints: list) -> tuple[list[str], _Chain, np.ndarray, np.ndarray]:
+    """Fold fixed joints into the next actuated one; return names, chain, lower, upper."""
+    names, R0, p0, axes, lower, upper = [], [], [], [], [], []
+    pending = np.eye(4)
+    for joint in joints:
+        origin = pending @ (np.eye(4) if joint.origin is None else np.asarray(joint.origin))
+        if joint.type == "fixed":
+            pending = origin
+            continue
+        if joint.type != "revolute" or joint.limit is None:
+            raise ValueError(
+                f"joint {joint.name!r} is {joint.type!r}: the arm needs revolute joints with "
+                "<limit lower=... upper=...>"
+            )
+        axis = np.asarray(joint.axis, dtype=float)
+        names.append(joint.name)
+        R0.append(origin[:3, :3])
+        p0.append(origin[:3, 3])
+        axes.append(axis / np.linalg.norm(axis))
+        lower.append(float(joint.limit.lower))
+        upper.append(float(joint.limit.upper))
+        pending = np.eye(4)
+    if not names:
+        raise ValueError("the chain from the base link to the end effector has no revolute joint")
+    R0, K = np.stack(R0), np.stack([_skew(a) for a in axes])
+    chain = _Chain(
+        R0=R0,
+        p0=np.stack(p0),
+        axis0=np.einsum("nij,nj->ni", R0, np.stack(axes)),
+        R0K=R0 @ K,
+        R0K2=R0 @ K @ K,
+        tip=pending[:3, 3].copy(),
+    )
+    return names, chain, np.array(lower), np.array(upper)
+
+
+def _distance(a: np.ndarray, b: np.ndarray) -> float:
+    """Euclidean distance of two (3,) points."""
+    d = a - b
+    return math.sqrt(float(d @ d))
+
+
+def _as_vector(x, n: int, name: str) -> np.ndarray:
+    """``x`` as a finite float (n,) array, else ValueError."""
+    arr = np.asarray(x, dtype=np.float64)
+    if arr.shape != (n,):
+        raise ValueError(f"{name} must have shape ({n},); got {arr.shape}")
+    if not np.isfinite(arr).all():
+        raise ValueError(f"{name} must be finite; got {arr}")
+    return arr
+
+
+def _dls(J: np.ndarray, e: np.ndarray, pull: np.ndarray) -> np.ndarray:
+    """Damped least squares with null-space motion, shape (n,).
+
+    ``J# e + N pull`` with the damped pseudo-inverse ``J# = J^T (J J^T + lambda^2 I)^-1`` and
+    the null-space projector ``N = I - J^T (J J^T + mu^2 I)^-1 J``, ``mu`` tiny, so that the
+    pull does not leak into the task (with ``J#`` in ``N`` it would leave a steady error);
+    ``N``'s eigenvalues stay in [0, 1] even at a singularity. ``J`` (3, n), ``e`` (3,)
+    Cartesian error, ``pull`` (n,) desired joint motion.
+    """
+    JJt = J @ J.T
+    task = J.T @ (np.linalg.inv(JJt + _DAMPING**2 * np.eye(3)) @ e)
+    return task + pull - J.T @ (np.linalg.inv(JJt + _NULL_DAMPING**2 * np.eye(3)) @ (J @ pull))
+
+
+class Arm:
+    """The MiniARM's serial chain: FK, analytic Jacobian and damped-least-squares IK.
+
+    Parameters
+    ----------
+    urdf : yourdfpy.URDF
+        A parsed robot whose chain from its base link to ``ee_link`` has revolute joints with
+        limits (fixed joints in between are allowed).
+    home : array_like, shape (n,), optional
+        The comfortable posture the IK's null-space motion pulls toward; default ``HOME``.
+
+    Attributes
+    ----------
+    urdf : yourdfpy.URDF
+    joint_names : list of str
+        The actuated joints in chain order.
+    lower, upper : ndarray, shape (n,)
+        Joint limits, radians.
+    home : ndarray, shape (n,)
+    base_link, ee_link : str
+    """
+
+    def __init__(self, urdf: yourdfpy.URDF, home=HOME) -> None:
+        if EE_LINK not in urdf.link_map:
+            raise ValueError(f"the URDF has no end-effector link named {EE_LINK!r}")
+        self.urdf = urdf
+        self.base_link: str = urdf.base_link
+        self.ee_link: str = EE_LINK
+        joints = _chain_joints(urdf, self.base_link, self.ee_link)
+        self.joint_names, self._chain, self.lower, self.upper = _build_chain(joints)
+        self.home = _as_vector(home, len(self.joint_names), "home").copy()
+        if np.any(self.home < self.lower) or np.any(self.home > self.upper):
+            raise ValueError(f"home {self.home} is outside the joint limits")
+
+    @classmethod
+    def load(cls, path: str | pathlib.Path = URDF_PATH) -> Arm:
+        """Parse a URDF file with yourdfpy.
+
+        Raises
+        ------
+        ValueError
+            If the file is missing, is not a valid URDF, or its chain is not an arm.
+        """
+        path = pathlib.Path(path)
+        if not path.is_file():
+            raise ValueError(f"URDF file not found: {path}")
+        try:
+            urdf = yourdfpy.URDF.load(str(path), mesh_dir=str(path.parent))
+        except Exception as exc:  # yourdfpy raises many kinds on a malformed file
+            raise ValueError(f"could not parse URDF {path}: {exc}") from None
+        return cls(urdf)
+
+    @property
+    def n_joints(self) -> int:
+        """Number of actuated joints."""
+        return len(self.joint_names)
+
+    def _frames(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Joint origins (..., n, 3), world joint axes (..., n, 3) and EE position (..., 3).
+
+        ``rot[..., i]`` is the orientation of joint i's parent link; joint i sits at
+        ``o_i = o_(i-1) + rot_i p0_i`` and turns about ``rot_i axis0_i``.
+        """
+        c = self._chain
+        s, co = np.sin(q)[..., None, None], np.cos(q)[..., None, None]
+        local = c.R0 + s * c.R0K + (1.0 - co) * c.R0K2  # (..., n, 3, 3)
+        n = q.shape[-1]
+        rot = np.empty(q.shape[:-1] + (n + 1, 3, 3))
+        rot[..., 0, :, :] = np.eye(3)
+        for i in range(n):
+            rot[..., i + 1, :, :] = rot[..., i, :, :] @ local[..., i, :, :]
+        origins = np.cumsum((rot[..., :n, :, :] @ c.p0[..., None])[..., 0], axis=-2)
+        axes = (rot[..., :n, :, :] @ c.axis0[..., None])[..., 0]
+        return origins, axes, origins[..., -1, :] + rot[..., n, :, :] @ c.tip
+
+    def _check_q(self, q) -> np.ndarray:
+        """``q`` as a finite float array of shape (..., n), else ValueError."""
+        arr = np.asarray(q, dtype=np.float64)
+        if arr.ndim == 0 or arr.shape[-1] != self.n_joints:
+            raise ValueError(f"q must have shape (..., {self.n_joints}); got {arr.shape}")
+        if not np.isfinite(arr).all():
+            raise ValueError("q must be finite; it holds NaN or inf")
+        return arr
+
+    def fk(self, q) -> np.ndarray:
+        """End-effector position of joint configurations (the forward half of eq. 13).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., 7)
+            Joint angles, radians.
+
+        Returns
+        -------
+        ndarray, shape (..., 3)
+            Position of ``ee_link`` in the base frame, metres.
+        """
+        return self._frames(self._check_q(q))[2]
+
+    def _fk_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """EE position (..., 3) and position Jacobian (..., 3, n) of checked ``q``."""
+        origins, axes, ee = self._frames(q)
+        lever = ee[..., None, :] - origins
+        a0, a1, a2 = axes[..., 0], axes[..., 1], axes[..., 2]
+        l0, l1, l2 = lever[..., 0], lever[..., 1], lever[..., 2]
+        J = np.stack([a1 * l2 - a2 * l1, a2 * l0 - a0 * l2, a0 * l1 - a1 * l0], axis=-2)
+        return ee, J
+
+    def jacobian(self, q) -> np.ndarray:
+        """Analytic position Jacobian d x_ee / d q: column i is axis_i x (x_ee - o_i).
+
+        Parameters
+        ----------
+        q : array_like, shape (7,) or (..., 7)
+
+        Returns
+        -------
+        ndarray, shape (3, 7) or (..., 3, 7)
+            Metres per radian.
+        """
+        return self._fk_jacobian(self._check_q(q))[1]
+
+    def _step(self, q: np.ndarray, e: np.ndarray, J: np.ndarray) -> np.ndarray:
+        """One damped-least-squares step toward the Cartesian error ``e`` (3,), limit-aware.
+
+        ``dq = J# e + N k (home - q)`` (see ``_dls``), ``e`` clipped to ``_MAX_TASK_STEP`` and
+        ``dq`` scaled to at most ``_MAX_JOINT_STEP`` per joint. Joints sitting on a limit that
+        ``dq`` would push past are frozen (their Jacobian column and null-space pull zeroed)
+        and the step is redone without them.
+        """
+        norm = math.sqrt(float(e @ e))
+        e = e * min(1.0, _MAX_TASK_STEP / norm) if norm > 0.0 else e
+        pull = _NULL_GAIN * (self.home - q)
+        at_lower, at_upper = q <= self.lower, q >= self.upper
+        dq = _dls(J, e, pull)
+        if at_lower.any() or at_upper.any():
+            free = np.ones(self.n_joints)
+            blocked = (at_lower & (dq < 0.0)) | (at_upper & (dq > 0.0))
+            while blocked.any():
+                free[blocked] = 0.0
+                dq = _dls(J * free, e, pull * free)
+                blocked = (free > 0.0) & ((at_lower & (dq < 0.0)) | (at_upper & (dq > 0.0)))
+        biggest = float(np.abs(dq).max())
+        return dq * (_MAX_JOINT_STEP / biggest) if biggest > _MAX_JOINT_STEP else dq
+
+    def ik(self, target, q0=None, *, tol: float = 1e-4, max_iter: int = 100) -> IKResult:
+        """Joint angles that put the end effector on ``target`` (the IK of the MiniARM block).
+
+        Damped least squares with the analytic Jacobian and null-space motion toward
+        ``home``, warm-started from ``q0``; every iterate stays within the joint limits. An
+        unreachable target gives the closest pose found, with ``reached=False``.
+
+        Parameters
+        ----------
+        target : array_like, shape (3,)
+            Desired EE position, metres.
+        q0 : array_like, shape (7,), optional
+            Start configuration (clamped to the limits); default ``home``.
+        tol : float
+            Position tolerance, metres.
+        max_iter : int
+            Iteration cap.
+
+        Returns
+        -------
+        IKResult
+        """
+        x_t = _as_vector(target, 3, "target")
+        q0 = self.home if q0 is None else _as_vector(q0, self.n_joints, "q0")
+        if not (tol > 0 and math.isfinite(tol)) or max_iter < 1:
+            raise ValueError(f"need tol > 0 and max_iter >= 1; got tol={tol}, max_iter={max_iter}")
+        q = np.minimum(np.maximum(q0, self.lower), self.upper)
+        x, J = self._fk_jacobian(q)
+        best = (_distance(x_t, x), q, x)
+        iterations = 0
+        while best[0] > tol and iterations < max_iter:
+            q = np.minimum(np.maximum(q + self._step(q, x_t - x, J), self.lower), self.upper)
+            x, J = self._fk_jacobian(q)
+            iterations += 1
+            err = _distance(x_t, x)
+            if err < best[0]:
+                best = (err, q, x)
+        err, q, x = best
+        return IKResult(q=q, position=x, error=err, reached=err <= tol, iterations=iterations)
+
+    def reachable(self, points, tol: float = 1e-3) -> np.ndarray:
+        """Whether the EE can follow a path of points, IK chained along it (warm start).
+
+        Parameters
+        ----------
+        points : array_like, shape (n, 3)
+            Metres, in path order; the first solve starts from ``home``.
+        tol : float
+            Position tolerance, metres.
+
+        Returns
+        -------
+        ndarray of bool, shape (n,)
+        """
+        pts = np.asarray(points, dtype=np.float64)
+        if pts.ndim != 2 or pts.shape[1] != 3:
+            raise ValueError(f"points must have shape (n, 3); got {pts.shape}")
+        q, out = self.home, np.zeros(len(pts), dtype=bool)
+        for i, p in enumerate(pts):
+            res = self.ik(p, q, tol=tol)
+            q, out[i] = res.q, res.reached
+        return out
