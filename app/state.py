@@ -1,0 +1,163 @@
+"""The studio's document: the kept demonstrations and the trained model, behind one lock.
+
+GUI callbacks run on a thread pool and background jobs (training, playback, recording) on
+their own threads; everything they share lives in one :class:`StudioState` and is read or
+changed only while holding ``state.lock``.
+"""
+
+from __future__ import annotations
+
+import threading
+import uuid
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ngpca import NGPCA
+from ngpca.preprocess import extent
+
+KINDS = ("sample", "recording", "upload", "file")
+
+
+@dataclass(frozen=True)
+class Demonstration:
+    """One demonstrated motion.
+
+    Attributes
+    ----------
+    name : str
+        What the panel shows.
+    t : ndarray, shape (N,)
+        Sample times, seconds.
+    X : ndarray, shape (N, 3)
+        End-effector positions, metres.
+    kind : {"sample", "recording", "upload", "file"}
+        Where it came from.
+    key : str
+        Stable identifier (its file name in the data directory).
+    """
+
+    name: str
+    t: np.ndarray
+    X: np.ndarray
+    kind: str = "recording"
+    key: str = field(default_factory=lambda: uuid.uuid4().hex[:12])
+
+    def __post_init__(self):
+        if self.kind not in KINDS:
+            raise ValueError(f"kind must be one of {KINDS}; got {self.kind!r}")
+
+    @property
+    def duration(self) -> float:
+        """Seconds from the first to the last sample."""
+        return float(self.t[-1] - self.t[0])
+
+    @property
+    def extent(self) -> float:
+        """Largest distance between two samples, metres (``m_d`` of eq. 20)."""
+        return extent(self.X)
+
+    def summary(self) -> str:
+        """One line for the panel: size, duration and extent."""
+        return (f"{len(self.X)} points, {self.duration:.1f} s, "
+                f"extent {self.extent * 100:.1f} cm")
+
+
+@dataclass
+class Learned:
+    """A trained model with what it learned from.
+
+    Attributes
+    ----------
+    model : NGPCA
+    paths : list of ndarray, shape (N_k, 3)
+        The prepared paths the patterns were built from (reproduction is measured
+        against them, eq. 19).
+    trained_on : list of str
+        Keys of the demonstrations (may name demonstrations no longer kept).
+    """
+
+    model: NGPCA
+    paths: list[np.ndarray]
+    trained_on: list[str]
+
+
+class StudioState:
+    """Demonstrations, the active one and the trained model, guarded by ``lock``.
+
+    The methods take the lock themselves (it is re-entrant, so callers may hold it across
+    several calls to make them one step).
+    """
+
+    def __init__(self):
+        self.lock = threading.RLock()
+        self.demos: list[Demonstration] = []
+        self.active: int | None = None
+        self.learned: Learned | None = None
+
+    # -- demonstrations -----------------------------------------------------------------
+    @property
+    def active_demo(self) -> Demonstration | None:
+        """The selected demonstration, if any."""
+        with self.lock:
+            return None if self.active is None else self.demos[self.active]
+
+    def add(self, demo: Demonstration) -> int:
+        """Keep ``demo`` and select it; returns its index."""
+        with self.lock:
+            self.demos.append(demo)
+            self.active = len(self.demos) - 1
+            return self.active
+
+    def find(self, name: str, kind: str) -> int | None:
+        """Index of a kept demonstration with this name and kind."""
+        with self.lock:
+            for i, demo in enumerate(self.demos):
+                if demo.name == name and demo.kind == kind:
+                    return i
+            return None
+
+    def select(self, index: int) -> Demonstration:
+        """Make demonstration ``index`` the active one."""
+        with self.lock:
+            if not 0 <= index < len(self.demos):
+                raise ValueError(f"no demonstration number {index + 1}; "
+                                 f"{len(self.demos)} are kept")
+            self.active = index
+            return self.demos[index]
+
+    def undo_recording(self) -> Demonstration | None:
+        """Forget the most recent recording; returns it (None if there is none)."""
+        with self.lock:
+            for i in range(len(self.demos) - 1, -1, -1):
+                if self.demos[i].kind == "recording":
+                    removed = self.demos.pop(i)
+                    self._fix_active(i)
+                    return removed
+            return None
+
+    def clear(self) -> list[Demonstration]:
+        """Forget every demonstration (the model stays); returns them."""
+        with self.lock:
+            removed, self.demos, self.active = self.demos, [], None
+            return removed
+
+    def _fix_active(self, removed: int) -> None:
+        """Keep the selection on the same demonstration after ``demos[removed]`` went."""
+        if not self.demos or self.active is None:
+            self.active = None if not self.demos else len(self.demos) - 1
+        elif self.active > removed:
+            self.active -= 1
+        elif self.active == removed:
+            self.active = min(removed, len(self.demos) - 1)
+
+    def names(self) -> list[str]:
+        """Panel labels of the kept demonstrations, numbered."""
+        with self.lock:
+            return [f"{i + 1}. {d.name}" for i, d in enumerate(self.demos)]
+
+    # -- model --------------------------------------------------------------------------
+    def set_learned(self, learned: Learned | None) -> None:
+        """Replace the trained model (or drop it with None)."""
+        with self.lock:
+            self.learned = learned

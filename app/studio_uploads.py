@@ -1,0 +1,96 @@
+"""Checking what users bring in: demonstration CSVs, recordings and model files.
+
+Every check raises a ``ValueError`` whose message says what is wrong and what is expected;
+the server shows it as a notification and keeps its current demonstration and model.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ngpca import NGPCA
+from ngpca.io import demo_from_csv, model_from_bytes
+from ngpca.preprocess import extent
+from ngpca.sequence import point_dim
+
+from .kinematics import Arm
+
+MIN_POINTS = 10
+MIN_EXTENT = 0.005  # metres
+REACH_CHECKS = 200  # at most this many points of a path go through the IK check
+REACH_TOL = 1e-3  # metres
+
+
+def demonstration_from_bytes(content: bytes, source: str,
+                             arm: Arm) -> tuple[np.ndarray, np.ndarray]:
+    """Parse and check an uploaded demonstration CSV.
+
+    Parameters
+    ----------
+    content : bytes
+        The file as uploaded.
+    source : str
+        Its name, for messages.
+    arm : Arm
+        The path must lie within this arm's reach.
+
+    Returns
+    -------
+    t : ndarray, shape (N,)
+    X : ndarray, shape (N, 3)
+    """
+    try:
+        text = content.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        raise ValueError(f"{source} is not a text file; expected a CSV with the header "
+                         "t,x,y,z (seconds, metres)") from None
+    if "\x00" in text:
+        raise ValueError(f"{source} is a binary file; expected a CSV with the header t,x,y,z")
+    t, X = demo_from_csv(text, source=source, min_points=MIN_POINTS)
+    check_path(X, source, arm)
+    return t, X
+
+
+def check_path(X: np.ndarray, source: str, arm: Arm) -> None:
+    """Refuse a path that barely moves or leaves the arm's reach.
+
+    The reach is checked with IK chained along the path (warm-started), stopping at the first
+    point the arm cannot reach.
+
+    Parameters
+    ----------
+    X : ndarray, shape (N, 3)
+        Metres.
+    source : str
+        Its name, for messages.
+    arm : Arm
+    """
+    if len(X) < MIN_POINTS:
+        raise ValueError(f"{source} has {len(X)} points; at least {MIN_POINTS} are needed "
+                         f"(record for {MIN_POINTS * 0.08:.1f} s or more)")
+    size = extent(X)
+    if size < MIN_EXTENT:
+        raise ValueError(f"{source} spans only {size * 1000:.1f} mm; a demonstration must "
+                         f"move at least {MIN_EXTENT * 1000:.0f} mm")
+    q = arm.home
+    for i in np.unique(np.linspace(0, len(X) - 1, min(len(X), REACH_CHECKS)).astype(int)):
+        result = arm.ik(X[i], q, tol=REACH_TOL)
+        if not result.reached:
+            x, y, z = X[i]
+            raise ValueError(f"{source} leaves the arm's reach: point {i + 1} ({x:.3f}, "
+                             f"{y:.3f}, {z:.3f}) m is {result.error * 100:.1f} cm beyond what "
+                             "the arm can reach (metres in the arm's base frame, +z up)")
+        q = result.q
+
+
+def model_from_upload(content: bytes, source: str) -> NGPCA:
+    """Read and check an uploaded model: an ``.npz`` sequence model of 3-D points."""
+    model = model_from_bytes(content, source=source)
+    try:
+        D = point_dim(model)
+    except ValueError as exc:
+        raise ValueError(f"{source} is not a sequence model: {exc}") from None
+    if D != 3:
+        raise ValueError(f"{source} is a sequence model of {D}-D points; the arm needs 3-D "
+                         "points (x, y, z)")
+    return model

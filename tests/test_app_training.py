@@ -1,0 +1,76 @@
+"""Training on one demonstration or several together (app.studio_training)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from app.studio_training import learned_paths, prepared_paths, train, training_patterns
+from ngpca.datasets import make_demonstration
+from ngpca.preprocess import Preprocessing, prepare
+from ngpca.sequence import SequenceSettings, distance_to_path, fit_sequence, rollout
+
+_, SQUARE, _ = make_demonstration("square", n_samples=600, seed=0)
+_, CIRCLE, _ = make_demonstration("circle", n_samples=600, size=0.06, seed=1,
+                                  center=(0.25, 0.0, 0.36))
+FAST = {"n_units": 12, "n_iter": 6000}
+
+
+def test_one_demonstration_is_exactly_fit_sequence():
+    model, paths = train([SQUARE], **FAST)
+    reference = fit_sequence(SQUARE, **FAST)
+    assert_allclose(model.centers_, reference.centers_)
+    assert_allclose(paths[0], prepare(SQUARE)[0])
+
+
+def test_several_demonstrations_share_the_smallest_spacing():
+    paths, spacing = prepared_paths([SQUARE, CIRCLE], Preprocessing())
+    assert spacing == pytest.approx(min(prepare(SQUARE)[1], prepare(CIRCLE)[1]))
+    for Y in paths:
+        assert_allclose(np.linalg.norm(np.diff(Y, axis=0), axis=1), spacing, rtol=0.05)
+
+
+def test_windows_never_span_two_demonstrations():
+    paths, spacing = prepared_paths([SQUARE, CIRCLE], Preprocessing())
+    for window in (2, 3):
+        P = training_patterns(paths, window)
+        assert len(P) == sum(len(Y) - window + 1 for Y in paths)
+        steps = np.linalg.norm(np.diff(P.reshape(len(P), window, 3), axis=1), axis=2)
+        assert steps.max() < 1.1 * spacing  # the jump between the shapes is 16 cm
+
+
+def test_several_demonstrations_are_trained_together_with_callbacks():
+    steps = []
+    model, paths = train([SQUARE, CIRCLE], callback=lambda s, m: steps.append(s), **FAST)
+    assert model.metadata_["window"] == 2 and model.metadata_["n_demonstrations"] == 2
+    assert model.centers_.shape == (FAST["n_units"], 6) and len(paths) == 2
+    assert steps and steps[-1] == model.n_iter_
+
+
+def test_reloaded_model_reprepares_the_same_paths():
+    for demos in ([SQUARE], [SQUARE, CIRCLE]):
+        model, paths = train(demos, **FAST)
+        for again, path in zip(learned_paths(model, demos), paths, strict=True):
+            assert_allclose(again, path)
+
+
+def test_raw_training_keeps_the_samples():
+    settings = SequenceSettings(preprocessing=None)
+    model, paths = train([SQUARE, CIRCLE], settings, **FAST)
+    assert_allclose(paths[1], CIRCLE)
+    assert model.metadata_["preprocessing"] is None
+    assert_allclose(learned_paths(model, [SQUARE])[0], SQUARE)
+
+
+def test_the_start_point_decides_which_learned_path_is_reproduced():
+    model, (square, circle) = train([SQUARE, CIRCLE], n_units=24, n_iter=20000)
+    for start, own, other in ((square[0], square, circle), (circle[0], circle, square)):
+        end = rollout(model, start + 0.003, 150).positions[-40:]
+        assert distance_to_path(end, own).max() < 0.005
+        assert distance_to_path(end, other).min() > 0.02
+
+
+def test_nothing_to_train_on_says_what_to_do():
+    with pytest.raises(ValueError, match="load a sample"):
+        train([])
