@@ -9,6 +9,8 @@
     joint7 wrist roll (z)  ee_joint fixed -> ee_link (the pen tip)
   Shoulder 0.15 m above the base; shoulder-elbow 0.20 m, elbow-wrist 0.18 m,
   wrist-tip 0.07 m: the tip reaches 0.45 m from the shoulder.
+  The elbow bends one way only (5 to 145 deg): no elbow flip, and the stretched-out
+  singularity (elbow straight, q4 = 0) lies just outside its limits.
   Geometry is primitives only (cylinders, spheres) with material colours; SI units.
 -->
 <robot name="miniarm">
@@ -139,7 +141,7 @@
     <child link="link4"/>
     <origin xyz="0 0 0.12" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-2.5307" upper="2.5307" effort="8" velocity="2.5"/>
+    <limit lower="0.0873" upper="2.5307" effort="8" velocity="2.5"/>
   </joint>
   <!-- elbow housing (pitch about y) and the lower forearm -->
   <link name="link4">
