@@ -8,10 +8,11 @@ of ``robot/miniarm.urdf``:
 * ``Arm.fk`` evaluates the chain from the URDF joint origins and axes in numpy, vectorised over
   any number of configurations (yourdfpy is used only to parse the file);
 * ``Arm.jacobian`` is the analytic position Jacobian, column ``i`` = axis_i x (x_ee - o_i);
-* ``Arm.ik`` is damped least squares with that Jacobian, joint limits respected (joints at a
-  limit that the step would push further are frozen, then the result is clamped), and motion
-  in the null space of the task toward the comfortable ``home`` posture. Warm-started from the
-  previous solution, consecutive targets give smooth joint motion.
+* ``Arm.ik`` is damped least squares (Levenberg-Marquardt damping) with that Jacobian, joint
+  limits respected (joints at a limit that the step would push further are frozen, then the
+  result is clamped), and motion in the null space of the task toward the comfortable
+  ``home`` posture. Warm-started from the previous solution, consecutive targets give smooth
+  joint motion; a warm start that fails is retried from ``home``.
 
 Units are SI: metres and radians.
 """
@@ -30,11 +31,13 @@ EE_LINK = "ee_link"
 # Elbow up, forearm forward, pen pointing straight down: the tip at (0.25, 0, 0.20) m.
 HOME = np.array([0.0, 0.4185, 0.0, 1.5083, 0.0, 1.2148, 0.0])
 
-_DAMPING = 1e-2  # lambda of the damped least squares, metres
+_DAMPING = 1e-2  # lambda_0, the least damping of the least squares, metres
 _NULL_DAMPING = 1e-6  # mu, regularises the null-space projector only, metres
 _NULL_GAIN = 0.2  # fraction of the way to `home` moved in the null space per iteration
 _MAX_TASK_STEP = 0.05  # largest Cartesian correction asked for in one iteration, metres
 _MAX_JOINT_STEP = 0.3  # largest joint change in one iteration, radians
+_STALL_ITERS = 5  # a solve gives up after this many iterations without progress ...
+_STALL_PROGRESS = 1e-4  # ... by this fraction of its error (or tol / 100)
 
 
 @dataclass
@@ -52,7 +55,7 @@ class IKResult:
     reached : bool
         ``error <= tol``.
     iterations : int
-        Damped-least-squares iterations used.
+        Damped-least-squares iterations used (both solves when the warm start was retried).
     """
 
     q: np.ndarray
@@ -153,14 +156,26 @@ def _as_vector(x, n: int, name: str) -> np.ndarray:
 def _dls(J: np.ndarray, e: np.ndarray, pull: np.ndarray) -> np.ndarray:
     """Damped least squares with null-space motion, shape (n,).
 
-    ``J# e + N pull`` with the damped pseudo-inverse ``J# = J^T (J J^T + lambda^2 I)^-1`` and
-    the null-space projector ``N = I - J^T (J J^T + mu^2 I)^-1 J``, ``mu`` tiny, so that the
-    pull does not leak into the task (with ``J#`` in ``N`` it would leave a steady error);
-    ``N``'s eigenvalues stay in [0, 1] even at a singularity. ``J`` (3, n), ``e`` (3,)
-    Cartesian error, ``pull`` (n,) desired joint motion.
+    ``J# e + N pull`` with the damped pseudo-inverse ``J# = J^T (J J^T + lambda^2 I)^-1``,
+    ``lambda^2 = lambda_0^2 + |e|^2`` (Levenberg-Marquardt style: strong damping while far
+    from the target, so steps toward an unreachable target do not oscillate at the
+    stretched-out singularity; weak near it, so convergence is fast), and the null-space
+    projector ``N = I - J^T (J J^T + mu^2 I)^-1 J`` with ``mu`` tiny, so that the pull does
+    not leak into the task (with ``J#`` in ``N`` it would leave a steady error); ``N``'s
+    eigenvalues stay in [0, 1] even at a singularity.
+
+    Parameters
+    ----------
+    J : ndarray, shape (3, n)
+        Position Jacobian.
+    e : ndarray, shape (3,)
+        Cartesian error, metres.
+    pull : ndarray, shape (n,)
+        Desired joint motion, projected onto the null space of ``J``.
     """
     JJt = J @ J.T
-    task = J.T @ (np.linalg.inv(JJt + _DAMPING**2 * np.eye(3)) @ e)
+    damping2 = _DAMPING**2 + float(e @ e)
+    task = J.T @ (np.linalg.inv(JJt + damping2 * np.eye(3)) @ e)
     return task + pull - J.T @ (np.linalg.inv(JJt + _NULL_DAMPING**2 * np.eye(3)) @ (J @ pull))
 
 
@@ -313,8 +328,12 @@ class Arm:
         """Joint angles that put the end effector on ``target`` (the IK of the MiniARM block).
 
         Damped least squares with the analytic Jacobian and null-space motion toward
-        ``home``, warm-started from ``q0``; every iterate stays within the joint limits. An
-        unreachable target gives the closest pose found, with ``reached=False``.
+        ``home``, warm-started from ``q0``; every iterate stays within the joint limits. If
+        the warm start does not reach the target (a local minimum on the limits, or the target
+        is out of reach) and the target is not certainly out of reach, the solve is repeated
+        from ``home`` and the closer of the two poses is kept (the warm one unless the other is
+        closer by more than ``tol``). An unreachable target gives the closest pose found, with
+        ``reached=False``.
 
         Parameters
         ----------
@@ -325,7 +344,8 @@ class Arm:
         tol : float
             Position tolerance, metres.
         max_iter : int
-            Iteration cap.
+            Iteration cap of each of the (at most two) solves; a solve also stops when its
+            error has not shrunk by ``max(tol / 100, 0.01 %)`` for ``_STALL_ITERS`` iterations.
 
         Returns
         -------
@@ -335,15 +355,35 @@ class Arm:
         q0 = self.home if q0 is None else _as_vector(q0, self.n_joints, "q0")
         if not (tol > 0 and math.isfinite(tol)) or max_iter < 1:
             raise ValueError(f"need tol > 0 and max_iter >= 1; got tol={tol}, max_iter={max_iter}")
+        res = self._solve(x_t, q0, tol, max_iter)
+        if res.reached or np.array_equal(q0, self.home) or not self._within_reach(x_t):
+            return res
+        fresh = self._solve(x_t, self.home, tol, max_iter)
+        total = res.iterations + fresh.iterations
+        res = fresh if fresh.error < res.error - tol else res
+        res.iterations = total
+        return res
+
+    def _within_reach(self, x: np.ndarray) -> bool:
+        """False if ``x`` (3,) is certainly out of reach: farther from the first joint (which
+        never moves) than the sum of the chain's link offsets."""
+        c = self._chain
+        bound = float(np.linalg.norm(c.p0[1:], axis=1).sum() + np.linalg.norm(c.tip))
+        return _distance(x, c.p0[0]) <= bound
+
+    def _solve(self, x_t: np.ndarray, q0: np.ndarray, tol: float, max_iter: int) -> IKResult:
+        """Damped-least-squares iterations from ``q0`` toward ``x_t``; the best pose seen."""
         q = np.minimum(np.maximum(q0, self.lower), self.upper)
         x, J = self._fk_jacobian(q)
         best = (_distance(x_t, x), q, x)
-        iterations = 0
-        while best[0] > tol and iterations < max_iter:
+        iterations = stalled = 0
+        while best[0] > tol and iterations < max_iter and stalled < _STALL_ITERS:
             q = np.minimum(np.maximum(q + self._step(q, x_t - x, J), self.lower), self.upper)
             x, J = self._fk_jacobian(q)
             iterations += 1
             err = _distance(x_t, x)
+            progress = best[0] - err
+            stalled = 0 if progress >= max(tol / 100, _STALL_PROGRESS * best[0]) else stalled + 1
             if err < best[0]:
                 best = (err, q, x)
         err, q, x = best
