@@ -74,11 +74,16 @@ class ConstrainedRecall:
         MtDM = np.einsum("mse,et->mst", MtD, M)
         self.A = -np.linalg.solve(MtDM, MtD)  # eq. 11
         B = np.eye(d)[None] + np.einsum("ds,mse->mde", M, self.A)
-        self.G = np.einsum("mdi,mde,mej->mij", B, D, B)
-        self.G = 0.5 * (self.G + self.G.transpose(0, 2, 1))
-        self.log_terms = log_volume_terms(lam, sigma2, d)
-        self.centers = centers
-        self.M = M
+        G = np.einsum("mdi,mde,mej->mij", B, D, B)
+        self.G = np.ascontiguousarray(0.5 * (G + G.transpose(0, 2, 1)))
+        self.A = np.ascontiguousarray(self.A)
+        self.log_terms = np.ascontiguousarray(log_volume_terms(lam, sigma2, d))
+        self.centers = np.ascontiguousarray(centers, dtype=float)
+        self.M = np.ascontiguousarray(M)
+        from . import _kernel  # compiled on first use; importing ngpca stays light
+
+        self._complete_one = _kernel.complete_one
+        self._complete_batch = _kernel.complete_batch
 
     def unit_potentials(self, p: np.ndarray) -> np.ndarray:
         """Eq. 8 at every unit's own minimiser, shape (n, m), for offsets ``p`` (n, d)."""
@@ -86,12 +91,29 @@ class ConstrainedRecall:
         return np.einsum("nmi,mij,nmj->nm", pi, self.G, pi) + self.log_terms
 
     def complete_one(self, p: np.ndarray):
-        """Completed pattern ``z*`` (d,) and winning unit (int) for one offset ``p`` (d,)."""
-        z, winner = self.complete(p[None, :])
-        return z[0], int(winner[0])
+        """Completed pattern ``z*`` (d,) and winning unit (int) for one offset ``p`` (d,).
+
+        The compiled :func:`ngpca._kernel.complete_one`, the same result as
+        :meth:`complete_reference` on ``p[None, :]``.
+        """
+        p = np.ascontiguousarray(p, dtype=np.float64)
+        if p.shape != self.centers.shape[1:]:
+            raise ValueError(f"p must have shape {self.centers.shape[1:]}; got {p.shape}")
+        return self._complete_one(p, self.centers, self.A, self.G, self.log_terms, self.M)
 
     def complete(self, p: np.ndarray):
-        """Completed patterns ``z*`` (n, d) and winning units (n,) for offsets ``p`` (n, d)."""
+        """Completed patterns ``z*`` (n, d) and winning units (n,) for offsets ``p`` (n, d).
+
+        The compiled loop :func:`ngpca._kernel.complete_batch`, the same result as
+        :meth:`complete_reference` without its (n, m, d) temporaries.
+        """
+        p = np.ascontiguousarray(p, dtype=np.float64)
+        if p.ndim != 2 or p.shape[1] != self.centers.shape[1]:
+            raise ValueError(f"p must have shape (n, {self.centers.shape[1]}); got {p.shape}")
+        return self._complete_batch(p, self.centers, self.A, self.G, self.log_terms, self.M)
+
+    def complete_reference(self, p: np.ndarray):
+        """The numpy reference of :meth:`complete`: eq. 8 for every unit, argmin, eq. 10, 15."""
         energies = self.unit_potentials(p)
         winner = np.argmin(energies, axis=1)
         pi = p - self.centers[winner]
