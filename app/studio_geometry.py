@@ -20,7 +20,7 @@ import viser.transforms as vtf
 from ngpca import NGPCA
 from ngpca.sequence import point_dim
 
-N_STD = 1.0  # semi-axes in standard deviations of the marginal
+N_STD = 2.0  # semi-axes in standard deviations of the marginal
 
 
 @dataclass

@@ -10,7 +10,7 @@ a reproduction then decides which learned path it falls into (the paper's Fig. 6
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -19,6 +19,25 @@ from ngpca.preprocess import Preprocessing, prepare
 from ngpca.sequence import SequenceSettings, fit_sequence, windows
 
 DEFAULT_SETTINGS = SequenceSettings()
+
+
+@dataclass(frozen=True)
+class TrainingSetup:
+    """What the Train panel asks for.
+
+    Attributes
+    ----------
+    settings : SequenceSettings
+        Preprocessing, window and sigma floor.
+    params : dict
+        :class:`NGPCA` parameters (units, components, iterations, schedules, seed).
+    all_demos : bool
+        Train on every kept demonstration together instead of the active one.
+    """
+
+    settings: SequenceSettings = DEFAULT_SETTINGS
+    params: dict = field(default_factory=dict)
+    all_demos: bool = False
 
 
 def prepared_paths(demos: Sequence[np.ndarray],

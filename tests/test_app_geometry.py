@@ -54,7 +54,7 @@ def test_rotated_scaled_axes_rebuild_the_marginal_covariance():
 
 def test_axes_match_numpy_eigenvectors_up_to_sign():
     model = hand_made_model()
-    geometry = unit_geometry(model)
+    geometry = unit_geometry(model, n_std=1.0)
     for j in range(M):
         values, vectors = np.linalg.eigh(marginal_covariance(model, j))
         R = vtf.SO3(geometry.wxyzs[j]).as_matrix()

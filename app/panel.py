@@ -1,0 +1,306 @@
+"""The control panel: Teach, Train, Reproduce, Experiments and Files.
+
+Widgets live on ``server.gui`` (shared by every tab). Callbacks are thin: they read the
+widgets and call one method of the :class:`~app.studio_app.Studio`, which does the work under
+its lock. Value callbacks fired by the server itself (``event.client is None``, viser calls
+them when the studio sets a value) are ignored, so the studio can update widgets freely.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+import viser
+import viser.uplot as uplot
+
+from ngpca import NGPCA
+from ngpca.preprocess import Preprocessing
+from ngpca.sequence import SequenceSettings
+
+from .studio_samples import LABELS, SAMPLES
+from .studio_training import TrainingSetup
+
+if TYPE_CHECKING:
+    from .studio_app import Studio
+
+DIRECTIONS = ("forward", "reverse")
+DDR_MARKS = ((0.0, "0"), (1.0, "1"), (2.0, "10"), (3.0, "100"), (4.0, "1000"))
+NO_DEMO = "(none)"
+RECORD_ACTIONS = ("Record", "Stop", "Undo", "Clear")
+PLAY_ACTIONS = ("Play", "Pause", "Step", "Reset")
+# viser 1.1.1's client never draws a plot that was created with no points, even after its
+# data is set: start with one missing value instead
+EMPTY_PLOT = (np.array([0.0]), np.array([np.nan]))
+
+
+def ddr_from_slider(v: float) -> float:
+    """The DDR slider's position -> DDR: linear 0-1 on [0, 1], then log scale up to 1000."""
+    v = float(np.clip(v, 0.0, 4.0))
+    return v if v <= 1.0 else 10.0 ** (v - 1.0)
+
+
+def slider_from_ddr(ddr: float) -> float:
+    """Inverse of :func:`ddr_from_slider`."""
+    ddr = float(np.clip(ddr, 0.0, 1000.0))
+    return ddr if ddr <= 1.0 else 1.0 + math.log10(ddr)
+
+
+class StudioPanel:
+    """Builds the GUI and forwards user actions to ``studio``.
+
+    Parameters
+    ----------
+    server : viser.ViserServer
+    studio : Studio
+    """
+
+    def __init__(self, server: viser.ViserServer, studio: Studio):
+        self.server = server
+        self.studio = studio
+        gui = server.gui
+        gui.configure_theme(control_width="large", dark_mode=False, show_logo=False)
+        gui.add_markdown("**NGPCA Studio** — teach the arm a motion, learn it with Neural "
+                         "Gas + local PCA, play it back.")
+        with gui.add_folder("Teach"):
+            self._build_teach(gui)
+        with gui.add_folder("Train"):
+            self._build_train(gui)
+        with gui.add_folder("Reproduce"):
+            self._build_reproduce(gui)
+        with gui.add_folder("Experiments", expand_by_default=False):
+            self._build_experiments(gui)
+        with gui.add_folder("Files", expand_by_default=False):
+            self._build_files(gui)
+
+    # -- Teach --------------------------------------------------------------------------
+    def _build_teach(self, gui: viser.GuiApi) -> None:
+        studio = self.studio
+        gui.add_markdown("Drag the arrows at the arm's tip to move it; **Record** samples "
+                         "the tip every *dt*; **Undo** drops the last recording, **Clear** "
+                         "all demonstrations.")
+        self.sample = gui.add_dropdown("Sample", [LABELS[s] for s in SAMPLES],
+                                       initial_value=LABELS[SAMPLES[0]])
+        load = gui.add_button("Load sample", icon=viser.Icon.SHAPE)
+        self.demo = gui.add_dropdown("Demonstration", [NO_DEMO], initial_value=NO_DEMO,
+                                     hint="The kept demonstrations; the selected one is "
+                                          "drawn in blue and sets the start point.")
+        self.demo_info = gui.add_markdown("")
+        self.dt = gui.add_number("dt (s)", 0.08, min=0.01, max=1.0, step=0.01,
+                                 hint="Sampling period of a recording (the paper: 0.08 s).")
+        self.recording = gui.add_button_group("Recording", RECORD_ACTIONS)
+        self.record_status = gui.add_markdown("")
+
+        label_to_shape = {LABELS[s]: s for s in SAMPLES}
+        load.on_click(lambda e: studio.load_sample(label_to_shape[self.sample.value], e.client))
+        actions = {
+            "Record": lambda e: studio.start_recording(float(self.dt.value), e.client),
+            "Stop": lambda e: studio.stop_recording(e.client),
+            "Undo": lambda e: studio.undo_recording(e.client),
+            "Clear": lambda e: studio.clear_demos(e.client),
+        }
+        self.recording.on_click(lambda e: actions[e.target.value](e))
+
+        @self.demo.on_update
+        def _(event: viser.GuiEvent) -> None:
+            if event.client is not None and self.demo.value != NO_DEMO:
+                studio.select_demo(list(self.demo.options).index(self.demo.value))
+
+    def show_demos(self, names: list[str], active: int | None, info: str) -> None:
+        """List the kept demonstrations and describe the active one."""
+        with self.server.atomic():
+            self.demo.options = names or [NO_DEMO]
+            self.demo.value = names[active] if names and active is not None else NO_DEMO
+            self.demo_info.content = info
+
+    def show_recording(self, points: int | None) -> None:
+        """Say how many points the recording in progress has (None: not recording)."""
+        self.record_status.content = "" if points is None else \
+            f"● Recording: {points} points. Drag the gizmo, then press **Stop**."
+
+    # -- Train --------------------------------------------------------------------------
+    def _build_train(self, gui: viser.GuiApi) -> None:
+        studio = self.studio
+        self.train = gui.add_button("Train", color="blue", icon=viser.Icon.BRAIN)
+        self.stop_train = gui.add_button("Stop training", disabled=True,
+                                         icon=viser.Icon.PLAYER_STOP)
+        self.train_all = gui.add_checkbox("Train on all kept", False,
+                                          hint="Learn every kept demonstration together; "
+                                               "the start point then picks the path.")
+        self.progress = gui.add_progress_bar(0.0, animated=False)
+        self.train_status = gui.add_markdown("Not trained yet.")
+        self.error_plot = gui.add_uplot(
+            data=EMPTY_PLOT,
+            series=(uplot.Series(label="step"),
+                    uplot.Series(label="RMS residual (mm)", stroke="#1e6ee6", width=2)),
+            title="Training error (winner's RMS residual, mm)",
+            scales={"x": {"time": False}, "y": {"distr": 3}}, legend={"show": False},
+            aspect=2.4)
+        defaults, settings = NGPCA().get_params(), SequenceSettings()
+        prep = settings.preprocessing or Preprocessing()
+        with gui.add_folder("Parameters", expand_by_default=False):
+            self.units = gui.add_number("Units m", defaults["n_units"], min=1, max=500, step=1)
+            self.components = gui.add_number("Components q", defaults["n_components"],
+                                             min=1, max=5, step=1)
+            self.iterations = gui.add_number("Iterations", defaults["n_iter"], min=100,
+                                             max=2_000_000, step=100)
+            self.eps = gui.add_vector2("ε start, end", tuple(defaults["eps"]), step=0.0001,
+                                       hint="Learning rate, decays exponentially (eq. 1).")
+            self.rho = gui.add_vector2("ϱ start, end", tuple(defaults["rho"]), step=0.001,
+                                       hint="Neighbourhood range, decays exponentially.")
+            self.seed = gui.add_number("Seed", defaults["seed"] or 0, min=0, step=1)
+            self.preprocess = gui.add_checkbox("Smooth and resample",
+                                               settings.preprocessing is not None)
+            self.smoothing = gui.add_number("Smoothing (samples)", prep.smoothing, min=0.0,
+                                            step=0.5)
+            self.points_per_extent = gui.add_number("Points per extent",
+                                                    prep.points_per_extent, min=2.0, step=1.0)
+            self.window = gui.add_number("Window k", settings.window, min=2, max=6, step=1,
+                                         hint="Points per pattern; 2 is the paper's pairs.")
+            self.sigma_floor = gui.add_number("σ floor (× spacing)", settings.sigma_floor,
+                                              min=0.0, step=0.1)
+        self.train.on_click(lambda e: studio.start_training(self.training_setup(), e.client))
+        self.stop_train.on_click(lambda e: studio.stop_training())
+
+    def training_setup(self) -> TrainingSetup:
+        """The Train folder's values."""
+        preprocessing = Preprocessing(smoothing=float(self.smoothing.value),
+                                      points_per_extent=float(self.points_per_extent.value)) \
+            if self.preprocess.value else None
+        settings = SequenceSettings(preprocessing=preprocessing, window=int(self.window.value),
+                                    sigma_floor=float(self.sigma_floor.value))
+        params = {
+            "n_units": int(self.units.value),
+            "n_components": int(self.components.value),
+            "n_iter": int(self.iterations.value),
+            "eps": tuple(float(v) for v in self.eps.value),
+            "rho": tuple(float(v) for v in self.rho.value),
+            "seed": int(self.seed.value),
+        }
+        return TrainingSetup(settings=settings, params=params, all_demos=self.train_all.value)
+
+    def show_training(self, running: bool) -> None:
+        """Enable Train or Stop training."""
+        self.train.disabled = running
+        self.stop_train.disabled = not running
+
+    def show_progress(self, fraction: float, status: str, history: np.ndarray) -> None:
+        """Progress bar (0-1), status line and the training error curve (k, 2)."""
+        with self.server.atomic():
+            self.progress.value = float(np.clip(100.0 * fraction, 0.0, 100.0))
+            self.train_status.content = status
+            if len(history):
+                self.error_plot.data = (history[:, 0], 1000.0 * np.sqrt(history[:, 1]))
+
+    # -- Reproduce ----------------------------------------------------------------------
+    def _build_reproduce(self, gui: viser.GuiApi) -> None:
+        studio = self.studio
+        self.playback = gui.add_button_group("Playback", PLAY_ACTIONS)
+        self.direction = gui.add_dropdown("Direction", DIRECTIONS, initial_value="forward",
+                                          hint="Reverse completes the previous point (eq. 21).")
+        self.noise = gui.add_slider("Noise e", 0.0, 0.3, 0.01, 0.0,
+                                    hint="Feedback error θ = θ̂ (1 + e (rand − ½)), eq. 18.")
+        self.ddr = gui.add_slider("Start DDR", 0.0, 4.0, 0.05, 1.3,
+                                  marks=DDR_MARKS,
+                                  hint="Start distance from the path's centre over its size "
+                                       "(eq. 20); log scale above 1.")
+        self.start_dir = gui.add_vector3("Start direction", (1.0, 0.0, 1.0), step=0.1)
+        self.speed = gui.add_slider("Speed (steps/s)", 1.0, 50.0, 0.5, 12.5,
+                                    hint="12.5 steps/s is the demonstration's 0.08 s.")
+        self.play_status = gui.add_markdown("")
+
+        actions = {
+            "Play": lambda e: studio.play(e.client),
+            "Pause": lambda e: studio.pause(),
+            "Step": lambda e: studio.step_once(e.client),
+            "Reset": lambda e: studio.reset_playback(e.client),
+        }
+        self.playback.on_click(lambda e: actions[e.target.value](e))
+
+        @self.noise.on_update
+        def _(event: viser.GuiEvent) -> None:
+            if event.client is not None:
+                studio.set_noise(float(self.noise.value))
+
+        for handle in (self.direction, self.ddr, self.start_dir):
+            handle.on_update(self._start_changed)
+
+    def _start_changed(self, event: viser.GuiEvent) -> None:
+        if event.client is not None:
+            self.studio.reset_playback(event.client, keep_playing=True)
+
+    @property
+    def start(self) -> tuple[float, np.ndarray, bool]:
+        """The start DDR, start direction (3,) and whether to reproduce in reverse."""
+        return (ddr_from_slider(self.ddr.value), np.asarray(self.start_dir.value, float),
+                self.direction.value == "reverse")
+
+    def show_playback(self, status: str) -> None:
+        """The live reproduction readout."""
+        self.play_status.content = status
+
+    # -- Experiments --------------------------------------------------------------------
+    def _build_experiments(self, gui: viser.GuiApi) -> None:
+        studio = self.studio
+        gui.add_markdown("Sweeps of the paper's section 5 on the current model, through "
+                         "the arm.")
+        ddr = gui.add_button("DDR sweep (Table 2)", icon=viser.Icon.CHART_DOTS)
+        noise = gui.add_button("Noise sweep (Fig. 7)", icon=viser.Icon.CHART_LINE)
+        self.stop_experiment = gui.add_button("Stop sweep", disabled=True,
+                                              icon=viser.Icon.PLAYER_STOP)
+        self.experiment_progress = gui.add_progress_bar(0.0)
+        self.experiment_status = gui.add_markdown("")
+        self.experiment_plot = gui.add_uplot(
+            data=EMPTY_PLOT,
+            series=(uplot.Series(label="x"), uplot.Series(label="y", stroke="#14aa46")),
+            title="", aspect=1.6, visible=False)
+        download = gui.add_button("Download results (CSV)", icon=viser.Icon.DOWNLOAD)
+        ddr.on_click(lambda e: studio.run_experiment("ddr", e.client))
+        noise.on_click(lambda e: studio.run_experiment("noise", e.client))
+        self.stop_experiment.on_click(lambda e: studio.stop_experiment())
+        download.on_click(lambda e: studio.download_results(e.client))
+
+    def show_experiment(self, running: bool, fraction: float, status: str) -> None:
+        """Progress and status of a sweep."""
+        with self.server.atomic():
+            self.stop_experiment.disabled = not running
+            self.experiment_progress.value = float(np.clip(100.0 * fraction, 0.0, 100.0))
+            self.experiment_status.content = status
+
+    def show_experiment_plot(self, title: str, x: np.ndarray, series: dict[str, np.ndarray],
+                             x_label: str, log_x: bool) -> None:
+        """Plot sweep results: one line per entry of ``series`` against ``x``."""
+        colors = ("#1e6ee6", "#e6501e", "#14aa46", "#a03cc8")
+        self.experiment_plot.remove()
+        self.experiment_plot = self.server.gui.add_uplot(
+            data=(np.asarray(x, float), *(np.asarray(v, float) for v in series.values())),
+            series=(uplot.Series(label=x_label),
+                    *(uplot.Series(label=name, stroke=colors[i % len(colors)], width=2)
+                      for i, name in enumerate(series))),
+            title=title, scales={"x": {"time": False, "distr": 3 if log_x else 1}},
+            aspect=1.6, order=self.experiment_status.order + 0.5)
+
+    # -- Files --------------------------------------------------------------------------
+    def _build_files(self, gui: viser.GuiApi) -> None:
+        studio = self.studio
+        upload_demo = gui.add_upload_button("Upload demonstration (CSV)", icon=viser.Icon.UPLOAD,
+                                            mime_type="text/csv,.csv,text/plain")
+        upload_model = gui.add_upload_button("Upload model (.npz)", icon=viser.Icon.UPLOAD,
+                                             mime_type=".npz,application/octet-stream")
+        download_demo = gui.add_button("Download demonstration", icon=viser.Icon.DOWNLOAD)
+        download_model = gui.add_button("Download model", icon=viser.Icon.DOWNLOAD)
+        self.files_info = gui.add_markdown("")
+
+        @upload_demo.on_upload
+        def _(event: viser.GuiEvent) -> None:
+            file = upload_demo.value
+            studio.upload_demo(file.name, file.content, event.client)
+
+        @upload_model.on_upload
+        def _(event: viser.GuiEvent) -> None:
+            file = upload_model.value
+            studio.upload_model(file.name, file.content, event.client)
+
+        download_demo.on_click(lambda e: studio.download_demo(e.client))
+        download_model.on_click(lambda e: studio.download_model(e.client))

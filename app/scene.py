@@ -1,0 +1,201 @@
+"""The 3-D scene every browser tab shares: the arm, its gizmo, paths and the learned units.
+
+All handles live on ``server.scene``, so every open tab sees the same scene. Handle setters
+are thread-safe in viser; the methods here may be called from any thread.
+"""
+
+from __future__ import annotations
+
+import colorsys
+from collections.abc import Sequence
+
+import numpy as np
+import viser
+from viser.extras import ViserUrdf
+
+from .kinematics import URDF_PATH, Arm
+from .studio_geometry import UnitGeometry, arrow_heads, cone_mesh, ellipsoid_mesh
+
+DEMO_COLOR = (30, 110, 230)
+OTHER_DEMO_COLOR = (150, 170, 205)
+RECORDING_COLOR = (225, 40, 40)
+TRAIL_COLOR = (20, 170, 70)
+MARKER_COLOR = (255, 140, 0)
+ARROW_COLOR = (60, 60, 60)
+WINNER_COLOR = np.array([255, 215, 0], dtype=np.uint8)
+UNIT_OPACITY, WINNER_OPACITY = 0.45, 0.95
+TRAIL_MAX = 1500  # points of the reproduction trail kept on screen
+LINE_PX = 3.0
+
+
+def unit_colors(m: int) -> np.ndarray:
+    """``m`` distinct soft colours round the hue circle, shape (m, 3) uint8."""
+    rgb = [colorsys.hsv_to_rgb((0.58 + 0.618 * j) % 1.0, 0.45, 0.9) for j in range(m)]
+    return (np.array(rgb).reshape(m, 3) * 255).astype(np.uint8)
+
+
+def polyline(points: np.ndarray) -> np.ndarray:
+    """Segments (n - 1, 2, 3) joining consecutive points (n, 3)."""
+    points = np.asarray(points, dtype=np.float32)
+    return np.stack([points[:-1], points[1:]], axis=1)
+
+
+class StudioScene:
+    """Builds the scene and updates it.
+
+    Parameters
+    ----------
+    server : viser.ViserServer
+    arm : Arm
+        Its home pose is shown first.
+    fast_render : bool
+        No environment map and no shadows (software WebGL in tests is slow with them).
+    """
+
+    def __init__(self, server: viser.ViserServer, arm: Arm, fast_render: bool = False):
+        self.server = server
+        self.arm = arm
+        scene = server.scene
+        scene.set_up_direction("+z")
+        if fast_render:
+            scene.configure_environment_map(None)
+            scene.configure_default_lights(enabled=True, cast_shadow=False)
+        scene.add_grid("/floor", width=1.0, height=1.0, plane="xy", cell_size=0.05,
+                       section_size=0.25, shadow_opacity=0.2)
+        self.robot = ViserUrdf(server, urdf_or_path=URDF_PATH, root_node_name="/arm")
+        self._joint_order = [arm.joint_names.index(n)
+                             for n in self.robot.get_actuated_joint_names()]
+        ee = arm.fk(arm.home)
+        self.gizmo = scene.add_transform_controls(
+            "/gizmo", scale=0.07, line_width=3.0, disable_rotations=True, depth_test=False,
+            position=tuple(ee))
+        self._demos = scene.add_line_segments("/teach/demos", points=np.zeros((1, 2, 3)),
+                                              colors=DEMO_COLOR, thickness=LINE_PX,
+                                              thickness_units="screen", visible=False)
+        self._recording = scene.add_line_segments(
+            "/teach/recording", points=np.zeros((1, 2, 3)), colors=RECORDING_COLOR,
+            thickness=LINE_PX + 1, thickness_units="screen", visible=False)
+        self._trail = scene.add_line_segments("/play/trail", points=np.zeros((1, 2, 3)),
+                                              colors=TRAIL_COLOR, thickness=LINE_PX + 1,
+                                              thickness_units="screen", visible=False)
+        self._marker = scene.add_icosphere("/play/target", radius=0.012, color=MARKER_COLOR,
+                                           cast_shadow=False, visible=False)
+        self._units: viser.BatchedMeshHandle | None = None
+        self._heads: viser.BatchedMeshHandle | None = None
+        self._arrows: viser.LineSegmentsHandle | None = None
+        self._colors = np.zeros((0, 3), dtype=np.uint8)
+        self._winner: int | None = None
+        self.show_arm(arm.home)
+        server.initial_camera.up = (0.0, 0.0, 1.0)
+        server.initial_camera.look_at = (0.2, 0.02, 0.2)
+        server.initial_camera.position = (0.6, -0.3, 0.36)
+
+    # -- the arm ------------------------------------------------------------------------
+    def show_arm(self, q: np.ndarray, move_gizmo: bool = True) -> None:
+        """Pose the arm at joint angles ``q`` (7,); the gizmo follows the end effector."""
+        q = np.asarray(q, dtype=float)
+        self.robot.update_cfg(q[self._joint_order])
+        if move_gizmo:
+            self.gizmo.position = tuple(self.arm.fk(q))
+
+    # -- paths --------------------------------------------------------------------------
+    def show_demos(self, demos: Sequence[np.ndarray], active: int | None) -> None:
+        """Draw the kept demonstrations, the active one stronger."""
+        segments, colors = [], []
+        for i, X in enumerate(demos):
+            seg = polyline(X)
+            segments.append(seg)
+            color = DEMO_COLOR if i == active else OTHER_DEMO_COLOR
+            colors.append(np.broadcast_to(np.array(color, np.uint8), seg.shape))
+        if not segments:
+            self._demos.visible = False
+            return
+        with self.server.atomic():
+            self._demos.points = np.concatenate(segments)
+            self._demos.colors = np.concatenate(colors)
+            self._demos.visible = True
+
+    def show_recording(self, points: np.ndarray | None) -> None:
+        """Draw the recording in progress (None or fewer than 2 points hides it)."""
+        self._show_line(self._recording, points)
+
+    def show_trail(self, points: np.ndarray | None) -> None:
+        """Draw the reproduced path so far (the last ``TRAIL_MAX`` points)."""
+        self._show_line(self._trail, None if points is None else points[-TRAIL_MAX:])
+
+    def _show_line(self, handle: viser.LineSegmentsHandle, points: np.ndarray | None) -> None:
+        if points is None or len(points) < 2:
+            handle.visible = False
+            return
+        with self.server.atomic():
+            handle.points = polyline(points)
+            handle.visible = True
+
+    def show_marker(self, point: np.ndarray | None) -> None:
+        """Mark a pattern-space point outside the arm's reach (None hides the marker)."""
+        if point is None:
+            self._marker.visible = False
+            return
+        with self.server.atomic():
+            self._marker.position = tuple(np.asarray(point, dtype=float))
+            self._marker.visible = True
+
+    # -- learned units ------------------------------------------------------------------
+    def show_units(self, geometry: UnitGeometry | None) -> None:
+        """Draw one ellipsoid and arrow per unit in batched meshes (None hides them)."""
+        if geometry is None:
+            for handle in (self._units, self._heads, self._arrows):
+                if handle is not None:
+                    handle.visible = False
+            return
+        m = len(geometry.centers)
+        heads = arrow_heads(geometry)
+        with self.server.atomic():
+            if self._units is None or len(self._colors) != m:
+                self._create_units(geometry, heads)
+            else:
+                self._units.batched_positions = geometry.centers
+                self._units.batched_wxyzs = geometry.wxyzs
+                self._units.batched_scales = geometry.scales
+                self._heads.batched_positions, self._heads.batched_wxyzs, \
+                    self._heads.batched_scales = heads
+                self._arrows.points = geometry.arrows.astype(np.float32)
+            for handle in (self._units, self._heads, self._arrows):
+                handle.visible = True
+
+    def _create_units(self, geometry: UnitGeometry, heads: tuple[np.ndarray, ...]) -> None:
+        for handle in (self._units, self._heads, self._arrows):
+            if handle is not None:
+                handle.remove()
+        m = len(geometry.centers)
+        self._colors = unit_colors(m)
+        self._winner = None
+        vertices, faces = ellipsoid_mesh()
+        scene = self.server.scene
+        self._units = scene.add_batched_meshes_simple(
+            "/model/units", vertices, faces, batched_wxyzs=geometry.wxyzs,
+            batched_positions=geometry.centers, batched_scales=geometry.scales,
+            batched_colors=self._colors, batched_opacities=np.full(m, UNIT_OPACITY),
+            lod="off", cast_shadow=False, receive_shadow=False)
+        cone_vertices, cone_faces = cone_mesh()
+        self._heads = scene.add_batched_meshes_simple(
+            "/model/heads", cone_vertices, cone_faces, batched_wxyzs=heads[1],
+            batched_positions=heads[0], batched_scales=heads[2], batched_colors=ARROW_COLOR,
+            lod="off", cast_shadow=False, receive_shadow=False)
+        self._arrows = scene.add_line_segments(
+            "/model/arrows", points=geometry.arrows.astype(np.float32), colors=ARROW_COLOR,
+            thickness=2.0, thickness_units="screen")
+
+    def highlight(self, winner: int | None) -> None:
+        """Colour the winning unit of the last reproduction step (None: no highlight)."""
+        if self._units is None or winner == self._winner:
+            return
+        colors = self._colors.copy()
+        opacities = np.full(len(colors), UNIT_OPACITY)
+        if winner is not None:
+            colors[winner] = WINNER_COLOR
+            opacities[winner] = WINNER_OPACITY
+        with self.server.atomic():
+            self._units.batched_colors = colors
+            self._units.batched_opacities = opacities
+        self._winner = winner
