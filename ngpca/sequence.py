@@ -97,27 +97,52 @@ def identity_plant(target: np.ndarray, noise: float = 0.0, rng=None) -> np.ndarr
 class Reproducer:
     """Step-by-step reproduction with a sequence model: predict, then observe.
 
+    With windows longer than a pair, the state holds the last ``k - 1`` points. That
+    memory tells the branches of a self-crossing path apart, but far from the path (a start
+    at a large DDR) the remembered points describe a motion the model never saw. Each step
+    therefore tests the memory: the potential with the memory known (eq. 8 at the winner)
+    minus the potential from the current point alone is, for a memory that belongs to the
+    learned motion, about chi-square distributed with ``(k - 2) D`` degrees of freedom. The
+    memory is used when that excess is below ``memory_threshold``; otherwise the step
+    completes the whole window from the current point alone (the same model, another
+    ``M``, eq. 9).
+
     Parameters
     ----------
     model : NGPCA
         Trained on windows of consecutive points (:func:`fit_sequence` or :func:`windows`).
     x0 : array-like, shape (D,)
-        Start point; the memory of a longer window starts filled with it.
+        Start point; the memory starts filled with it.
     reverse : bool
         Reproduce the sequence backwards (eq. 21).
+    memory_threshold : float or None
+        Largest accepted potential excess of the memory; ``None`` picks the 99.9 % quantile of
+        chi-square with ``(k - 2) D`` degrees of freedom; ``inf`` always trusts the memory.
     """
 
-    def __init__(self, model: NGPCA, x0, reverse: bool = False):
+    def __init__(self, model: NGPCA, x0, reverse: bool = False,
+                 memory_threshold: float | None = None):
         self.model = model
         self.point = point_dim(model)
         self.window = window_of(model)
         self.reverse = bool(reverse)
         d = model.n_features_in_
-        known, M = step_constraint(d, self.point, self.reverse)
+        D = self.point
+        known, M = step_constraint(d, D, self.reverse)
         self._recall = model.recall(M)
         self._p = np.zeros(d)
-        self._known_slice = slice(self.point, d) if self.reverse else slice(0, d - self.point)
-        self._free_slice = slice(0, self.point) if self.reverse else slice(d - self.point, d)
+        self._known_slice = slice(D, d) if self.reverse else slice(0, d - D)
+        self._free_slice = slice(0, D) if self.reverse else slice(d - D, d)
+        if self.window > 2:
+            current = slice(D, 2 * D) if self.reverse else slice(d - 2 * D, d - D)
+            self._current_slice = current
+            self._recall_current = model.recall(np.eye(d)[:, np.r_[0:current.start,
+                                                                    current.stop:d]])
+            if memory_threshold is None:
+                from scipy.stats import chi2
+
+                memory_threshold = float(chi2.ppf(0.999, (self.window - 2) * D))
+        self.memory_threshold = memory_threshold
         self.reset(x0)
 
     def reset(self, x0) -> None:
@@ -134,11 +159,25 @@ class Reproducer:
             memory.reverse()  # newest first: they come later in the demonstrated order
         self._p[self._known_slice] = np.concatenate(memory)
         z, winner = self._recall.complete_one(self._p)
+        if self.window > 2:
+            p_current = np.zeros_like(self._p)
+            p_current[self._current_slice] = self._p[self._current_slice]
+            z_current, winner_current = self._recall_current.complete_one(p_current)
+            excess = (_energy(self._recall, self._p, winner)
+                      - _energy(self._recall_current, p_current, winner_current))
+            if not excess <= self.memory_threshold:
+                z, winner = z_current, winner_current
         return z[self._free_slice].copy(), winner
 
     def observe(self, x) -> None:
         """Feed back the measured position (D,) reached after the last prediction."""
         self.recent.append(np.asarray(x, dtype=float).reshape(self.point))
+
+
+def _energy(recall, p: np.ndarray, unit: int) -> float:
+    """Eq. 8 at unit ``unit``'s minimiser in the constrained space of ``recall``."""
+    pi = p - recall.centers[unit]
+    return float(pi @ recall.G[unit] @ pi + recall.log_terms[unit])
 
 
 def next_point(model: NGPCA, x, reverse: bool = False) -> np.ndarray:
@@ -286,6 +325,11 @@ def start_at_ddr(path, ratio: float, direction) -> np.ndarray:
 
 
 # -- learning ---------------------------------------------------------------------------
+#: NGPCA parameters of :func:`fit_sequence` unless overridden; chosen by measurement on noisy
+#: 10 cm squares, circles and figure eights (see the README's "Choosing the defaults").
+SEQUENCE_DEFAULTS = {"n_units": 30, "n_components": 2, "n_iter": 20_000}
+
+
 @dataclass(frozen=True)
 class SequenceSettings:
     """How a demonstration becomes training patterns and recall floors.
@@ -294,18 +338,36 @@ class SequenceSettings:
     ----------
     preprocessing : Preprocessing or None
         Smoothing and resampling; ``None`` trains on the raw samples (the paper's path).
-    window : int
-        Points per pattern; 2 is the paper's pairs.
-    sigma_floor : float
+    window : int, default=4
+        Points per pattern; 2 is the paper's pairs (eq. 12). Four points give the state a
+        memory of three, enough to keep a figure eight going the demonstrated way round
+        each lobe at its crossing.
+    sigma_floor : float, default=0.6
         Floor on every unit's minor standard deviation, as a multiple of the resampled
-        spacing (0: only the numerical floor). It keeps units from collapsing into thin
-        lines on clean paths, which makes recall attract from far away (see the module
-        docstring of :mod:`ngpca.preprocess` and the notes in the README).
+        spacing (0: only the numerical floor). On a clean path the residual variance
+        collapses, units become thin lines and recall slides off their ends; a floor near
+        the spacing keeps every unit attracting (far starts come back in about
+        ``log(distance)`` steps) while the step ``x_{i+1} - x_i`` stays large enough that
+        the completion has no fixed point inside a unit. Above about 0.8 the reproduction
+        starts to stand still at corners; below about 0.4 far starts stop coming back.
     """
 
     preprocessing: Preprocessing | None = Preprocessing()
-    window: int = 2
-    sigma_floor: float = 1.0
+    window: int = 4
+    sigma_floor: float = 0.6
+
+    @classmethod
+    def paper(cls) -> SequenceSettings:
+        """The paper's path: raw pairs, no preprocessing, no floor beyond the numerical one."""
+        return cls(preprocessing=None, window=2, sigma_floor=0.0)
+
+    def to_dict(self) -> dict:
+        return {
+            "window": self.window,
+            "sigma_floor": self.sigma_floor,
+            "preprocessing": None if self.preprocessing is None
+            else self.preprocessing.to_dict(),
+        }
 
 
 def fit_sequence(X, settings: SequenceSettings = SequenceSettings(), callback=None,
@@ -320,7 +382,7 @@ def fit_sequence(X, settings: SequenceSettings = SequenceSettings(), callback=No
     callback : callable, optional
         Passed to :meth:`NGPCA.fit`.
     **params
-        :class:`NGPCA` parameters.
+        :class:`NGPCA` parameters; unset ones come from :data:`SEQUENCE_DEFAULTS`.
 
     Returns
     -------
@@ -328,16 +390,27 @@ def fit_sequence(X, settings: SequenceSettings = SequenceSettings(), callback=No
         Fitted; ``metadata_`` records the window, point dimension, spacing and settings.
     """
     Y, spacing = prepare(X, settings.preprocessing)
-    P = windows(Y, settings.window)
+    return fit_patterns(windows(Y, settings.window), settings, spacing, Y.shape[1], callback,
+                        **params)
+
+
+def fit_patterns(P, settings: SequenceSettings, spacing: float, point: int, callback=None,
+                 **params) -> NGPCA:
+    """Fit a sequence model on ready-made windows ``P`` (e.g. of several demonstrations).
+
+    Parameters
+    ----------
+    P : array-like, shape (n, settings.window * point)
+    settings : SequenceSettings
+    spacing : float
+        Spacing of the points the windows were made of (sets the sigma floor).
+    point : int
+        Dimension of one point.
+    callback, **params
+        As :func:`fit_sequence`.
+    """
     if settings.sigma_floor > 0:
         params.setdefault("min_variance", (settings.sigma_floor * spacing) ** 2)
-    model = NGPCA(**params)
-    model.metadata_ = {
-        "window": settings.window,
-        "point_dim": Y.shape[1],
-        "spacing": spacing,
-        "sigma_floor": settings.sigma_floor,
-        "preprocessing": None if settings.preprocessing is None
-        else settings.preprocessing.to_dict(),
-    }
+    model = NGPCA(**{**SEQUENCE_DEFAULTS, **params})
+    model.metadata_ = {"point_dim": point, "spacing": spacing, **settings.to_dict()}
     return model.fit(P, callback=callback)
