@@ -62,7 +62,7 @@ def fit_batch(model: NGPCA, P: np.ndarray, state, rng: np.random.Generator, call
         h = np.exp(-ranks(dist) / rho)
         _update_units(X, h, offset, state, model.variance_floor_)
         history.append((epoch, error))
-        model._publish(state, epoch)
+        model._publish(state, epoch, history)
         if callback is not None and callback(epoch, model) is True:
             break
     return history

@@ -198,11 +198,11 @@ class NGPCA:
             runner = fit_batch
         else:
             runner = _fit_online
-        self.history_ = np.array(runner(self, P, state, rng, callback), dtype=float).reshape(-1, 2)
+        runner(self, P, state, rng, callback)
         return self
 
-    def _publish(self, state, step: int) -> None:
-        """Copy the training state into the public attributes."""
+    def _publish(self, state, step: int, history: list) -> None:
+        """Copy the training state and the ``(step, error)`` history into the attributes."""
         centers, W, lam, v_res = state
         d, q = W.shape[1], W.shape[2]
         self.centers_ = centers.copy()
@@ -210,6 +210,7 @@ class NGPCA:
         self.eigenvalues_ = lam.copy()
         self.sigma2_ = np.maximum(v_res / (d - q), self.variance_floor_)
         self.n_iter_ = step
+        self.history_ = np.array(history, dtype=float).reshape(-1, 2)
         self._recall_cache = OrderedDict()
 
     # -- recall -------------------------------------------------------------------------
@@ -339,7 +340,7 @@ def _fit_online(model: NGPCA, P, state, rng, callback):
                              lam, v_res, model.variance_floor_, model.ranking)
         step = stop
         history.append((step, error))
-        model._publish(state, step)
+        model._publish(state, step, history)
         if callback is not None and callback(step, model) is True:
             break
     return history
