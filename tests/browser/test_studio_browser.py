@@ -1,0 +1,147 @@
+"""NGPCA Studio in a real headless Chromium, used the way a person would use it."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from .conftest import canvas_pixels, project, settled_camera, wait_until
+
+pytestmark = pytest.mark.browser
+
+ORANGE = np.array([245, 120, 31])  # the arm's orange links (robot/miniarm.urdf)
+
+
+def near_color(pixels: np.ndarray, color: np.ndarray, tol: float = 60.0) -> np.ndarray:
+    return np.linalg.norm(pixels.astype(float) - color, axis=-1) < tol
+
+
+def test_the_canvas_shows_the_arm(page, studio):
+    settled_camera(studio)
+    wait_until(lambda: near_color(canvas_pixels(page), ORANGE).sum() > 300,
+               what="the arm's orange pixels on the canvas")
+
+
+def test_dragging_the_gizmo_moves_the_arm(page, studio):
+    camera = settled_camera(studio)
+    before = studio.arm.fk(studio.plant.q)
+    grab = project(camera, page, before + np.array([0.0, 0.0, 0.045]))
+    page.mouse.move(*grab)
+    page.mouse.down()
+    page.mouse.move(grab[0], grab[1] - 60, steps=8)
+    page.mouse.up()
+    wait_until(lambda: studio.arm.fk(studio.plant.q)[2] > before[2] + 0.01,
+               what="the arm to rise")
+    after = studio.arm.fk(studio.plant.q)
+    assert abs(after[0] - before[0]) < 0.01 and abs(after[1] - before[1]) < 0.01
+    np.testing.assert_allclose(studio.scene.gizmo.position, after, atol=2e-3)
+
+
+def click(page, name: str) -> None:
+    page.get_by_role("button", name=name, exact=True).click()
+
+
+def train_in_browser(page, studio) -> None:
+    click(page, "Train")
+    bar = page.get_by_role("progressbar").first
+    wait_until(lambda: bar.get_attribute("aria-valuenow") == "100" and
+               studio.state.learned is not None, timeout=60, what="training to finish")
+
+
+def test_recording_a_short_demonstration(page, studio):
+    camera = settled_camera(studio)
+    start = studio.arm.fk(studio.plant.q)
+    x, y = project(camera, page, start + np.array([0.0, 0.0, 0.045]))
+    click(page, "Record")
+    page.mouse.move(x, y)
+    page.mouse.down()
+    for i in range(1, 16):
+        page.mouse.move(x, y - 4 * i)
+        page.wait_for_timeout(60)
+    page.mouse.up()
+    page.wait_for_timeout(500)
+    click(page, "Stop")
+    wait_until(lambda: len(studio.state.demos) == 2, what="the recording to be kept")
+    recording = studio.state.active_demo
+    assert recording.kind == "recording" and len(recording.X) >= 10
+    assert recording.X[:, 2].max() - recording.X[:, 2].min() > 0.01
+    assert page.get_by_label("Demonstration", exact=True).input_value() == "2. Recording 1"
+    assert (studio.session.demo_dir / f"{recording.key}.csv").exists()
+
+
+def test_load_a_sample_train_and_see_the_ellipsoids(page, studio):
+    page.get_by_label("Sample", exact=True).click()
+    page.get_by_role("option", name="Circle").click()
+    click(page, "Load sample")
+    wait_until(lambda: studio.state.active_demo.name == "Circle", what="the circle sample")
+    camera = settled_camera(studio)
+    before = canvas_pixels(page)
+    train_in_browser(page, studio)
+    model = studio.state.learned.model
+    assert model.n_iter_ == model.n_iter and studio.session.model_file.exists()
+    # the units' ellipsoids change the pixels round the learned path
+    corners = np.array([project(camera, page, c) for c in model.centers_[:, :3]])
+    box = page.locator("canvas").first.bounding_box()
+    (x0, y0), (x1, y1) = corners.min(0) - box["x"] - 10, corners.max(0) - box["x"] + 10
+
+    def changed() -> int:
+        after = canvas_pixels(page)
+        region = (slice(int(y0), int(y1)), slice(int(x0), int(x1)))
+        diff = np.abs(after[region].astype(int) - before[region].astype(int)).sum(-1)
+        return int((diff > 40).sum())
+
+    wait_until(lambda: changed() > 300, what="ellipsoids on the canvas")
+    assert page.get_by_text("Trained after").is_visible()
+
+
+def test_play_forward_then_reverse(page, studio):
+    train_in_browser(page, studio)
+    q_before = studio.plant.q.copy()
+    click(page, "Play")
+    wait_until(lambda: studio.player is not None and studio.player.steps > 15,
+               what="the reproduction to run")
+    assert not studio.player.reverse
+    assert np.abs(studio.plant.q - q_before).max() > 1e-3
+    assert page.get_by_text("Playing").is_visible()
+    page.get_by_label("Direction", exact=True).click()
+    page.get_by_role("option", name="reverse").click()
+    wait_until(lambda: studio.player.reverse and studio.player.steps > 10,
+               what="the reverse reproduction to run")
+    click(page, "Pause")
+    wait_until(lambda: not studio._playback.running, what="the reproduction to pause")
+    steps = studio.player.steps
+    click(page, "Step")
+    wait_until(lambda: studio.player.steps == steps + 1, what="one more step")
+    assert page.get_by_text("Paused").is_visible()
+
+
+def test_noise_and_ddr_sliders(page, studio):
+    train_in_browser(page, studio)
+    noise, ddr = page.get_by_role("slider").nth(0), page.get_by_role("slider").nth(1)
+    noise.focus()
+    for _ in range(5):
+        page.keyboard.press("ArrowRight")
+    wait_until(lambda: abs(studio.noise - 0.05) < 1e-9, what="the noise e = 0.05")
+    ddr.focus()
+    page.keyboard.press("End")
+    wait_until(lambda: studio.panel.start[0] == pytest.approx(1000.0), what="DDR 1000")
+    click(page, "Step")
+    wait_until(lambda: studio.player is not None and studio.player.steps == 1,
+               what="a step from DDR 1000")
+    assert not studio.player.closed and studio.player.noise == pytest.approx(0.05)
+    assert studio.scene._marker.visible
+    page.get_by_text("Open loop").wait_for()
+
+
+def test_a_bad_upload_is_refused_with_a_reason(page, studio, tmp_path):
+    bad = tmp_path / "broken.csv"
+    bad.write_text("t,x,y,z\n" + "".join(f"{i * 0.08},0.25,0.0,0.2\n" for i in range(11))
+                   + "0.96,0.25,nan,0.2\n")
+    kept = [d.key for d in studio.state.demos]
+    page.get_by_text("Files", exact=True).click()
+    with page.expect_file_chooser() as chooser:
+        page.get_by_role("button", name="Upload demonstration (CSV)").click()
+    chooser.value.set_files(str(bad))
+    page.get_by_text("Upload refused").wait_for()
+    page.get_by_text("NaN or inf values are not allowed").wait_for()
+    assert [d.key for d in studio.state.demos] == kept
