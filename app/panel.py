@@ -17,7 +17,7 @@ import viser.uplot as uplot
 
 from ngpca import NGPCA
 from ngpca.preprocess import Preprocessing
-from ngpca.sequence import SequenceSettings
+from ngpca.sequence import SEQUENCE_DEFAULTS, SequenceSettings
 
 from .studio_samples import LABELS, SAMPLES
 from .studio_training import TrainingSetup
@@ -137,7 +137,7 @@ class StudioPanel:
             title="Training error (winner's RMS residual, mm)",
             scales={"x": {"time": False}, "y": {"distr": 3}}, legend={"show": False},
             aspect=2.4)
-        defaults, settings = NGPCA().get_params(), SequenceSettings()
+        defaults, settings = {**NGPCA().get_params(), **SEQUENCE_DEFAULTS}, SequenceSettings()
         prep = settings.preprocessing or Preprocessing()
         with gui.add_folder("Parameters", expand_by_default=False):
             self.units = gui.add_number("Units m", defaults["n_units"], min=1, max=500, step=1)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import threading
 import uuid
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -52,9 +53,9 @@ class Demonstration:
         """Seconds from the first to the last sample."""
         return float(self.t[-1] - self.t[0])
 
-    @property
+    @cached_property
     def extent(self) -> float:
-        """Largest distance between two samples, metres (``m_d`` of eq. 20)."""
+        """Largest distance between two samples, metres (``m_d`` of eq. 20); computed once."""
         return extent(self.X)
 
     def summary(self) -> str:

@@ -17,9 +17,8 @@ from pathlib import Path
 import numpy as np
 import viser
 
-from ngpca import NGPCA
 from ngpca.io import demo_to_csv, load_demo, model_to_bytes
-from ngpca.sequence import E_TH, start_at_ddr
+from ngpca.sequence import E_TH, SEQUENCE_DEFAULTS, start_at_ddr
 
 from .kinematics import Arm
 from .panel import StudioPanel
@@ -247,15 +246,13 @@ class Studio:
 
     def _train(self, demos: list[Demonstration], setup: TrainingSetup,
                stop: threading.Event, client: viser.ClientHandle | None) -> None:
-        n_iter = int(setup.params.get("n_iter", NGPCA().n_iter))
+        n_iter = int(setup.params.get("n_iter", SEQUENCE_DEFAULTS["n_iter"]))
         started = time.perf_counter()
 
         def progress(step: int, model) -> bool:
             self.scene.show_units(unit_geometry(model))
-            # (step, error) so far; absent while fit has not published it yet
-            history = getattr(model, "history_", np.zeros((0, 2)))
             self.panel.show_progress(step / n_iter, f"Training: step {step:,} of {n_iter:,}",
-                                     history)
+                                     model.history_)
             return stop.is_set()
 
         try:

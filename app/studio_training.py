@@ -3,8 +3,8 @@
 One demonstration goes straight through :func:`ngpca.sequence.fit_sequence`. Several are
 prepared with one common spacing (the smallest of their own, so every pattern's step is the
 same length), turned into windows each on its own (no window spans two demonstrations, eq. 12
-per path), stacked, and fitted with the metadata ``fit_sequence`` records. The start point of
-a reproduction then decides which learned path it falls into (the paper's Fig. 6).
+per path), stacked, and fitted with :func:`ngpca.sequence.fit_patterns`. The start point of a
+reproduction then decides which learned path it falls into (the paper's Fig. 6).
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import numpy as np
 
 from ngpca import NGPCA
 from ngpca.preprocess import Preprocessing, prepare
-from ngpca.sequence import SequenceSettings, fit_sequence, windows
+from ngpca.sequence import SequenceSettings, fit_patterns, fit_sequence, windows
 
 DEFAULT_SETTINGS = SequenceSettings()
 
@@ -103,21 +103,13 @@ def train(demos: Sequence[np.ndarray], settings: SequenceSettings = DEFAULT_SETT
     paths, spacing = prepared_paths(demos, settings.preprocessing)
     if len(demos) == 1:
         return fit_sequence(demos[0], settings, callback=callback, **params), paths
-    P = training_patterns(paths, settings.window)
-    if settings.sigma_floor > 0:
-        params.setdefault("min_variance", (settings.sigma_floor * spacing) ** 2)
-    model = NGPCA(**params)
-    common = None if settings.preprocessing is None else \
-        replace(settings.preprocessing, spacing=spacing)
-    model.metadata_ = {
-        "window": settings.window,
-        "point_dim": paths[0].shape[1],
-        "spacing": spacing,
-        "sigma_floor": settings.sigma_floor,
-        "preprocessing": None if common is None else common.to_dict(),
-        "n_demonstrations": len(paths),
-    }
-    return model.fit(P, callback=callback), paths
+    if settings.preprocessing is not None:
+        settings = replace(settings, preprocessing=replace(settings.preprocessing,
+                                                           spacing=spacing))
+    model = fit_patterns(training_patterns(paths, settings.window), settings, spacing,
+                         paths[0].shape[1], callback=callback, **params)
+    model.metadata_["n_demonstrations"] = len(paths)
+    return model, paths
 
 
 def learned_paths(model: NGPCA, demos: Sequence[np.ndarray]) -> list[np.ndarray]:

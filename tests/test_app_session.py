@@ -55,7 +55,7 @@ def test_model_and_its_sources_survive_a_restart(tmp_path):
     restored = Session(tmp_path).restore()
     assert restored.trained_on == [d.key]
     assert_allclose(restored.model.centers_, model.centers_)
-    assert restored.model.metadata_["window"] == 2
+    assert restored.model.metadata_["window"] == model.metadata_["window"]
 
 
 def test_a_corrupted_model_is_reported_and_the_demos_still_load(tmp_path):

@@ -43,8 +43,9 @@ def test_windows_never_span_two_demonstrations():
 def test_several_demonstrations_are_trained_together_with_callbacks():
     steps = []
     model, paths = train([SQUARE, CIRCLE], callback=lambda s, m: steps.append(s), **FAST)
-    assert model.metadata_["window"] == 2 and model.metadata_["n_demonstrations"] == 2
-    assert model.centers_.shape == (FAST["n_units"], 6) and len(paths) == 2
+    window = SequenceSettings().window
+    assert model.metadata_["window"] == window and model.metadata_["n_demonstrations"] == 2
+    assert model.centers_.shape == (FAST["n_units"], 3 * window) and len(paths) == 2
     assert steps and steps[-1] == model.n_iter_
 
 

@@ -1,0 +1,185 @@
+"""The studio in-process without a browser: persistence, stopping, bad input, concurrency."""
+
+from __future__ import annotations
+
+import socket
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from app.server import PortBusyError, start
+from ngpca.io import demo_to_csv, model_to_bytes
+
+
+def wait_until(condition, timeout: float = 30.0, what: str = "condition") -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if condition():
+            return
+        time.sleep(0.02)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+@pytest.fixture
+def data_dir(tmp_path):
+    return tmp_path / "data"
+
+
+@pytest.fixture
+def studio(data_dir):
+    running = start(port=0, data_dir=data_dir)
+    yield running
+    running.pause()
+    running.stop_training()
+    running.server.stop()
+
+
+def train_quickly(studio, iterations: int = 3000) -> None:
+    studio.panel.iterations.value = iterations
+    studio.start_training(studio.panel.training_setup())
+    wait_until(lambda: studio.state.learned is not None and not studio._trainer.running,
+               what="training")
+
+
+def test_a_new_data_dir_starts_on_the_square_sample(studio):
+    demo = studio.state.active_demo
+    assert demo.name == "Square" and demo.kind == "sample" and len(studio.state.demos) == 1
+    assert studio.state.learned is None and studio.problems == []
+    assert studio.panel.demo.value == "1. Square"
+
+
+def test_work_is_saved_as_made_and_reopened(data_dir):
+    first = start(port=0, data_dir=data_dir)
+    try:
+        first.load_sample("circle")
+        train_quickly(first)
+        model = first.state.learned.model
+    finally:
+        first.server.stop()
+    again = start(port=0, data_dir=data_dir)
+    try:
+        assert [d.name for d in again.state.demos] == ["Square", "Circle"]
+        assert again.state.active_demo.name == "Circle"
+        learned = again.state.learned
+        np.testing.assert_allclose(learned.model.centers_, model.centers_)
+        assert learned.trained_on == [again.state.active_demo.key]
+        assert again.scene._units is not None and again.problems == []
+    finally:
+        again.server.stop()
+
+
+def test_a_corrupted_saved_model_is_reported_and_the_demonstration_kept(data_dir):
+    first = start(port=0, data_dir=data_dir)
+    try:
+        train_quickly(first)
+    finally:
+        first.server.stop()
+    (data_dir / "model.npz").write_bytes(b"this is no model")
+    again = start(port=0, data_dir=data_dir)
+    try:
+        assert again.state.learned is None and again.state.active_demo.name == "Square"
+        assert len(again.problems) == 1 and "saved model could not be read" in \
+            again.problems[0]
+    finally:
+        again.server.stop()
+
+
+def test_stop_training_leaves_a_usable_model(studio):
+    studio.panel.iterations.value = 2_000_000
+    studio.start_training(studio.panel.training_setup())
+    wait_until(lambda: studio.panel.progress.value > 0.5, what="some training progress")
+    studio.stop_training()
+    wait_until(lambda: studio.state.learned is not None and not studio._trainer.running,
+               what="training to stop")
+    model = studio.state.learned.model
+    assert 0 < model.n_iter_ < 2_000_000
+    assert studio.session.model_file.exists()
+    studio.step_once()
+    assert studio.player.steps == 1 and np.isfinite(studio.player.distance)
+
+
+def test_play_and_pause(studio):
+    train_quickly(studio)
+    studio.play()
+    wait_until(lambda: studio.player.steps >= 5, what="playing")
+    studio.pause()
+    steps = studio.player.steps
+    time.sleep(0.3)
+    assert studio.player.steps == steps
+    studio.reset_playback()
+    assert studio.player.steps == 0
+
+
+def test_bad_uploads_keep_the_demonstration_and_the_model(studio):
+    train_quickly(studio)
+    demos, learned = list(studio.state.demos), studio.state.learned
+    t = np.arange(20) * 0.08
+    far = np.c_[np.full(20, 2.0), np.linspace(0, 0.1, 20), np.full(20, 0.2)]
+    for content in (b"\x89PNG\r\n\x1a\n\x00", b"a,b\n1,2\n", demo_to_csv(t, far).encode()):
+        studio.upload_demo("bad.csv", content)
+    studio.upload_model("bad.npz", b"not a model")
+    assert studio.state.demos == demos and studio.state.learned is learned
+
+
+def test_uploads_that_are_fine_are_used(studio, tmp_path):
+    train_quickly(studio)
+    model_bytes = model_to_bytes(studio.state.learned.model)
+    X = studio.state.active_demo.X[:300] + np.array([0.0, 0.02, 0.0])
+    studio.upload_demo("mine.csv", demo_to_csv(np.arange(300) * 0.08, X).encode())
+    assert studio.state.active_demo.name == "mine.csv"
+    studio.upload_model("model.npz", model_bytes)
+    assert studio.state.learned.trained_on == [studio.state.active_demo.key]
+
+
+def test_concurrent_clicks_keep_the_state_consistent(studio):
+    train_quickly(studio)
+    errors = []
+
+    def clicks(k: int) -> None:
+        try:
+            for i in range(15):
+                studio.load_sample(("circle", "figure_eight", "square")[(i + k) % 3])
+                studio.select_demo(0)
+                studio.step_once()
+                studio.set_noise(0.01 * k)
+                studio.undo_recording()
+        except Exception as exc:  # noqa: BLE001 - collected and reported below
+            errors.append(exc)
+
+    threads = [threading.Thread(target=clicks, args=(k,)) for k in range(4)]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    assert errors == []
+    names = [d.name for d in studio.state.demos]
+    assert sorted(names) == ["Circle", "Figure eight", "Square"]
+    restored = studio.session.restore()
+    assert [d.key for d in restored.demos] == [d.key for d in studio.state.demos]
+
+
+def test_a_busy_port_is_an_error_not_another_port(data_dir):
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        with pytest.raises(PortBusyError, match=f"port {port}"):
+            start(port=port, data_dir=data_dir)
+
+
+def test_demo_option_loads_and_selects_a_csv(data_dir, tmp_path):
+    t = np.arange(50) * 0.08
+    X = np.c_[np.full(50, 0.25), np.linspace(-0.05, 0.05, 50), np.full(50, 0.2)]
+    path = tmp_path / "line.csv"
+    path.write_text(demo_to_csv(t, X))
+    studio = start(port=0, data_dir=data_dir, demo=path)
+    try:
+        assert studio.state.active_demo.name == "line.csv"
+        assert studio.state.active_demo.kind == "file"
+    finally:
+        studio.server.stop()
+    path.write_text("t,x\n0,1\n")
+    with pytest.raises(ValueError, match="lacks the column"):
+        start(port=0, data_dir=data_dir, demo=path)
