@@ -13,6 +13,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
+from scipy.spatial import ConvexHull, QhullError
 
 from ._validation import as_patterns
 
@@ -50,12 +51,25 @@ class Preprocessing:
 
 
 def extent(X: np.ndarray) -> float:
-    """Maximum dimension of a path: the largest distance between two of its points (eq. 20)."""
+    """Maximum dimension of a path: the largest distance between two of its points (eq. 20).
+
+    The two farthest points are vertices of the convex hull, so only those are compared; a
+    flat path (a planar drawing) gets its hull in the plane it spans.
+    """
     X = np.asarray(X, dtype=float)
-    if len(X) > 2000:
-        X = X[np.linspace(0, len(X) - 1, 2000).astype(int)]
-    diff = X[:, None, :] - X[None, :, :]
-    return float(np.sqrt((diff**2).sum(-1).max()))
+    centred = X - X.mean(axis=0)
+    _, singular, Vt = np.linalg.svd(centred, full_matrices=False)
+    rank = int((singular > 1e-9 * max(singular[0], 1e-300)).sum())
+    if rank == 0:
+        return 0.0
+    flat = centred @ Vt[:rank].T
+    if rank == 1:
+        return float(np.ptp(flat[:, 0]))
+    try:
+        vertices = flat[ConvexHull(flat).vertices]
+    except QhullError:  # nearly degenerate: compare every point
+        vertices = flat
+    return float(np.sqrt(((vertices[:, None] - vertices[None]) ** 2).sum(-1).max()))
 
 
 def smooth(X: np.ndarray, sigma: float) -> np.ndarray:

@@ -17,6 +17,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from ._validation import as_patterns, positive_int
 from .model import NGPCA
@@ -265,7 +266,12 @@ def rollout(model: NGPCA, x0, n_steps: int, reverse: bool = False, plant: Plant 
 
 # -- the paper's measures ---------------------------------------------------------------
 def distance_to_path(points, path) -> np.ndarray:
-    """Euclidean distance of every point to the polyline ``path``.
+    """Euclidean distance of every point to the polyline ``path`` (exact).
+
+    A segment's distance is at least its midpoint's distance minus half its length, so only
+    segments whose midpoints lie within ``upper bound + half the longest segment`` of a point
+    are checked (a k-d tree finds them); the bound is the distance to the nearest midpoint's
+    segment.
 
     Parameters
     ----------
@@ -277,18 +283,26 @@ def distance_to_path(points, path) -> np.ndarray:
     ndarray, shape (n,)
     """
     points = np.atleast_2d(np.asarray(points, dtype=float))
-    path = np.asarray(path, dtype=float)
-    a, b = path[:-1], path[1:]
-    ab = b - a
-    length2 = np.maximum((ab**2).sum(1), 1e-300)
-    out = np.empty(len(points))
-    for start in range(0, len(points), 256):
-        chunk = points[start : start + 256]
-        ap = chunk[:, None, :] - a[None]
-        f = np.clip((ap * ab[None]).sum(-1) / length2, 0.0, 1.0)
-        nearest = a[None] + f[..., None] * ab[None]
-        out[start : start + 256] = np.sqrt(((chunk[:, None, :] - nearest) ** 2).sum(-1).min(1))
-    return out
+    path = np.atleast_2d(np.asarray(path, dtype=float))
+    if len(path) == 1:
+        return np.linalg.norm(points - path[0], axis=1)
+    a, ab = path[:-1], np.diff(path, axis=0)
+    tree = cKDTree(a + ab / 2)
+    _, nearest = tree.query(points)
+    upper = _segment_distances(points, a[nearest], ab[nearest])
+    half = np.linalg.norm(ab, axis=1).max() / 2
+    candidates = tree.query_ball_point(points, upper + half + 1e-12)
+    counts = np.fromiter(map(len, candidates), dtype=int, count=len(points))
+    segment = np.concatenate(candidates).astype(int)
+    row = np.repeat(np.arange(len(points)), counts)
+    distances = _segment_distances(points[row], a[segment], ab[segment])
+    return np.minimum.reduceat(distances, np.r_[0, np.cumsum(counts)[:-1]])
+
+
+def _segment_distances(p, a, ab):
+    """Distances of points ``p`` (n, 1, D) to segments ``a + f ab`` (n or 1, k, D)."""
+    f = np.clip(((p - a) * ab).sum(-1) / np.maximum((ab**2).sum(-1), 1e-300), 0.0, 1.0)
+    return np.linalg.norm(p - (a + f[..., None] * ab), axis=-1)
 
 
 def steps_to_reach(positions, path, threshold: float = E_TH) -> int | None:
