@@ -18,6 +18,7 @@ from numba import njit
 from .online import RANKINGS
 
 _VOLUME = RANKINGS.index("volume")  # the int code of ``ranking`` seen by the compiled loop
+_ALPHA_FLUSH = 1e-250  # smaller learning rates are set to 0 (see _alphas)
 
 
 def online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor: float, ranking: str):
@@ -183,14 +184,18 @@ def _ranks(dist, sorted_units):
 def _alphas(sorted_units, eps, rho, alpha):
     """``alpha_j = eps exp(-r_j / rho)`` of eq. 1 from the units in rank order.
 
-    The exponential falls with the rank, so once it underflows to 0 the rest are 0 too.
+    An ``alpha`` below ``_ALPHA_FLUSH`` is set to 0: what it adds is far below the rounding
+    of any state entry, but its products are subnormal numbers, which cost the CPU about
+    a hundred times a normal operation. Once one rank is flushed, the higher ranks are too.
     """
     m = sorted_units.shape[0]
-    decay = 1.0
+    a = eps
     for r in range(m):
-        if decay > 0.0:
-            decay = np.exp(-r / rho)
-        alpha[sorted_units[r]] = eps * decay
+        if a > 0.0:
+            a = eps * np.exp(-r / rho)
+            if a < _ALPHA_FLUSH:
+                a = 0.0
+        alpha[sorted_units[r]] = a
 
 
 @njit(cache=True)
