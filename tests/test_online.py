@@ -14,10 +14,9 @@ ROTATION = np.linalg.qr(RNG.normal(size=(5, 5)))[0]
 GAUSSIAN = RNG.multivariate_normal(np.zeros(5), ROTATION @ np.diag(EIGVALS) @ ROTATION.T, 20000)
 
 
-@pytest.mark.parametrize("backend", ["numpy", "numba"])
-def test_one_unit_finds_the_sample_covariance_eigenpairs(backend):
-    model = NGPCA(n_units=1, n_components=2, n_iter=60_000, eps=(0.05, 2e-4),
-                  backend=backend, seed=1).fit(GAUSSIAN)
+def test_one_unit_finds_the_sample_covariance_eigenpairs():
+    """The compiled kernel is checked step by step against the numpy reference elsewhere."""
+    model = NGPCA(n_units=1, n_components=2, n_iter=60_000, eps=(0.05, 2e-4), seed=1).fit(GAUSSIAN)
     evals, evecs = np.linalg.eigh(np.cov(GAUSSIAN.T))
     evals, evecs = evals[::-1], evecs[:, ::-1]
     W = model.components_[0]
