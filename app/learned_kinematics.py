@@ -1,0 +1,206 @@
+"""The arm's kinematics learned by NGPCA: one model, forward and inverse by the mask alone.
+
+Hoffmann (2003), the paper's abstract and section 3: patterns ``p = (theta, x)`` of joint
+angles and the end-effector position they give lie on a 7-dimensional manifold of the
+10-dimensional pattern space (``x = f(theta)``, eq. 13). NGPCA approximates it with ``m``
+local 7-dimensional hyper-ellipsoids (eq. 1-7). Recall then completes whichever part of a
+pattern is missing (eq. 9-11, 15): with ``theta`` known it gives the forward kinematics, with
+``x`` known the inverse kinematics, one of the many solutions of the redundant arm (the one
+nearest the winning unit's centre along its null-space directions), without retraining.
+
+Both parts are scaled into the unit cube before training, as Hoffmann did, so radians and
+metres weigh alike in the potentials (eq. 2, 6, 8); the recalled parts are scaled back.
+
+Choosing ``n_components``: the patterns have 7 degrees of freedom (the joints; the last one,
+the pen's roll about its own axis, does not move the tip, yet it is still a direction of the
+data), so a unit's principal directions must span a 7-dimensional tangent space or the
+completion cannot follow the joints. Measured on 2000 held-out configurations (40 units,
+60 000 steps), mean FK / IK errors in mm:
+
+=====  ====  ====  ====  ====  ====
+q      3     5     6     7     8
+=====  ====  ====  ====  ====  ====
+FK     23.1  11.4  6.4   2.19  2.16
+IK     14.4  6.2   4.0   1.83  1.81
+=====  ====  ====  ====  ====  ====
+
+``q = 7`` is the knee: an 8th component gains 1 % and costs a dimension of every unit.
+
+Number of units (q = 7, 100 000 steps; :func:`app.experiments.kinematics_sweep`): FK mean
+10.9, 3.4, 2.1, 1.7 mm and IK mean 10.2, 3.0, 1.8, 1.4 mm for 1, 10, 40 and 160 units. Each
+unit is a local linear model, so the error goes like the squared unit size, ``m^(-2/7)``
+(about 1.5 times less per 4 times the units); 160 units need more steps to converge
+(300 000 steps: FK 1.45, IK 1.1 mm).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ngpca import NGPCA
+
+from .kinematics import Arm
+
+#: Half-width of the box of joint angles around ``home`` that training samples come from,
+#: radians. 0.3 rad makes the end effector cover x 0.19-0.30 m, y +-0.11 m, z 0.11-0.31 m
+#: (2nd-98th percentiles): the shipped demonstrations (a 10 cm square, circle and figure eight
+#: about (0.25, 0, 0.20) m) with a margin.
+JOINT_BOX = 0.3
+#: Principal components per unit: the manifold's dimension, chosen by measurement (above).
+N_COMPONENTS = 7
+#: NGPCA parameters of :func:`fit_kinematics` unless overridden.
+KINEMATICS_DEFAULTS = {"n_components": N_COMPONENTS, "n_iter": 100_000}
+
+
+def joint_box(arm: Arm, half_width: float = JOINT_BOX) -> tuple[np.ndarray, np.ndarray]:
+    """The sampling box ``home +- half_width`` clipped to the joint limits; two (7,) arrays."""
+    return (np.maximum(arm.home - half_width, arm.lower),
+            np.minimum(arm.home + half_width, arm.upper))
+
+
+def kinematics_patterns(arm: Arm, n: int, rng) -> np.ndarray:
+    """Patterns ``(theta, x = fk(theta))`` from uniform configurations in :func:`joint_box`.
+
+    Parameters
+    ----------
+    arm : Arm
+    n : int
+        Number of patterns.
+    rng : numpy Generator or int
+
+    Returns
+    -------
+    ndarray, shape (n, n_joints + 3)
+        Radians, then metres.
+    """
+    rng = np.random.default_rng(rng)
+    low, high = joint_box(arm)
+    q = rng.uniform(low, high, size=(n, arm.n_joints))
+    return np.hstack([q, arm.fk(q)])
+
+
+@dataclass
+class LearnedKinematics:
+    """An NGPCA model of ``(theta, x)`` patterns with the scaling it was trained in.
+
+    Attributes
+    ----------
+    model : NGPCA
+        Fitted on scaled patterns ``u = (p - offset) / scale`` in the unit cube.
+    offset, scale : ndarray, shape (n_joints + 3,)
+        The per-dimension minimum and range of the training patterns.
+    lower, upper : ndarray, shape (n_joints,)
+        Joint limits; recalled angles are clipped to them, as the arm would be.
+    """
+
+    model: NGPCA
+    offset: np.ndarray
+    scale: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+
+    @property
+    def n_joints(self) -> int:
+        return len(self.lower)
+
+    def _complete(self, values, given: slice, wanted: slice) -> np.ndarray:
+        """Complete patterns from their ``given`` part (SI units); the ``wanted`` part.
+
+        ``values`` is (k,) or (n, k); the scaled pattern goes through eq. 9-11, 15 with the
+        mask of the given dimensions and comes back in SI units.
+        """
+        values = np.asarray(values, dtype=float)
+        d = self.n_joints + 3
+        p = np.zeros(values.shape[:-1] + (d,))
+        p[..., given] = values
+        known = np.zeros(d, dtype=bool)
+        known[given] = True
+        z, _ = self.model.complete_masked((p - self.offset) / self.scale, known)
+        return (z * self.scale + self.offset)[..., wanted]
+
+    def forward(self, q) -> np.ndarray:
+        """Learned forward kinematics: ``x`` completed from ``theta`` (eq. 9-11, 15).
+
+        Parameters
+        ----------
+        q : array_like, shape (n_joints,) or (n, n_joints)
+            Radians.
+
+        Returns
+        -------
+        ndarray, shape (3,) or (n, 3)
+            Metres.
+        """
+        n = self.n_joints
+        return self._complete(q, slice(0, n), slice(n, n + 3))
+
+    def inverse(self, x) -> np.ndarray:
+        """Learned inverse kinematics: ``theta`` completed from ``x`` (eq. 9-11, 15).
+
+        Parameters
+        ----------
+        x : array_like, shape (3,) or (n, 3)
+            Metres.
+
+        Returns
+        -------
+        ndarray, shape (n_joints,) or (n, n_joints)
+            Radians, clipped to the joint limits.
+        """
+        n = self.n_joints
+        return np.clip(self._complete(x, slice(n, n + 3), slice(0, n)), self.lower, self.upper)
+
+
+def fit_kinematics(arm: Arm, n_units: int = 40, n_samples: int = 20_000, seed: int = 0,
+                   callback=None, **ngpca_params) -> LearnedKinematics:
+    """Learn the arm's kinematics from random configurations (Hoffmann 2003).
+
+    Parameters
+    ----------
+    arm : Arm
+    n_units : int
+        NGPCA units ``m``.
+    n_samples : int
+        Training patterns from :func:`kinematics_patterns`.
+    seed : int
+        Seeds the samples and the training.
+    callback : callable, optional
+        Passed to :meth:`NGPCA.fit` (``callback(step, model)``).
+    **ngpca_params
+        :class:`NGPCA` parameters; unset ones come from :data:`KINEMATICS_DEFAULTS`.
+
+    Returns
+    -------
+    LearnedKinematics
+    """
+    P = kinematics_patterns(arm, n_samples, np.random.default_rng([seed, 0]))
+    offset = P.min(axis=0)
+    scale = P.max(axis=0) - offset
+    params = {**KINEMATICS_DEFAULTS, "n_units": n_units, "seed": seed, **ngpca_params}
+    model = NGPCA(**params).fit((P - offset) / scale, callback=callback)
+    return LearnedKinematics(model, offset, scale, arm.lower.copy(), arm.upper.copy())
+
+
+def kinematics_errors(learned: LearnedKinematics, arm: Arm, q) -> tuple[np.ndarray, np.ndarray]:
+    """Position errors of the learned kinematics on configurations ``q``.
+
+    Parameters
+    ----------
+    learned : LearnedKinematics
+    arm : Arm
+    q : array_like, shape (n, n_joints)
+        Held-out configurations, radians.
+
+    Returns
+    -------
+    fk_error : ndarray, shape (n,)
+        ``|learned.forward(q) - arm.fk(q)|``, metres.
+    ik_error : ndarray, shape (n,)
+        ``|arm.fk(learned.inverse(x)) - x|`` with ``x = arm.fk(q)``, metres.
+    """
+    x = arm.fk(q)
+    fk_error = np.linalg.norm(learned.forward(q) - x, axis=1)
+    ik_error = np.linalg.norm(arm.fk(learned.inverse(x)) - x, axis=1)
+    return fk_error, ik_error
