@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ngpca.sequence import identity_plant
+
 from .kinematics import Arm, IKResult
 
 
@@ -112,3 +114,65 @@ class ArmPlant:
         self.last_ik = self.arm.ik(target, self.q)
         self.q = self.last_ik.q
         return self.arm.fk(perturb_feedback(self.q, noise, rng))
+
+
+class ReachAwarePlant:
+    """The closed loop of Fig. 2 that also works for starts far outside the arm's reach.
+
+    The model works in pattern space: a start at a large DDR (eq. 20) asks for targets the
+    arm cannot reach. While the target is beyond reach (the IK's closest pose stays farther
+    than ``reach_tol`` from it), the loop is open: the target itself is fed back, with the
+    eq. 18 error applied to the position as :func:`ngpca.sequence.identity_plant` does. Once
+    the target is reachable, the loop closes through :class:`ArmPlant` (IK, eq. 18 on the
+    joint feedback, FK, eq. 13).
+
+    Parameters
+    ----------
+    arm : Arm
+    q0 : array_like, shape (7,), optional
+        Initial commanded configuration; default ``arm.home``.
+    reach_tol : float
+        Largest IK error, metres, at which a target counts as reachable.
+
+    Attributes
+    ----------
+    arm_plant : ArmPlant
+        The closed loop used inside the reach; its ``q`` follows the closest pose outside.
+    outside_reach : bool
+        Whether the last target was out of reach (False before the first call).
+    reach_tol : float
+    """
+
+    def __init__(self, arm: Arm, q0=None, reach_tol: float = 1e-3) -> None:
+        if not (np.isfinite(reach_tol) and reach_tol > 0):
+            raise ValueError(f"reach_tol must be a positive distance in metres; got {reach_tol!r}")
+        self.arm_plant = ArmPlant(arm, q0)
+        self.reach_tol = float(reach_tol)
+        self.outside_reach = False
+
+    def __call__(
+        self, target, noise: float = 0.0, rng: np.random.Generator | None = None
+    ) -> np.ndarray:
+        """Move toward ``target`` and report the measured position.
+
+        Parameters
+        ----------
+        target : array_like, shape (3,)
+            Desired position in pattern space, metres.
+        noise : float
+            Feedback error amplitude ``e`` of eq. 18, in [0, 1].
+        rng : numpy.random.Generator, optional
+
+        Returns
+        -------
+        ndarray, shape (3,)
+            Out of reach ``target (1 + e (rand - 0.5))``; within reach what
+            :class:`ArmPlant` measures.
+        """
+        plant = self.arm_plant
+        closest = plant.arm.ik(target, plant.q)
+        plant.q = closest.q  # warm start: the arm stretches toward a far target
+        self.outside_reach = closest.error > self.reach_tol
+        if self.outside_reach:
+            return identity_plant(np.asarray(target, dtype=np.float64), noise, rng)
+        return plant(target, noise, rng)
