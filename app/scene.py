@@ -16,21 +16,21 @@ from viser.extras import ViserUrdf
 from .kinematics import URDF_PATH, Arm
 from .studio_geometry import UnitGeometry, arrow_heads, cone_mesh, ellipsoid_mesh
 
-DEMO_COLOR = (30, 110, 230)
-OTHER_DEMO_COLOR = (150, 170, 205)
+DEMO_COLOR = (70, 120, 200)
+OTHER_DEMO_COLOR = (170, 185, 210)
 RECORDING_COLOR = (225, 40, 40)
 TRAIL_COLOR = (20, 170, 70)
 MARKER_COLOR = (255, 140, 0)
 ARROW_COLOR = (60, 60, 60)
 WINNER_COLOR = np.array([255, 215, 0], dtype=np.uint8)
-UNIT_OPACITY, WINNER_OPACITY = 0.45, 0.95
+UNIT_OPACITY, WINNER_OPACITY = 0.5, 0.9
 TRAIL_MAX = 1500  # points of the reproduction trail kept on screen
 LINE_PX = 3.0
 
 
 def unit_colors(m: int) -> np.ndarray:
     """``m`` distinct soft colours round the hue circle, shape (m, 3) uint8."""
-    rgb = [colorsys.hsv_to_rgb((0.58 + 0.618 * j) % 1.0, 0.45, 0.9) for j in range(m)]
+    rgb = [colorsys.hsv_to_rgb((0.58 + 0.618 * j) % 1.0, 0.7, 0.8) for j in range(m)]
     return (np.array(rgb).reshape(m, 3) * 255).astype(np.uint8)
 
 
@@ -70,13 +70,13 @@ class StudioScene:
             "/gizmo", scale=0.07, line_width=3.0, disable_rotations=True, depth_test=False,
             position=tuple(ee))
         self._demos = scene.add_line_segments("/teach/demos", points=np.zeros((1, 2, 3)),
-                                              colors=DEMO_COLOR, thickness=LINE_PX,
+                                              colors=DEMO_COLOR, thickness=LINE_PX - 1.5,
                                               thickness_units="screen", visible=False)
         self._recording = scene.add_line_segments(
             "/teach/recording", points=np.zeros((1, 2, 3)), colors=RECORDING_COLOR,
             thickness=LINE_PX + 1, thickness_units="screen", visible=False)
         self._trail = scene.add_line_segments("/play/trail", points=np.zeros((1, 2, 3)),
-                                              colors=TRAIL_COLOR, thickness=LINE_PX + 1,
+                                              colors=TRAIL_COLOR, thickness=LINE_PX + 2,
                                               thickness_units="screen", visible=False)
         self._marker = scene.add_icosphere("/play/target", radius=0.012, color=MARKER_COLOR,
                                            cast_shadow=False, visible=False)
@@ -87,8 +87,9 @@ class StudioScene:
         self._winner: int | None = None
         self.show_arm(arm.home)
         server.initial_camera.up = (0.0, 0.0, 1.0)
-        server.initial_camera.look_at = (0.2, 0.02, 0.2)
-        server.initial_camera.position = (0.6, -0.3, 0.36)
+        server.initial_camera.fov = np.deg2rad(45.0)
+        server.initial_camera.look_at = (0.15, 0.06, 0.19)
+        server.initial_camera.position = (0.74, -0.26, 0.5)
 
     # -- the arm ------------------------------------------------------------------------
     def show_arm(self, q: np.ndarray, move_gizmo: bool = True) -> None:
