@@ -12,11 +12,11 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 
+from app.progress import stderr_progress
 from ngpca.io import load_demo, load_model, save_demo, save_model
 from ngpca.preprocess import Preprocessing
 from ngpca.sequence import SEQUENCE_DEFAULTS, SequenceSettings, fit_sequence, rollout
@@ -36,23 +36,6 @@ def _point(text: str) -> np.ndarray:
     return values
 
 
-def _progress_bar(total: int):
-    """A callback for NGPCA.fit that draws a bar on stderr."""
-    start = time.perf_counter()
-
-    def callback(step: int, model) -> None:
-        done = step / total
-        bar = "#" * int(30 * done)
-        error = model.history_[-1, 1] if len(model.history_) else float("nan")
-        sys.stderr.write(f"\rtraining [{bar:<30}] {step}/{total}, "
-                         f"error {error:.3g}, {time.perf_counter() - start:.1f} s")
-        if step >= total:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
-
-    return callback
-
-
 def cmd_train(args) -> int:
     _, X = load_demo(args.demo)
     preprocessing = None if args.raw else Preprocessing(smoothing=args.smoothing,
@@ -63,7 +46,8 @@ def cmd_train(args) -> int:
     params = dict(n_units=args.units, n_components=args.components, n_iter=args.iterations,
                   n_epochs=args.epochs, seed=args.seed, solver=args.solver,
                   callback_every=max(args.iterations // 50, 1))
-    model = fit_sequence(X, settings, callback=_progress_bar(total), **params)
+    progress = stderr_progress("training")
+    model = fit_sequence(X, settings, callback=lambda step, _: progress(step, total), **params)
     model.metadata_["demonstration"] = str(args.demo)
     save_model(model, args.output)
     print(f"saved {args.output}: {model.n_units} units, d={model.n_features_in_}, "

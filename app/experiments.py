@@ -21,7 +21,7 @@ import csv
 import io
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -48,8 +48,8 @@ from ngpca.sequence import (
 from .kinematics import Arm
 from .learned_kinematics import fit_kinematics, kinematics_errors, kinematics_patterns
 from .plant import ReachAwarePlant
+from .progress import Progress, stderr_progress
 
-Progress = Callable[[int, int], object]
 #: Radius, as a fraction of the path's maximum dimension (eq. 20), within which the
 #: reproduction must pass a point of the path for the point to count as covered.
 COVERAGE_RADIUS = 0.05
@@ -386,21 +386,6 @@ def rows_to_csv(rows: list[dict]) -> bytes:
     writer.writeheader()
     writer.writerows(rows)
     return buffer.getvalue().encode()
-
-
-def stderr_progress(label: str) -> Progress:
-    """A ``progress(done, total)`` that draws a bar on stderr."""
-    start = time.perf_counter()
-
-    def progress(done: int, total: int) -> None:
-        bar = "#" * int(30 * done / total)
-        sys.stderr.write(f"\r{label} [{bar:<30}] {done}/{total}, "
-                         f"{time.perf_counter() - start:.1f} s")
-        if done >= total:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
-
-    return progress
 
 
 #: Sweep settings of ``run_experiment(..., quick=True)``: small, but end to end (the full
