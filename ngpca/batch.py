@@ -23,7 +23,7 @@ from .potentials import log_volume_terms, sigma2_from_residual
 if TYPE_CHECKING:
     from .model import NGPCA
 
-_CHUNK_ELEMENTS = 1 << 20  # bound on the per-chunk temporaries (rows x m q, rows x d^2)
+_CHUNK_ELEMENTS = 1 << 20  # bound on the per-chunk temporaries (rows x m (q + 1), rows x d^2)
 
 
 def fit_batch(model: NGPCA, P: np.ndarray, state, rng: np.random.Generator, callback):
@@ -91,20 +91,21 @@ def ranking_distances(X, centers, W, lam, v_res, ranking: str):
     m, d, q = W.shape
     sigma2 = sigma2_from_residual(v_res, d, q)
     log_volume = log_volume_terms(lam, sigma2, d)
-    W_flat = W.transpose(1, 0, 2).reshape(d, m * q)
-    cW = np.einsum("md,mdq->mq", centers, W).reshape(m * q)
+    # one product gives W^T x for every unit and component (columns l m + j) and c^T x
+    project = np.hstack([W.transpose(1, 2, 0).reshape(d, q * m), centers.T])
+    cW = np.einsum("md,mdq->qm", centers, W)
     cc = np.einsum("md,md->m", centers, centers)
-    unit_of = np.repeat(np.eye(m), q, axis=0)  # (m q, m): sums each unit's q columns
-    inverse_lam = unit_of * (1.0 / lam).reshape(m * q, 1)
+    inverse_lam = 1.0 / lam.T
     dist = np.empty((len(X), m))
     residual = np.empty((len(X), m))
-    rows = max(1, _CHUNK_ELEMENTS // (m * q))
+    rows = max(1, _CHUNK_ELEMENTS // (m * (q + 1)))
     for start in range(0, len(X), rows):
         x = X[start : start + rows]
-        y2 = np.square(x @ W_flat - cW)  # (W^T (x - c))^2, all units side by side
-        xx = np.einsum("nd,nd->n", x, x)[:, None] - 2.0 * (x @ centers.T) + cc
-        res = np.maximum(xx - y2 @ unit_of, 0.0)
-        quadratic = y2 @ inverse_lam + res / sigma2
+        products = x @ project
+        y2 = np.square(products[:, : q * m].reshape(len(x), q, m) - cW)  # (W^T (x - c))^2
+        xx = np.einsum("nd,nd->n", x, x)[:, None] - 2.0 * products[:, q * m :] + cc
+        res = np.maximum(xx - y2.sum(axis=1), 0.0)
+        quadratic = np.einsum("nqm,qm->nm", y2, inverse_lam) + res / sigma2
         if ranking == "volume":
             dist[start : start + rows] = quadratic * np.exp(log_volume / d)  # eq. 6-7
         else:
