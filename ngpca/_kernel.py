@@ -1,8 +1,9 @@
 """Compiled (numba) kernels: the online training steps and the recall of eq. 8-11, 15.
 
-:func:`online_steps` runs exactly the steps of the numpy reference
-:func:`ngpca.online.online_steps` (eq. 1-7, RRLSA with interlocked Gram-Schmidt) one unit at
-a time without temporary arrays; :func:`complete_one` and :func:`complete_batch` evaluate a
+:func:`online_steps` runs the steps of the numpy reference :func:`ngpca.online.online_steps`
+(eq. 1-7, RRLSA with interlocked Gram-Schmidt) with each unit's arithmetic in the same order,
+so the two agree to rounding; the loops run over the units, which numba vectorises.
+:func:`complete_one` and :func:`complete_batch` evaluate a
 :class:`ngpca.recall.ConstrainedRecall` for one offset or many. All kernels are
 ``@njit(cache=True)`` in float64 and compile lazily on their first call (importing this
 module compiles nothing); the compiled code is cached on disk beside this file.
@@ -338,22 +339,8 @@ def _winner(p, centers, G, log_terms, pi):
 
 
 @njit(cache=True)
-def _complete_into(p, centers, A, M, winner, z):
-    """``z = M A_j (p - c_j) + p`` (eq. 10, 15) for unit ``j = winner``, written into ``z``."""
-    s, d = A.shape[1], A.shape[2]
-    for i in range(d):
-        z[i] = p[i]
-    for a in range(s):
-        eta = 0.0
-        for i in range(d):
-            eta += A[winner, a, i] * (p[i] - centers[winner, i])
-        for i in range(d):
-            z[i] += M[i, a] * eta
-
-
-@njit(cache=True)
 def complete_one(p, centers, A, G, log_terms, M):
-    """Completed pattern and winner for one offset, as ``ConstrainedRecall.complete``.
+    """Completed pattern and winner for one offset (``ConstrainedRecall.complete_reference``).
 
     Parameters
     ----------
@@ -374,10 +361,10 @@ def complete_one(p, centers, A, G, log_terms, M):
         ``z* = M eta_j* + p`` (eq. 15).
     winner : int
     """
-    z = np.empty(p.shape[0])
-    winner = _winner(p, centers, G, log_terms, z)
-    _complete_into(p, centers, A, M, winner, z)
-    return z, winner
+    Z = np.empty((1, p.shape[0]))
+    winner = _winner(p, centers, G, log_terms, Z[0])
+    _complete_row(p.reshape(1, p.shape[0]), 0, centers, A, M, winner, Z)
+    return Z[0], winner
 
 
 def complete_batch(P, centers, A, G, log_terms, M):
