@@ -314,7 +314,8 @@ def _sort_eigenpairs(L, W, j, column):
 
 @njit(cache=True)
 def _winner(p, centers, G, log_terms, pi):
-    """Unit with the smallest eq. 8 at its own minimiser: ``pi^T G_j pi + log_terms_j``.
+    """Unit with the smallest eq. 8 at its own minimiser, ``pi^T G_j pi + log_terms_j``, and
+    that smallest potential.
 
     ``pi = p - c_j`` goes through the scratch ``pi`` (d,); the first unit wins ties, as
     :func:`numpy.argmin`.
@@ -335,7 +336,7 @@ def _winner(p, centers, G, log_terms, pi):
         if energy < best_energy or j == 0:
             best = j
             best_energy = energy
-    return best
+    return best, best_energy
 
 
 @njit(cache=True)
@@ -360,11 +361,13 @@ def complete_one(p, centers, A, G, log_terms, M):
     z : ndarray, shape (d,)
         ``z* = M eta_j* + p`` (eq. 15).
     winner : int
+    energy : float
+        The winner's potential (eq. 8 at its minimiser).
     """
     Z = np.empty((1, p.shape[0]))
-    winner = _winner(p, centers, G, log_terms, Z[0])
+    winner, energy = _winner(p, centers, G, log_terms, Z[0])
     _complete_row(p.reshape(1, p.shape[0]), 0, centers, A, M, winner, Z)
-    return Z[0], winner
+    return Z[0], winner, energy
 
 
 def complete_batch(P, centers, A, G, log_terms, M):

@@ -96,6 +96,11 @@ class ConstrainedRecall:
         The compiled :func:`ngpca._kernel.complete_one`, the same result as
         :meth:`complete_reference` on ``p[None, :]``.
         """
+        z, winner, _ = self.complete_one_with_energy(p)
+        return z, winner
+
+    def complete_one_with_energy(self, p: np.ndarray):
+        """As :meth:`complete_one`, also returning the winner's potential (eq. 8), a float."""
         p = np.ascontiguousarray(p, dtype=np.float64)
         if p.shape != self.centers.shape[1:]:
             raise ValueError(f"p must have shape {self.centers.shape[1:]}; got {p.shape}")

@@ -159,26 +159,19 @@ class Reproducer:
         if self.reverse:
             memory.reverse()  # newest first: they come later in the demonstrated order
         self._p[self._known_slice] = np.concatenate(memory)
-        z, winner = self._recall.complete_one(self._p)
+        z, winner, energy = self._recall.complete_one_with_energy(self._p)
         if self.window > 2:
             p_current = np.zeros_like(self._p)
             p_current[self._current_slice] = self._p[self._current_slice]
-            z_current, winner_current = self._recall_current.complete_one(p_current)
-            excess = (_energy(self._recall, self._p, winner)
-                      - _energy(self._recall_current, p_current, winner_current))
-            if not excess <= self.memory_threshold:
+            z_current, winner_current, energy_current = (
+                self._recall_current.complete_one_with_energy(p_current))
+            if not energy - energy_current <= self.memory_threshold:
                 z, winner = z_current, winner_current
         return z[self._free_slice].copy(), winner
 
     def observe(self, x) -> None:
         """Feed back the measured position (D,) reached after the last prediction."""
         self.recent.append(np.asarray(x, dtype=float).reshape(self.point))
-
-
-def _energy(recall, p: np.ndarray, unit: int) -> float:
-    """Eq. 8 at unit ``unit``'s minimiser in the constrained space of ``recall``."""
-    pi = p - recall.centers[unit]
-    return float(pi @ recall.G[unit] @ pi + recall.log_terms[unit])
 
 
 def next_point(model: NGPCA, x, reverse: bool = False) -> np.ndarray:

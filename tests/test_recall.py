@@ -125,3 +125,14 @@ def test_bad_constraints_are_rejected():
         model.complete(np.array([0, np.nan, 0, 0]), np.eye(4)[:, :2])
     with pytest.raises(ValueError, match="not fitted"):
         type(model)().complete(np.zeros(4), np.eye(4)[:, :2])
+
+
+def test_single_completion_reports_the_winners_potential():
+    rng = np.random.default_rng(9)
+    model = random_model(5, 6, 2, rng)
+    recall = model.recall(np.eye(6)[:, 3:])
+    for p in rng.normal(size=(10, 6)):
+        z, winner, energy = recall.complete_one_with_energy(p)
+        energies = recall.unit_potentials(p[None])[0]
+        assert winner == int(np.argmin(energies))
+        assert energy == pytest.approx(energies.min(), rel=1e-10)
