@@ -69,7 +69,8 @@ class StudioPanel:
             self._build_train(gui)
         with gui.add_folder("Reproduce"):
             self._build_reproduce(gui)
-        with gui.add_folder("Experiments", expand_by_default=False):
+        self.experiments_folder = gui.add_folder("Experiments", expand_by_default=False)
+        with self.experiments_folder:
             self._build_experiments(gui)
         with gui.add_folder("Files", expand_by_default=False):
             self._build_files(gui)
@@ -273,13 +274,14 @@ class StudioPanel:
         """Plot sweep results: one line per entry of ``series`` against ``x``."""
         colors = ("#1e6ee6", "#e6501e", "#14aa46", "#a03cc8")
         self.experiment_plot.remove()
-        self.experiment_plot = self.server.gui.add_uplot(
-            data=(np.asarray(x, float), *(np.asarray(v, float) for v in series.values())),
-            series=(uplot.Series(label=x_label),
-                    *(uplot.Series(label=name, stroke=colors[i % len(colors)], width=2)
-                      for i, name in enumerate(series))),
-            title=title, scales={"x": {"time": False, "distr": 3 if log_x else 1}},
-            aspect=1.6, order=self.experiment_status.order + 0.5)
+        with self.experiments_folder:
+            self.experiment_plot = self.server.gui.add_uplot(
+                data=(np.asarray(x, float), *(np.asarray(v, float) for v in series.values())),
+                series=(uplot.Series(label=x_label),
+                        *(uplot.Series(label=name, stroke=colors[i % len(colors)], width=2)
+                          for i, name in enumerate(series))),
+                title=title, scales={"x": {"time": False, "distr": 3 if log_x else 1}},
+                aspect=1.6, order=self.experiment_status.order + 0.5)
 
     # -- Files --------------------------------------------------------------------------
     def _build_files(self, gui: viser.GuiApi) -> None:

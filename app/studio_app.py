@@ -1,7 +1,7 @@
 """The running studio: what every button does, on the shared state, under one lock.
 
 The :class:`Studio` owns the document (:class:`~app.state.StudioState`), the arm
-(:class:`~app.plant.ArmPlant`, whose configuration is the pose on screen), the scene, the
+(:class:`~app.plant.ReachAwarePlant`, whose configuration is the pose on screen), the scene, the
 panel, the data directory and the background workers. Panel callbacks call its methods;
 the methods take ``state.lock`` for every read or change of shared data, hand long work to
 a :class:`~app.studio_jobs.Worker`, and report problems as notifications to the tab that
@@ -22,7 +22,7 @@ from ngpca.sequence import E_TH, SEQUENCE_DEFAULTS, start_at_ddr
 
 from .kinematics import Arm
 from .panel import StudioPanel
-from .plant import ArmPlant
+from .plant import ReachAwarePlant
 from .scene import StudioScene
 from .session import Session
 from .state import Demonstration, Learned, StudioState
@@ -58,7 +58,7 @@ class Studio:
         self.arm = arm
         self.session = session
         self.state = StudioState()
-        self.plant = ArmPlant(arm)
+        self.plant = ReachAwarePlant(arm)
         self.player: Player | None = None
         self.noise = 0.0
         self._recording: list[np.ndarray] = []
@@ -73,6 +73,11 @@ class Studio:
         self._restore(demo)
         self.scene.gizmo.on_update(self._gizmo_moved)
         server.on_client_connect(self._client_connected)
+
+    @property
+    def q(self) -> np.ndarray:
+        """The arm's joint angles (7,) as shown."""
+        return self.plant.arm_plant.q
 
     # -- start-up -----------------------------------------------------------------------
     def _restore(self, demo: Path | None) -> None:
@@ -178,8 +183,8 @@ class Studio:
             self.pause()
         with self.state.lock:
             target = np.asarray(self.scene.gizmo.position, dtype=float)
-            result = self.arm.ik(target, self.plant.q)
-            self.plant.reset(result.q)
+            result = self.arm.ik(target, self.q)
+            self.plant.arm_plant.reset(result.q)
             self.scene.show_arm(result.q, move_gizmo=event.phase == "end")
 
     def start_recording(self, dt: float, client: viser.ClientHandle | None = None) -> None:
@@ -199,7 +204,7 @@ class Studio:
 
     def _sample(self) -> bool:
         with self.state.lock:
-            self._recording.append(self.arm.fk(self.plant.q))
+            self._recording.append(self.arm.fk(self.q))
             points = np.array(self._recording)
         self.scene.show_recording(points)
         self.panel.show_recording(len(points))
@@ -288,23 +293,30 @@ class Studio:
                 f"{demos} demonstration{'s' if demos > 1 else ''}")
 
     # -- reproduction -------------------------------------------------------------------
+    def reference_path(self) -> np.ndarray:
+        """The learned path start points are measured from (holding the lock).
+
+        The active demonstration's learned path if the model learned it, else the first
+        learned path, else the units' centres (a model loaded without its demonstration).
+        """
+        learned = self.state.learned
+        active = self.state.active_demo
+        by_key = dict(zip(learned.trained_on, learned.paths, strict=True))
+        if active is not None and active.key in by_key:
+            return by_key[active.key]
+        if learned.paths:
+            return learned.paths[0]
+        return learned.model.centers_[:, :3]
+
     def _new_player(self) -> Player | None:
         """A reproduction from the panel's start point (call holding the lock)."""
         learned = self.state.learned
         if learned is None:
             return None
         ddr, direction, reverse = self.panel.start
-        active = self.state.active_demo
-        by_key = dict(zip(learned.trained_on, learned.paths, strict=True))
-        if active is not None and active.key in by_key:
-            reference = by_key[active.key]
-        elif learned.paths:
-            reference = learned.paths[0]
-        else:
-            reference = learned.model.centers_[:, :3]
         if not np.isfinite(direction).all() or np.linalg.norm(direction) == 0:
             direction = np.array([1.0, 0.0, 1.0])
-        start = start_at_ddr(reference, ddr, direction)
+        start = start_at_ddr(self.reference_path(), ddr, direction)
         return Player(learned.model, learned.paths, self.plant, start, reverse, self.noise)
 
     def _ensure_player(self, client: viser.ClientHandle | None) -> Player | None:
@@ -379,11 +391,8 @@ class Studio:
             self.scene.show_marker(None)
             self.scene.highlight(None)
         else:
-            if result is not None and result.out_of_reach:
-                marker = result.target
-            else:
-                marker = None if player.closed else player.positions[-1]
-            self.scene.show_arm(self.plant.q)
+            marker = player.positions[-1] if player.out_of_reach else None
+            self.scene.show_arm(self.q)
             self.scene.show_trail(np.array(player.positions))
             self.scene.show_marker(marker)
             self.scene.highlight(None if result is None else result.winner)
@@ -403,7 +412,7 @@ class Studio:
                          f"**{player.reached_at} steps**.")
         else:
             lines.append(f"Not within {E_TH * 1000:g} mm of the path yet.")
-        if not player.closed:
+        if player.out_of_reach:
             lines.append("Open loop: the target is out of the arm's reach (orange marker).")
         return "  \n".join(lines)
 
@@ -448,7 +457,7 @@ class Studio:
                 return
             data = demo_to_csv(demo.t, demo.X).encode()
         name = demo.name if demo.name.endswith(".csv") else f"{demo.name}.csv"
-        self._send(client, name.replace(" ", "_").lower(), data)
+        self.send_file(client, name.replace(" ", "_").lower(), data)
 
     def download_model(self, client: viser.ClientHandle | None) -> None:
         """Send the trained model as ``.npz`` to the tab that asked."""
@@ -457,11 +466,12 @@ class Studio:
                 self.notify(client, "No model", "Train a model first.", error=True)
                 return
             data = model_to_bytes(self.state.learned.model)
-        self._send(client, "ngpca_model.npz", data)
+        self.send_file(client, "ngpca_model.npz", data)
 
-    def _send(self, client: viser.ClientHandle | None, name: str, data: bytes) -> None:
+    def send_file(self, client: viser.ClientHandle | None, name: str, data: bytes) -> None:
+        """Have the tab that asked save ``data`` as ``name``."""
         if client is not None:
-            client.send_file_download(name, data)
+            client.send_file_download(name, data, save_immediately=True)
 
     # -- experiments --------------------------------------------------------------------
     def run_experiment(self, kind: str, client: viser.ClientHandle | None = None) -> None:

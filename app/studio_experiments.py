@@ -1,50 +1,124 @@
 """The Experiments folder: the paper's sweeps run in the background, plotted in the panel.
 
 The sweeps themselves are :func:`app.experiments.ddr_sweep` (Table 2, Fig. 9) and
-:func:`app.experiments.noise_sweep` (Fig. 7); this module runs them on the studio's current
-model and arm, shows their progress and plots, and offers the results as CSV.
+:func:`app.experiments.noise_sweep` (Fig. 7); this module runs them through the arm on the
+studio's current model and learned path, shows their progress, table and plot, and keeps the
+results for download as CSV. ``app.experiments`` (and matplotlib with it) is imported only
+when a sweep starts, so the server starts fast.
 """
 
 from __future__ import annotations
 
-import importlib
+import threading
 from typing import TYPE_CHECKING
 
+import numpy as np
 import viser
+
+from ngpca import NGPCA
 
 from .studio_jobs import Worker
 
 if TYPE_CHECKING:
     from .studio_app import Studio
 
-SWEEPS = {"ddr": "ddr_sweep", "noise": "noise_sweep"}
+LABELS = {"ddr": "DDR sweep", "noise": "Noise sweep"}
+
+
+class _Stopped(Exception):
+    """Raised from a sweep's progress callback to end it early."""
 
 
 class ExperimentRunner:
-    """Runs one sweep at a time for ``studio``."""
+    """Runs one sweep at a time for ``studio`` and keeps the last results.
+
+    Attributes
+    ----------
+    csv : bytes or None
+        The last finished sweep's rows as CSV.
+    kind : str or None
+        Which sweep they came from ("ddr" or "noise").
+    """
 
     def __init__(self, studio: Studio):
         self.studio = studio
         self.worker = Worker("experiment", studio._background_error)
-        self.csv: str | None = None
+        self.csv: bytes | None = None
+        self.kind: str | None = None
 
     def start(self, kind: str, client: viser.ClientHandle | None) -> None:
-        """Start the sweep ``kind`` ("ddr" or "noise")."""
-        try:
-            sweep = getattr(importlib.import_module("app.experiments"), SWEEPS[kind])
-        except (ImportError, AttributeError):
-            self.studio.notify(client, "Experiments unavailable",
-                               f"app.experiments.{SWEEPS[kind]} is not installed.", error=True)
+        """Start the sweep ``kind`` ("ddr" or "noise") on the current model."""
+        if kind not in LABELS:
+            raise ValueError(f"unknown sweep {kind!r}; expected one of {list(LABELS)}")
+        studio = self.studio
+        with studio.state.lock:
+            learned = studio.state.learned
+            if learned is None:
+                studio.notify(client, "No model yet", "Train a model first.", error=True)
+                return
+            model, path = learned.model, studio.reference_path()
+        if not self.worker.start(lambda stop: self._run(kind, model, path, stop, client)):
+            studio.notify(client, "A sweep is running", "Wait for it or press Stop sweep.")
             return
-        del sweep
+        studio.panel.show_experiment(True, 0.0, f"{LABELS[kind]}: starting…")
+
+    def _run(self, kind: str, model: NGPCA, path: np.ndarray, stop: threading.Event,
+             client: viser.ClientHandle | None) -> None:
+        from . import experiments
+
+        panel = self.studio.panel
+
+        def progress(done: int, total: int) -> None:
+            if stop.is_set():
+                raise _Stopped
+            panel.show_experiment(True, done / total,
+                                  f"{LABELS[kind]}: {done} of {total} reproductions")
+
+        sweep = experiments.ddr_sweep if kind == "ddr" else experiments.noise_sweep
+        try:
+            rows = sweep(model, path, arm=self.studio.arm, progress=progress)
+        except _Stopped:
+            panel.show_experiment(False, 0.0, f"{LABELS[kind]} stopped.")
+            return
+        except ValueError as exc:
+            panel.show_experiment(False, 0.0, f"{LABELS[kind]} failed: {exc}")
+            self.studio.notify(client, f"{LABELS[kind]} failed", str(exc), error=True)
+            return
+        self.csv, self.kind = experiments.rows_to_csv(rows), kind
+        table = experiments.ddr_table(rows) if kind == "ddr" else experiments.noise_table(rows)
+        panel.show_experiment(False, 1.0, table)
+        if kind == "ddr":
+            self._plot_ddr(rows)
+        else:
+            self._plot_noise(rows)
+
+    def _plot_ddr(self, rows: list[dict]) -> None:
+        """Steps to reach the path against DDR, one line per noise level (Fig. 9)."""
+        ratios = sorted({r["ddr"] for r in rows})
+        series = {}
+        for e in sorted({r["noise"] for r in rows}):
+            by_ddr = {r["ddr"]: r["steps_mean"] for r in rows if r["noise"] == e}
+            series["n" if e == 0 else f"n{round(100 * e)}"] = [by_ddr[x] for x in ratios]
+        self.studio.panel.show_experiment_plot("Steps to reach the path (Table 2)",
+                                               np.array(ratios), series, "DDR", log_x=True)
+
+    def _plot_noise(self, rows: list[dict]) -> None:
+        """The arm's mean distance to the path against ``e``, forward and reverse (Fig. 7)."""
+        levels = sorted({r["noise"] for r in rows})
+        series = {}
+        for direction in ("forward", "reverse"):
+            by_e = {r["noise"]: r["mean_dist_m"] for r in rows if r["direction"] == direction}
+            series[f"{direction} (mm)"] = [1000.0 * by_e[e] for e in levels]
+        self.studio.panel.show_experiment_plot("Mean distance to the path (Fig. 7)",
+                                               np.array(levels), series, "e", log_x=False)
 
     def stop(self) -> None:
-        """Ask the running sweep to stop."""
+        """Ask the running sweep to stop (at its next reproduction)."""
         self.worker.stop()
 
     def download(self, client: viser.ClientHandle | None) -> None:
-        """Send the last results as CSV."""
+        """Send the last results as CSV to the tab that asked."""
         if self.csv is None:
             self.studio.notify(client, "No results yet", "Run a sweep first.", error=True)
-        elif client is not None:
-            client.send_file_download("ngpca_sweep.csv", self.csv.encode())
+        else:
+            self.studio.send_file(client, f"ngpca_{self.kind}_sweep.csv", self.csv)

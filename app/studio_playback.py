@@ -1,11 +1,15 @@
 """Reproducing a learned motion with the arm, one step at a time (Fig. 2).
 
 Each step the model completes the next (or, reversed, the previous) point from the current
-one (eq. 15, 16-17 or 21). While that point lies outside the arm's reach - a start far from
-the learned path, large DDR (eq. 20) - it is fed back directly, open loop: the arm only
-stretches toward it. From the first reachable point on, the loop is closed through the arm:
-IK, the feedback error of eq. 18, and forward kinematics give the measured position that
-becomes the next input.
+one (eq. 15, 16-17 or 21) and the arm is commanded there through
+:class:`~app.plant.ReachAwarePlant`: while the point lies outside the arm's reach - a start far
+from the learned path, large DDR (eq. 20) - the loop is open and the point itself is fed
+back; inside the reach the loop closes through IK, the feedback error of eq. 18 and forward
+kinematics.
+
+Eq. 18 perturbs only the feedback: the arm goes to the commanded point. The reproduced path
+(the trail) and its distance to the learned path (eq. 19) are therefore measured on the start
+followed by the commanded points, as :mod:`app.experiments` does.
 """
 
 from __future__ import annotations
@@ -18,9 +22,7 @@ import numpy as np
 from ngpca import NGPCA
 from ngpca.sequence import E_TH, Reproducer, distance_to_path
 
-from .plant import ArmPlant
-
-REACH_TOL = 1e-3  # metres: a target the IK misses by more is out of reach
+from .plant import ReachAwarePlant
 
 
 @dataclass(frozen=True)
@@ -30,20 +32,19 @@ class StepResult:
     Attributes
     ----------
     target : ndarray, shape (3,)
-        The point the model asked for (pattern space).
-    position : ndarray, shape (3,)
-        The position fed back as the next input: measured through the arm, or the target
-        itself while the loop is open.
+        The point the model asked for (pattern space); where the arm was sent.
+    measured : ndarray, shape (3,)
+        The position fed back as the next input.
     winner : int
         The winning unit ``j*`` (eq. 15).
     out_of_reach : bool
-        The arm could not reach ``target``.
+        The arm could not reach ``target`` (open loop).
     distance : float
-        Distance of ``position`` to the nearest learned path, metres (``E_i`` of eq. 19).
+        Distance of ``target`` to the nearest learned path, metres (``E_i`` of eq. 19).
     """
 
     target: np.ndarray
-    position: np.ndarray
+    measured: np.ndarray
     winner: int
     out_of_reach: bool
     distance: float
@@ -58,28 +59,30 @@ class Player:
         A sequence model of 3-D points.
     paths : sequence of ndarray, shape (N_k, 3)
         The learned paths, for the distance of eq. 19.
-    plant : ArmPlant
+    plant : ReachAwarePlant
         The arm; its configuration is moved by the reproduction.
     start : array-like, shape (3,)
         Start point, metres.
     reverse : bool
         Reproduce backwards (eq. 21).
     noise : float
-        Feedback error amplitude ``e`` of eq. 18.
+        Feedback error amplitude ``e`` of eq. 18 (may be changed between steps).
     rng : numpy Generator or int, optional
 
     Attributes
     ----------
     positions : list of ndarray, shape (3,)
-        The reproduced path so far, starting with ``start``.
+        The reproduced path so far: the start, then every commanded point.
+    distance : float
+        Distance of the last position to the nearest learned path, metres.
     reached_at : int or None
-        The first step whose distance to the path is below ``E_th`` (eq. 19).
-    closed : bool
-        Whether the loop runs through the arm yet.
+        The first step whose distance is below ``E_th`` (eq. 19).
+    out_of_reach : bool
+        Whether the last position lies outside the arm's reach.
     """
 
-    def __init__(self, model: NGPCA, paths: Sequence[np.ndarray], plant: ArmPlant, start,
-                 reverse: bool = False, noise: float = 0.0, rng=None):
+    def __init__(self, model: NGPCA, paths: Sequence[np.ndarray], plant: ReachAwarePlant,
+                 start, reverse: bool = False, noise: float = 0.0, rng=None):
         self.model = model
         self.paths = list(paths)
         self.plant = plant
@@ -89,7 +92,10 @@ class Player:
         start = np.asarray(start, dtype=float)
         self._reproducer = Reproducer(model, start, self.reverse)
         self.positions = [start.copy()]
-        self.closed = self._move_toward(start)
+        arm = plant.arm_plant
+        closest = arm.arm.ik(start, arm.q, tol=plant.reach_tol)
+        arm.reset(closest.q)
+        self.out_of_reach = closest.error > plant.reach_tol
         self.distance = self._distance(start)
         self.reached_at: int | None = 0 if self.distance < E_TH else None
 
@@ -98,28 +104,19 @@ class Player:
         """Steps taken so far."""
         return len(self.positions) - 1
 
-    def _move_toward(self, point: np.ndarray) -> bool:
-        """Put the arm as close to ``point`` as it gets; whether it got there."""
-        ik = self.plant.arm.ik(point, self.plant.q, tol=REACH_TOL)
-        self.plant.reset(ik.q)
-        return bool(ik.reached)
-
     def _distance(self, point: np.ndarray) -> float:
+        if not self.paths:
+            return float("inf")
         return float(min(distance_to_path(point[None], path)[0] for path in self.paths))
 
     def step(self) -> StepResult:
-        """Predict the next point, move the arm, feed the position back."""
+        """Predict the next point, send the arm there, feed the measured position back."""
         target, winner = self._reproducer.predict()
-        if not self.closed:
-            self.closed = self._move_toward(target)
-        if self.closed:
-            position = self.plant(target, self.noise, self.rng)
-            out_of_reach = self.plant.last_ik.error > REACH_TOL
-        else:
-            position, out_of_reach = target.copy(), True
-        self._reproducer.observe(position)
-        self.positions.append(position)
-        self.distance = self._distance(position)
+        measured = self.plant(target, self.noise, self.rng)
+        self._reproducer.observe(measured)
+        self.positions.append(target)
+        self.out_of_reach = self.plant.outside_reach
+        self.distance = self._distance(target)
         if self.reached_at is None and self.distance < E_TH:
             self.reached_at = self.steps
-        return StepResult(target, position, int(winner), out_of_reach, self.distance)
+        return StepResult(target, measured, int(winner), self.out_of_reach, self.distance)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from app.kinematics import Arm
-from app.plant import ArmPlant
+from app.plant import ReachAwarePlant
 from app.studio_playback import Player
 from app.studio_training import train
 from ngpca.datasets import make_demonstration
@@ -33,48 +33,53 @@ def play(player: Player, n: int) -> np.ndarray:
 
 
 def test_a_start_near_the_path_follows_it_in_the_demonstrated_direction():
-    player = Player(MODEL, PATHS, ArmPlant(ARM), PATH[10] + 0.002)
+    player = Player(MODEL, PATHS, ReachAwarePlant(ARM), PATH[10] + 0.002)
     positions = play(player, 120)
-    assert player.closed and player.reached_at is not None and player.reached_at < 5
+    assert not player.out_of_reach and player.reached_at is not None
+    assert player.reached_at < 5
     assert distance_to_path(positions[20:], PATH).max() < 2 * E_TH
     assert np.median(progress_along(PATH, positions[20:])) > 0
 
 
 def test_reverse_runs_the_same_path_backwards():
-    player = Player(MODEL, PATHS, ArmPlant(ARM), PATH[10] + 0.002, reverse=True)
+    player = Player(MODEL, PATHS, ReachAwarePlant(ARM), PATH[10] + 0.002, reverse=True)
     positions = play(player, 120)
     assert distance_to_path(positions[20:], PATH).max() < 2 * E_TH
     assert np.median(progress_along(PATH, positions[20:])) < 0
 
 
-def test_the_arm_is_where_the_reproduction_says():
-    plant = ArmPlant(ARM)
-    player = Player(MODEL, PATHS, plant, PATH[0])
+def test_the_arm_goes_where_the_model_says():
+    plant = ReachAwarePlant(ARM)
+    player = Player(MODEL, PATHS, plant, PATH[0], noise=0.1, rng=0)
     result = player.step()
     assert not result.out_of_reach
-    np.testing.assert_allclose(ARM.fk(plant.q), result.position, atol=2e-4)
+    np.testing.assert_allclose(ARM.fk(plant.arm_plant.q), result.target, atol=2e-4)
+    assert np.linalg.norm(result.measured - result.target) > 1e-4  # eq. 18 on the feedback
+    np.testing.assert_array_equal(player.positions[-1], result.target)
 
 
-def test_a_far_start_runs_open_loop_until_reachable_then_closes_the_loop():
+def test_a_far_start_runs_open_loop_until_reachable_then_through_the_arm():
     start = start_at_ddr(PATH, 100.0, (1.0, 0.0, 1.0))
-    player = Player(MODEL, PATHS, ArmPlant(ARM), start)
-    assert not player.closed
+    player = Player(MODEL, PATHS, ReachAwarePlant(ARM), start)
+    assert player.out_of_reach
     first = player.step()
-    assert first.out_of_reach and np.array_equal(first.position, first.target)
+    assert first.out_of_reach and np.array_equal(first.measured, first.target)
     play(player, 60)
-    assert player.closed and player.reached_at is not None
+    assert not player.out_of_reach and player.reached_at is not None
     assert player.reached_at > 5 and player.distance < E_TH
 
 
 def test_feedback_noise_perturbs_but_keeps_the_motion_near_the_path():
-    quiet = play(Player(MODEL, PATHS, ArmPlant(ARM), PATH[0], rng=1), 80)
-    noisy = play(Player(MODEL, PATHS, ArmPlant(ARM), PATH[0], noise=0.05, rng=1), 80)
+    quiet = play(Player(MODEL, PATHS, ReachAwarePlant(ARM), PATH[0], rng=1), 80)
+    noisy = play(Player(MODEL, PATHS, ReachAwarePlant(ARM), PATH[0], noise=0.1, rng=1), 80)
     d_quiet = distance_to_path(quiet[10:], PATH).mean()
     d_noisy = distance_to_path(noisy[10:], PATH).mean()
-    assert d_noisy > 2 * d_quiet and d_noisy < 0.01
+    assert np.abs(noisy - quiet).max() > 1e-3
+    assert d_quiet < d_noisy < 0.005
 
 
 def test_the_distance_is_to_the_nearest_learned_path():
     other = PATH + np.array([0.0, 0.0, 0.15])
-    player = Player(MODEL, [PATH, other], ArmPlant(ARM), other[0])
+    player = Player(MODEL, [PATH, other], ReachAwarePlant(ARM), other[0])
     assert player.distance == pytest.approx(0.0, abs=1e-12) and player.reached_at == 0
+    assert Player(MODEL, [], ReachAwarePlant(ARM), PATH[0]).distance == np.inf

@@ -183,3 +183,20 @@ def test_demo_option_loads_and_selects_a_csv(data_dir, tmp_path):
     path.write_text("t,x\n0,1\n")
     with pytest.raises(ValueError, match="lacks the column"):
         start(port=0, data_dir=data_dir, demo=path)
+
+
+def test_sweeps_run_in_the_background_and_can_be_stopped(studio):
+    studio.run_experiment("noise")
+    assert studio.experiments.csv is None  # no model: refused
+    train_quickly(studio)
+    studio.run_experiment("noise")
+    wait_until(lambda: not studio.experiments.worker.running, what="the noise sweep")
+    header = studio.experiments.csv.decode().splitlines()[0]
+    assert header.startswith("noise,direction,mean_dist_m")
+    assert "coverage" in studio.panel.experiment_status.content
+    studio.run_experiment("ddr")
+    wait_until(lambda: studio.panel.experiment_progress.value > 0, what="DDR progress")
+    studio.stop_experiment()
+    wait_until(lambda: not studio.experiments.worker.running, what="the sweep to stop")
+    assert studio.panel.experiment_status.content == "DDR sweep stopped."
+    assert studio.experiments.kind == "noise"

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -24,15 +26,15 @@ def test_the_canvas_shows_the_arm(page, studio):
 
 def test_dragging_the_gizmo_moves_the_arm(page, studio):
     camera = settled_camera(studio)
-    before = studio.arm.fk(studio.plant.q)
+    before = studio.arm.fk(studio.q)
     grab = project(camera, page, before + np.array([0.0, 0.0, 0.045]))
     page.mouse.move(*grab)
     page.mouse.down()
     page.mouse.move(grab[0], grab[1] - 60, steps=8)
     page.mouse.up()
-    wait_until(lambda: studio.arm.fk(studio.plant.q)[2] > before[2] + 0.01,
+    wait_until(lambda: studio.arm.fk(studio.q)[2] > before[2] + 0.01,
                what="the arm to rise")
-    after = studio.arm.fk(studio.plant.q)
+    after = studio.arm.fk(studio.q)
     assert abs(after[0] - before[0]) < 0.01 and abs(after[1] - before[1]) < 0.01
     np.testing.assert_allclose(studio.scene.gizmo.position, after, atol=2e-3)
 
@@ -50,7 +52,7 @@ def train_in_browser(page, studio) -> None:
 
 def test_recording_a_short_demonstration(page, studio):
     camera = settled_camera(studio)
-    start = studio.arm.fk(studio.plant.q)
+    start = studio.arm.fk(studio.q)
     x, y = project(camera, page, start + np.array([0.0, 0.0, 0.045]))
     click(page, "Record")
     page.mouse.move(x, y)
@@ -96,12 +98,12 @@ def test_load_a_sample_train_and_see_the_ellipsoids(page, studio):
 
 def test_play_forward_then_reverse(page, studio):
     train_in_browser(page, studio)
-    q_before = studio.plant.q.copy()
+    q_before = studio.q.copy()
     click(page, "Play")
     wait_until(lambda: studio.player is not None and studio.player.steps > 15,
                what="the reproduction to run")
     assert not studio.player.reverse
-    assert np.abs(studio.plant.q - q_before).max() > 1e-3
+    assert np.abs(studio.q - q_before).max() > 1e-3
     assert page.get_by_text("Playing").is_visible()
     page.get_by_label("Direction", exact=True).click()
     page.get_by_role("option", name="reverse").click()
@@ -128,7 +130,7 @@ def test_noise_and_ddr_sliders(page, studio):
     click(page, "Step")
     wait_until(lambda: studio.player is not None and studio.player.steps == 1,
                what="a step from DDR 1000")
-    assert not studio.player.closed and studio.player.noise == pytest.approx(0.05)
+    assert studio.player.out_of_reach and studio.player.noise == pytest.approx(0.05)
     assert studio.scene._marker.visible
     page.get_by_text("Open loop").wait_for()
 
@@ -145,3 +147,41 @@ def test_a_bad_upload_is_refused_with_a_reason(page, studio, tmp_path):
     page.get_by_text("Upload refused").wait_for()
     page.get_by_text("NaN or inf values are not allowed").wait_for()
     assert [d.key for d in studio.state.demos] == kept
+
+
+def test_noise_sweep_plots_and_downloads_its_results(page, studio):
+    train_in_browser(page, studio)
+    page.get_by_text("Experiments", exact=True).click()
+    click(page, "Noise sweep (Fig. 7)")
+    page.get_by_text("Mean distance to the path (Fig. 7)").wait_for(timeout=60_000)
+    page.get_by_role("columnheader", name="coverage").wait_for()
+    with page.expect_download() as download:
+        click(page, "Download results (CSV)")
+    header = Path(download.value.path()).read_text().splitlines()[0]
+    assert header.startswith("noise,direction,mean_dist_m")
+    page.get_by_text("Files", exact=True).click()
+    with page.expect_download() as download:
+        click(page, "Download model")
+    assert download.value.suggested_filename == "ngpca_model.npz"
+
+
+def test_two_tabs_share_one_studio(browser, page, studio):
+    other = browser.new_page(viewport={"width": 1280, "height": 800})
+    try:
+        other.goto(page.url)
+        other.get_by_role("button", name="Train", exact=True).wait_for(timeout=30_000)
+        page.get_by_label("Sample", exact=True).click()
+        page.get_by_role("option", name="Figure eight").click()
+        click(page, "Load sample")
+        wait_until(lambda: other.get_by_label("Demonstration", exact=True).input_value()
+                   == "2. Figure eight", what="the other tab to see the new demonstration")
+        # both tabs press Train at once: one training runs, the state stays whole
+        page.get_by_role("button", name="Train", exact=True).click(no_wait_after=True)
+        other.get_by_role("button", name="Train", exact=True).click(no_wait_after=True)
+        bar = other.get_by_role("progressbar").first
+        wait_until(lambda: bar.get_attribute("aria-valuenow") == "100" and
+                   studio.state.learned is not None and not studio._trainer.running,
+                   timeout=60, what="training seen from the other tab")
+        assert studio.state.learned.trained_on == [studio.state.active_demo.key]
+    finally:
+        other.close()
