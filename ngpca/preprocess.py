@@ -68,8 +68,37 @@ def extent(X: np.ndarray) -> float:
     try:
         vertices = flat[ConvexHull(flat).vertices]
     except QhullError:  # nearly degenerate: compare every point
-        vertices = flat
-    return float(np.sqrt(((vertices[:, None] - vertices[None]) ** 2).sum(-1).max()))
+        return _largest_distance(flat)
+    return _polygon_diameter(vertices) if rank == 2 else _largest_distance(vertices)
+
+
+def _polygon_diameter(V: np.ndarray) -> float:
+    """Diameter of a convex polygon with counter-clockwise vertices ``V`` (h, 2), by rotating
+    calipers: for each edge, advance to the vertex farthest from its line (plain floats: the
+    loop is sequential)."""
+    xs, ys = V[:, 0].tolist(), V[:, 1].tolist()
+    h = len(xs)
+    best = 0.0
+    j = 1
+    for i in range(h):
+        k = (i + 1) % h
+        ex, ey = xs[k] - xs[i], ys[k] - ys[i]
+        while ex * (ys[(j + 1) % h] - ys[j]) - ey * (xs[(j + 1) % h] - xs[j]) > 0:
+            j = (j + 1) % h
+        best = max(best, (xs[j] - xs[i]) ** 2 + (ys[j] - ys[i]) ** 2,
+                   (xs[j] - xs[k]) ** 2 + (ys[j] - ys[k]) ** 2)
+    return best**0.5
+
+
+def _largest_distance(V: np.ndarray) -> float:
+    """Largest pairwise distance of the rows of ``V``, in blocks of rows via the Gram matrix."""
+    norms = (V**2).sum(1)
+    largest = 0.0
+    for start in range(0, len(V), 512):
+        block = V[start : start + 512]
+        d2 = norms[start : start + 512, None] + norms[None, :] - 2.0 * block @ V.T
+        largest = max(largest, float(d2.max()))
+    return float(np.sqrt(max(largest, 0.0)))
 
 
 def smooth(X: np.ndarray, sigma: float) -> np.ndarray:

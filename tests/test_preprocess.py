@@ -21,6 +21,16 @@ def test_extent_is_the_largest_pairwise_distance(X):
     assert extent(X) == pytest.approx(brute, rel=1e-9, abs=1e-9)
 
 
+@settings(max_examples=40, deadline=None)
+@given(U=arrays(np.float64, st.tuples(st.integers(3, 60), st.just(2)),
+                elements=st.floats(-5, 5, allow_nan=False)), seed=st.integers(0, 1000))
+def test_extent_of_a_planar_path_in_space_is_the_largest_pairwise_distance(U, seed):
+    basis = np.linalg.qr(np.random.default_rng(seed).normal(size=(3, 2)))[0]
+    X = U @ basis.T + [0.25, 0.0, 0.2]
+    brute = np.sqrt(((X[:, None] - X[None]) ** 2).sum(-1).max())
+    assert extent(X) == pytest.approx(brute, rel=1e-9, abs=1e-9)
+
+
 def test_resampled_points_are_evenly_spaced_on_the_path():
     a = np.linspace(0, 1.5 * np.pi, 50) ** 1.5  # uneven speed along an arc
     X = np.c_[np.cos(a), np.sin(a)]
