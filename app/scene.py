@@ -19,11 +19,11 @@ from .studio_geometry import UnitGeometry, arrow_heads, cone_mesh, ellipsoid_mes
 DEMO_COLOR = (70, 120, 200)
 OTHER_DEMO_COLOR = (170, 185, 210)
 RECORDING_COLOR = (225, 40, 40)
-TRAIL_COLOR = (20, 170, 70)
+TRAIL_COLOR = (0, 150, 60)
 MARKER_COLOR = (255, 140, 0)
 ARROW_COLOR = (60, 60, 60)
 WINNER_COLOR = np.array([255, 215, 0], dtype=np.uint8)
-UNIT_OPACITY, WINNER_OPACITY = 0.5, 0.9
+UNIT_OPACITY, WINNER_OPACITY = 0.4, 0.9
 TRAIL_MAX = 1500  # points of the reproduction trail kept on screen
 LINE_PX = 3.0
 
@@ -76,7 +76,7 @@ class StudioScene:
             "/teach/recording", points=np.zeros((1, 2, 3)), colors=RECORDING_COLOR,
             thickness=LINE_PX + 1, thickness_units="screen", visible=False)
         self._trail = scene.add_line_segments("/play/trail", points=np.zeros((1, 2, 3)),
-                                              colors=TRAIL_COLOR, thickness=LINE_PX + 2,
+                                              colors=TRAIL_COLOR, thickness=LINE_PX + 3,
                                               thickness_units="screen", visible=False)
         self._marker = scene.add_icosphere("/play/target", radius=0.012, color=MARKER_COLOR,
                                            cast_shadow=False, visible=False)

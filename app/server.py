@@ -18,8 +18,11 @@ from .session import Session, default_data_dir
 from .studio_app import Studio
 
 
-class PortBusyError(OSError):
-    """The requested port is taken; viser would silently pick another one."""
+class PortBusyError(ValueError):
+    """The requested port is taken; viser would silently pick another one.
+
+    A ``ValueError`` like every bad input (the command line prints its message).
+    """
 
 
 def check_port(host: str, port: int) -> None:
@@ -36,8 +39,8 @@ def check_port(host: str, port: int) -> None:
             probe.bind((host, port))
         except OSError as exc:
             if exc.errno == errno.EADDRINUSE:
-                raise PortBusyError(errno.EADDRINUSE, f"port {port} on {host} is already in "
-                                    "use; stop the other program or choose --port") from None
+                raise PortBusyError(f"port {port} on {host} is already in use; stop the "
+                                    "other program or choose another --port") from None
             raise
 
 
@@ -77,16 +80,23 @@ def start(host: str = "127.0.0.1", port: int = 8080, data_dir: Path | None = Non
     PortBusyError
         If ``port`` is taken.
     ValueError
-        If ``demo`` cannot be read or the arm cannot follow it.
+        If ``data_dir`` cannot be created, or ``demo`` cannot be read or the arm cannot
+        follow it.
     """
     check_port(host, port)
+    data_dir = Path(data_dir) if data_dir is not None else default_data_dir()
+    try:
+        data_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"cannot use {data_dir} as the data directory: "
+                         f"{exc.strerror or exc}; choose another with --data-dir") from None
     arm = Arm.load()
-    session = Session(Path(data_dir) if data_dir is not None else default_data_dir())
+    session = Session(data_dir)
     server = viser.ViserServer(host=host, port=port, label="NGPCA Studio", verbose=False)
     if port != 0 and server.get_port() != port:
         server.stop()
-        raise PortBusyError(errno.EADDRINUSE, f"port {port} on {host} was taken while "
-                            "starting; choose another --port")
+        raise PortBusyError(f"port {port} on {host} was taken while starting; choose "
+                            "another --port")
     try:
         studio = Studio(server, arm, session, demo=demo, fast_render=fast_render)
     except BaseException:

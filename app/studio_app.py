@@ -88,9 +88,7 @@ class Studio:
             self.state.demos = restored.demos
             self.state.active = restored.active
             if demo is not None:
-                t, X = load_demo(demo)
-                check_path(X, str(demo), self.arm)
-                self.state.add(Demonstration(name=Path(demo).name, t=t, X=X, kind="file"))
+                self._open_demo(Path(demo))
             elif not self.state.demos:
                 t, X = load_sample("square")
                 self.state.add(Demonstration(name=LABELS["square"], t=t, X=X, kind="sample"))
@@ -98,6 +96,18 @@ class Studio:
                 self._adopt_model(restored.model, restored.trained_on)
             self._demos_changed()
         self.panel.show_playback(self._playback_text())
+        self.panel.files_info.content = (f"Demonstrations and the model are saved as they "
+                                         f"are made in `{self.session.data_dir}`.")
+
+    def _open_demo(self, path: Path) -> None:
+        """Select the demonstration file ``path``, kept once however often it is opened."""
+        t, X = load_demo(path)
+        check_path(X, str(path), self.arm)
+        index = self.state.find(path.name, "file")
+        if index is not None and np.array_equal(self.state.demos[index].X, X):
+            self.state.select(index)
+        else:
+            self.state.add(Demonstration(name=path.name, t=t, X=X, kind="file"))
 
     def _adopt_model(self, model, trained_on: list[str]) -> None:
         """Make ``model`` the learned one; its paths from the demonstrations it names."""
@@ -127,6 +137,14 @@ class Studio:
             c.add_notification(title, body, color="red" if error else "blue",
                                auto_close_seconds=12.0 if error else 5.0)
 
+    def _saving(self, write, *args) -> None:
+        """Run a data-directory write; a failure is told to every tab, not raised."""
+        try:
+            write(*args)
+        except OSError as exc:
+            self.notify(None, "Could not save your work",
+                        f"Writing to {self.session.data_dir} failed: {exc}", error=True)
+
     def _background_error(self, exc: BaseException) -> None:
         self.notify(None, "Something went wrong", f"{type(exc).__name__}: {exc}", error=True)
 
@@ -139,7 +157,7 @@ class Studio:
         self.panel.show_demos(state.names(), state.active, info)
         self.scene.show_demos([d.X for d in state.demos], state.active)
         trained_on = state.learned.trained_on if state.learned else []
-        self.session.save(state.demos, state.active, trained_on)
+        self._saving(self.session.save, state.demos, state.active, trained_on)
 
     def load_sample(self, shape: str, client: viser.ClientHandle | None = None) -> None:
         """Keep the shipped sample ``shape`` (once) and select it."""
@@ -273,7 +291,7 @@ class Studio:
         seconds = time.perf_counter() - started
         with self.state.lock:
             self.state.set_learned(Learned(model, paths, [d.key for d in demos]))
-            self.session.save_model(model)
+            self._saving(self.session.save_model, model)
             self._demos_changed()
             self.player = None
             self._show_player()
@@ -442,7 +460,7 @@ class Studio:
         self.pause()
         with self.state.lock:
             self._adopt_model(model, [])
-            self.session.save_model(model)
+            self._saving(self.session.save_model, model)
             self._demos_changed()
             self._show_player()
         self.notify(client, "Model loaded", f"{name}: {self._model_text(model)}.")

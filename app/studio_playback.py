@@ -14,6 +14,7 @@ followed by the commanded points, as :mod:`app.experiments` does.
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -23,6 +24,8 @@ from ngpca import NGPCA
 from ngpca.sequence import E_TH, Reproducer, distance_to_path
 
 from .plant import ReachAwarePlant
+
+KEEP = 5000  # positions of a reproduction kept for the trail
 
 
 @dataclass(frozen=True)
@@ -71,8 +74,10 @@ class Player:
 
     Attributes
     ----------
-    positions : list of ndarray, shape (3,)
-        The reproduced path so far: the start, then every commanded point.
+    positions : deque of ndarray, shape (3,)
+        The reproduced path: the start, then every commanded point (the last ``KEEP``).
+    steps : int
+        Steps taken so far.
     distance : float
         Distance of the last position to the nearest learned path, metres.
     reached_at : int or None
@@ -91,18 +96,14 @@ class Player:
         self.rng = np.random.default_rng(rng)
         start = np.asarray(start, dtype=float)
         self._reproducer = Reproducer(model, start, self.reverse)
-        self.positions = [start.copy()]
+        self.positions: deque[np.ndarray] = deque([start.copy()], maxlen=KEEP)
+        self.steps = 0
         arm = plant.arm_plant
         closest = arm.arm.ik(start, arm.q, tol=plant.reach_tol)
         arm.reset(closest.q)
         self.out_of_reach = closest.error > plant.reach_tol
         self.distance = self._distance(start)
         self.reached_at: int | None = 0 if self.distance < E_TH else None
-
-    @property
-    def steps(self) -> int:
-        """Steps taken so far."""
-        return len(self.positions) - 1
 
     def _distance(self, point: np.ndarray) -> float:
         if not self.paths:
@@ -115,6 +116,7 @@ class Player:
         measured = self.plant(target, self.noise, self.rng)
         self._reproducer.observe(measured)
         self.positions.append(target)
+        self.steps += 1
         self.out_of_reach = self.plant.outside_reach
         self.distance = self._distance(target)
         if self.reached_at is None and self.distance < E_TH:

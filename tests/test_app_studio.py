@@ -174,12 +174,14 @@ def test_demo_option_loads_and_selects_a_csv(data_dir, tmp_path):
     X = np.c_[np.full(50, 0.25), np.linspace(-0.05, 0.05, 50), np.full(50, 0.2)]
     path = tmp_path / "line.csv"
     path.write_text(demo_to_csv(t, X))
-    studio = start(port=0, data_dir=data_dir, demo=path)
-    try:
-        assert studio.state.active_demo.name == "line.csv"
-        assert studio.state.active_demo.kind == "file"
-    finally:
-        studio.server.stop()
+    for _ in range(2):  # opened twice, kept once
+        studio = start(port=0, data_dir=data_dir, demo=path)
+        try:
+            assert studio.state.active_demo.name == "line.csv"
+            assert studio.state.active_demo.kind == "file"
+            assert [d.name for d in studio.state.demos] == ["line.csv"]
+        finally:
+            studio.server.stop()
     path.write_text("t,x\n0,1\n")
     with pytest.raises(ValueError, match="lacks the column"):
         start(port=0, data_dir=data_dir, demo=path)
@@ -200,3 +202,24 @@ def test_sweeps_run_in_the_background_and_can_be_stopped(studio):
     wait_until(lambda: not studio.experiments.worker.running, what="the sweep to stop")
     assert studio.panel.experiment_status.content == "DDR sweep stopped."
     assert studio.experiments.kind == "noise"
+
+
+def test_a_data_dir_that_is_a_file_is_a_clear_error(tmp_path):
+    occupied = tmp_path / "a_file"
+    occupied.write_text("not a directory")
+    with pytest.raises(ValueError, match="cannot use .* as the data directory"):
+        start(port=0, data_dir=occupied)
+
+
+def test_a_failed_save_is_reported_and_the_studio_goes_on(studio, monkeypatch):
+    told = []
+    monkeypatch.setattr(studio, "notify", lambda client, title, body, error=False:
+                        told.append(title))
+
+    def full_disk(*args):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(studio.session, "save", full_disk)
+    studio.load_sample("circle")
+    assert told == ["Could not save your work"]
+    assert studio.state.active_demo.name == "Circle"
