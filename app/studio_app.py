@@ -212,13 +212,13 @@ class Studio:
                         f"{dt}", error=True)
             return
         with self.state.lock:
+            if self._recorder.running:
+                self.notify(client, "Already recording", "Press Stop to keep the recording.")
+                return
             self._recording = []
-            started = self._recorder.start(lambda stop: repeat(stop, lambda: dt, self._sample))
-        if started:
             self._record_dt = dt
-            self.panel.show_recording(0)
-        else:
-            self.notify(client, "Already recording", "Press Stop to keep the recording.")
+            self._recorder.start(lambda stop: repeat(stop, lambda: dt, self._sample))
+        self.panel.show_recording(0)
 
     def _sample(self) -> bool:
         with self.state.lock:

@@ -98,6 +98,7 @@ def test_stop_training_leaves_a_usable_model(studio):
     assert studio.session.model_file.exists()
     studio.step_once()
     assert studio.player.steps == 1 and np.isfinite(studio.player.distance)
+    assert studio.scene._winner is not None  # the winning unit is highlighted
 
 
 def test_play_and_pause(studio):
@@ -223,3 +224,23 @@ def test_a_failed_save_is_reported_and_the_studio_goes_on(studio, monkeypatch):
     studio.load_sample("circle")
     assert told == ["Could not save your work"]
     assert studio.state.active_demo.name == "Circle"
+
+
+def test_recording_samples_the_tip_every_dt_and_a_second_record_does_not_restart(studio):
+    studio.start_recording(0.02)
+    for k in range(30):
+        with studio.state.lock:
+            q = studio.q.copy()
+            q[0] += 0.01 * k
+            studio.plant.arm_plant.reset(q)
+        time.sleep(0.01)
+        if k == 15:
+            studio.start_recording(0.02)
+    time.sleep(0.3)
+    studio.stop_recording()
+    recording = studio.state.active_demo
+    assert recording.kind == "recording" and len(recording.X) >= 10
+    np.testing.assert_allclose(np.diff(recording.t), 0.02)
+    assert recording.X[:, 1].max() - recording.X[:, 1].min() > 0.05
+    studio.undo_recording()
+    assert studio.state.active_demo.name == "Square"

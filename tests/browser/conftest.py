@@ -24,11 +24,6 @@ LAUNCH_ARGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-qui
                "--disable-component-update", "--disable-sync"]
 VIEWPORT = {"width": 1280, "height": 800}
 
-if not CHROMIUM.exists():
-    pytest.skip("the browser tests need Chromium at /usr/bin/chromium",
-                allow_module_level=True)
-
-
 def wait_until(condition: Callable[[], object], timeout: float = 20.0,
                what: str = "condition") -> object:
     """Poll ``condition`` until it returns something truthy; fail after ``timeout`` s."""
@@ -43,6 +38,8 @@ def wait_until(condition: Callable[[], object], timeout: float = 20.0,
 
 @pytest.fixture(scope="session")
 def browser():
+    if not CHROMIUM.exists():
+        pytest.skip("the browser tests need Debian's Chromium at /usr/bin/chromium")
     sync_api = pytest.importorskip("playwright.sync_api")
     with sync_api.sync_playwright() as playwright:
         chromium = playwright.chromium.launch(executable_path=str(CHROMIUM), args=LAUNCH_ARGS)
