@@ -137,7 +137,7 @@ class StudioPanel:
                     uplot.Series(label="RMS residual (mm)", stroke="#1e6ee6", width=2)),
             title="Training error (winner's RMS residual, mm)",
             scales={"x": {"time": False}, "y": {"distr": 3}}, legend={"show": False},
-            aspect=2.4)
+            aspect=2.4, visible=False)
         defaults, settings = {**NGPCA().get_params(), **SEQUENCE_DEFAULTS}, SequenceSettings()
         prep = settings.preprocessing or Preprocessing()
         with gui.add_folder("Parameters", expand_by_default=False):
@@ -193,6 +193,7 @@ class StudioPanel:
             self.train_status.content = status
             if len(history):
                 self.error_plot.data = (history[:, 0], 1000.0 * np.sqrt(history[:, 1]))
+                self.error_plot.visible = True
 
     # -- Reproduce ----------------------------------------------------------------------
     def _build_reproduce(self, gui: viser.GuiApi) -> None:
