@@ -277,6 +277,11 @@ def distance_to_path(points, path) -> np.ndarray:
     """
     points = np.atleast_2d(np.asarray(points, dtype=float))
     path = np.atleast_2d(np.asarray(path, dtype=float))
+    if path.size == 0 or path.ndim != 2 or path.shape[1] != points.shape[1]:
+        raise ValueError(f"path must hold at least one point of dimension {points.shape[1]}; "
+                         f"got shape {path.shape}")
+    if not (np.isfinite(path).all() and np.isfinite(points).all()):
+        raise ValueError("points and path must be finite")
     if len(path) == 1:
         return np.linalg.norm(points - path[0], axis=1)
     a, ab = path[:-1], np.diff(path, axis=0)
@@ -284,7 +289,8 @@ def distance_to_path(points, path) -> np.ndarray:
     _, nearest = tree.query(points)
     upper = _segment_distances(points, a[nearest], ab[nearest])
     half = np.linalg.norm(ab, axis=1).max() / 2
-    candidates = tree.query_ball_point(points, upper + half + 1e-12)
+    radius = (upper + half) * (1 + 1e-9) + 1e-300  # slack for rounding at any magnitude
+    candidates = tree.query_ball_point(points, radius)
     counts = np.fromiter(map(len, candidates), dtype=int, count=len(points))
     segment = np.concatenate(candidates).astype(int)
     row = np.repeat(np.arange(len(points)), counts)
@@ -355,8 +361,10 @@ class SequenceSettings:
         collapses, units become thin lines and recall slides off their ends; a floor near
         the spacing keeps every unit attracting (far starts come back in about
         ``log(distance)`` steps) while the step ``x_{i+1} - x_i`` stays large enough that
-        the completion has no fixed point inside a unit. Above about 0.8 the reproduction
-        starts to stand still at corners; below about 0.4 far starts stop coming back.
+        the completion has no fixed point inside a unit. Measured with the other defaults
+        (``benchmarks/reproduction.py``): at 0.4 some far starts no longer come back, at 1.4
+        the reproduction starts losing its way at corners and the figure eight's crossing;
+        0.6 sits between with far starts taking Table 2-like step counts.
     """
 
     preprocessing: Preprocessing | None = Preprocessing()

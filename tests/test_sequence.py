@@ -150,6 +150,18 @@ def test_distance_to_path_matches_a_dense_sampling():
     assert np.all(distance_to_path(points, path) <= brute + 1e-12)
 
 
+def test_distance_to_path_holds_for_points_very_far_away():
+    path = true_path("circle")
+    far = np.array([[-3.1e15, -4.6e15, 9.4e16], [1e100, 0.0, 0.0]])
+    expected = [np.linalg.norm(far[0]), 1e100]
+    np.testing.assert_allclose(distance_to_path(far, path), expected, rtol=1e-9)
+
+
+def test_distance_to_an_empty_path_is_an_error():
+    with pytest.raises(ValueError, match="at least one point"):
+        distance_to_path(np.zeros((3, 3)), np.zeros((0, 3)))
+
+
 def test_steps_to_reach_counts_to_the_first_point_under_the_threshold():
     path = np.array([[0.0, 0, 0], [1.0, 0, 0]])
     trajectory = np.array([[0.5, 0.1, 0], [0.5, 0.01, 0], [0.5, 0.0005, 0], [0.5, 0, 0]])

@@ -39,8 +39,9 @@ def wait_until(condition: Callable[[], object], timeout: float = 20.0,
 @pytest.fixture(scope="session")
 def browser():
     if not CHROMIUM.exists():
-        pytest.skip("the browser tests need Debian's Chromium at /usr/bin/chromium")
-    sync_api = pytest.importorskip("playwright.sync_api")
+        pytest.fail("the browser tests need Debian's Chromium at /usr/bin/chromium: run "
+                    "`bash scripts/test.sh`, which installs it")
+    from playwright import sync_api
     with sync_api.sync_playwright() as playwright:
         chromium = playwright.chromium.launch(executable_path=str(CHROMIUM), args=LAUNCH_ARGS)
         yield chromium
