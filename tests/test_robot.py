@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import numpy as np
 import pytest
 import yourdfpy
 
-from app.kinematics import URDF_PATH
+from app.kinematics import URDF_PATH, Arm
+from ngpca.io import load_demo
 
 
 @pytest.fixture(scope="module")
@@ -89,3 +91,9 @@ def test_base_at_the_origin_pointing_up_with_a_desk_sized_reach(urdf):
     assert np.allclose(tip[:2], 0.0) and tip[2] > shoulder[2] > 0.0  # zero pose: straight up
     reach = np.linalg.norm(tip - shoulder)
     assert 0.40 <= reach <= 0.50
+
+
+@pytest.mark.parametrize("shape", ["square", "circle", "figure_eight"])
+def test_the_shipped_samples_lie_in_the_reachable_workspace(shape):
+    _, X = load_demo(Path(__file__).resolve().parents[1] / "static" / f"{shape}.csv")
+    assert Arm.load().reachable(X).all()
