@@ -137,7 +137,8 @@ def _add_serve_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--host", default="127.0.0.1")
     parser.add_argument("--port", type=int, default=8080)
     parser.add_argument("--data-dir", type=Path, default=None,
-                        help="where recordings and models are kept (default ~/.ngpca-studio)")
+                        help="where recordings and models are kept "
+                             "(default $XDG_DATA_HOME/ngpca-studio or ~/.local/share/ngpca-studio)")
     parser.add_argument("--demo", type=Path, default=None,
                         help="demonstration CSV to open (default: the last session or the "
                              "square sample)")

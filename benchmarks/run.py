@@ -22,7 +22,7 @@ from sklearn.mixture import GaussianMixture
 
 from ngpca import NGPCA, _kernel, online
 from ngpca.datasets import make_demonstration
-from ngpca.sequence import pairs, rollout
+from ngpca.sequence import fit_sequence, pairs, rollout
 
 M_UNITS, Q = 20, 2
 POINT = 3  # a pattern is two 3-D points
@@ -118,6 +118,11 @@ def main_table(P: np.ndarray) -> list[str]:
     cache_bytes = sum(a.nbytes for r in model._recall_cache.values()
                       for a in (r.A, r.G, r.log_terms, r.centers, r.M))
 
+    _, demo, _ = make_demonstration("square", seed=0)
+    t_default_fit = best_time(lambda: fit_sequence(demo), repeats=3)
+    default_model = fit_sequence(demo)
+    t_default_rollout = best_time(lambda: rollout(default_model, demo[0], 1_000))
+
     gmm = GaussianMixture(M_UNITS, covariance_type="full", random_state=0)
     t_gmm = best_time(lambda: gmm.fit(P))
     gmr = GMR(gmm, POINT)
@@ -139,6 +144,10 @@ def main_table(P: np.ndarray) -> list[str]:
         "| > 2,000,000 |",
         f"| rollout, 1,000 steps (`ngpca.sequence.rollout`) | {t_rollout * 1e3:.1f} ms | |",
         f"| memory, model arrays + recall cache | {model_bytes:,} + {cache_bytes:,} bytes | |",
+        f"| the app's default: `fit_sequence` on the square sample (30 units, windows of 4, "
+        f"d = 12, 20,000 steps, preprocessing included) | {t_default_fit:.3f} s | < 0.5 s |",
+        f"| the app's default: 1,000-step rollout (memory gate: two recalls a step) "
+        f"| {t_default_rollout * 1e3:.1f} ms | |",
         "",
         "### Peer: scikit-learn GaussianMixture(20, full) + GMR",
         "",
