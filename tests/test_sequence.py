@@ -191,3 +191,15 @@ def test_rollout_rejects_bad_arguments(learned):
         rollout(model, [0.0, np.nan, 0.0], 10)
     with pytest.raises(ValueError, match="n_steps"):
         rollout(model, path[0], -1)
+
+
+def test_an_open_path_plays_to_its_end_and_stops_there_both_ways():
+    s = np.linspace(0, 1, 500)
+    curve = np.c_[0.25 + 0 * s, -0.05 + 0.1 * s, 0.2 + 0.03 * np.sin(2 * np.pi * s)]
+    X = curve + np.random.default_rng(0).normal(0, 0.002, curve.shape)
+    model = fit_sequence(X)
+    for reverse, start, end in ((False, 0, len(curve) - 1), (True, len(curve) - 1, 0)):
+        positions = rollout(model, curve[start], 200, reverse=reverse).positions
+        assert distance_to_path(positions, curve).max() < 0.003
+        assert np.linalg.norm(positions[-1] - curve[end]) < 0.01
+        assert np.linalg.norm(positions[-1] - positions[-2]) < 1e-4
