@@ -203,10 +203,12 @@ class StudioPanel:
                                           hint="Reverse completes the previous point (eq. 21).")
         self.noise = gui.add_slider("Noise e", 0.0, 0.3, 0.01, 0.0,
                                     hint="Feedback error θ = θ̂ (1 + e (rand − ½)), eq. 18.")
-        self.ddr = gui.add_slider("Start DDR", 0.0, 4.0, 0.05, 1.3,
+        self.ddr = gui.add_slider("Start DDR (log)", 0.0, 4.0, 0.05, 1.3,
                                   marks=DDR_MARKS,
                                   hint="Start distance from the path's centre over its size "
-                                       "(eq. 20); log scale above 1.")
+                                       "(eq. 20). The slider is linear up to 1, then one step "
+                                       "per decade (its box shows the slider position; the "
+                                       "status below shows the DDR).")
         self.start_dir = gui.add_vector3("Start direction", (1.0, 0.0, 1.0), step=0.1)
         self.speed = gui.add_slider("Speed (steps/s)", 1.0, 50.0, 0.5, 12.5,
                                     hint="12.5 steps/s is the demonstration's 0.08 s.")
