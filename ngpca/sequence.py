@@ -129,7 +129,7 @@ class Reproducer:
         self.reverse = bool(reverse)
         d = model.n_features_in_
         D = self.point
-        known, M = step_constraint(d, D, self.reverse)
+        _, M = step_constraint(d, D, self.reverse)
         self._recall = model.recall(M)
         self._p = np.zeros(d)
         self._known_slice = slice(D, d) if self.reverse else slice(0, d - D)
