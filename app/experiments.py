@@ -29,7 +29,6 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.ticker import NullFormatter, ScalarFormatter
-from scipy.spatial import cKDTree
 
 from ngpca import NGPCA
 from ngpca.io import atomic_write_bytes, load_demo
@@ -38,6 +37,7 @@ from ngpca.sequence import (
     E_TH,
     Rollout,
     SequenceSettings,
+    coverage,
     distance_to_path,
     fit_sequence,
     rollout,
@@ -148,20 +148,6 @@ def _steps_summary(steps: list[int | None]) -> dict:
     return {"steps_mean": float(np.mean(reached)), "steps_min": float(np.min(reached)),
             "steps_max": float(np.max(reached)),
             "reached": sum(s is not None for s in steps) / len(steps), "n_starts": len(steps)}
-
-
-def coverage(trajectory, path, radius: float) -> float:
-    """Fraction of the path's points within ``radius`` of some point of ``trajectory``.
-
-    Parameters
-    ----------
-    trajectory : array-like, shape (n, D)
-    path : array-like, shape (N, D)
-    radius : float
-        Metres.
-    """
-    distance, _ = cKDTree(np.asarray(trajectory, dtype=float)).query(np.asarray(path, float))
-    return float(np.mean(distance < radius))
 
 
 def noise_sweep(model: NGPCA, path, levels: Sequence[float] = (0.0, 0.05, 0.1, 0.15),

@@ -16,6 +16,7 @@ import numpy as np
 from ngpca.datasets import SHAPES, make_demonstration, true_path
 from ngpca.sequence import (
     SequenceSettings,
+    coverage,
     distance_to_path,
     fit_sequence,
     rollout,
@@ -34,24 +35,19 @@ SETTINGS = {
 }
 
 
-def coverage(trajectory, path, tolerance=0.005) -> float:
-    """Fraction of the path passed within ``tolerance`` by the trajectory."""
-    return float((distance_to_path(path[::20], trajectory) < tolerance).mean())
-
-
 def evaluate(model, path, directions) -> dict:
     """Coverage both ways, far-start failures and mean steps to reach per DDR."""
     result = {}
     for reverse in (False, True):
         positions = rollout(model, path[0], 600, reverse=reverse).positions[200:]
-        result["reverse" if reverse else "forward"] = coverage(positions, path)
+        result["reverse" if reverse else "forward"] = coverage(positions, path[::20], 0.005)
     failures, steps = 0, {r: [] for r in RATIOS}
     for ratio in RATIOS:
         for direction in directions:
             positions = rollout(model, start_at_ddr(path, ratio, direction), 300).positions
             n = steps_to_reach(positions, path)
             after = positions[n + 10 :] if n is not None else positions[:0]
-            follows = len(after) > 100 and coverage(after, path) > 0.97 and (
+            follows = len(after) > 100 and coverage(after, path[::20], 0.005) > 0.97 and (
                 distance_to_path(after, path).max() < 0.004)
             failures += not follows
             if follows:

@@ -313,6 +313,19 @@ def steps_to_reach(positions, path, threshold: float = E_TH) -> int | None:
     return int(close[0]) if len(close) else None
 
 
+def coverage(trajectory, path, tolerance: float) -> float:
+    """Fraction of the points of ``path`` that the polyline ``trajectory`` passes within
+    ``tolerance`` of: 1 when a reproduction went all the way round.
+
+    Parameters
+    ----------
+    trajectory : array-like, shape (n, D)
+    path : array-like, shape (N, D)
+    tolerance : float
+    """
+    return float(np.mean(distance_to_path(path, trajectory) < tolerance))
+
+
 def path_center(path) -> np.ndarray:
     """Centre of a path: the mean of its points."""
     return np.asarray(path, dtype=float).mean(axis=0)
