@@ -203,3 +203,12 @@ def test_an_open_path_plays_to_its_end_and_stops_there_both_ways():
         assert distance_to_path(positions, curve).max() < 0.003
         assert np.linalg.norm(positions[-1] - curve[end]) < 0.01
         assert np.linalg.norm(positions[-1] - positions[-2]) < 1e-4
+
+
+def test_coverage_counts_the_part_of_the_path_passed():
+    from ngpca.sequence import coverage
+
+    path = true_path("circle")
+    assert coverage(path, path, 1e-6) == 1.0
+    assert coverage(path[: len(path) // 4], path, 1e-3) == pytest.approx(0.25, abs=0.01)
+    assert coverage(path + [0.0, 0.0, 0.01], path, 0.005) == 0.0
