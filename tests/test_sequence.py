@@ -211,4 +211,4 @@ def test_coverage_counts_the_part_of_the_path_passed():
     path = true_path("circle")
     assert coverage(path, path, 1e-6) == 1.0
     assert coverage(path[: len(path) // 4], path, 1e-3) == pytest.approx(0.25, abs=0.01)
-    assert coverage(path + [0.0, 0.0, 0.01], path, 0.005) == 0.0
+    assert coverage(path + [0.01, 0.0, 0.0], path, 0.005) == 0.0  # off the drawing plane
