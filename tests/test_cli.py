@@ -53,3 +53,9 @@ def test_bad_inputs_give_an_error_and_write_nothing(tmp_path, capsys):
     assert main(["train", str(STATIC / "square.csv"), "-o", str(tmp_path / "m.npz"),
                  "--units", "0"]) == 2
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.csv", "foreign.npz"]
+
+
+def test_experiment_runs_from_the_command_line(tmp_path, capsys):
+    assert main(["experiment", "ddr", "--quick", "--out", str(tmp_path), "--seed", "3"]) == 0
+    assert "| DDR |" in capsys.readouterr().out
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["ddr.csv", "ddr.png"]
