@@ -16,7 +16,7 @@ import numpy as np
 
 from ngpca import NGPCA
 from ngpca.preprocess import Preprocessing, prepare
-from ngpca.sequence import SequenceSettings, fit_patterns, fit_sequence, windows
+from ngpca.sequence import SequenceSettings, fit_patterns, windows
 
 DEFAULT_SETTINGS = SequenceSettings()
 
@@ -101,8 +101,6 @@ def train(demos: Sequence[np.ndarray], settings: SequenceSettings = DEFAULT_SETT
         The prepared paths (what reproduction is measured against, eq. 19).
     """
     paths, spacing = prepared_paths(demos, settings.preprocessing)
-    if len(demos) == 1:
-        return fit_sequence(demos[0], settings, callback=callback, **params), paths
     if settings.preprocessing is not None:
         settings = replace(settings, preprocessing=replace(settings.preprocessing,
                                                            spacing=spacing))
