@@ -120,9 +120,6 @@ def _set_fitted_arrays(model, files, meta, source: str) -> None:
     model.sigma2_ = files["sigma2_"].astype(float)
     model.history_ = files["history_"].astype(float).reshape(-1, 2)
     model.n_iter_ = int(meta.get("n_iter_", 0))
-    from collections import OrderedDict
-
-    model._recall_cache = OrderedDict()
 
 
 def load_model(path):

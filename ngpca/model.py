@@ -253,7 +253,7 @@ class NGPCA:
         self._check_fitted()
         M = np.asarray(M, dtype=float)
         key = (M.shape, M.tobytes())
-        cache = self._recall_cache
+        cache = self.__dict__.setdefault("_recall_cache", OrderedDict())
         if key in cache:
             cache.move_to_end(key)
             return cache[key]

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from collections import OrderedDict
-
 import numpy as np
 
 from ngpca import NGPCA
@@ -20,7 +18,6 @@ def random_model(m: int, d: int, q: int, rng: np.random.Generator) -> NGPCA:
     model.n_features_in_ = d
     model.n_iter_ = 0
     model.history_ = np.zeros((0, 2))
-    model._recall_cache = OrderedDict()
     return model
 
 
