@@ -2,7 +2,8 @@
 
 ``ngpca-studio`` alone starts the browser app on the square sample. Subcommands:
 
-- ``train DEMO.csv -o MODEL.npz``: learn a demonstration (progress on the terminal);
+- ``train DEMO.csv [DEMO.csv ...] -o MODEL.npz``: learn one or several demonstrations
+  into one model (progress on the terminal);
 - ``reproduce MODEL.npz --steps N --start X,Y,Z [--reverse] -o OUT.csv``: play it back;
 - ``experiment ddr|noise|kinematics``: the paper's experiments (Table 2, Fig. 7, kinematics);
 - ``serve``: the browser app with options.
@@ -16,14 +17,16 @@ from pathlib import Path
 
 import numpy as np
 
-from app.progress import stderr_progress
+from app.experiments.progress import stderr_progress
 from ngpca.io import load_demo, load_model, save_demo, save_model
 from ngpca.preprocess import Preprocessing
-from ngpca.sequence import SEQUENCE_DEFAULTS, SequenceSettings, fit_sequence, rollout
-
-STATIC = Path(__file__).resolve().parents[1] / "static"
-DEFAULT_DEMO = STATIC / "square.csv"
-DT = 0.08  # the paper's sampling period, seconds
+from ngpca.sequence import (
+    SAMPLE_PERIOD,
+    SEQUENCE_DEFAULTS,
+    SequenceSettings,
+    fit_demonstrations,
+    rollout,
+)
 
 
 def _point(text: str) -> np.ndarray:
@@ -37,7 +40,7 @@ def _point(text: str) -> np.ndarray:
 
 
 def cmd_train(args) -> int:
-    _, X = load_demo(args.demo)
+    demos = [load_demo(path)[1] for path in args.demos]
     preprocessing = None if args.raw else Preprocessing(smoothing=args.smoothing,
                                                          spacing=args.spacing)
     settings = SequenceSettings(preprocessing=preprocessing, window=args.window,
@@ -47,8 +50,8 @@ def cmd_train(args) -> int:
                   n_epochs=args.epochs, seed=args.seed, solver=args.solver,
                   callback_every=max(args.iterations // 50, 1))
     progress = stderr_progress("training")
-    model = fit_sequence(X, settings, callback=lambda step, _: progress(step, total), **params)
-    model.metadata_["demonstration"] = str(args.demo)
+    model = fit_demonstrations(demos, settings, callback=lambda step, _: progress(step, total),
+                               names=[path.name for path in args.demos], **params)
     save_model(model, args.output)
     print(f"saved {args.output}: {model.n_units} units, d={model.n_features_in_}, "
           f"q={model.n_components}, {model.n_iter_} steps")
@@ -59,14 +62,14 @@ def cmd_reproduce(args) -> int:
     model = load_model(args.model)
     result = rollout(model, args.start, args.steps, reverse=args.reverse, noise=args.noise,
                      rng=args.seed)
-    t = np.arange(len(result.positions)) * DT
+    t = np.arange(len(result.positions)) * SAMPLE_PERIOD
     save_demo(args.output, t, result.positions)
     print(f"wrote {args.output}: {len(t)} points")
     return 0
 
 
 def cmd_experiment(args) -> int:
-    from .experiments import run_experiment
+    from app.experiments.sweeps import run_experiment
 
     for path in run_experiment(args.name, args.demo, args.seed, args.out, args.quick):
         print(f"wrote {path}")
@@ -74,7 +77,7 @@ def cmd_experiment(args) -> int:
 
 
 def cmd_serve(args) -> int:
-    from .server import serve
+    from app.studio.server import serve
 
     serve(host=args.host, port=args.port, data_dir=args.data_dir, demo=args.demo)
     return 0
@@ -87,8 +90,9 @@ def build_parser() -> argparse.ArgumentParser:
                     "Without a command: start the browser app on the square sample.")
     sub = parser.add_subparsers(dest="command")
 
-    train = sub.add_parser("train", help="learn a demonstration CSV (t,x,y,z)")
-    train.add_argument("demo", type=Path)
+    train = sub.add_parser("train", help="learn one or several demonstration CSVs (t,x,y,z) "
+                                         "into one model")
+    train.add_argument("demos", type=Path, nargs="+", metavar="DEMO")
     train.add_argument("-o", "--output", type=Path, required=True, help="model file (.npz)")
     train.add_argument("--units", type=int, default=SEQUENCE_DEFAULTS["n_units"])
     train.add_argument("--components", type=int, default=SEQUENCE_DEFAULTS["n_components"])
@@ -120,7 +124,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     experiment = sub.add_parser("experiment", help="the paper's experiments")
     experiment.add_argument("name", choices=["ddr", "noise", "kinematics"])
-    experiment.add_argument("--demo", type=Path, default=DEFAULT_DEMO)
+    experiment.add_argument("--demo", type=Path, default=None,
+                            help="demonstration CSV (default: the square sample)")
     experiment.add_argument("--seed", type=int, default=0)
     experiment.add_argument("--out", type=Path, default=Path("results"))
     experiment.add_argument("--quick", action="store_true", help="a small, fast setting")

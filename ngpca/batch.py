@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .online import fitted_arrays
 from .potentials import log_volume_terms, sigma2_from_residual
 
 if TYPE_CHECKING:
@@ -62,7 +63,8 @@ def fit_batch(model: NGPCA, P: np.ndarray, state, rng: np.random.Generator, call
         h = np.exp(-ranks(dist) / rho)
         _update_units(X, h, offset, state, model.variance_floor_)
         history.append((epoch, error))
-        model._publish(state, epoch, history)
+        model.set_fitted(*fitted_arrays(state, model.variance_floor_),
+                         variance_floor=model.variance_floor_, n_iter=epoch, history=history)
         if callback is not None and callback(epoch, model) is True:
             break
     return history

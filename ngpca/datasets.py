@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .sequence.patterns import SAMPLE_PERIOD
+
 SHAPES = ("square", "circle", "figure_eight")
 
 
@@ -47,7 +49,7 @@ def plane_embedding(points2: np.ndarray, center, tilt: float = 0.0) -> np.ndarra
 def make_demonstration(
     shape: str = "square",
     n_samples: int = 1000,
-    dt: float = 0.08,
+    dt: float = SAMPLE_PERIOD,
     laps: float = 4.0,
     size: float = 0.10,
     noise: float = 0.002,

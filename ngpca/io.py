@@ -92,34 +92,15 @@ def model_from_bytes(data: bytes, source: str = "model file"):
         model = NGPCA(**meta["params"])
     except TypeError as exc:
         raise ValueError(f"{source} has unknown training parameters: {exc}") from None
-    _set_fitted_arrays(model, files, meta, source)
+    try:
+        model.set_fitted(files["centers_"], files["components_"], files["eigenvalues_"],
+                         files["sigma2_"],
+                         variance_floor=float(meta.get("variance_floor_", 1e-300)),
+                         n_iter=int(meta.get("n_iter_", 0)), history=files["history_"],
+                         metadata=dict(meta.get("metadata") or {}))
+    except ValueError as exc:
+        raise ValueError(f"{source}: {exc}") from None
     return model
-
-
-def _set_fitted_arrays(model, files, meta, source: str) -> None:
-    centers = files["centers_"]
-    if centers.ndim != 2:
-        raise ValueError(f"{source}: centers_ must have shape (m, d); got {centers.shape}")
-    m, d = centers.shape
-    q = model.n_components
-    expected = {"components_": (m, d, q), "eigenvalues_": (m, q), "sigma2_": (m,)}
-    for name, shape in expected.items():
-        if files[name].shape != shape:
-            raise ValueError(f"{source}: {name} must have shape {shape}; got {files[name].shape}")
-    for name in ("centers_", *expected):
-        if not np.all(np.isfinite(files[name])):
-            raise ValueError(f"{source}: {name} holds NaN or inf")
-    if np.any(files["eigenvalues_"] <= 0) or np.any(files["sigma2_"] <= 0):
-        raise ValueError(f"{source}: eigenvalues_ and sigma2_ must be positive")
-    model.variance_floor_ = float(meta.get("variance_floor_", 1e-300))
-    model.n_features_in_ = d
-    model.metadata_ = dict(meta.get("metadata") or {})
-    model.centers_ = files["centers_"].astype(float)
-    model.components_ = files["components_"].astype(float)
-    model.eigenvalues_ = files["eigenvalues_"].astype(float)
-    model.sigma2_ = files["sigma2_"].astype(float)
-    model.history_ = files["history_"].astype(float).reshape(-1, 2)
-    model.n_iter_ = int(meta.get("n_iter_", 0))
 
 
 def load_model(path):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 from collections import OrderedDict
 from collections.abc import Callable
 from typing import Any
@@ -119,21 +120,9 @@ class NGPCA:
 
     # -- parameters ---------------------------------------------------------------------
     def get_params(self) -> dict:
-        """The constructor's parameters as a dict (JSON-serialisable)."""
-        return {
-            "n_units": self.n_units,
-            "n_components": self.n_components,
-            "n_iter": self.n_iter,
-            "n_epochs": self.n_epochs,
-            "eps": list(self.eps),
-            "rho": list(self.rho),
-            "ranking": self.ranking,
-            "min_variance": self.min_variance,
-            "solver": self.solver,
-            "backend": self.backend,
-            "callback_every": self.callback_every,
-            "seed": self.seed,
-        }
+        """The constructor's parameters as a dict (JSON-serialisable), read from its signature."""
+        names = [p for p in inspect.signature(type(self).__init__).parameters if p != "self"]
+        return {name: _jsonable(getattr(self, name)) for name in names}
 
     def _check_params(self, d: int) -> None:
         positive_int(self.n_units, "n_units")
@@ -201,17 +190,67 @@ class NGPCA:
         runner(self, P, state, rng, callback)
         return self
 
-    def _publish(self, state, step: int, history: list) -> None:
-        """Copy the training state and the ``(step, error)`` history into the attributes."""
-        centers, W, lam, v_res = state
-        d, q = W.shape[1], W.shape[2]
-        self.centers_ = centers.copy()
-        self.components_ = W.copy()
-        self.eigenvalues_ = lam.copy()
-        self.sigma2_ = np.maximum(v_res / (d - q), self.variance_floor_)
-        self.n_iter_ = step
-        self.history_ = np.array(history, dtype=float).reshape(-1, 2)
+    def set_fitted(self, centers, components, eigenvalues, sigma2, *, variance_floor: float,
+                   n_iter: int = 0, history=None, metadata: dict | None = None) -> NGPCA:
+        """Set the fitted state: the one way the trainers, the file loader and tests do it.
+
+        Parameters
+        ----------
+        centers : array-like, shape (m, d)
+            Unit centres ``c_j``.
+        components : array-like, shape (m, d, q)
+            Orthonormal principal directions ``W_j`` (eq. 5).
+        eigenvalues : array-like, shape (m, q)
+            Principal variances ``Lambda_j``, positive.
+        sigma2 : array-like, shape (m,)
+            Residual variances ``sigma^2_j = v_res / (d - q)`` (eq. 3), positive.
+        variance_floor : float
+            The smallest variance a unit was allowed during training.
+        n_iter : int
+            Training steps (or epochs) run.
+        history : array-like, shape (k, 2), optional
+            ``(step, error)`` rows.
+        metadata : dict, optional
+            Replaces ``metadata_`` when given (e.g. a sequence model's window).
+
+        Returns
+        -------
+        self
+
+        Raises
+        ------
+        ValueError
+            If the shapes disagree with each other or with ``n_components``, or a value is not
+            finite, or a variance is not positive.
+        """
+        centers = np.asarray(centers, dtype=float)
+        if centers.ndim != 2 or centers.shape[0] < 1:
+            raise ValueError(f"centers_ must have shape (m, d) with m >= 1; got {centers.shape}")
+        m, d = centers.shape
+        q = self.n_components
+        arrays = {"centers_": centers,
+                  "components_": np.asarray(components, dtype=float),
+                  "eigenvalues_": np.asarray(eigenvalues, dtype=float),
+                  "sigma2_": np.asarray(sigma2, dtype=float)}
+        expected = {"centers_": (m, d), "components_": (m, d, q), "eigenvalues_": (m, q),
+                    "sigma2_": (m,)}
+        for name, shape in expected.items():
+            if arrays[name].shape != shape:
+                raise ValueError(f"{name} must have shape {shape}; got {arrays[name].shape}")
+            if not np.isfinite(arrays[name]).all():
+                raise ValueError(f"{name} holds NaN or inf")
+        if np.any(arrays["eigenvalues_"] <= 0) or np.any(arrays["sigma2_"] <= 0):
+            raise ValueError("eigenvalues_ and sigma2_ must be positive")
+        for name, value in arrays.items():
+            setattr(self, name, value)
+        self.variance_floor_ = float(variance_floor)
+        self.n_features_in_ = d
+        self.n_iter_ = int(n_iter)
+        self.history_ = np.asarray([] if history is None else history, float).reshape(-1, 2)
+        if metadata is not None:
+            self.metadata_ = dict(metadata)
         self._recall_cache = OrderedDict()
+        return self
 
     # -- recall -------------------------------------------------------------------------
     def _check_fitted(self) -> None:
@@ -340,7 +379,13 @@ def _fit_online(model: NGPCA, P, state, rng, callback):
                              lam, v_res, model.variance_floor_, model.ranking)
         step = stop
         history.append((step, error))
-        model._publish(state, step, history)
+        model.set_fitted(*online.fitted_arrays(state, model.variance_floor_),
+                         variance_floor=model.variance_floor_, n_iter=step, history=history)
         if callback is not None and callback(step, model) is True:
             break
     return history
+
+
+def _jsonable(value):
+    """A parameter value as JSON keeps it (tuples become lists)."""
+    return list(value) if isinstance(value, tuple) else value

@@ -170,3 +170,23 @@ def online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor: float, r
     for k, i in enumerate(order):
         total += online_step(P[i], centers, W, lam, v_res, eps_t[k], rho_t[k], floor, ranking)
     return total / max(len(order), 1)
+
+
+def fitted_arrays(state, floor: float):
+    """Copies of a training state as fitted attributes, for :meth:`NGPCA.set_fitted`.
+
+    Parameters
+    ----------
+    state : (centers (m, d), W (m, d, q), lam (m, q), v_res (m,))
+    floor : float
+        Least residual variance per minor dimension.
+
+    Returns
+    -------
+    centers, W, lam, sigma2
+        ``sigma2 = max(v_res / (d - q), floor)`` (eq. 3).
+    """
+    centers, W, lam, v_res = state
+    d, q = W.shape[1], W.shape[2]
+    return (centers.copy(), W.copy(), lam.copy(),
+            np.maximum(sigma2_from_residual(v_res, d, q), floor))

@@ -1,24 +1,34 @@
-"""Shared test helpers: random fitted models built directly from their parameters."""
+"""Shared test helpers: polling, and random fitted models built directly from their parameters."""
 
 from __future__ import annotations
+
+import time
+from collections.abc import Callable
 
 import numpy as np
 
 from ngpca import NGPCA
 
 
+def wait_until(condition: Callable[[], object], timeout: float = 30.0,
+               what: str = "condition") -> object:
+    """Poll ``condition`` until it returns something truthy; fail after ``timeout`` s."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        value = condition()
+        if value:
+            return value
+        time.sleep(0.02)
+    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+
+
 def random_model(m: int, d: int, q: int, rng: np.random.Generator) -> NGPCA:
     """An NGPCA with random centres, orthonormal components, eigenvalues above sigma^2."""
     model = NGPCA(n_units=m, n_components=q)
-    model.centers_ = rng.normal(size=(m, d))
-    model.components_ = np.linalg.qr(rng.normal(size=(m, d, q)))[0]
-    model.sigma2_ = rng.uniform(0.05, 0.3, size=m)
-    model.eigenvalues_ = -np.sort(-rng.uniform(0.5, 3.0, size=(m, q)), axis=1)
-    model.variance_floor_ = 1e-12
-    model.n_features_in_ = d
-    model.n_iter_ = 0
-    model.history_ = np.zeros((0, 2))
-    return model
+    return model.set_fitted(
+        rng.normal(size=(m, d)), np.linalg.qr(rng.normal(size=(m, d, q)))[0],
+        -np.sort(-rng.uniform(0.5, 3.0, size=(m, q)), axis=1), rng.uniform(0.05, 0.3, size=m),
+        variance_floor=1e-12)
 
 
 def unit_covariance(model: NGPCA, j: int) -> np.ndarray:

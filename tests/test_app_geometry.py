@@ -1,4 +1,4 @@
-"""Ellipsoids and arrows drawn for a model's units (app.studio_geometry)."""
+"""Ellipsoids and arrows drawn for a model's units (app.studio.geometry)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import pytest
 import viser.transforms as vtf
 from numpy.testing import assert_allclose
 
-from app.studio_geometry import arrow_heads, cone_mesh, ellipsoid_mesh, unit_geometry
+from app.studio.geometry import arrow_heads, cone_mesh, ellipsoid_mesh, unit_geometry
 from ngpca import NGPCA
 
 RNG = np.random.default_rng(7)

@@ -1,21 +1,28 @@
-"""Step-by-step reproduction through the arm (app.studio_playback)."""
+"""Step-by-step reproduction through the arm (app.studio.player)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from app.kinematics import Arm
-from app.plant import ReachAwarePlant
-from app.studio_playback import Player
-from app.studio_training import train
+from app.arm.kinematics import Arm
+from app.arm.plant import ReachAwarePlant
+from app.studio.player import Player
 from ngpca.datasets import make_demonstration
-from ngpca.sequence import E_TH, SequenceSettings, distance_to_path, start_at_ddr
+from ngpca.sequence import (
+    E_TH,
+    SequenceSettings,
+    distance_to_path,
+    fit_demonstrations,
+    learned_paths,
+    start_at_ddr,
+)
 
 ARM = Arm.load()
 _, SQUARE, _ = make_demonstration("square", seed=0)
 # explicit settings: these tests are about the loop, not about the library defaults
-MODEL, PATHS = train([SQUARE], SequenceSettings(sigma_floor=0.5))
+MODEL = fit_demonstrations([SQUARE], SequenceSettings(sigma_floor=0.5))
+PATHS = learned_paths(MODEL, [SQUARE])
 PATH = PATHS[0]
 
 

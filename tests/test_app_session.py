@@ -1,4 +1,4 @@
-"""Saving and reopening the studio's work (app.session)."""
+"""Saving and reopening the studio's work (app.studio.data_dir)."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import json
 import numpy as np
 from numpy.testing import assert_allclose
 
-from app.session import Session, default_data_dir
-from app.state import Demonstration
+from app.studio.data_dir import Session, default_data_dir
+from app.studio.document import Demonstration
 from ngpca.datasets import make_demonstration
 from ngpca.sequence import fit_sequence
 

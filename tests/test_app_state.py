@@ -1,4 +1,4 @@
-"""The studio's shared document (app.state)."""
+"""The studio's shared document (app.studio.document)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import threading
 import numpy as np
 import pytest
 
-from app.state import Demonstration, StudioState
+from app.studio.document import Demonstration, StudioState
 
 
 def demo(name: str, kind: str = "recording", n: int = 20) -> Demonstration:

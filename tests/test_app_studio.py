@@ -9,17 +9,9 @@ import time
 import numpy as np
 import pytest
 
-from app.server import PortBusyError, start
+from app.studio.server import PortBusyError, start
 from ngpca.io import demo_to_csv, model_to_bytes
-
-
-def wait_until(condition, timeout: float = 30.0, what: str = "condition") -> None:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if condition():
-            return
-        time.sleep(0.02)
-    raise AssertionError(f"timed out waiting for {what}")
+from tests.helpers import wait_until
 
 
 @pytest.fixture
@@ -31,15 +23,13 @@ def data_dir(tmp_path):
 def studio(data_dir):
     running = start(port=0, data_dir=data_dir)
     yield running
-    running.pause()
-    running.stop_training()
-    running.server.stop()
+    running.stop()
 
 
 def train_quickly(studio, iterations: int = 3000) -> None:
     studio.panel.iterations.value = iterations
-    studio.start_training(studio.panel.training_setup())
-    wait_until(lambda: studio.state.learned is not None and not studio._trainer.running,
+    studio.training.start(studio.panel.training_setup())
+    wait_until(lambda: studio.state.learned is not None and not studio.training.running,
                what="training")
 
 
@@ -53,7 +43,7 @@ def test_a_new_data_dir_starts_on_the_square_sample(studio):
 def test_work_is_saved_as_made_and_reopened(data_dir):
     first = start(port=0, data_dir=data_dir)
     try:
-        first.load_sample("circle")
+        first.demos.load_sample("circle")
         train_quickly(first)
         model = first.state.learned.model
     finally:
@@ -65,7 +55,7 @@ def test_work_is_saved_as_made_and_reopened(data_dir):
         learned = again.state.learned
         np.testing.assert_allclose(learned.model.centers_, model.centers_)
         assert learned.trained_on == [again.state.active_demo.key]
-        assert again.scene._units is not None and again.problems == []
+        assert again.scene.units_shown > 0 and again.problems == []
     finally:
         again.server.stop()
 
@@ -88,29 +78,29 @@ def test_a_corrupted_saved_model_is_reported_and_the_demonstration_kept(data_dir
 
 def test_stop_training_leaves_a_usable_model(studio):
     studio.panel.iterations.value = 2_000_000
-    studio.start_training(studio.panel.training_setup())
+    studio.training.start(studio.panel.training_setup())
     wait_until(lambda: studio.panel.progress.value > 0.5, what="some training progress")
-    studio.stop_training()
-    wait_until(lambda: studio.state.learned is not None and not studio._trainer.running,
+    studio.training.stop()
+    wait_until(lambda: studio.state.learned is not None and not studio.training.running,
                what="training to stop")
     model = studio.state.learned.model
     assert 0 < model.n_iter_ < 2_000_000
     assert studio.session.model_file.exists()
-    studio.step_once()
-    assert studio.player.steps == 1 and np.isfinite(studio.player.distance)
-    assert studio.scene._winner is not None  # the winning unit is highlighted
+    studio.playback.step()
+    assert studio.playback.player.steps == 1 and np.isfinite(studio.playback.player.distance)
+    assert studio.scene.winner is not None  # the winning unit is highlighted
 
 
 def test_play_and_pause(studio):
     train_quickly(studio)
-    studio.play()
-    wait_until(lambda: studio.player.steps >= 5, what="playing")
-    studio.pause()
-    steps = studio.player.steps
+    studio.playback.play()
+    wait_until(lambda: studio.playback.player.steps >= 5, what="playing")
+    studio.playback.pause()
+    steps = studio.playback.player.steps
     time.sleep(0.3)
-    assert studio.player.steps == steps
-    studio.reset_playback()
-    assert studio.player.steps == 0
+    assert studio.playback.player.steps == steps
+    studio.playback.reset()
+    assert studio.playback.player.steps == 0
 
 
 def test_bad_uploads_keep_the_demonstration_and_the_model(studio):
@@ -119,8 +109,8 @@ def test_bad_uploads_keep_the_demonstration_and_the_model(studio):
     t = np.arange(20) * 0.08
     far = np.c_[np.full(20, 2.0), np.linspace(0, 0.1, 20), np.full(20, 0.2)]
     for content in (b"\x89PNG\r\n\x1a\n\x00", b"a,b\n1,2\n", demo_to_csv(t, far).encode()):
-        studio.upload_demo("bad.csv", content)
-    studio.upload_model("bad.npz", b"not a model")
+        studio.files.upload_demo("bad.csv", content)
+    studio.files.upload_model("bad.npz", b"not a model")
     assert studio.state.demos == demos and studio.state.learned is learned
 
 
@@ -128,9 +118,9 @@ def test_uploads_that_are_fine_are_used(studio, tmp_path):
     train_quickly(studio)
     model_bytes = model_to_bytes(studio.state.learned.model)
     X = studio.state.active_demo.X[:300] + np.array([0.0, 0.02, 0.0])
-    studio.upload_demo("mine.csv", demo_to_csv(np.arange(300) * 0.08, X).encode())
+    studio.files.upload_demo("mine.csv", demo_to_csv(np.arange(300) * 0.08, X).encode())
     assert studio.state.active_demo.name == "mine.csv"
-    studio.upload_model("model.npz", model_bytes)
+    studio.files.upload_model("model.npz", model_bytes)
     assert studio.state.learned.trained_on == [studio.state.active_demo.key]
 
 
@@ -141,11 +131,11 @@ def test_concurrent_clicks_keep_the_state_consistent(studio):
     def clicks(k: int) -> None:
         try:
             for i in range(15):
-                studio.load_sample(("circle", "figure_eight", "square")[(i + k) % 3])
-                studio.select_demo(0)
-                studio.step_once()
-                studio.set_noise(0.01 * k)
-                studio.undo_recording()
+                studio.demos.load_sample(("circle", "figure_eight", "square")[(i + k) % 3])
+                studio.demos.select(0)
+                studio.playback.step()
+                studio.playback.set_noise(0.01 * k)
+                studio.demos.undo_recording()
         except Exception as exc:  # noqa: BLE001 - collected and reported below
             errors.append(exc)
 
@@ -189,18 +179,18 @@ def test_demo_option_loads_and_selects_a_csv(data_dir, tmp_path):
 
 
 def test_sweeps_run_in_the_background_and_can_be_stopped(studio):
-    studio.run_experiment("noise")
+    studio.experiments.start("noise")
     assert studio.experiments.csv is None  # no model: refused
     train_quickly(studio)
-    studio.run_experiment("noise")
-    wait_until(lambda: not studio.experiments.worker.running, what="the noise sweep")
+    studio.experiments.start("noise")
+    wait_until(lambda: not studio.experiments.running, what="the noise sweep")
     header = studio.experiments.csv.decode().splitlines()[0]
     assert header.startswith("noise,direction,mean_dist_m")
     assert "coverage" in studio.panel.experiment_status.content
-    studio.run_experiment("ddr")
+    studio.experiments.start("ddr")
     wait_until(lambda: studio.panel.experiment_progress.value > 0, what="DDR progress")
-    studio.stop_experiment()
-    wait_until(lambda: not studio.experiments.worker.running, what="the sweep to stop")
+    studio.experiments.stop()
+    wait_until(lambda: not studio.experiments.running, what="the sweep to stop")
     assert studio.panel.experiment_status.content == "DDR sweep stopped."
     assert studio.experiments.kind == "noise"
 
@@ -214,20 +204,20 @@ def test_a_data_dir_that_is_a_file_is_a_clear_error(tmp_path):
 
 def test_a_failed_save_is_reported_and_the_studio_goes_on(studio, monkeypatch):
     told = []
-    monkeypatch.setattr(studio, "notify", lambda client, title, body, error=False:
+    monkeypatch.setattr(studio.ctx, "notify", lambda client, title, body, error=False:
                         told.append(title))
 
     def full_disk(*args):
         raise OSError(28, "No space left on device")
 
     monkeypatch.setattr(studio.session, "save", full_disk)
-    studio.load_sample("circle")
+    studio.demos.load_sample("circle")
     assert told == ["Could not save your work"]
     assert studio.state.active_demo.name == "Circle"
 
 
 def test_recording_samples_the_tip_every_dt_and_a_second_record_does_not_restart(studio):
-    studio.start_recording(0.02)
+    studio.recording.start(0.02)
     for k in range(30):
         with studio.state.lock:
             q = studio.q.copy()
@@ -235,12 +225,12 @@ def test_recording_samples_the_tip_every_dt_and_a_second_record_does_not_restart
             studio.plant.arm_plant.reset(q)
         time.sleep(0.01)
         if k == 15:
-            studio.start_recording(0.02)
+            studio.recording.start(0.02)
     time.sleep(0.3)
-    studio.stop_recording()
+    studio.recording.stop()
     recording = studio.state.active_demo
     assert recording.kind == "recording" and len(recording.X) >= 10
     np.testing.assert_allclose(np.diff(recording.t), 0.02)
     assert recording.X[:, 1].max() - recording.X[:, 1].min() > 0.05
-    studio.undo_recording()
+    studio.demos.undo_recording()
     assert studio.state.active_demo.name == "Square"

@@ -1,4 +1,4 @@
-"""Checks on uploaded demonstrations and models (app.studio_uploads)."""
+"""Checks on uploaded demonstrations and models (app.studio.uploads)."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from app.kinematics import Arm
-from app.studio_uploads import check_path, demonstration_from_bytes, model_from_upload
+from app.arm.kinematics import Arm
+from app.studio.uploads import check_path, demonstration_from_bytes, model_from_upload
 from ngpca.datasets import make_demonstration
 from ngpca.io import demo_to_csv, model_to_bytes
 from ngpca.sequence import fit_sequence

@@ -2,22 +2,19 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
 from app.cli import main
+from app.resources import sample_path
 from ngpca import NGPCA
 from ngpca.datasets import true_path
 from ngpca.io import load_demo
 from ngpca.sequence import distance_to_path
 
-STATIC = Path(__file__).resolve().parents[1] / "static"
-
 
 def test_train_then_reproduce_forward_and_reverse(tmp_path, capsys):
     model_path = tmp_path / "circle.npz"
-    assert main(["train", str(STATIC / "circle.csv"), "-o", str(model_path)]) == 0
+    assert main(["train", str(sample_path("circle")), "-o", str(model_path)]) == 0
     assert "training [" in capsys.readouterr().err
     model = NGPCA.load(model_path)
     assert model.metadata_["window"] == 4 and model.n_iter_ == model.n_iter
@@ -34,7 +31,7 @@ def test_train_then_reproduce_forward_and_reverse(tmp_path, capsys):
 
 def test_train_with_the_batch_solver_and_raw_pairs(tmp_path):
     out = tmp_path / "m.npz"
-    assert main(["train", str(STATIC / "square.csv"), "-o", str(out), "--solver", "batch",
+    assert main(["train", str(sample_path("square")), "-o", str(out), "--solver", "batch",
                  "--epochs", "5", "--raw", "--window", "2", "--units", "10"]) == 0
     model = NGPCA.load(out)
     assert model.n_features_in_ == 6 and model.metadata_["preprocessing"] is None
@@ -50,7 +47,7 @@ def test_bad_inputs_give_an_error_and_write_nothing(tmp_path, capsys):
     assert main(["reproduce", str(foreign), "--steps", "5", "--start", "0,0,0",
                  "-o", str(tmp_path / "o.csv")]) == 2
     assert "not a readable .npz" in capsys.readouterr().err
-    assert main(["train", str(STATIC / "square.csv"), "-o", str(tmp_path / "m.npz"),
+    assert main(["train", str(sample_path("square")), "-o", str(tmp_path / "m.npz"),
                  "--units", "0"]) == 2
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.csv", "foreign.npz"]
 

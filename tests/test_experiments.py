@@ -1,29 +1,30 @@
-"""The paper's experiments (app.experiments) and the reach-aware closed loop (app.plant)."""
+"""The paper's experiments (app.experiments.sweeps) and the reach-aware closed loop
+(app.arm.plant)."""
 
 from __future__ import annotations
 
 import csv
-from pathlib import Path
 
 import numpy as np
 import pytest
 from matplotlib.image import imread
 
-from app.experiments import (
+from app.arm.kinematics import Arm
+from app.arm.plant import ArmPlant, ReachAwarePlant, perturb_feedback
+from app.experiments.sweeps import (
     arm_trajectory,
     coverage,
     ddr_sweep,
     noise_sweep,
     run_experiment,
 )
-from app.kinematics import Arm
-from app.plant import ArmPlant, ReachAwarePlant, perturb_feedback
+from app.resources import sample_path
 from ngpca.io import load_demo
 from ngpca.preprocess import extent, prepare
 from ngpca.sequence import E_TH, SequenceSettings, distance_to_path, fit_sequence, rollout
 
 ARM = Arm.load()
-SQUARE = Path(__file__).resolve().parents[1] / "static" / "square.csv"
+SQUARE = sample_path("square")
 SHOULDER = np.array([0.0, 0.0, 0.15])  # joint 2; the tip reaches about 0.45 m from it
 
 

@@ -1,4 +1,4 @@
-"""Forward kinematics, Jacobian and inverse kinematics of the MiniARM (app.kinematics)."""
+"""Forward kinematics, Jacobian and inverse kinematics of the MiniARM (app.arm.kinematics)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,8 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import array_shapes, arrays
 from numpy.testing import assert_allclose
 
-from app.kinematics import URDF_PATH, Arm, IKResult
+from app.arm.kinematics import Arm, IKResult
+from app.resources import miniarm_urdf
 
 CENTRE = np.array([0.25, 0.0, 0.20])
 ARM = Arm.load()
@@ -19,6 +20,8 @@ REACH = 0.45  # shoulder to tip, fully stretched
 angles = st.floats(-np.pi, np.pi, allow_nan=False)
 near_home = arrays(np.float64, 7, elements=st.floats(-0.5, 0.5))
 points = arrays(np.float64, 3, elements=st.floats(-1.5, 1.5))
+
+URDF_PATH = miniarm_urdf()
 
 
 def in_limits(q: np.ndarray) -> bool:

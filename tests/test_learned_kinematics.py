@@ -1,12 +1,12 @@
-"""The arm's kinematics learned by NGPCA (app.learned_kinematics): one model, FK and IK."""
+"""The arm's kinematics learned by NGPCA (app.arm.learned_kinematics): one model, FK and IK."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from app.kinematics import Arm
-from app.learned_kinematics import (
+from app.arm.kinematics import Arm
+from app.arm.learned_kinematics import (
     JOINT_BOX,
     fit_kinematics,
     joint_box,

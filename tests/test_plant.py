@@ -1,4 +1,4 @@
-"""The closed loop of Fig. 2 (app.plant): IK, feedback noise of eq. 18, FK (eq. 13)."""
+"""The closed loop of Fig. 2 (app.arm.plant): IK, feedback noise of eq. 18, FK (eq. 13)."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ from hypothesis.extra.numpy import array_shapes, arrays
 from numpy.testing import assert_allclose
 from scipy import stats
 
-from app.kinematics import Arm
-from app.plant import ArmPlant, perturb_feedback
+from app.arm.kinematics import Arm
+from app.arm.plant import ArmPlant, perturb_feedback
 
 ARM = Arm.load()
 CENTRE = np.array([0.25, 0.0, 0.20])

@@ -3,14 +3,16 @@
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
-from pathlib import Path
 
 import numpy as np
 import pytest
 import yourdfpy
 
-from app.kinematics import URDF_PATH, Arm
+from app.arm.kinematics import Arm
+from app.resources import miniarm_urdf, sample_path
 from ngpca.io import load_demo
+
+URDF_PATH = miniarm_urdf()
 
 
 @pytest.fixture(scope="module")
@@ -95,5 +97,5 @@ def test_base_at_the_origin_pointing_up_with_a_desk_sized_reach(urdf):
 
 @pytest.mark.parametrize("shape", ["square", "circle", "figure_eight"])
 def test_the_shipped_samples_lie_in_the_reachable_workspace(shape):
-    _, X = load_demo(Path(__file__).resolve().parents[1] / "static" / f"{shape}.csv")
+    _, X = load_demo(sample_path(shape))
     assert Arm.load().reachable(X).all()

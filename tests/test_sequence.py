@@ -3,13 +3,12 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from app.resources import sample_path
 from ngpca.datasets import SHAPES, true_path
 from ngpca.io import load_demo
 from ngpca.sequence import (
@@ -26,14 +25,13 @@ from ngpca.sequence import (
     windows,
 )
 
-STATIC = Path(__file__).resolve().parents[1] / "static"
 DIRECTIONS = np.random.default_rng(2024).normal(size=(6, 3))
 
 
 @pytest.fixture(scope="module", params=SHAPES)
 def learned(request):
     shape = request.param
-    _, X = load_demo(STATIC / f"{shape}.csv")
+    _, X = load_demo(sample_path(shape))
     return shape, fit_sequence(X), true_path(shape)
 
 
@@ -57,7 +55,7 @@ def test_reproduction_goes_round_the_whole_path_again_and_again(learned, reverse
         assert coverage(part, path) > 0.97, shape
     laps = path_phase(result.positions, path)
     assert abs(laps[-1] - laps[0]) > 3, shape
-    demo_direction = np.sign(np.diff(path_phase(load_demo(STATIC / f"{shape}.csv")[1], path))
+    demo_direction = np.sign(np.diff(path_phase(load_demo(sample_path(shape))[1], path))
                              .sum())
     assert np.sign(laps[-1] - laps[0]) == (-demo_direction if reverse else demo_direction)
 
@@ -97,7 +95,7 @@ def test_reproduction_keeps_going_round_under_feedback_noise(learned):
 def test_raw_pairs_of_a_noisy_demonstration_stand_still():
     """The paper's raw path on data with noise near the sample step: the completion has a
     fixed point inside a unit (why preprocessing is on by default)."""
-    _, X = load_demo(STATIC / "square.csv")
+    _, X = load_demo(sample_path("square"))
     path = true_path("square")
     model = fit_sequence(X, SequenceSettings.paper(), n_units=20)
     result = rollout(model, path[0], 400)

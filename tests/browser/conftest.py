@@ -8,33 +8,22 @@ from __future__ import annotations
 
 import io
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import pytest
 import viser.transforms as vtf
 
-from app.server import start
-from app.studio_app import Studio
+from app.studio.app import Studio
+from app.studio.server import start
+from tests.helpers import wait_until
 
 CHROMIUM = Path("/usr/bin/chromium")
 LAUNCH_ARGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-quic",
                "--no-first-run", "--disable-background-networking",
                "--disable-component-update", "--disable-sync"]
 VIEWPORT = {"width": 1280, "height": 800}
-
-def wait_until(condition: Callable[[], object], timeout: float = 20.0,
-               what: str = "condition") -> object:
-    """Poll ``condition`` until it returns something truthy; fail after ``timeout`` s."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        value = condition()
-        if value:
-            return value
-        time.sleep(0.05)
-    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
-
 
 @pytest.fixture(scope="session")
 def browser():
@@ -52,9 +41,7 @@ def browser():
 def studio(tmp_path) -> Iterator[Studio]:
     running = start(port=0, data_dir=tmp_path / "data", fast_render=True)
     yield running
-    running.pause()
-    running.stop_training()
-    running.server.stop()
+    running.stop()
 
 
 @pytest.fixture

@@ -7,7 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from .conftest import canvas_pixels, project, settled_camera, wait_until
+from tests.helpers import wait_until
+
+from .conftest import canvas_pixels, project, settled_camera
 
 pytestmark = pytest.mark.browser
 
@@ -100,20 +102,20 @@ def test_play_forward_then_reverse(page, studio):
     train_in_browser(page, studio)
     q_before = studio.q.copy()
     click(page, "Play")
-    wait_until(lambda: studio.player is not None and studio.player.steps > 15,
+    wait_until(lambda: studio.playback.player is not None and studio.playback.player.steps > 15,
                what="the reproduction to run")
-    assert not studio.player.reverse
+    assert not studio.playback.player.reverse
     assert np.abs(studio.q - q_before).max() > 1e-3
     assert page.get_by_text("Playing").is_visible()
     page.get_by_label("Direction", exact=True).click()
     page.get_by_role("option", name="reverse").click()
-    wait_until(lambda: studio.player.reverse and studio.player.steps > 10,
+    wait_until(lambda: studio.playback.player.reverse and studio.playback.player.steps > 10,
                what="the reverse reproduction to run")
     click(page, "Pause")
-    wait_until(lambda: not studio._playback.running, what="the reproduction to pause")
-    steps = studio.player.steps
+    wait_until(lambda: not studio.playback.running, what="the reproduction to pause")
+    steps = studio.playback.player.steps
     click(page, "Step")
-    wait_until(lambda: studio.player.steps == steps + 1, what="one more step")
+    wait_until(lambda: studio.playback.player.steps == steps + 1, what="one more step")
     assert page.get_by_text("Paused").is_visible()
 
 
@@ -123,15 +125,16 @@ def test_noise_and_ddr_sliders(page, studio):
     noise.focus()
     for _ in range(5):
         page.keyboard.press("ArrowRight")
-    wait_until(lambda: abs(studio.noise - 0.05) < 1e-9, what="the noise e = 0.05")
+    wait_until(lambda: abs(studio.playback.noise - 0.05) < 1e-9, what="the noise e = 0.05")
     ddr.focus()
     page.keyboard.press("End")
     wait_until(lambda: studio.panel.start[0] == pytest.approx(1000.0), what="DDR 1000")
     click(page, "Step")
-    wait_until(lambda: studio.player is not None and studio.player.steps == 1,
+    wait_until(lambda: studio.playback.player is not None and studio.playback.player.steps == 1,
                what="a step from DDR 1000")
-    assert studio.player.out_of_reach and studio.player.noise == pytest.approx(0.05)
-    assert studio.scene._marker.visible
+    player = studio.playback.player
+    assert player.out_of_reach and player.noise == pytest.approx(0.05)
+    assert studio.scene.marker_shown
     page.get_by_text("Open loop").wait_for()
 
 
@@ -180,7 +183,7 @@ def test_two_tabs_share_one_studio(browser, page, studio):
         other.get_by_role("button", name="Train", exact=True).click(no_wait_after=True)
         bar = other.get_by_role("progressbar").first
         wait_until(lambda: bar.get_attribute("aria-valuenow") == "100" and
-                   studio.state.learned is not None and not studio._trainer.running,
+                   studio.state.learned is not None and not studio.training.running,
                    timeout=60, what="training seen from the other tab")
         assert studio.state.learned.trained_on == [studio.state.active_demo.key]
     finally:

@@ -13,9 +13,9 @@ from pathlib import Path
 
 import viser
 
-from .kinematics import Arm
-from .session import Session, default_data_dir
-from .studio_app import Studio
+from app.arm.kinematics import Arm
+from app.studio.app import Studio
+from app.studio.data_dir import Session, default_data_dir
 
 
 class PortBusyError(ValueError):
@@ -65,7 +65,7 @@ def start(host: str = "127.0.0.1", port: int = 8080, data_dir: Path | None = Non
     host, port : str, int
         Where to listen; ``port=0`` lets the system choose (read ``studio.server.get_port()``).
     data_dir : Path, optional
-        Where work is saved; default :func:`~app.session.default_data_dir`.
+        Where work is saved; default :func:`~app.studio.data_dir.default_data_dir`.
     demo : Path, optional
         A demonstration CSV to load and select.
     fast_render : bool

@@ -18,10 +18,9 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from app.studio.document import KINDS, Demonstration
 from ngpca import NGPCA
 from ngpca.io import atomic_write_bytes, demo_to_csv, load_demo, load_model, model_to_bytes
-
-from .state import KINDS, Demonstration
 
 SESSION_FORMAT = "ngpca-studio-session"
 SESSION_VERSION = 1

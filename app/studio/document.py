@@ -2,13 +2,16 @@
 
 GUI callbacks run on a thread pool and background jobs (training, playback, recording) on
 their own threads; everything they share lives in one :class:`StudioState` and is read or
-changed only while holding ``state.lock``.
+changed only while holding ``state.lock``, an :class:`OwnedLock` that can tell whether the
+calling thread holds it, so helpers that must run under it can check (:func:`holding_lock`).
 """
 
 from __future__ import annotations
 
+import functools
 import threading
 import uuid
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -18,6 +21,47 @@ from ngpca import NGPCA
 from ngpca.preprocess import extent
 
 KINDS = ("sample", "recording", "upload", "file")
+
+
+class OwnedLock:
+    """A re-entrant lock that knows whether the calling thread holds it."""
+
+    def __init__(self):
+        self._lock = threading.RLock()
+        self._owner: int | None = None
+        self._depth = 0
+
+    def __enter__(self) -> OwnedLock:
+        self._lock.acquire()
+        self._owner = threading.get_ident()
+        self._depth += 1
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._depth -= 1
+        if self._depth == 0:
+            self._owner = None
+        self._lock.release()
+
+    def held(self) -> bool:
+        """Whether the calling thread holds the lock."""
+        return self._owner == threading.get_ident()
+
+    def require(self, what: str) -> None:
+        """Raise ``RuntimeError`` unless the calling thread holds the lock."""
+        if not self.held():
+            raise RuntimeError(f"{what} must be called holding the studio lock")
+
+
+def holding_lock(method: Callable) -> Callable:
+    """Mark a controller method that runs under ``self.ctx.lock``: it refuses to run without."""
+
+    @functools.wraps(method)
+    def checked(self, *args, **kwargs):
+        self.ctx.lock.require(method.__qualname__)
+        return method(self, *args, **kwargs)
+
+    return checked
 
 
 @dataclass(frozen=True)
@@ -91,7 +135,7 @@ class StudioState:
     """
 
     def __init__(self):
-        self.lock = threading.RLock()
+        self.lock = OwnedLock()
         self.demos: list[Demonstration] = []
         self.active: int | None = None
         self.learned: Learned | None = None

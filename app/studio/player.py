@@ -2,14 +2,14 @@
 
 Each step the model completes the next (or, reversed, the previous) point from the current
 one (eq. 15, 16-17 or 21) and the arm is commanded there through
-:class:`~app.plant.ReachAwarePlant`: while the point lies outside the arm's reach - a start far
+:class:`~app.arm.plant.ReachAwarePlant`: while the point lies outside the arm's reach - a start far
 from the learned path, large DDR (eq. 20) - the loop is open and the point itself is fed
 back; inside the reach the loop closes through IK, the feedback error of eq. 18 and forward
 kinematics.
 
 Eq. 18 perturbs only the feedback: the arm goes to the commanded point. The reproduced path
 (the trail) and its distance to the learned path (eq. 19) are therefore measured on the start
-followed by the commanded points, as :mod:`app.experiments` does.
+followed by the commanded points, as :mod:`app.experiments.sweeps` does.
 """
 
 from __future__ import annotations
@@ -20,10 +20,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from app.arm.plant import ReachAwarePlant
 from ngpca import NGPCA
 from ngpca.sequence import E_TH, Reproducer, distance_to_path
-
-from .plant import ReachAwarePlant
 
 KEEP = 5000  # positions of a reproduction kept for the trail
 

@@ -1,4 +1,4 @@
-"""Training on one demonstration or several together (app.studio_training)."""
+"""Learning one model of one demonstration or several together (ngpca.sequence.fitting)."""
 
 from __future__ import annotations
 
@@ -6,10 +6,21 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from app.studio_training import learned_paths, prepared_paths, train, training_patterns
+from ngpca import NGPCA
 from ngpca.datasets import make_demonstration
 from ngpca.preprocess import Preprocessing, prepare
-from ngpca.sequence import SequenceSettings, distance_to_path, fit_sequence, rollout
+from ngpca.sequence import (
+    SEQUENCE_DEFAULTS,
+    SequenceMetadata,
+    SequenceSettings,
+    distance_to_path,
+    fit_demonstrations,
+    learned_paths,
+    prepared_paths,
+    rollout,
+    training_patterns,
+    windows,
+)
 
 _, SQUARE, _ = make_demonstration("square", n_samples=600, seed=0)
 _, CIRCLE, _ = make_demonstration("circle", n_samples=600, size=0.06, seed=1,
@@ -17,11 +28,20 @@ _, CIRCLE, _ = make_demonstration("circle", n_samples=600, size=0.06, seed=1,
 FAST = {"n_units": 12, "n_iter": 6000}
 
 
-def test_one_demonstration_is_exactly_fit_sequence():
+def train(demos, settings: SequenceSettings | None = None, **params):
+    model = fit_demonstrations(demos, settings or SequenceSettings(), **params)
+    return model, learned_paths(model, demos)
+
+
+def test_one_demonstration_is_the_estimator_on_its_windows():
     model, paths = train([SQUARE], **FAST)
-    reference = fit_sequence(SQUARE, **FAST)
-    assert_allclose(model.centers_, reference.centers_)
-    assert_allclose(paths[0], prepare(SQUARE)[0])
+    Y, spacing = prepare(SQUARE)
+    settings = SequenceSettings()
+    by_hand = NGPCA(**{**SEQUENCE_DEFAULTS, **FAST},
+                    min_variance=(settings.sigma_floor * spacing) ** 2)
+    by_hand.fit(windows(Y, settings.window))
+    assert_allclose(model.centers_, by_hand.centers_)
+    assert_allclose(paths[0], Y)
 
 
 def test_several_demonstrations_share_the_smallest_spacing():
@@ -52,7 +72,7 @@ def test_several_demonstrations_are_trained_together_with_callbacks():
 def test_reloaded_model_reprepares_the_same_paths():
     for demos in ([SQUARE], [SQUARE, CIRCLE]):
         model, paths = train(demos, **FAST)
-        for again, path in zip(learned_paths(model, demos), paths, strict=True):
+        for again, path in zip(paths, prepared_paths(demos, Preprocessing())[0], strict=True):
             assert_allclose(again, path)
 
 
@@ -73,5 +93,17 @@ def test_the_start_point_decides_which_learned_path_is_reproduced():
 
 
 def test_nothing_to_train_on_says_what_to_do():
-    with pytest.raises(ValueError, match="load a sample"):
-        train([])
+    with pytest.raises(ValueError, match="no demonstration"):
+        fit_demonstrations([])
+
+
+def test_demonstrations_of_different_dimension_are_refused():
+    with pytest.raises(ValueError, match="share one dimension"):
+        fit_demonstrations([SQUARE, SQUARE[:, :2]])
+
+
+def test_the_metadata_names_the_demonstrations():
+    model = fit_demonstrations([SQUARE, CIRCLE], names=["a.csv", "b.csv"], **FAST)
+    meta = SequenceMetadata.from_dict(model.metadata_)
+    assert meta.demonstrations == ("a.csv", "b.csv") and meta.n_demonstrations == 2
+    assert meta.point_dim == 3 and meta.window == SequenceSettings().window

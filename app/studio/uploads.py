@@ -8,12 +8,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from app.arm.kinematics import Arm
 from ngpca import NGPCA
 from ngpca.io import demo_from_csv, model_from_bytes
 from ngpca.preprocess import extent
 from ngpca.sequence import point_dim
-
-from .kinematics import Arm
 
 MIN_POINTS = 10
 MIN_EXTENT = 0.005  # metres

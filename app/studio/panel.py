@@ -1,29 +1,27 @@
 """The control panel: Teach, Train, Reproduce, Experiments and Files.
 
-Widgets live on ``server.gui`` (shared by every tab). Callbacks are thin: they read the
-widgets and call one method of the :class:`~app.studio_app.Studio`, which does the work under
-its lock. Value callbacks fired by the server itself (``event.client is None``, viser calls
-them when the studio sets a value) are ignored, so the studio can update widgets freely.
+Widgets live on ``server.gui`` (shared by every tab). The panel is built first, then
+:meth:`StudioPanel.connect` wires it to the controller parts (:class:`StudioActions`).
+Callbacks are thin: they read the widgets and pass the values to one method of one part, which
+does the work under the document's lock; the parts never read a widget. Value callbacks fired
+by the server itself (``event.client is None``, viser calls them when a value is set in code)
+are ignored, so the studio can update widgets freely.
 """
 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 import numpy as np
 import viser
 import viser.uplot as uplot
 
+from app.resources import LABELS, SAMPLES
+from app.studio.actions import StudioActions
+from app.studio.actions.training import TrainingSetup
 from ngpca import NGPCA
 from ngpca.preprocess import Preprocessing
-from ngpca.sequence import SEQUENCE_DEFAULTS, SequenceSettings
-
-from .studio_samples import LABELS, SAMPLES
-from .studio_training import TrainingSetup
-
-if TYPE_CHECKING:
-    from .studio_app import Studio
+from ngpca.sequence import SAMPLE_PERIOD, SEQUENCE_DEFAULTS, SequenceSettings
 
 DIRECTIONS = ("forward", "reverse")
 DDR_MARKS = ((0.0, "0"), (1.0, "1"), (2.0, "10"), (3.0, "100"), (4.0, "1000"))
@@ -48,17 +46,15 @@ def slider_from_ddr(ddr: float) -> float:
 
 
 class StudioPanel:
-    """Builds the GUI and forwards user actions to ``studio``.
+    """Builds the GUI; :meth:`connect` forwards user actions to the controller parts.
 
     Parameters
     ----------
     server : viser.ViserServer
-    studio : Studio
     """
 
-    def __init__(self, server: viser.ViserServer, studio: Studio):
+    def __init__(self, server: viser.ViserServer):
         self.server = server
-        self.studio = studio
         gui = server.gui
         gui.configure_theme(control_width="large", dark_mode=False, show_logo=False)
         gui.add_markdown("**NGPCA Studio** — teach the arm a motion, learn it with Neural "
@@ -75,38 +71,48 @@ class StudioPanel:
         with gui.add_folder("Files", expand_by_default=False):
             self._build_files(gui)
 
+    def connect(self, actions: StudioActions) -> None:
+        """Wire every widget to the controller part that does its work."""
+        self._connect_teach(actions)
+        self._connect_train(actions)
+        self._connect_reproduce(actions)
+        self._connect_experiments(actions)
+        self._connect_files(actions)
+
     # -- Teach --------------------------------------------------------------------------
     def _build_teach(self, gui: viser.GuiApi) -> None:
-        studio = self.studio
         gui.add_markdown("Drag the arrows at the arm's tip to move it; **Record** samples "
                          "the tip every *dt*; **Undo** drops the last recording, **Clear** "
                          "all demonstrations.")
         self.sample = gui.add_dropdown("Sample", [LABELS[s] for s in SAMPLES],
                                        initial_value=LABELS[SAMPLES[0]])
-        load = gui.add_button("Load sample", icon=viser.Icon.SHAPE)
+        self.load = gui.add_button("Load sample", icon=viser.Icon.SHAPE)
         self.demo = gui.add_dropdown("Demonstration", [NO_DEMO], initial_value=NO_DEMO,
                                      hint="The kept demonstrations; the selected one is "
                                           "drawn in blue and sets the start point.")
         self.demo_info = gui.add_markdown("")
-        self.dt = gui.add_number("dt (s)", 0.08, min=0.01, max=1.0, step=0.01,
+        self.dt = gui.add_number("dt (s)", SAMPLE_PERIOD, min=0.01, max=1.0, step=0.01,
                                  hint="Sampling period of a recording (the paper: 0.08 s).")
         self.recording = gui.add_button_group("Recording", RECORD_ACTIONS)
         self.record_status = gui.add_markdown("")
 
+    def _connect_teach(self, actions: StudioActions) -> None:
+        demos, recording = actions.demos, actions.recording
         label_to_shape = {LABELS[s]: s for s in SAMPLES}
-        load.on_click(lambda e: studio.load_sample(label_to_shape[self.sample.value], e.client))
-        actions = {
-            "Record": lambda e: studio.start_recording(float(self.dt.value), e.client),
-            "Stop": lambda e: studio.stop_recording(e.client),
-            "Undo": lambda e: studio.undo_recording(e.client),
-            "Clear": lambda e: studio.clear_demos(e.client),
+        self.load.on_click(lambda e: demos.load_sample(label_to_shape[self.sample.value],
+                                                       e.client))
+        buttons = {
+            "Record": lambda e: recording.start(float(self.dt.value), e.client),
+            "Stop": lambda e: recording.stop(e.client),
+            "Undo": lambda e: demos.undo_recording(e.client),
+            "Clear": lambda e: demos.clear(e.client),
         }
-        self.recording.on_click(lambda e: actions[e.target.value](e))
+        self.recording.on_click(lambda e: buttons[e.target.value](e))
 
         @self.demo.on_update
         def _(event: viser.GuiEvent) -> None:
             if event.client is not None and self.demo.value != NO_DEMO:
-                studio.select_demo(list(self.demo.options).index(self.demo.value))
+                demos.select(list(self.demo.options).index(self.demo.value))
 
     def show_demos(self, names: list[str], active: int | None, info: str) -> None:
         """List the kept demonstrations and describe the active one."""
@@ -122,7 +128,6 @@ class StudioPanel:
 
     # -- Train --------------------------------------------------------------------------
     def _build_train(self, gui: viser.GuiApi) -> None:
-        studio = self.studio
         self.train = gui.add_button("Train", color="blue", icon=viser.Icon.BRAIN)
         self.stop_train = gui.add_button("Stop training", disabled=True,
                                          icon=viser.Icon.PLAYER_STOP)
@@ -161,8 +166,11 @@ class StudioPanel:
                                          hint="Points per pattern; 2 is the paper's pairs.")
             self.sigma_floor = gui.add_number("σ floor (× spacing)", settings.sigma_floor,
                                               min=0.0, step=0.1)
-        self.train.on_click(lambda e: studio.start_training(self.training_setup(), e.client))
-        self.stop_train.on_click(lambda e: studio.stop_training())
+
+    def _connect_train(self, actions: StudioActions) -> None:
+        training = actions.training
+        self.train.on_click(lambda e: training.start(self.training_setup(), e.client))
+        self.stop_train.on_click(lambda e: training.stop())
 
     def training_setup(self) -> TrainingSetup:
         """The Train folder's values."""
@@ -197,7 +205,6 @@ class StudioPanel:
 
     # -- Reproduce ----------------------------------------------------------------------
     def _build_reproduce(self, gui: viser.GuiApi) -> None:
-        studio = self.studio
         self.playback = gui.add_button_group("Playback", PLAY_ACTIONS)
         self.direction = gui.add_dropdown("Direction", DIRECTIONS, initial_value="forward",
                                           hint="Reverse completes the previous point (eq. 21).")
@@ -214,25 +221,34 @@ class StudioPanel:
                                     hint="12.5 steps/s is the demonstration's 0.08 s.")
         self.play_status = gui.add_markdown("")
 
-        actions = {
-            "Play": lambda e: studio.play(e.client),
-            "Pause": lambda e: studio.pause(),
-            "Step": lambda e: studio.step_once(e.client),
-            "Reset": lambda e: studio.reset_playback(e.client),
+    def _connect_reproduce(self, actions: StudioActions) -> None:
+        playback = actions.playback
+        buttons = {
+            "Play": lambda e: playback.play(e.client),
+            "Pause": lambda e: playback.pause(),
+            "Step": lambda e: playback.step(e.client),
+            "Reset": lambda e: playback.reset(e.client),
         }
-        self.playback.on_click(lambda e: actions[e.target.value](e))
+        self.playback.on_click(lambda e: buttons[e.target.value](e))
 
         @self.noise.on_update
         def _(event: viser.GuiEvent) -> None:
             if event.client is not None:
-                studio.set_noise(float(self.noise.value))
+                playback.set_noise(float(self.noise.value))
+
+        @self.speed.on_update
+        def _(event: viser.GuiEvent) -> None:
+            playback.set_speed(float(self.speed.value))
+
+        def start_changed(event: viser.GuiEvent) -> None:
+            if event.client is not None:
+                playback.set_start(*self.start)
+                playback.reset(event.client, keep_playing=True)
 
         for handle in (self.direction, self.ddr, self.start_dir):
-            handle.on_update(self._start_changed)
-
-    def _start_changed(self, event: viser.GuiEvent) -> None:
-        if event.client is not None:
-            self.studio.reset_playback(event.client, keep_playing=True)
+            handle.on_update(start_changed)
+        playback.set_start(*self.start)
+        playback.set_speed(float(self.speed.value))
 
     @property
     def start(self) -> tuple[float, np.ndarray, bool]:
@@ -246,11 +262,10 @@ class StudioPanel:
 
     # -- Experiments --------------------------------------------------------------------
     def _build_experiments(self, gui: viser.GuiApi) -> None:
-        studio = self.studio
         gui.add_markdown("Sweeps of the paper's section 5 on the current model, through "
                          "the arm.")
-        ddr = gui.add_button("DDR sweep (Table 2)", icon=viser.Icon.CHART_DOTS)
-        noise = gui.add_button("Noise sweep (Fig. 7)", icon=viser.Icon.CHART_LINE)
+        self.ddr_sweep = gui.add_button("DDR sweep (Table 2)", icon=viser.Icon.CHART_DOTS)
+        self.noise_sweep = gui.add_button("Noise sweep (Fig. 7)", icon=viser.Icon.CHART_LINE)
         self.stop_experiment = gui.add_button("Stop sweep", disabled=True,
                                               icon=viser.Icon.PLAYER_STOP)
         self.experiment_progress = gui.add_progress_bar(0.0)
@@ -259,11 +274,15 @@ class StudioPanel:
             data=EMPTY_PLOT,
             series=(uplot.Series(label="x"), uplot.Series(label="y", stroke="#14aa46")),
             title="", aspect=1.6, visible=False)
-        download = gui.add_button("Download results (CSV)", icon=viser.Icon.DOWNLOAD)
-        ddr.on_click(lambda e: studio.run_experiment("ddr", e.client))
-        noise.on_click(lambda e: studio.run_experiment("noise", e.client))
-        self.stop_experiment.on_click(lambda e: studio.stop_experiment())
-        download.on_click(lambda e: studio.download_results(e.client))
+        self.download_results = gui.add_button("Download results (CSV)",
+                                               icon=viser.Icon.DOWNLOAD)
+
+    def _connect_experiments(self, actions: StudioActions) -> None:
+        experiments = actions.experiments
+        self.ddr_sweep.on_click(lambda e: experiments.start("ddr", e.client))
+        self.noise_sweep.on_click(lambda e: experiments.start("noise", e.client))
+        self.stop_experiment.on_click(lambda e: experiments.stop())
+        self.download_results.on_click(lambda e: experiments.download(e.client))
 
     def show_experiment(self, running: bool, fraction: float, status: str) -> None:
         """Progress and status of a sweep."""
@@ -288,24 +307,31 @@ class StudioPanel:
 
     # -- Files --------------------------------------------------------------------------
     def _build_files(self, gui: viser.GuiApi) -> None:
-        studio = self.studio
-        upload_demo = gui.add_upload_button("Upload demonstration (CSV)", icon=viser.Icon.UPLOAD,
-                                            mime_type="text/csv,.csv,text/plain")
-        upload_model = gui.add_upload_button("Upload model (.npz)", icon=viser.Icon.UPLOAD,
-                                             mime_type=".npz,application/octet-stream")
-        download_demo = gui.add_button("Download demonstration", icon=viser.Icon.DOWNLOAD)
-        download_model = gui.add_button("Download model", icon=viser.Icon.DOWNLOAD)
+        self.upload_demo = gui.add_upload_button("Upload demonstration (CSV)",
+                                                 icon=viser.Icon.UPLOAD,
+                                                 mime_type="text/csv,.csv,text/plain")
+        self.upload_model = gui.add_upload_button("Upload model (.npz)", icon=viser.Icon.UPLOAD,
+                                                  mime_type=".npz,application/octet-stream")
+        self.download_demo = gui.add_button("Download demonstration", icon=viser.Icon.DOWNLOAD)
+        self.download_model = gui.add_button("Download model", icon=viser.Icon.DOWNLOAD)
         self.files_info = gui.add_markdown("")
 
-        @upload_demo.on_upload
-        def _(event: viser.GuiEvent) -> None:
-            file = upload_demo.value
-            studio.upload_demo(file.name, file.content, event.client)
+    def _connect_files(self, actions: StudioActions) -> None:
+        files = actions.files
 
-        @upload_model.on_upload
+        @self.upload_demo.on_upload
         def _(event: viser.GuiEvent) -> None:
-            file = upload_model.value
-            studio.upload_model(file.name, file.content, event.client)
+            file = self.upload_demo.value
+            files.upload_demo(file.name, file.content, event.client)
 
-        download_demo.on_click(lambda e: studio.download_demo(e.client))
-        download_model.on_click(lambda e: studio.download_model(e.client))
+        @self.upload_model.on_upload
+        def _(event: viser.GuiEvent) -> None:
+            file = self.upload_model.value
+            files.upload_model(file.name, file.content, event.client)
+
+        self.download_demo.on_click(lambda e: files.download_demo(e.client))
+        self.download_model.on_click(lambda e: files.download_model(e.client))
+
+    def show_files_info(self, text: str) -> None:
+        """The Files folder's note (where work is saved)."""
+        self.files_info.content = text

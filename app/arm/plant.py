@@ -11,9 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from app.arm.kinematics import Arm, IKResult
 from ngpca.sequence import identity_plant
-
-from .kinematics import Arm, IKResult
 
 
 def perturb_feedback(theta_hat, e: float, rng: np.random.Generator | None) -> np.ndarray:

@@ -26,7 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 import yourdfpy
 
-URDF_PATH: pathlib.Path = pathlib.Path(__file__).resolve().parents[1] / "robot" / "miniarm.urdf"
+from app.resources import miniarm_urdf
+
 EE_LINK = "ee_link"
 # Elbow up, forearm forward, pen pointing straight down: the tip at (0.25, 0, 0.20) m.
 HOME = np.array([0.0, 0.4185, 0.0, 1.5083, 0.0, 1.2148, 0.0])
@@ -214,15 +215,15 @@ class Arm:
             raise ValueError(f"home {self.home} is outside the joint limits")
 
     @classmethod
-    def load(cls, path: str | pathlib.Path = URDF_PATH) -> Arm:
-        """Parse a URDF file with yourdfpy.
+    def load(cls, path: str | pathlib.Path | None = None) -> Arm:
+        """Parse a URDF file with yourdfpy (the shipped MiniARM by default).
 
         Raises
         ------
         ValueError
             If the file is missing, is not a valid URDF, or its chain is not an arm.
         """
-        path = pathlib.Path(path)
+        path = miniarm_urdf() if path is None else pathlib.Path(path)
         if not path.is_file():
             raise ValueError(f"URDF file not found: {path}")
         try:

@@ -39,9 +39,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from app.arm.kinematics import Arm
 from ngpca import NGPCA
-
-from .kinematics import Arm
 
 #: Half-width of the box of joint angles around ``home`` that training samples come from,
 #: radians. 0.3 rad makes the end effector cover x 0.19-0.30 m, y +-0.11 m, z 0.11-0.31 m

@@ -3,7 +3,7 @@ learned kinematics (the abstract, Hoffmann 2003).
 
 Importable (the browser app's Experiments panel calls :func:`ddr_sweep` and
 :func:`noise_sweep`) and from the command line, ``ngpca-studio experiment
-ddr|noise|kinematics`` or ``python -m app.experiments ddr|noise|kinematics``, which call
+ddr|noise|kinematics`` or ``python -m app.experiments.sweeps ddr|noise|kinematics``, which call
 :func:`run_experiment`.
 
 Where the arm is measured. Eq. 18 perturbs the *feedback* ``theta``: the arm itself goes to
@@ -30,25 +30,25 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.ticker import NullFormatter, ScalarFormatter
 
+from app.arm.kinematics import Arm
+from app.arm.learned_kinematics import fit_kinematics, kinematics_errors, kinematics_patterns
+from app.arm.plant import ReachAwarePlant
+from app.experiments.progress import Progress, stderr_progress
+from app.resources import load_sample
 from ngpca import NGPCA
 from ngpca.io import atomic_write_bytes, load_demo
-from ngpca.preprocess import extent, prepare
+from ngpca.preprocess import extent
 from ngpca.sequence import (
     E_TH,
     Rollout,
-    SequenceSettings,
     coverage,
     distance_to_path,
     fit_sequence,
+    learned_paths,
     rollout,
     start_at_ddr,
     steps_to_reach,
 )
-
-from .kinematics import Arm
-from .learned_kinematics import fit_kinematics, kinematics_errors, kinematics_patterns
-from .plant import ReachAwarePlant
-from .progress import Progress, stderr_progress
 
 #: Radius, as a fraction of the path's maximum dimension (eq. 20), within which the
 #: reproduction must pass a point of the path for the point to count as covered.
@@ -103,7 +103,7 @@ def ddr_sweep(model: NGPCA, path, ratios: Sequence[float] = (2, 10, 100, 1000),
     noise : float
         ``e`` of eq. 18 for the noisy runs.
     arm : Arm, optional
-        Reproduce through :class:`app.plant.ReachAwarePlant` (open loop while out of reach,
+        Reproduce through :class:`app.arm.plant.ReachAwarePlant` (open loop while out of reach,
         eq. 18 on the joints inside it); default the identity plant.
     seed : int
     n_steps : int
@@ -166,7 +166,7 @@ def noise_sweep(model: NGPCA, path, levels: Sequence[float] = (0.0, 0.05, 0.1, 0
     levels : sequence of float
         Values of ``e``.
     arm : Arm, optional
-        Reproduce through :class:`app.plant.ReachAwarePlant` (eq. 18 on the joints); default
+        Reproduce through :class:`app.arm.plant.ReachAwarePlant` (eq. 18 on the joints); default
         the identity plant (eq. 18 on the position).
     seed : int
     n_steps : int
@@ -210,9 +210,9 @@ def kinematics_sweep(arm: Arm, unit_counts: Sequence[int] = (10, 40, 160),
                      seed: int = 0, progress: Progress | None = None) -> list[dict]:
     """Learned forward and inverse kinematics errors against the number of units.
 
-    For each unit count, :func:`app.learned_kinematics.fit_kinematics` learns ``(theta, x)``
+    For each unit count, :func:`app.arm.learned_kinematics.fit_kinematics` learns ``(theta, x)``
     from ``n_samples`` configurations; the errors are measured on ``n_test`` held-out ones
-    (:func:`app.learned_kinematics.kinematics_errors`).
+    (:func:`app.arm.learned_kinematics.kinematics_errors`).
 
     Parameters
     ----------
@@ -382,18 +382,19 @@ QUICK = {"ddr": {"ratios": (2, 100), "n_directions": 2, "n_steps": 60},
                         "n_iter": 4000}}
 
 
-def run_experiment(name: str, demo: Path, seed: int, out: Path, quick: bool = False) -> list[Path]:
+def run_experiment(name: str, demo: Path | None, seed: int, out: Path,
+                   quick: bool = False) -> list[Path]:
     """Run one of the paper's experiments, print its table and write ``<name>.csv/.png``.
 
     ``ddr`` and ``noise`` learn ``demo`` with :func:`ngpca.sequence.fit_sequence`'s defaults
-    and reproduce through the MiniARM (:class:`app.plant.ReachAwarePlant`); ``kinematics``
+    and reproduce through the MiniARM (:class:`app.arm.plant.ReachAwarePlant`); ``kinematics``
     learns the arm itself. Everything random follows ``seed``.
 
     Parameters
     ----------
     name : {"ddr", "noise", "kinematics"}
-    demo : Path
-        Demonstration CSV (``t,x,y,z``); unused by ``kinematics``.
+    demo : Path or None
+        Demonstration CSV (``t,x,y,z``), the square sample if None; unused by ``kinematics``.
     seed : int
     out : Path
         Output folder (created).
@@ -415,9 +416,9 @@ def run_experiment(name: str, demo: Path, seed: int, out: Path, quick: bool = Fa
         rows = kinematics_sweep(arm, seed=seed, progress=progress, **settings)
         table, png = kinematics_table(rows), kinematics_figure(rows)
     else:
-        _, X = load_demo(demo)
+        _, X = load_sample("square") if demo is None else load_demo(demo)
         model = fit_sequence(X, seed=seed)
-        path = prepare(X, SequenceSettings().preprocessing)[0]
+        path = learned_paths(model, [X])[0]
         sweep, tabulate, draw = {"ddr": (ddr_sweep, ddr_table, ddr_figure),
                                  "noise": (noise_sweep, noise_table, noise_figure)}[name]
         rows = sweep(model, path, arm=arm, seed=seed, progress=progress, **settings)
@@ -430,8 +431,3 @@ def run_experiment(name: str, demo: Path, seed: int, out: Path, quick: bool = Fa
     print(f"{name}: {time.perf_counter() - start:.1f} s", file=sys.stderr)
     return written
 
-
-if __name__ == "__main__":
-    from .cli import main
-
-    sys.exit(main(["experiment", *sys.argv[1:]]))

@@ -3,24 +3,22 @@
 The sweeps themselves are :func:`app.experiments.ddr_sweep` (Table 2, Fig. 9) and
 :func:`app.experiments.noise_sweep` (Fig. 7); this module runs them through the arm on the
 studio's current model and learned path, shows their progress, table and plot, and keeps the
-results for download as CSV. ``app.experiments`` (and matplotlib with it) is imported only
+results for download as CSV. ``app.experiments.sweeps`` (and matplotlib with it) is imported only
 when a sweep starts, so the server starts fast.
 """
 
 from __future__ import annotations
 
 import threading
-from typing import TYPE_CHECKING
 
 import numpy as np
 import viser
 
+from app.experiments import sweeps as experiments
+from app.studio.actions.playback import Playback
+from app.studio.context import StudioContext
+from app.studio.jobs import Worker
 from ngpca import NGPCA
-
-from .studio_jobs import Worker
-
-if TYPE_CHECKING:
-    from .studio_app import Studio
 
 LABELS = {"ddr": "DDR sweep", "noise": "Noise sweep"}
 
@@ -29,8 +27,8 @@ class _Stopped(Exception):
     """Raised from a sweep's progress callback to end it early."""
 
 
-class ExperimentRunner:
-    """Runs one sweep at a time for ``studio`` and keeps the last results.
+class Experiments:
+    """Runs one sweep at a time on the current model and keeps the last results.
 
     Attributes
     ----------
@@ -40,53 +38,57 @@ class ExperimentRunner:
         Which sweep they came from ("ddr" or "noise").
     """
 
-    def __init__(self, studio: Studio):
-        self.studio = studio
-        self.worker = Worker("experiment", studio._background_error)
+    def __init__(self, ctx: StudioContext, playback: Playback):
+        self.ctx = ctx
+        self.playback = playback
+        self._worker = Worker("experiment", ctx.background_error)
         self.csv: bytes | None = None
         self.kind: str | None = None
 
-    def start(self, kind: str, client: viser.ClientHandle | None) -> None:
+    def start(self, kind: str, client: viser.ClientHandle | None = None) -> None:
         """Start the sweep ``kind`` ("ddr" or "noise") on the current model."""
         if kind not in LABELS:
             raise ValueError(f"unknown sweep {kind!r}; expected one of {list(LABELS)}")
-        studio = self.studio
-        with studio.state.lock:
-            learned = studio.state.learned
+        ctx = self.ctx
+        with ctx.lock:
+            learned = ctx.state.learned
             if learned is None:
-                studio.notify(client, "No model yet", "Train a model first.", error=True)
+                ctx.notify(client, "No model yet", "Train a model first.", error=True)
                 return
-            model, path = learned.model, studio.reference_path()
-        if not self.worker.start(lambda stop: self._run(kind, model, path, stop, client)):
-            studio.notify(client, "A sweep is running", "Wait for it or press Stop sweep.")
+            model, path = learned.model, self.playback.reference_path()
+        if not self._worker.start(lambda stop: self._run(kind, model, path, stop, client)):
+            ctx.notify(client, "A sweep is running", "Wait for it or press Stop sweep.")
             return
-        studio.panel.show_experiment(True, 0.0, f"{LABELS[kind]}: starting…")
+        ctx.view.show_experiment(True, 0.0, f"{LABELS[kind]}: starting…")
+
+    @property
+    def running(self) -> bool:
+        """Whether a sweep is running."""
+        return self._worker.running
 
     def _run(self, kind: str, model: NGPCA, path: np.ndarray, stop: threading.Event,
              client: viser.ClientHandle | None) -> None:
-        from . import experiments
-
-        panel = self.studio.panel
+        view = self.ctx.view
 
         def progress(done: int, total: int) -> None:
             if stop.is_set():
                 raise _Stopped
-            panel.show_experiment(True, done / total,
+            view.show_experiment(True, done / total,
                                   f"{LABELS[kind]}: {done} of {total} reproductions")
 
         sweep = experiments.ddr_sweep if kind == "ddr" else experiments.noise_sweep
         try:
-            rows = sweep(model, path, arm=self.studio.arm, progress=progress)
+            rows = sweep(model, path, arm=self.ctx.arm, progress=progress)
         except _Stopped:
-            panel.show_experiment(False, 0.0, f"{LABELS[kind]} stopped.")
+            view.show_experiment(False, 0.0, f"{LABELS[kind]} stopped.")
             return
         except ValueError as exc:
-            panel.show_experiment(False, 0.0, f"{LABELS[kind]} failed: {exc}")
-            self.studio.notify(client, f"{LABELS[kind]} failed", str(exc), error=True)
+            view.show_experiment(False, 0.0, f"{LABELS[kind]} failed: {exc}")
+            self.ctx.notify(client, f"{LABELS[kind]} failed", str(exc), error=True)
             return
         self.csv, self.kind = experiments.rows_to_csv(rows), kind
         table = experiments.ddr_table(rows) if kind == "ddr" else experiments.noise_table(rows)
-        panel.show_experiment(False, 1.0, table)
+        view.show_experiment(False, 1.0, table)
         if kind == "ddr":
             self._plot_ddr(rows)
         else:
@@ -99,8 +101,8 @@ class ExperimentRunner:
         for e in sorted({r["noise"] for r in rows}):
             by_ddr = {r["ddr"]: r["steps_mean"] for r in rows if r["noise"] == e}
             series["n" if e == 0 else f"n{round(100 * e)}"] = [by_ddr[x] for x in ratios]
-        self.studio.panel.show_experiment_plot("Steps to reach the path (Table 2)",
-                                               np.array(ratios), series, "DDR", log_x=True)
+        self.ctx.view.show_experiment_plot("Steps to reach the path (Table 2)",
+                                           np.array(ratios), series, "DDR", log_x=True)
 
     def _plot_noise(self, rows: list[dict]) -> None:
         """The arm's mean distance to the path against ``e``, forward and reverse (Fig. 7)."""
@@ -109,16 +111,16 @@ class ExperimentRunner:
         for direction in ("forward", "reverse"):
             by_e = {r["noise"]: r["mean_dist_m"] for r in rows if r["direction"] == direction}
             series[f"{direction} (mm)"] = [1000.0 * by_e[e] for e in levels]
-        self.studio.panel.show_experiment_plot("Mean distance to the path (Fig. 7)",
-                                               np.array(levels), series, "e", log_x=False)
+        self.ctx.view.show_experiment_plot("Mean distance to the path (Fig. 7)",
+                                           np.array(levels), series, "e", log_x=False)
 
     def stop(self) -> None:
         """Ask the running sweep to stop (at its next reproduction)."""
-        self.worker.stop()
+        self._worker.stop()
 
-    def download(self, client: viser.ClientHandle | None) -> None:
+    def download(self, client: viser.ClientHandle | None = None) -> None:
         """Send the last results as CSV to the tab that asked."""
         if self.csv is None:
-            self.studio.notify(client, "No results yet", "Run a sweep first.", error=True)
+            self.ctx.notify(client, "No results yet", "Run a sweep first.", error=True)
         else:
-            self.studio.send_file(client, f"ngpca_{self.kind}_sweep.csv", self.csv)
+            self.ctx.send_file(client, f"ngpca_{self.kind}_sweep.csv", self.csv)

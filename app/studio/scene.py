@@ -13,8 +13,9 @@ import numpy as np
 import viser
 from viser.extras import ViserUrdf
 
-from .kinematics import URDF_PATH, Arm
-from .studio_geometry import UnitGeometry, arrow_heads, cone_mesh, ellipsoid_mesh
+from app.arm.kinematics import Arm
+from app.resources import miniarm_urdf
+from app.studio.geometry import UnitGeometry, arrow_heads, cone_mesh, ellipsoid_mesh
 
 DEMO_COLOR = (70, 120, 200)
 OTHER_DEMO_COLOR = (170, 185, 210)
@@ -62,7 +63,7 @@ class StudioScene:
             scene.configure_default_lights(enabled=True, cast_shadow=False)
         scene.add_grid("/floor", width=1.0, height=1.0, plane="xy", cell_size=0.05,
                        section_size=0.25, shadow_opacity=0.2)
-        self.robot = ViserUrdf(server, urdf_or_path=URDF_PATH, root_node_name="/arm")
+        self.robot = ViserUrdf(server, urdf_or_path=miniarm_urdf(), root_node_name="/arm")
         self._joint_order = [arm.joint_names.index(n)
                              for n in self.robot.get_actuated_joint_names()]
         ee = arm.fk(arm.home)
@@ -186,6 +187,22 @@ class StudioScene:
         self._arrows = scene.add_line_segments(
             "/model/arrows", points=geometry.arrows.astype(np.float32), colors=ARROW_COLOR,
             thickness=2.0, thickness_units="screen")
+
+    @property
+    def units_shown(self) -> int:
+        """How many unit ellipsoids are drawn (0: none)."""
+        units = self._units
+        return 0 if units is None or not units.visible else len(self._colors)
+
+    @property
+    def winner(self) -> int | None:
+        """The highlighted unit, if any."""
+        return self._winner
+
+    @property
+    def marker_shown(self) -> bool:
+        """Whether the out-of-reach target marker is on screen."""
+        return bool(self._marker.visible)
 
     def highlight(self, winner: int | None) -> None:
         """Colour the winning unit of the last reproduction step (None: no highlight)."""

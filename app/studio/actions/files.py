@@ -1,0 +1,80 @@
+"""The Files folder: upload and download demonstrations and models."""
+
+from __future__ import annotations
+
+import viser
+
+from app.studio.actions.demos import Demonstrations
+from app.studio.actions.playback import Playback
+from app.studio.actions.training import Training
+from app.studio.context import StudioContext
+from app.studio.document import Demonstration
+from app.studio.texts import model_summary
+from app.studio.uploads import demonstration_from_bytes, model_from_upload
+from ngpca.io import demo_to_csv, model_to_bytes
+
+
+class Files:
+    """Checks uploads before anything changes; sends downloads to the tab that asked.
+
+    Parameters
+    ----------
+    ctx : StudioContext
+    demos : Demonstrations
+    training : Training
+        Adopts an uploaded model.
+    playback : Playback
+        Restarted from the new demonstration's start point.
+    """
+
+    def __init__(self, ctx: StudioContext, demos: Demonstrations, training: Training,
+                 playback: Playback):
+        self.ctx = ctx
+        self.demos = demos
+        self.training = training
+        self.playback = playback
+
+    def upload_demo(self, name: str, content: bytes,
+                    client: viser.ClientHandle | None = None) -> None:
+        """Keep an uploaded demonstration CSV if it is valid; otherwise say why not."""
+        try:
+            t, X = demonstration_from_bytes(content, name, self.ctx.arm)
+        except ValueError as exc:
+            self.ctx.notify(client, "Upload refused", str(exc), error=True)
+            return
+        self.demos.keep(Demonstration(name=name, t=t, X=X, kind="upload"))
+        self.playback.restart()
+        self.ctx.notify(client, "Demonstration loaded", f"{name}: {len(X)} points.")
+
+    def upload_model(self, name: str, content: bytes,
+                     client: viser.ClientHandle | None = None) -> None:
+        """Use an uploaded model if it is a valid sequence model; otherwise say why not."""
+        try:
+            model = model_from_upload(content, name)
+        except ValueError as exc:
+            self.ctx.notify(client, "Upload refused", str(exc), error=True)
+            return
+        self.training.adopt(model, [])
+        self.ctx.notify(client, "Model loaded", f"{name}: {model_summary(model)}.")
+
+    def download_demo(self, client: viser.ClientHandle | None) -> None:
+        """Send the active demonstration as CSV to the tab that asked."""
+        with self.ctx.lock:
+            demo = self.ctx.state.active_demo
+            if demo is None:
+                self.ctx.notify(client, "No demonstration", "There is nothing to download.",
+                                error=True)
+                return
+            data = demo_to_csv(demo.t, demo.X).encode()
+        name = demo.name if demo.name.endswith(".csv") else f"{demo.name}.csv"
+        self.ctx.send_file(client, name.replace(" ", "_").lower(), data)
+
+    def download_model(self, client: viser.ClientHandle | None) -> None:
+        """Send the trained model as ``.npz`` to the tab that asked."""
+        with self.ctx.lock:
+            learned = self.ctx.state.learned
+            if learned is None:
+                self.ctx.notify(client, "No model", "Train a model first.", error=True)
+                return
+            data = model_to_bytes(learned.model)
+        self.ctx.send_file(client, "ngpca_model.npz", data)

@@ -1,0 +1,171 @@
+"""The Reproduce folder: Play, Pause, Step, Reset, the start point, noise and speed."""
+
+from __future__ import annotations
+
+import numpy as np
+import viser
+
+from app.studio.context import StudioContext
+from app.studio.document import holding_lock
+from app.studio.jobs import Worker, repeat
+from app.studio.player import Player, StepResult
+from app.studio.texts import playback_status
+from ngpca.sequence import start_at_ddr
+
+DEFAULT_DIRECTION = np.array([1.0, 0.0, 1.0])
+
+
+class Playback:
+    """Reproduces the learned motion through the arm, at the panel's speed.
+
+    Parameters
+    ----------
+    ctx : StudioContext
+    """
+
+    def __init__(self, ctx: StudioContext):
+        self.ctx = ctx
+        self.player: Player | None = None
+        self.noise = 0.0
+        self.ddr = 2.0
+        self.direction = DEFAULT_DIRECTION.copy()
+        self.reverse = False
+        self.speed = 12.5
+        self._worker = Worker("playback", ctx.background_error)
+
+    @property
+    def running(self) -> bool:
+        """Whether the reproduction is playing."""
+        return self._worker.running
+
+    # -- the start point --------------------------------------------------------------
+    def reference_path(self) -> np.ndarray:
+        """The learned path start points are measured from.
+
+        The active demonstration's learned path if the model learned it, else the first
+        learned path, else the units' centres (a model loaded without its demonstration).
+        """
+        with self.ctx.lock:
+            state = self.ctx.state
+            learned, active = state.learned, state.active_demo
+            by_key = dict(zip(learned.trained_on, learned.paths, strict=True))
+            if active is not None and active.key in by_key:
+                return by_key[active.key]
+            if learned.paths:
+                return learned.paths[0]
+            return learned.model.centers_[:, :3]
+
+    def set_start(self, ddr: float, direction, reverse: bool) -> None:
+        """Start DDR (eq. 20), direction (3,) and sense of the next reproduction (a zero or
+        non-finite direction falls back to the default); :meth:`reset` applies it."""
+        direction = np.asarray(direction, dtype=float)
+        if not np.isfinite(direction).all() or np.linalg.norm(direction) == 0:
+            direction = DEFAULT_DIRECTION.copy()
+        with self.ctx.lock:
+            self.ddr, self.direction, self.reverse = float(ddr), direction, bool(reverse)
+
+    def set_speed(self, steps_per_second: float) -> None:
+        """Playback rate, steps per second."""
+        self.speed = max(float(steps_per_second), 1e-3)
+
+    def set_noise(self, e: float) -> None:
+        """Feedback error amplitude of eq. 18 for the running and later reproductions."""
+        with self.ctx.lock:
+            self.noise = float(e)
+            if self.player is not None:
+                self.player.noise = self.noise
+
+    # -- the buttons ------------------------------------------------------------------
+    def play(self, client: viser.ClientHandle | None = None) -> None:
+        """Run the reproduction at the panel's speed until Pause."""
+        with self.ctx.lock:
+            if self._ensure_player(client) is None:
+                return
+            self._worker.start(lambda stop: repeat(stop, lambda: 1.0 / self.speed, self._tick))
+            self._show_status()
+
+    def pause(self) -> None:
+        """Stop the running reproduction where it is."""
+        self._worker.stop(wait=True)
+        with self.ctx.lock:
+            self._show_status()
+
+    def step(self, client: viser.ClientHandle | None = None) -> None:
+        """One reproduction step."""
+        self.pause()
+        with self.ctx.lock:
+            if self._ensure_player(client) is not None:
+                self._show(self.player.step())
+
+    def reset(self, client: viser.ClientHandle | None = None,
+              keep_playing: bool = False) -> None:
+        """Start the reproduction again from the start point."""
+        playing = self.running
+        self.pause()
+        with self.ctx.lock:
+            self.player = self._new_player()
+            self._show()
+        if playing and keep_playing:
+            self.play(client)
+
+    def restart(self) -> None:
+        """A new start point or model applies at once if a reproduction exists."""
+        with self.ctx.lock:
+            if self.player is not None:
+                self.player = self._new_player()
+                self._show()
+
+    def discard(self) -> None:
+        """Forget the reproduction (the model it played changed)."""
+        self.pause()
+        with self.ctx.lock:
+            self.player = None
+            self._show()
+
+    # -- inside -------------------------------------------------------------------------
+    def _tick(self) -> bool:
+        with self.ctx.lock:
+            if self.player is None:
+                return False
+            self._show(self.player.step())
+        return True
+
+    @holding_lock
+    def _new_player(self) -> Player | None:
+        learned = self.ctx.state.learned
+        if learned is None:
+            return None
+        start = start_at_ddr(self.reference_path(), self.ddr, self.direction)
+        return Player(learned.model, learned.paths, self.ctx.plant, start, self.reverse,
+                      self.noise)
+
+    @holding_lock
+    def _ensure_player(self, client: viser.ClientHandle | None) -> Player | None:
+        if self.player is None:
+            self.player = self._new_player()
+            if self.player is None:
+                self.ctx.notify(client, "No model yet", "Press Train first (Train folder).",
+                                error=True)
+            else:
+                self._show()
+        return self.player
+
+    @holding_lock
+    def _show(self, result: StepResult | None = None) -> None:
+        """Arm, trail, marker, winner and readout of the reproduction."""
+        scene, player = self.ctx.scene, self.player
+        if player is None:
+            scene.show_trail(None)
+            scene.show_marker(None)
+            scene.highlight(None)
+        else:
+            scene.show_arm(self.ctx.q)
+            scene.show_trail(np.array(player.positions))
+            scene.show_marker(player.positions[-1] if player.out_of_reach else None)
+            scene.highlight(None if result is None else result.winner)
+        self._show_status()
+
+    @holding_lock
+    def _show_status(self) -> None:
+        self.ctx.view.show_playback(playback_status(self.player, self.running, self.ddr,
+                                                    self.ctx.state.learned is not None))

@@ -1,0 +1,143 @@
+"""The Train folder: train in the background with live ellipsoids, stop, adopt a model."""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import viser
+
+from app.studio.actions.demos import Demonstrations
+from app.studio.actions.playback import Playback
+from app.studio.context import StudioContext
+from app.studio.document import Demonstration, Learned, holding_lock
+from app.studio.geometry import unit_geometry
+from app.studio.jobs import Worker
+from app.studio.texts import model_summary, plural
+from ngpca import NGPCA
+from ngpca.sequence import (
+    SEQUENCE_DEFAULTS,
+    SequenceSettings,
+    fit_demonstrations,
+    learned_paths,
+)
+
+PROGRESS_FRAMES = 100  # training callbacks (scene and plot updates) per run
+
+
+@dataclass(frozen=True)
+class TrainingSetup:
+    """What the Train panel asks for.
+
+    Attributes
+    ----------
+    settings : SequenceSettings
+        Preprocessing, window and sigma floor.
+    params : dict
+        :class:`NGPCA` parameters (units, components, iterations, schedules, seed).
+    all_demos : bool
+        Train on every kept demonstration together instead of the active one.
+    """
+
+    settings: SequenceSettings = SequenceSettings()
+    params: dict = field(default_factory=dict)
+    all_demos: bool = False
+
+
+class Training:
+    """Trains one model at a time and makes a model the learned one.
+
+    Parameters
+    ----------
+    ctx : StudioContext
+    demos : Demonstrations
+        Redrawn and saved with what the new model was trained on.
+    playback : Playback
+        Paused for training; its reproduction is dropped when the model changes.
+    """
+
+    def __init__(self, ctx: StudioContext, demos: Demonstrations, playback: Playback):
+        self.ctx = ctx
+        self.demos = demos
+        self.playback = playback
+        self._worker = Worker("training", ctx.background_error)
+
+    @property
+    def running(self) -> bool:
+        """Whether training is in progress."""
+        return self._worker.running
+
+    def start(self, setup: TrainingSetup, client: viser.ClientHandle | None = None) -> None:
+        """Train in the background on the active (or every kept) demonstration."""
+        self.playback.pause()
+        ctx = self.ctx
+        with ctx.lock:
+            state = ctx.state
+            demos = list(state.demos) if setup.all_demos else \
+                [d for d in [state.active_demo] if d is not None]
+            if not demos:
+                ctx.notify(client, "Nothing to train on", "Load a sample, record or upload "
+                           "a demonstration first.", error=True)
+                return
+            if not self._worker.start(lambda stop: self._train(demos, setup, stop, client)):
+                ctx.notify(client, "Already training", "Wait for it or press Stop training.")
+                return
+        ctx.view.show_training(True)
+
+    def stop(self) -> None:
+        """Stop training; the model as learned so far is kept."""
+        self._worker.stop()
+
+    def adopt(self, model: NGPCA, trained_on: list[str]) -> None:
+        """Make ``model`` the learned one, its paths from the demonstrations it names (or the
+        active one), and save it."""
+        self.playback.discard()
+        with self.ctx.lock:
+            by_key = {d.key: d for d in self.ctx.state.demos}
+            sources = [by_key[k] for k in trained_on if k in by_key]
+            if not sources and self.ctx.state.active_demo is not None:
+                sources = [self.ctx.state.active_demo]
+            self._set_learned(model, sources)
+        history = model.history_ if len(model.history_) else np.zeros((0, 2))
+        self.ctx.view.show_progress(1.0, model_summary(model), history)
+
+    def _train(self, demos: list[Demonstration], setup: TrainingSetup,
+               stop: threading.Event, client: viser.ClientHandle | None) -> None:
+        ctx = self.ctx
+        n_iter = int(setup.params.get("n_iter", SEQUENCE_DEFAULTS["n_iter"]))
+        started = time.perf_counter()
+
+        def progress(step: int, model: NGPCA) -> bool:
+            ctx.scene.show_units(unit_geometry(model))
+            ctx.view.show_progress(step / n_iter, f"Training: step {step:,} of {n_iter:,}",
+                                   model.history_)
+            return stop.is_set()
+
+        try:
+            model = fit_demonstrations([d.X for d in demos], setup.settings, callback=progress,
+                                       names=[d.key for d in demos],
+                                       callback_every=max(1, n_iter // PROGRESS_FRAMES),
+                                       **setup.params)
+        except ValueError as exc:
+            ctx.notify(client, "Training failed", str(exc), error=True)
+            ctx.view.show_progress(0.0, f"Training failed: {exc}", np.zeros((0, 2)))
+            return
+        finally:
+            ctx.view.show_training(False)
+        seconds = time.perf_counter() - started
+        self.playback.discard()
+        with ctx.lock:
+            self._set_learned(model, demos)
+        verb = "Stopped" if model.n_iter_ < n_iter else "Trained"
+        ctx.view.show_progress(1.0, f"{verb} after {plural(model.n_iter_, 'step')} in "
+                                    f"{seconds:.1f} s · {model_summary(model)}", model.history_)
+
+    @holding_lock
+    def _set_learned(self, model: NGPCA, sources: list[Demonstration]) -> None:
+        paths = learned_paths(model, [d.X for d in sources])
+        self.ctx.state.set_learned(Learned(model, paths, [d.key for d in sources]))
+        self.ctx.saving(self.ctx.session.save_model, model)
+        self.demos.changed()
+        self.ctx.scene.show_units(unit_geometry(model))

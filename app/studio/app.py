@@ -1,0 +1,116 @@
+"""The running studio: the composition of document, scene, panel and controller parts.
+
+:class:`Studio` builds the shared :class:`~app.studio.context.StudioContext`, one controller
+part per thing the user does (:mod:`app.studio.actions`), and the panel wired to them; then it
+reopens the data directory. A click travels: panel callback → one part's public method (which
+takes the document's lock) → the document and the model → the scene and the panel's display
+methods.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import viser
+
+from app.arm.kinematics import Arm
+from app.arm.plant import ReachAwarePlant
+from app.resources import LABELS, load_sample
+from app.studio.actions import (
+    Demonstrations,
+    Experiments,
+    Files,
+    Playback,
+    Recording,
+    StudioActions,
+    Training,
+)
+from app.studio.context import StudioContext
+from app.studio.data_dir import Session
+from app.studio.document import Demonstration, StudioState
+from app.studio.panel import StudioPanel
+from app.studio.scene import StudioScene
+
+
+class Studio:
+    """The app behind the panel.
+
+    Parameters
+    ----------
+    server : viser.ViserServer
+    arm : Arm
+    session : Session
+        The data directory: restored on start, written as work is made.
+    demo : Path, optional
+        A demonstration CSV to load and select on start.
+    fast_render : bool
+        Scene without environment map and shadows (for software WebGL).
+
+    Attributes
+    ----------
+    demos, recording, training, playback, files, experiments
+        The controller parts (:class:`~app.studio.actions.StudioActions`).
+    problems : list of str
+        What could not be restored from the data directory (told to every new tab).
+    """
+
+    def __init__(self, server: viser.ViserServer, arm: Arm, session: Session,
+                 demo: Path | None = None, fast_render: bool = False):
+        self.server = server
+        self.arm = arm
+        self.session = session
+        self.state = StudioState()
+        self.plant = ReachAwarePlant(arm)
+        self.scene = StudioScene(server, arm, fast_render=fast_render)
+        self.panel = StudioPanel(server)
+        self.ctx = StudioContext(server, arm, self.plant, self.state, session, self.scene,
+                                 self.panel)
+        self.playback = Playback(self.ctx)
+        self.demos = Demonstrations(self.ctx, self.playback)
+        self.recording = Recording(self.ctx, self.demos, self.playback)
+        self.training = Training(self.ctx, self.demos, self.playback)
+        self.files = Files(self.ctx, self.demos, self.training, self.playback)
+        self.experiments = Experiments(self.ctx, self.playback)
+        self.actions = StudioActions(self.demos, self.recording, self.training, self.playback,
+                                     self.files, self.experiments)
+        self.panel.connect(self.actions)
+        self.problems: list[str] = []
+        self._restore(demo)
+        self.scene.gizmo.on_update(self.recording.gizmo_moved)
+        server.on_client_connect(self._client_connected)
+
+    @property
+    def q(self) -> np.ndarray:
+        """The arm's joint values as shown."""
+        return self.ctx.q
+
+    def stop(self) -> None:
+        """Stop playback and training, then the server."""
+        self.playback.pause()
+        self.training.stop()
+        self.server.stop()
+
+    def _restore(self, demo: Path | None) -> None:
+        """Reopen the data directory's demonstrations and model; load ``demo`` or a sample."""
+        restored = self.session.restore()
+        self.problems.extend(restored.problems)
+        with self.state.lock:
+            self.state.demos = restored.demos
+            self.state.active = restored.active
+            if demo is not None:
+                self.demos.open_file(Path(demo))
+            elif not self.state.demos:
+                t, X = load_sample("square")
+                self.state.add(Demonstration(name=LABELS["square"], t=t, X=X, kind="sample"))
+            if restored.model is not None:
+                self.training.adopt(restored.model, restored.trained_on)
+            self.demos.changed()
+        self.playback.pause()  # shows the readout
+        self.panel.show_files_info(f"Demonstrations and the model are saved as they are made "
+                                   f"in `{self.session.data_dir}`.")
+
+    def _client_connected(self, client: viser.ClientHandle) -> None:
+        for problem in self.problems:
+            client.add_notification("Could not restore everything", problem, color="yellow",
+                                    auto_close_seconds=15.0)

@@ -1,0 +1,38 @@
+"""What the panel says: the markdown lines of the studio, kept apart from what it does."""
+
+from __future__ import annotations
+
+from app.studio.player import Player
+from ngpca import NGPCA
+from ngpca.sequence import E_TH, SequenceMetadata
+
+
+def plural(n: int, word: str) -> str:
+    """``1 step``, ``2 steps``."""
+    return f"{n:,} {word}{'' if n == 1 else 's'}"
+
+
+def model_summary(model: NGPCA) -> str:
+    """Units, components and demonstrations of a model, in one line."""
+    demos = SequenceMetadata.from_dict(model.metadata_).n_demonstrations
+    return (f"{plural(len(model.centers_), 'unit')}, "
+            f"{plural(model.components_.shape[2], 'component')}, "
+            f"{plural(demos, 'demonstration')}")
+
+
+def playback_status(player: Player | None, playing: bool, ddr: float, trained: bool) -> str:
+    """The Reproduce folder's readout: state, step, distance to the path, eq. 19."""
+    if player is None:
+        ready = "Press **Play**." if trained else "Train a model first."
+        return f"Start DDR {ddr:.3g}. {ready}"
+    state = "▶ Playing" if playing else "❚❚ Paused"
+    lines = [f"{state} · start DDR {ddr:.3g} · step {player.steps} · "
+             f"distance to path **{player.distance * 1000:.2f} mm**"]
+    if player.reached_at is not None:
+        lines.append(f"Reached the path (E < {E_TH * 1000:g} mm, eq. 19) after "
+                     f"**{plural(player.reached_at, 'step')}**.")
+    else:
+        lines.append(f"Not within {E_TH * 1000:g} mm of the path yet.")
+    if player.out_of_reach:
+        lines.append("Open loop: the target is out of the arm's reach (orange marker).")
+    return "  \n".join(lines)

@@ -1,0 +1,40 @@
+"""Sequences with NGPCA: learn a motion from patterns of consecutive points and reproduce it
+forward or reversed from the same model (paper sections 3 and 5).
+
+* :mod:`~ngpca.sequence.patterns`: windows of consecutive points (eq. 12, 14), step constraints;
+* :mod:`~ngpca.sequence.fitting`: learning from one demonstration or several;
+* :mod:`~ngpca.sequence.reproduce`: the step-by-step reproduction and the closed loop (Fig. 2);
+* :mod:`~ngpca.sequence.metrics`: the paper's measures (eq. 19, 20);
+* :mod:`~ngpca.sequence.metadata`: what a sequence model records about its training.
+"""
+
+from .fitting import (
+    SEQUENCE_DEFAULTS,
+    SequenceSettings,
+    fit_demonstrations,
+    fit_sequence,
+    learned_paths,
+    prepared_paths,
+    training_patterns,
+)
+from .metadata import SequenceMetadata
+from .metrics import (
+    E_TH,
+    coverage,
+    ddr,
+    distance_to_path,
+    path_center,
+    start_at_ddr,
+    steps_to_reach,
+)
+from .patterns import SAMPLE_PERIOD, pairs, point_dim, step_constraint, window_of, windows
+from .reproduce import Plant, Reproducer, Rollout, identity_plant, next_point, rollout
+
+__all__ = [
+    "E_TH", "SAMPLE_PERIOD", "SEQUENCE_DEFAULTS", "Plant", "Reproducer", "Rollout",
+    "SequenceMetadata",
+    "SequenceSettings", "coverage", "ddr", "distance_to_path", "fit_demonstrations",
+    "fit_sequence", "identity_plant", "learned_paths", "next_point", "pairs", "path_center",
+    "point_dim", "prepared_paths", "rollout", "start_at_ddr", "step_constraint",
+    "steps_to_reach", "training_patterns", "window_of", "windows",
+]

@@ -1,0 +1,192 @@
+"""Reproducing a learned sequence forward or reversed from the same model (paper section 5).
+
+A window longer than a pair gives the state some memory, which tells the branches of a
+self-crossing path apart (section 3's longer-term prediction).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._validation import positive_int
+from ..model import NGPCA
+from .patterns import point_dim, step_constraint, window_of
+
+Plant = Callable[[np.ndarray, float, np.random.Generator], np.ndarray]
+
+
+def identity_plant(target: np.ndarray, noise: float = 0.0, rng=None) -> np.ndarray:
+    """A plant that goes exactly where it is told; feedback noise as eq. 18 on the position.
+
+    ``x = x_hat (1 + e (rand - 0.5))`` per coordinate, with ``rand ~ U[0, 1)``.
+    """
+    if noise == 0.0:
+        return np.array(target, dtype=float)
+    rng = rng if rng is not None else np.random.default_rng()
+    return target * (1.0 + noise * (rng.random(target.shape) - 0.5))
+
+
+class Reproducer:
+    """Step-by-step reproduction with a sequence model: predict, then observe.
+
+    With windows longer than a pair, the state holds the last ``k - 1`` points. That
+    memory tells the branches of a self-crossing path apart, but far from the path (a start
+    at a large DDR) the remembered points describe a motion the model never saw. Each step
+    therefore tests the memory: the potential with the memory known (eq. 8 at the winner)
+    minus the potential from the current point alone is, for a memory that belongs to the
+    learned motion, about chi-square distributed with ``(k - 2) D`` degrees of freedom. The
+    memory is used when that excess is below ``memory_threshold``; otherwise the step
+    completes the whole window from the current point alone (the same model, another
+    ``M``, eq. 9).
+
+    Parameters
+    ----------
+    model : NGPCA
+        Trained on windows of consecutive points (:func:`fit_sequence` or :func:`windows`).
+    x0 : array-like, shape (D,)
+        Start point; the memory starts filled with it.
+    reverse : bool
+        Reproduce the sequence backwards (eq. 21).
+    memory_threshold : float or None
+        Largest accepted potential excess of the memory; ``None`` picks the 99.9 % quantile of
+        chi-square with ``(k - 2) D`` degrees of freedom; ``inf`` always trusts the memory.
+    """
+
+    def __init__(self, model: NGPCA, x0, reverse: bool = False,
+                 memory_threshold: float | None = None):
+        self.model = model
+        self.point = point_dim(model)
+        self.window = window_of(model)
+        self.reverse = bool(reverse)
+        d = model.n_features_in_
+        D = self.point
+        _, M = step_constraint(d, D, self.reverse)
+        self._recall = model.recall(M)
+        self._p = np.zeros(d)
+        self._known_slice = slice(D, d) if self.reverse else slice(0, d - D)
+        self._free_slice = slice(0, D) if self.reverse else slice(d - D, d)
+        if self.window > 2:
+            current = slice(D, 2 * D) if self.reverse else slice(d - 2 * D, d - D)
+            self._current_slice = current
+            self._recall_current = model.recall(np.eye(d)[:, np.r_[0:current.start,
+                                                                    current.stop:d]])
+            if memory_threshold is None:
+                from scipy.stats import chi2
+
+                memory_threshold = float(chi2.ppf(0.999, (self.window - 2) * D))
+        self.memory_threshold = memory_threshold
+        self.reset(x0)
+
+    def reset(self, x0) -> None:
+        """Start again from ``x0`` (D,), forgetting the memory."""
+        x0 = np.asarray(x0, dtype=float).reshape(-1)
+        if x0.shape != (self.point,) or not np.isfinite(x0).all():
+            raise ValueError(f"start point must be {self.point} finite numbers; got {x0!r}")
+        self.recent = deque([x0.copy()] * (self.window - 1), maxlen=self.window - 1)
+
+    def predict(self) -> tuple[np.ndarray, int]:
+        """The next point (D,) of the sequence and the winning unit (eq. 15)."""
+        memory = list(self.recent)
+        if self.reverse:
+            memory.reverse()  # newest first: they come later in the demonstrated order
+        self._p[self._known_slice] = np.concatenate(memory)
+        z, winner, energy = self._recall.complete_one_with_energy(self._p)
+        if self.window > 2:
+            p_current = np.zeros_like(self._p)
+            p_current[self._current_slice] = self._p[self._current_slice]
+            z_current, winner_current, energy_current = (
+                self._recall_current.complete_one_with_energy(p_current))
+            if not energy - energy_current <= self.memory_threshold:
+                z, winner = z_current, winner_current
+        return z[self._free_slice].copy(), winner
+
+    def observe(self, x) -> None:
+        """Feed back the measured position (D,) reached after the last prediction."""
+        self.recent.append(np.asarray(x, dtype=float).reshape(self.point))
+
+
+def next_point(model: NGPCA, x, reverse: bool = False) -> np.ndarray:
+    """The point following (or, reversed, preceding) ``x`` in the learned sequence.
+
+    Parameters
+    ----------
+    model : NGPCA
+    x : array-like, shape (D,) or (k - 1, D)
+        The current point, or the last ``k - 1`` points (oldest first) for a model trained on
+        windows of ``k``.
+
+    Returns
+    -------
+    ndarray, shape (D,)
+    """
+    x = np.asarray(x, dtype=float)
+    history = x.reshape(-1, point_dim(model))
+    reproducer = Reproducer(model, history[0], reverse)
+    for point in history[1:]:
+        reproducer.observe(point)
+    return reproducer.predict()[0]
+
+
+@dataclass
+class Rollout:
+    """A reproduced sequence.
+
+    Attributes
+    ----------
+    positions : ndarray, shape (n_steps + 1, D)
+        Measured positions, starting with ``x0``.
+    targets : ndarray, shape (n_steps, D)
+        What the model asked for at each step.
+    winners : ndarray of int, shape (n_steps,)
+        The winning unit of each step.
+    """
+
+    positions: np.ndarray
+    targets: np.ndarray
+    winners: np.ndarray
+
+
+def rollout(model: NGPCA, x0, n_steps: int, reverse: bool = False, plant: Plant | None = None,
+            noise: float = 0.0, rng=None) -> Rollout:
+    """Reproduce the learned sequence in a closed loop (Fig. 2).
+
+    At every step the model predicts the next point (eq. 15), the ``plant`` moves there and
+    reports a measured position, which becomes the next input.
+
+    Parameters
+    ----------
+    model : NGPCA
+    x0 : array-like, shape (D,)
+    n_steps : int
+    reverse : bool
+    plant : callable, optional
+        ``plant(target, noise, rng) -> measured position``; the identity by default
+        (:func:`identity_plant`), the arm's closed loop in the app.
+    noise : float
+        Feedback noise amplitude ``e`` of eq. 18, in [0, 1].
+    rng : numpy Generator or int, optional
+
+    Returns
+    -------
+    Rollout
+    """
+    n_steps = positive_int(n_steps, "n_steps", minimum=0)
+    if not (0.0 <= noise <= 1.0):
+        raise ValueError(f"noise e must lie in [0, 1] (eq. 18); got {noise!r}")
+    rng = np.random.default_rng(rng)
+    plant = plant or identity_plant
+    reproducer = Reproducer(model, x0, reverse)
+    D = reproducer.point
+    positions = np.empty((n_steps + 1, D))
+    targets = np.empty((n_steps, D))
+    winners = np.empty(n_steps, dtype=int)
+    positions[0] = reproducer.recent[-1]
+    for i in range(n_steps):
+        targets[i], winners[i] = reproducer.predict()
+        positions[i + 1] = plant(targets[i], noise, rng)
+        reproducer.observe(positions[i + 1])
+    return Rollout(positions, targets, winners)
