@@ -18,7 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from app.experiments.progress import stderr_progress
-from ngpca.io import load_demo, load_model, save_demo, save_model
+from ngpca import NGPCA
+from ngpca.io import load_demo, save_demo
 from ngpca.preprocess import Preprocessing
 from ngpca.sequence import (
     SAMPLE_PERIOD,
@@ -52,14 +53,14 @@ def cmd_train(args) -> int:
     progress = stderr_progress("training")
     model = fit_demonstrations(demos, settings, callback=lambda step, _: progress(step, total),
                                names=[path.name for path in args.demos], **params)
-    save_model(model, args.output)
+    model.save(args.output)
     print(f"saved {args.output}: {model.n_units} units, d={model.n_features_in_}, "
           f"q={model.n_components}, {model.n_iter_} steps")
     return 0
 
 
 def cmd_reproduce(args) -> int:
-    model = load_model(args.model)
+    model = NGPCA.load(args.model)
     result = rollout(model, args.start, args.steps, reverse=args.reverse, noise=args.noise,
                      rng=args.seed)
     t = np.arange(len(result.positions)) * SAMPLE_PERIOD

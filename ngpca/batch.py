@@ -14,20 +14,15 @@ Shapes: ``N`` patterns, ``m`` units, ``d`` dimensions, ``q`` principal component
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
 from .online import fitted_arrays
 from .potentials import log_volume_terms, sigma2_from_residual
 
-if TYPE_CHECKING:
-    from .model import NGPCA
-
 _CHUNK_ELEMENTS = 1 << 20  # bound on the per-chunk temporaries (rows x m (q + 1), rows x d^2)
 
 
-def fit_batch(model: NGPCA, P: np.ndarray, state, rng: np.random.Generator, callback):
+def fit_batch(model, P: np.ndarray, state, rng: np.random.Generator, callback):
     """Train ``state`` on ``P`` for ``model.n_epochs`` epochs of batch NGPCA, in place.
 
     ``rho`` decays exponentially from ``model.rho[0]`` to ``model.rho[1]`` over the epochs.

@@ -1,4 +1,7 @@
-"""Files: models as ``.npz`` (no pickles, JSON metadata) and demonstrations as CSV.
+"""Files: the ``.npz`` model container (no pickles, JSON metadata) and demonstrations as CSV.
+
+The estimator reads and writes its own state through the container
+(:meth:`ngpca.NGPCA.to_bytes`, :meth:`~ngpca.NGPCA.save`, :meth:`~ngpca.NGPCA.load`).
 
 Every write goes to a temporary file in the target directory and is renamed into place, so
 a crash or a bad value never leaves a half-written file.
@@ -19,7 +22,7 @@ from ._validation import as_patterns
 MODEL_FORMAT = "ngpca-model"
 MODEL_VERSION = 1
 DEMO_COLUMNS = ("t", "x", "y", "z")
-_MODEL_ARRAYS = ("centers_", "components_", "eigenvalues_", "sigma2_", "history_")
+MODEL_ARRAYS = ("centers_", "components_", "eigenvalues_", "sigma2_", "history_")
 
 
 def atomic_write_bytes(path, data: bytes) -> None:
@@ -39,36 +42,32 @@ def atomic_write_bytes(path, data: bytes) -> None:
 
 
 # -- models ------------------------------------------------------------------------------
-def model_to_bytes(model) -> bytes:
-    """Serialise a fitted :class:`~ngpca.NGPCA` to ``.npz`` bytes."""
-    model._check_fitted()
-    meta = {
-        "format": MODEL_FORMAT,
-        "version": MODEL_VERSION,
-        "params": model.get_params(),
-        "n_iter_": int(model.n_iter_),
-        "variance_floor_": float(model.variance_floor_),
-        "metadata": model.metadata_,
-    }
-    arrays = {name: np.asarray(getattr(model, name)) for name in _MODEL_ARRAYS}
+def pack_model(meta: dict, arrays: dict[str, np.ndarray]) -> bytes:
+    """An ``.npz`` model container: ``meta`` as a JSON entry (with the format name and
+    version added) beside the unit ``arrays``."""
+    meta = {"format": MODEL_FORMAT, "version": MODEL_VERSION, **meta}
     buffer = io.BytesIO()
     np.savez(buffer, meta=np.array(json.dumps(meta)), **arrays)
     return buffer.getvalue()
 
 
-def save_model(model, path) -> None:
-    """Write a fitted model to ``path`` (``.npz``, ``allow_pickle=False`` readable), atomically.
+def unpack_model(data: bytes, source: str = "model file") -> tuple[dict, dict[str, np.ndarray]]:
+    """Open a model container written by :func:`pack_model`; nothing in it is ever unpickled.
 
-    The file holds the unit arrays and a JSON ``meta`` entry with the format name, version,
-    training parameters and the model's ``metadata_``.
+    Returns
+    -------
+    meta : dict
+        The JSON metadata (format, version, parameters, ...).
+    arrays : dict of str to ndarray
+        The unit arrays ``centers_``, ``components_``, ``eigenvalues_``, ``sigma2_``,
+        ``history_``.
+
+    Raises
+    ------
+    ValueError
+        If ``data`` is not an ``.npz``, lacks an array, or is from another program or
+        format version.
     """
-    atomic_write_bytes(path, model_to_bytes(model))
-
-
-def model_from_bytes(data: bytes, source: str = "model file"):
-    """Read a model from ``.npz`` bytes written by :func:`model_to_bytes`."""
-    from .model import NGPCA
-
     try:
         with np.load(io.BytesIO(data), allow_pickle=False) as npz:
             files = {name: npz[name] for name in npz.files}
@@ -85,42 +84,22 @@ def model_from_bytes(data: bytes, source: str = "model file"):
     if meta.get("version") != MODEL_VERSION:
         raise ValueError(f"{source} has model format version {meta.get('version')!r}; this "
                          f"ngpca reads version {MODEL_VERSION}")
-    missing = [name for name in _MODEL_ARRAYS if name not in files]
+    missing = [name for name in MODEL_ARRAYS if name not in files]
     if missing:
         raise ValueError(f"{source} lacks the arrays {missing}")
-    try:
-        model = NGPCA(**meta["params"])
-    except TypeError as exc:
-        raise ValueError(f"{source} has unknown training parameters: {exc}") from None
-    try:
-        model.set_fitted(files["centers_"], files["components_"], files["eigenvalues_"],
-                         files["sigma2_"],
-                         variance_floor=float(meta.get("variance_floor_", 1e-300)),
-                         n_iter=int(meta.get("n_iter_", 0)), history=files["history_"],
-                         metadata=dict(meta.get("metadata") or {}))
-    except ValueError as exc:
-        raise ValueError(f"{source}: {exc}") from None
-    return model
+    return meta, {name: files[name] for name in MODEL_ARRAYS}
 
 
-def load_model(path):
-    """Read a model written by :func:`save_model`.
-
-    Raises
-    ------
-    ValueError
-        If the file is missing, not an ``.npz``, from another program, of another format
-        version, or its arrays are inconsistent or not finite.
-    """
+def read_file_bytes(path, what: str) -> bytes:
+    """The bytes of ``path``; a clear ``ValueError`` naming ``what`` it should be if unreadable."""
     path = Path(path)
     try:
-        data = path.read_bytes()
+        return path.read_bytes()
     except OSError as exc:
-        raise ValueError(f"cannot read model file {path}: {exc.strerror}") from None
-    return model_from_bytes(data, source=str(path))
+        raise ValueError(f"cannot read {what} {path}: {exc.strerror}") from None
 
 
-# -- demonstrations ----------------------------------------------------------------------
+# -- demonstrations ---------------------------------------------------------------------
 def demo_to_csv(t, X) -> str:
     """CSV text with header ``t,x,y,z`` for times ``t`` (N,) and positions ``X`` (N, 3)."""
     t = np.asarray(t, dtype=float).reshape(-1)
@@ -186,10 +165,7 @@ def demo_from_csv(text: str, source: str = "demonstration", min_points: int = 3)
 def load_demo(path, min_points: int = 3):
     """Read a demonstration CSV; see :func:`demo_from_csv`."""
     path = Path(path)
-    try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise ValueError(f"cannot read demonstration {path}: {exc.strerror}") from None
+    raw = read_file_bytes(path, "demonstration")
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError:

@@ -11,6 +11,8 @@ import numpy as np
 
 from . import online
 from ._validation import as_patterns, as_points, choice, decay_pair, positive_int
+from .batch import fit_batch
+from .io import MODEL_ARRAYS, atomic_write_bytes, pack_model, read_file_bytes, unpack_model
 from .potentials import potential as _potential
 from .recall import ConstrainedRecall, mask_constraint
 
@@ -181,12 +183,7 @@ class NGPCA:
         self.variance_floor_ = float(floor)
         self.n_features_in_ = d
         state = online.initial_units(P, self.n_units, self.n_components, rng)
-        if self.solver == "batch":
-            from .batch import fit_batch
-
-            runner = fit_batch
-        else:
-            runner = _fit_online
+        runner = fit_batch if self.solver == "batch" else _fit_online
         runner(self, P, state, rng, callback)
         return self
 
@@ -345,18 +342,52 @@ class NGPCA:
         return (z[0], int(winner[0])) if single else (z, winner)
 
     # -- files --------------------------------------------------------------------------
-    def save(self, path) -> None:
-        """Write the model to an ``.npz`` file atomically (see :func:`ngpca.io.save_model`)."""
-        from .io import save_model
+    def to_bytes(self) -> bytes:
+        """The fitted model as ``.npz`` bytes (no pickles; JSON metadata, :mod:`ngpca.io`)."""
+        self._check_fitted()
+        meta = {"params": self.get_params(), "n_iter_": int(self.n_iter_),
+                "variance_floor_": float(self.variance_floor_), "metadata": self.metadata_}
+        return pack_model(meta, {name: np.asarray(getattr(self, name)) for name in MODEL_ARRAYS})
 
-        save_model(self, path)
+    @classmethod
+    def from_bytes(cls, data: bytes, source: str = "model file") -> NGPCA:
+        """Read a model from bytes written by :meth:`to_bytes`.
+
+        Raises
+        ------
+        ValueError
+            If the bytes are not a model of this format version, or its parameters or
+            arrays are inconsistent or not finite; the message starts with ``source``.
+        """
+        meta, arrays = unpack_model(data, source)
+        try:
+            model = cls(**meta["params"])
+        except (TypeError, KeyError) as exc:
+            raise ValueError(f"{source} has unknown training parameters: {exc}") from None
+        try:
+            model.set_fitted(arrays["centers_"], arrays["components_"], arrays["eigenvalues_"],
+                             arrays["sigma2_"],
+                             variance_floor=float(meta.get("variance_floor_", 1e-300)),
+                             n_iter=int(meta.get("n_iter_", 0)), history=arrays["history_"],
+                             metadata=dict(meta.get("metadata") or {}))
+        except ValueError as exc:
+            raise ValueError(f"{source}: {exc}") from None
+        return model
+
+    def save(self, path) -> None:
+        """Write the model to an ``.npz`` file atomically (temporary file, then rename)."""
+        atomic_write_bytes(path, self.to_bytes())
 
     @classmethod
     def load(cls, path) -> NGPCA:
-        """Read a model written by :meth:`save` (see :func:`ngpca.io.load_model`)."""
-        from .io import load_model
+        """Read a model written by :meth:`save`.
 
-        return load_model(path)
+        Raises
+        ------
+        ValueError
+            If the file is missing or unreadable, or as :meth:`from_bytes`.
+        """
+        return cls.from_bytes(read_file_bytes(path, "model file"), source=str(path))
 
 
 def _fit_online(model: NGPCA, P, state, rng, callback):

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from app.studio.server import PortBusyError, start
-from ngpca.io import demo_to_csv, model_to_bytes
+from ngpca.io import demo_to_csv
 from tests.helpers import wait_until
 
 
@@ -116,7 +116,7 @@ def test_bad_uploads_keep_the_demonstration_and_the_model(studio):
 
 def test_uploads_that_are_fine_are_used(studio, tmp_path):
     train_quickly(studio)
-    model_bytes = model_to_bytes(studio.state.learned.model)
+    model_bytes = studio.state.learned.model.to_bytes()
     X = studio.state.active_demo.X[:300] + np.array([0.0, 0.02, 0.0])
     studio.files.upload_demo("mine.csv", demo_to_csv(np.arange(300) * 0.08, X).encode())
     assert studio.state.active_demo.name == "mine.csv"

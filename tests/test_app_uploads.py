@@ -9,7 +9,7 @@ from numpy.testing import assert_allclose
 from app.arm.kinematics import Arm
 from app.studio.uploads import check_path, demonstration_from_bytes, model_from_upload
 from ngpca.datasets import make_demonstration
-from ngpca.io import demo_to_csv, model_to_bytes
+from ngpca.io import demo_to_csv
 from ngpca.sequence import fit_sequence
 
 ARM = Arm.load()
@@ -57,7 +57,7 @@ def test_a_partly_reachable_path_names_its_first_unreachable_point():
 
 def test_a_model_file_round_trips_and_other_files_are_refused():
     model = fit_sequence(X, n_units=5, n_iter=1000, backend="numpy")
-    assert_allclose(model_from_upload(model_to_bytes(model), "m.npz").centers_, model.centers_)
+    assert_allclose(model_from_upload(model.to_bytes(), "m.npz").centers_, model.centers_)
     with pytest.raises(ValueError, match="not a readable .npz"):
         model_from_upload(GOOD, "square.csv")
 
@@ -65,4 +65,4 @@ def test_a_model_file_round_trips_and_other_files_are_refused():
 def test_a_model_of_2d_points_is_refused():
     flat = fit_sequence(X[:, :2], n_units=5, n_iter=1000, backend="numpy")
     with pytest.raises(ValueError, match="2-D points"):
-        model_from_upload(model_to_bytes(flat), "flat.npz")
+        model_from_upload(flat.to_bytes(), "flat.npz")

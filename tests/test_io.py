@@ -17,9 +17,6 @@ from ngpca.io import (
     demo_from_csv,
     demo_to_csv,
     load_demo,
-    load_model,
-    model_from_bytes,
-    model_to_bytes,
     save_demo,
 )
 
@@ -32,7 +29,7 @@ def test_model_round_trip_keeps_every_array_and_parameter(seed, m, d):
     rng = np.random.default_rng(seed)
     model = random_model(m, d, int(rng.integers(1, d)), rng)
     model.metadata_ = {"window": 2, "note": "ü"}
-    back = model_from_bytes(model_to_bytes(model))
+    back = NGPCA.from_bytes(model.to_bytes())
     for name in ("centers_", "components_", "eigenvalues_", "sigma2_"):
         np.testing.assert_array_equal(getattr(back, name), getattr(model, name))
     assert back.get_params() == model.get_params()
@@ -60,26 +57,26 @@ def _npz(**arrays) -> bytes:
 
 
 def test_corrupted_and_foreign_model_files_are_rejected(tmp_path):
-    good = model_to_bytes(random_model(2, 4, 2, np.random.default_rng(0)))
+    good = random_model(2, 4, 2, np.random.default_rng(0)).to_bytes()
     with pytest.raises(ValueError, match="not a readable .npz"):
-        model_from_bytes(good[: len(good) // 2])
+        NGPCA.from_bytes(good[: len(good) // 2])
     with pytest.raises(ValueError, match="no 'meta'"):
-        model_from_bytes(_npz(weights=np.zeros(3)))
+        NGPCA.from_bytes(_npz(weights=np.zeros(3)))
     with pytest.raises(ValueError, match="not an NGPCA model"):
-        model_from_bytes(_npz(meta=np.array(json.dumps({"format": "other"}))))
+        NGPCA.from_bytes(_npz(meta=np.array(json.dumps({"format": "other"}))))
     with pytest.raises(ValueError, match="version"):
-        model_from_bytes(_npz(meta=np.array(json.dumps({"format": "ngpca-model",
+        NGPCA.from_bytes(_npz(meta=np.array(json.dumps({"format": "ngpca-model",
                                                          "version": 99}))))
     with np.load(io.BytesIO(good)) as npz:
         files = {k: npz[k] for k in npz.files}
     files["sigma2_"] = np.array([np.nan, 1.0])
     with pytest.raises(ValueError, match="NaN"):
-        model_from_bytes(_npz(**files))
+        NGPCA.from_bytes(_npz(**files))
     files["sigma2_"] = np.ones(3)
     with pytest.raises(ValueError, match="shape"):
-        model_from_bytes(_npz(**files))
+        NGPCA.from_bytes(_npz(**files))
     with pytest.raises(ValueError, match="cannot read"):
-        load_model(tmp_path / "missing.npz")
+        NGPCA.load(tmp_path / "missing.npz")
 
 
 def test_pickled_arrays_are_never_loaded():
@@ -87,7 +84,7 @@ def test_pickled_arrays_are_never_loaded():
     buffer = io.BytesIO()
     np.savez(buffer, meta=np.array("{}"), centers_=objects)
     with pytest.raises(ValueError):
-        model_from_bytes(buffer.getvalue())
+        NGPCA.from_bytes(buffer.getvalue())
 
 
 def test_atomic_write_leaves_the_old_file_when_writing_fails(tmp_path, monkeypatch):

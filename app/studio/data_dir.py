@@ -20,7 +20,7 @@ from pathlib import Path
 
 from app.studio.document import KINDS, Demonstration
 from ngpca import NGPCA
-from ngpca.io import atomic_write_bytes, demo_to_csv, load_demo, load_model, model_to_bytes
+from ngpca.io import atomic_write_bytes, demo_to_csv, load_demo
 
 SESSION_FORMAT = "ngpca-studio-session"
 SESSION_VERSION = 1
@@ -106,7 +106,7 @@ class Session:
 
     def save_model(self, model: NGPCA) -> None:
         """Write the trained model (call :meth:`save` after it to record its sources)."""
-        atomic_write_bytes(self.model_file, model_to_bytes(model))
+        atomic_write_bytes(self.model_file, model.to_bytes())
 
     # -- reading ------------------------------------------------------------------------
     def restore(self) -> Restored:
@@ -116,7 +116,7 @@ class Session:
             self._restore_demos(out)
         if self.model_file.exists():
             try:
-                out.model = load_model(self.model_file)
+                out.model = NGPCA.load(self.model_file)
             except ValueError as exc:
                 out.problems.append(f"The saved model could not be read ({exc}); starting "
                                     "without a model.")

@@ -92,7 +92,8 @@ class StudioPanel:
                                           "drawn in blue and sets the start point.")
         self.demo_info = gui.add_markdown("")
         self.dt = gui.add_number("dt (s)", SAMPLE_PERIOD, min=0.01, max=1.0, step=0.01,
-                                 hint="Sampling period of a recording (the paper: 0.08 s).")
+                                 hint=f"Sampling period of a recording (the paper: "
+                                      f"{SAMPLE_PERIOD} s).")
         self.recording = gui.add_button_group("Recording", RECORD_ACTIONS)
         self.record_status = gui.add_markdown("")
 
@@ -217,8 +218,9 @@ class StudioPanel:
                                        "per decade (its box shows the slider position; the "
                                        "status below shows the DDR).")
         self.start_dir = gui.add_vector3("Start direction", (1.0, 0.0, 1.0), step=0.1)
-        self.speed = gui.add_slider("Speed (steps/s)", 1.0, 50.0, 0.5, 12.5,
-                                    hint="12.5 steps/s is the demonstration's 0.08 s.")
+        self.speed = gui.add_slider("Speed (steps/s)", 1.0, 50.0, 0.5, 1.0 / SAMPLE_PERIOD,
+                                    hint=f"{1.0 / SAMPLE_PERIOD:g} steps/s is the "
+                                         f"demonstration's {SAMPLE_PERIOD} s.")
         self.play_status = gui.add_markdown("")
 
     def _connect_reproduce(self, actions: StudioActions) -> None:

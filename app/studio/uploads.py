@@ -10,9 +10,9 @@ import numpy as np
 
 from app.arm.kinematics import Arm
 from ngpca import NGPCA
-from ngpca.io import demo_from_csv, model_from_bytes
+from ngpca.io import demo_from_csv
 from ngpca.preprocess import extent
-from ngpca.sequence import point_dim
+from ngpca.sequence import SAMPLE_PERIOD, point_dim
 
 MIN_POINTS = 10
 MIN_EXTENT = 0.005  # metres
@@ -66,7 +66,7 @@ def check_path(X: np.ndarray, source: str, arm: Arm) -> None:
     """
     if len(X) < MIN_POINTS:
         raise ValueError(f"{source} has {len(X)} points; at least {MIN_POINTS} are needed "
-                         f"(record for {MIN_POINTS * 0.08:.1f} s or more)")
+                         f"(record for {MIN_POINTS * SAMPLE_PERIOD:.1f} s or more)")
     size = extent(X)
     if size < MIN_EXTENT:
         raise ValueError(f"{source} spans only {size * 1000:.1f} mm; a demonstration must "
@@ -84,7 +84,7 @@ def check_path(X: np.ndarray, source: str, arm: Arm) -> None:
 
 def model_from_upload(content: bytes, source: str) -> NGPCA:
     """Read and check an uploaded model: an ``.npz`` sequence model of 3-D points."""
-    model = model_from_bytes(content, source=source)
+    model = NGPCA.from_bytes(content, source=source)
     try:
         D = point_dim(model)
     except ValueError as exc:

@@ -11,7 +11,7 @@ from app.studio.context import StudioContext
 from app.studio.document import Demonstration
 from app.studio.texts import model_summary
 from app.studio.uploads import demonstration_from_bytes, model_from_upload
-from ngpca.io import demo_to_csv, model_to_bytes
+from ngpca.io import demo_to_csv
 
 
 class Files:
@@ -76,5 +76,5 @@ class Files:
             if learned is None:
                 self.ctx.notify(client, "No model", "Train a model first.", error=True)
                 return
-            data = model_to_bytes(learned.model)
+            data = learned.model.to_bytes()
         self.ctx.send_file(client, "ngpca_model.npz", data)

@@ -10,7 +10,7 @@ from app.studio.document import holding_lock
 from app.studio.jobs import Worker, repeat
 from app.studio.player import Player, StepResult
 from app.studio.texts import playback_status
-from ngpca.sequence import start_at_ddr
+from ngpca.sequence import SAMPLE_PERIOD, start_at_ddr
 
 DEFAULT_DIRECTION = np.array([1.0, 0.0, 1.0])
 
@@ -30,7 +30,7 @@ class Playback:
         self.ddr = 2.0
         self.direction = DEFAULT_DIRECTION.copy()
         self.reverse = False
-        self.speed = 12.5
+        self.speed = 1.0 / SAMPLE_PERIOD
         self._worker = Worker("playback", ctx.background_error)
 
     @property

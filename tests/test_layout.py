@@ -1,0 +1,100 @@
+"""The architecture as the code states it: imports run one way, ngpca <- arm <- experiments
+<- studio <- cli, with no cycles, and only the studio imports viser."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+# each layer may import only itself and the layers before it
+LAYERS = ["ngpca", "app.resources", "app.arm", "app.experiments", "app.studio", "app.cli"]
+
+
+def module_name(path: Path) -> str:
+    parts = list(path.relative_to(ROOT).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def imports(path: Path) -> set[str]:
+    """Every module ``path`` imports, at any depth of the file (lazy imports included)."""
+    tree = ast.parse(path.read_text())
+    package = module_name(path) if path.name == "__init__.py" else \
+        module_name(path).rpartition(".")[0]
+    found = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            found.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = package.rsplit(".", node.level - 1)[0] if node.level > 1 else package
+            if not node.level:
+                base = node.module
+            elif node.module:
+                base = f"{base}.{node.module}"
+            # "from package import submodule" imports the submodule
+            submodules = [f"{base}.{a.name}" for a in node.names if is_module(f"{base}.{a.name}")]
+            found.update(submodules or [base])
+    return found
+
+
+def is_module(name: str) -> bool:
+    path = ROOT.joinpath(*name.split("."))
+    return path.with_suffix(".py").is_file() or (path / "__init__.py").is_file()
+
+
+def layer(module: str) -> int | None:
+    for i, prefix in enumerate(LAYERS):
+        if module == prefix or module.startswith(prefix + "."):
+            return i
+    return None
+
+
+SOURCES = sorted([*ROOT.glob("ngpca/**/*.py"), *ROOT.glob("app/**/*.py")])
+
+
+@pytest.mark.parametrize("path", SOURCES, ids=lambda p: str(p.relative_to(ROOT)))
+def test_imports_run_one_way(path):
+    own = layer(module_name(path))
+    if own is None:  # app/__init__.py
+        return
+    for target in imports(path):
+        other = layer(target)
+        assert other is None or other <= own, \
+            f"{module_name(path)} ({LAYERS[own]}) imports {target} ({LAYERS[other]})"
+
+
+@pytest.mark.parametrize("path", SOURCES, ids=lambda p: str(p.relative_to(ROOT)))
+def test_only_the_studio_imports_viser(path):
+    if layer(module_name(path)) == LAYERS.index("app.studio"):
+        return
+    assert not any(t == "viser" or t.startswith("viser.") for t in imports(path))
+
+
+def test_there_are_no_import_cycles():
+    graph = {module_name(p): {t for t in imports(p) if layer(t) is not None}
+             for p in SOURCES}
+    # resolve "from package import name" to the module when name is a submodule
+    state: dict[str, int] = {}
+
+    def visit(node: str, trail: list[str]) -> None:
+        state[node] = 1
+        for target in graph.get(node, ()):
+            if target not in graph or target == node:
+                continue
+            if state.get(target) == 1:
+                raise AssertionError(f"import cycle: {' -> '.join([*trail, node, target])}")
+            if target not in state:
+                visit(target, [*trail, node])
+        state[node] = 2
+
+    for module in graph:
+        if module not in state:
+            visit(module, [])
+
+
+def test_no_module_is_named_with_a_studio_prefix():
+    assert not [p for p in SOURCES if p.name.startswith("studio_")]
+    top = sorted(p.name for p in (ROOT / "app").glob("*.py"))
+    assert top == ["__init__.py", "cli.py", "resources.py"]
