@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from app.experiments.progress import stderr_progress
+from app.resources import SAMPLES, sample_path
 from ngpca import NGPCA
 from ngpca.io import load_demo, save_demo
 from ngpca.preprocess import Preprocessing
@@ -38,6 +39,14 @@ def _point(text: str) -> np.ndarray:
     if values.shape != (3,) or not np.isfinite(values).all():
         raise argparse.ArgumentTypeError(f"expected three finite numbers X,Y,Z; got {text!r}")
     return values
+
+
+def _demo_path(text: str) -> Path:
+    """A demonstration CSV path, or the name of a shipped sample (``square``, ...)."""
+    path = Path(text)
+    if not path.exists() and text in SAMPLES:
+        return sample_path(text)
+    return path
 
 
 def cmd_train(args) -> int:
@@ -93,7 +102,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     train = sub.add_parser("train", help="learn one or several demonstration CSVs (t,x,y,z) "
                                          "into one model")
-    train.add_argument("demos", type=Path, nargs="+", metavar="DEMO")
+    train.add_argument("demos", type=_demo_path, nargs="+", metavar="DEMO",
+                       help=f"a CSV file, or a shipped sample: {', '.join(SAMPLES)}")
     train.add_argument("-o", "--output", type=Path, required=True, help="model file (.npz)")
     train.add_argument("--units", type=int, default=SEQUENCE_DEFAULTS["n_units"])
     train.add_argument("--components", type=int, default=SEQUENCE_DEFAULTS["n_components"])
@@ -125,8 +135,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     experiment = sub.add_parser("experiment", help="the paper's experiments")
     experiment.add_argument("name", choices=["ddr", "noise", "kinematics"])
-    experiment.add_argument("--demo", type=Path, default=None,
-                            help="demonstration CSV (default: the square sample)")
+    experiment.add_argument("--demo", type=_demo_path, default=None,
+                            help="demonstration CSV or sample name (default: square)")
     experiment.add_argument("--seed", type=int, default=0)
     experiment.add_argument("--out", type=Path, default=Path("results"))
     experiment.add_argument("--quick", action="store_true", help="a small, fast setting")
