@@ -4,6 +4,7 @@
 
 - ``train DEMO.csv -o MODEL.npz``: learn a demonstration (progress on the terminal);
 - ``reproduce MODEL.npz --steps N --start X,Y,Z [--reverse] -o OUT.csv``: play it back;
+- ``export MODEL.npz -o model.h [--float32]``: the model as a C99 header (microcontrollers);
 - ``experiment ddr|noise|kinematics``: the paper's experiments (Table 2, Fig. 7, kinematics);
 - ``serve``: the browser app with options.
 """
@@ -65,6 +66,14 @@ def cmd_reproduce(args) -> int:
     return 0
 
 
+def cmd_export(args) -> int:
+    from ngpca.export_c import write_header
+
+    write_header(load_model(args.model), args.output, float32=args.float32)
+    print(f"wrote {args.output}")
+    return 0
+
+
 def cmd_experiment(args) -> int:
     from .experiments import run_experiment
 
@@ -117,6 +126,13 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce.add_argument("--seed", type=int, default=0)
     reproduce.add_argument("-o", "--output", type=Path, required=True)
     reproduce.set_defaults(func=cmd_reproduce)
+
+    export = sub.add_parser("export", help="write a sequence model as a C99 header")
+    export.add_argument("model", type=Path)
+    export.add_argument("-o", "--output", type=Path, required=True, help="header file (.h)")
+    export.add_argument("--float32", action="store_true",
+                        help="single precision (float) instead of double")
+    export.set_defaults(func=cmd_export)
 
     experiment = sub.add_parser("experiment", help="the paper's experiments")
     experiment.add_argument("name", choices=["ddr", "noise", "kinematics"])
