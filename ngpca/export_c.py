@@ -134,45 +134,43 @@ def _literal(x: float, float32: bool) -> str:
 
 
 def _array(name: str, values: np.ndarray, size: str, float32: bool) -> str:
-    """``static const`` definition of a flat array, eight numbers a line."""
+    """``static const`` definition of a flat array, six numbers a line."""
     flat = values.reshape(-1)
     if values.dtype == np.uint8:
         ctype, items = "unsigned char", [str(int(v)) for v in flat]
     else:
         ctype, items = "ngpca_real", [_literal(v, float32) for v in flat]
-    lines = [", ".join(items[i:i + 8]) for i in range(0, len(items), 8)]
+    lines = [", ".join(items[i:i + 6]) for i in range(0, len(items), 6)]
     body = ",\n    ".join(lines)
     return f"static const {ctype} ngpca__{name}[{size}] = {{\n    {body}\n}};\n"
 
 
-_SIZES = {"center": "NGPCA_UNITS * NGPCA_DIM", "basis": "NGPCA_UNITS * NGPCA_DIM * NGPCA_COMPONENTS",
-          "sigma2": "NGPCA_UNITS", "log_terms": "NGPCA_UNITS"}
+def _size(name: str) -> str:
+    """The C length of table ``name``."""
+    if name.startswith("known_"):
+        return "NGPCA_DIM"
+    if name.startswith("sinv_"):
+        return "NGPCA_UNITS * NGPCA_COMPONENTS * NGPCA_COMPONENTS"
+    return {"center": "NGPCA_UNITS * NGPCA_DIM", "sigma2": "NGPCA_UNITS",
+            "basis": "NGPCA_UNITS * NGPCA_DIM * NGPCA_COMPONENTS",
+            "log_terms": "NGPCA_UNITS"}[name]
 
 
 def _render(t: dict, float32: bool) -> str:
     """The header's text from the tables of :func:`_tables`."""
-    arrays = []
-    for name, values in t["arrays"].items():
-        if name.startswith("known_"):
-            size = "NGPCA_DIM"
-        elif name.startswith("sinv_"):
-            size = "NGPCA_UNITS * NGPCA_COMPONENTS * NGPCA_COMPONENTS"
-        else:
-            size = _SIZES[name]
-        arrays.append(_array(name, values, size, float32))
-    memory = ""
-    threshold = ""
-    if t["window"] > 2:
-        threshold = (f"/* Largest accepted potential excess of the memory: chi-square 99.9 % "
-                     f"with (k - 2) D\n   degrees of freedom (ngpca.sequence.Reproducer). */\n"
-                     f"#define NGPCA_MEMORY_THRESHOLD ((ngpca_real){_literal(t['threshold'], float32)})\n")
-        memory = _MEMORY_TEST
-    zero = "0.0f" if float32 else "0.0"
+    arrays = "\n".join(_array(name, values, _size(name), float32)
+                       for name, values in t["arrays"].items())
+    memory = t["window"] > 2
+    threshold = ("/* Largest accepted potential excess of the memory: chi-square 99.9 % with\n"
+                 "   (k - 2) D degrees of freedom (ngpca.sequence.Reproducer). */\n"
+                 "#define NGPCA_MEMORY_THRESHOLD "
+                 f"((ngpca_real){_literal(t['threshold'], float32)})\n") if memory else ""
     text = _TEMPLATE.format(
         dim=t["dim"], point=t["point"], window=t["window"], units=t["units"],
-        components=t["components"], real="float" if float32 else "double", threshold=threshold, arrays="\n".join(arrays),
-        memory=memory, shift=_SHIFT if t["window"] > 2 else "", precision="single" if float32 else "double")
-    return text.replace("ZERO", zero)
+        components=t["components"], real="float" if float32 else "double",
+        precision="single" if float32 else "double", threshold=threshold, arrays=arrays,
+        memory=_MEMORY_TEST if memory else "", shift=_SHIFT if memory else "")
+    return text.replace("ZERO", "0.0f" if float32 else "0.0")
 
 
 _SHIFT = "    memmove(r->recent[0], r->recent[1], (NGPCA_WINDOW - 2) * sizeof r->recent[0]);\n"
