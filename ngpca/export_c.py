@@ -307,6 +307,7 @@ static inline int ngpca__recall(const ngpca_real p[NGPCA_DIM],
     ngpca_real v[NGPCA_COMPONENTS], best_v[NGPCA_COMPONENTS], best_e = ZERO;
     const ngpca_real *c, *U;
     int j, i, a, best = 0;
+    for (a = 0; a < NGPCA_COMPONENTS; ++a) best_v[a] = ZERO;
     for (j = 0; j < NGPCA_UNITS; ++j) {{
         const ngpca_real *s = sinv ? sinv + j * NGPCA_COMPONENTS * NGPCA_COMPONENTS : NULL;
         const ngpca_real e = ngpca__unit(j, p, known, s, v);

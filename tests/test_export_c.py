@@ -163,6 +163,28 @@ def test_header_is_self_contained_and_compiles_unused(trained, tmp_path):
         assert ("typedef float ngpca_real;" in header) is float32
 
 
+@pytest.mark.skipif(shutil.which("arm-none-eabi-gcc") is None, reason="no arm-none-eabi-gcc")
+def test_float32_header_compiles_for_a_cortex_m4_without_double_arithmetic(trained, tmp_path):
+    """-Os for the Cortex-M4 (single-precision FPU) with -Werror -Wdouble-promotion: no
+    warning, and no soft-float double routine (__aeabi_d*) is needed."""
+    (tmp_path / "model.h").write_text(export_header(trained["figure_eight"][0], float32=True))
+    unit = tmp_path / "unit.c"
+    unit.write_text('#include "model.h"\n'
+                    "int step(ngpca_reproducer *r, ngpca_real next[NGPCA_POINT])\n"
+                    "{ const int w = ngpca_reproducer_predict(r, next);\n"
+                    "  ngpca_reproducer_observe(r, next); return w; }\n"
+                    "int fill(const ngpca_real p[NGPCA_DIM], const unsigned char k[NGPCA_DIM],\n"
+                    "         ngpca_real z[NGPCA_DIM]) { return ngpca_complete(p, k, z); }\n")
+    obj = tmp_path / "unit.o"
+    subprocess.run(["arm-none-eabi-gcc", "-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard",
+                    "-mfpu=fpv4-sp-d16", "-Os", "-std=c99", "-Wall", "-Wextra", "-pedantic",
+                    "-Wdouble-promotion", "-Werror", "-c", "-I", str(tmp_path), "-o", str(obj),
+                    str(unit)], check=True, capture_output=True)
+    undefined = subprocess.run(["arm-none-eabi-nm", "-u", str(obj)], check=True,
+                               capture_output=True, text=True).stdout
+    assert "__aeabi_d" not in undefined
+
+
 def test_contract_macros(trained):
     model, _ = trained["square"]
     header = export_header(model)
