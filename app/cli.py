@@ -3,7 +3,8 @@
 ``ngpca-studio`` alone starts the browser app on the square sample. Subcommands:
 
 - ``train DEMO.csv -o MODEL.npz``: learn a demonstration (progress on the terminal);
-- ``reproduce MODEL.npz --steps N --start X,Y,Z [--reverse] -o OUT.csv``: play it back;
+- ``reproduce MODEL.npz --steps N --start X,Y,Z [--reverse] [--through-arm] -o OUT.csv``: play
+  it back (through the arm: with the joint trajectory);
 - ``export MODEL.npz -o model.h [--float32]``: the model as a C99 header (microcontrollers);
 - ``experiment ddr|noise|kinematics``: the paper's experiments (Table 2, Fig. 7, kinematics);
 - ``serve``: the browser app with options.
@@ -58,6 +59,16 @@ def cmd_train(args) -> int:
 
 def cmd_reproduce(args) -> int:
     model = load_model(args.model)
+    if args.through_arm:
+        from .joint_trajectory import reproduce_through_arm, save_joint_trajectory
+        from .kinematics import Arm
+
+        arm = Arm.load()
+        t, X, Q = reproduce_through_arm(model, arm, args.start, args.steps, args.reverse,
+                                        args.noise, args.seed, dt=DT)
+        save_joint_trajectory(args.output, t, X, Q, arm.joint_names)
+        print(f"wrote {args.output}: {len(t)} points, joints {', '.join(arm.joint_names)}")
+        return 0
     result = rollout(model, args.start, args.steps, reverse=args.reverse, noise=args.noise,
                      rng=args.seed)
     t = np.arange(len(result.positions)) * DT
@@ -123,6 +134,9 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce.add_argument("--start", type=_point, required=True, help="X,Y,Z in metres")
     reproduce.add_argument("--reverse", action="store_true")
     reproduce.add_argument("--noise", type=float, default=0.0, help="feedback noise e (eq. 18)")
+    reproduce.add_argument("--through-arm", action="store_true",
+                           help="play through the arm (IK, joint limits, eq. 18 on the joints) "
+                                "and add one column per joint, radians")
     reproduce.add_argument("--seed", type=int, default=0)
     reproduce.add_argument("-o", "--output", type=Path, required=True)
     reproduce.set_defaults(func=cmd_reproduce)
