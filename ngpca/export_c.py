@@ -332,7 +332,8 @@ static inline int ngpca__recall(const ngpca_real p[NGPCA_DIM],
 }}
 
 /* Constrained completion (eq. 9-11, 15): known[i] != 0 marks the known components of p;
-   z receives the whole completed pattern; returns the winning unit. */
+   z receives the whole completed pattern; returns the winning unit. With every component
+   known z = p; with none z is the centre of the unit with the smallest log-volume term. */
 static inline int ngpca_complete(const ngpca_real p[NGPCA_DIM],
                                  const unsigned char known[NGPCA_DIM], ngpca_real z[NGPCA_DIM])
 {{

@@ -63,7 +63,7 @@ def test_exported_rows_are_a_feasible_joint_trajectory(eight, urdf, tmp_path, fl
     assert np.abs(np.diff(Q, axis=0)).max() <= _MAX_JOINT_STEP
     lower = np.array([j.limit.lower for j in actuated])
     upper = np.array([j.limit.upper for j in actuated])
-    assert (Q >= lower).all() and (Q <= upper).all()
+    assert (Q - lower).min() >= 0 and (upper - Q).min() >= 0
     # the arm goes where the motion goes: round the planted figure eight
     distance = distance_to_path(rows[:, 1:4], true_path("figure_eight"))
     assert np.median(distance) < 0.002 and distance.max() < (0.02 if "--noise" in flags else 0.005)
