@@ -1,7 +1,8 @@
-"""A sequence model as one self-contained C99 header, for a microcontroller (section 5).
+"""A sequence model as one self-contained C99 header, for a microcontroller.
 
-The paper runs the sequence control on a computer above a 32-bit microcontroller; recall is
-cheap enough to run on the microcontroller itself. :func:`export_header` writes the model's
+The paper runs the sequence control on a computer above a 32-bit microcontroller (section 4)
+and notes that recall is "possible to implement also in a common microcontroller-based
+platform" (section 6). :func:`export_header` writes the model's
 constants as ``static const`` arrays and the recall as ``static inline`` functions: no
 dynamic memory, no I/O, only ``<string.h>``.
 
@@ -39,7 +40,6 @@ MAX_DIM = 64
 #: Largest number of principal components ``q`` exported (the q x q solve is unrolled by
 #: the compiler for small q; the stack holds ``q^2`` more reals).
 MAX_COMPONENTS = 8
-
 
 
 def export_header(model: NGPCA, float32: bool = False) -> str:
