@@ -33,9 +33,9 @@ from .io import atomic_write_bytes
 from .model import NGPCA
 from .sequence import Reproducer, point_dim, step_constraint, window_of
 
-#: Largest pattern dimension ``d`` exported: ngpca_complete keeps a few (d,) arrays on the
-#: stack (about ``6 d + q^2`` reals, 3 KB in double at the limit), which a small
-#: microcontroller's stack must hold.
+#: Largest pattern dimension ``d`` exported: a reproduction step keeps a few (d,) arrays on
+#: the stack (about ``6 d`` reals and ``d`` ints, 3.3 KB in double at the limit), which a
+#: small microcontroller's stack must hold.
 MAX_DIM = 64
 #: Largest number of principal components ``q`` exported (the q x q solve is unrolled by
 #: the compiler for small q; the stack holds ``q^2`` more reals).
@@ -225,8 +225,8 @@ typedef {real} ngpca_real;
 {threshold}
 {arrays}
 /* Solve S v = u for one unit's S = sigma^2 I + U_K^T U_K (symmetric positive definite)
-   by LDL^T without square roots. */
-static inline void ngpca__solve(int j, const unsigned char known[NGPCA_DIM],
+   by LDL^T without square roots; K holds the nk known coordinates. */
+static inline void ngpca__solve(int j, const int K[NGPCA_DIM], int nk,
                                 const ngpca_real u[NGPCA_COMPONENTS],
                                 ngpca_real v[NGPCA_COMPONENTS])
 {{
@@ -236,8 +236,8 @@ static inline void ngpca__solve(int j, const unsigned char known[NGPCA_DIM],
     for (a = 0; a < NGPCA_COMPONENTS; ++a) {{
         for (b = 0; b <= a; ++b) {{
             ngpca_real s = a == b ? ngpca__sigma2[j] : ZERO;
-            for (i = 0; i < NGPCA_DIM; ++i)
-                if (known[i]) s += U[i * NGPCA_COMPONENTS + a] * U[i * NGPCA_COMPONENTS + b];
+            for (i = 0; i < nk; ++i)
+                s += U[K[i] * NGPCA_COMPONENTS + a] * U[K[i] * NGPCA_COMPONENTS + b];
             S[a][b] = s;
         }}
     }}
@@ -259,23 +259,21 @@ static inline void ngpca__solve(int j, const unsigned char known[NGPCA_DIM],
     }}
 }}
 
-/* Potential of eq. 8 of unit j at its minimiser in z = M eta + p (eq. 10-11), for the
-   known coordinates marked in known; v receives S^-1 U_K^T (p - c_j)_K. sinv is the unit's
-   precomputed S^-1 (q x q) or NULL to solve for it. */
+/* Potential of eq. 8 of unit j at its minimiser in z = M eta + p (eq. 10-11), for the nk
+   known coordinates K; v receives S^-1 U_K^T (p - c_j)_K. sinv is the unit's precomputed
+   S^-1 (q x q) or NULL to solve for it. */
 static inline ngpca_real ngpca__unit(int j, const ngpca_real p[NGPCA_DIM],
-                                     const unsigned char known[NGPCA_DIM],
-                                     const ngpca_real *sinv, ngpca_real v[NGPCA_COMPONENTS])
+                                     const int K[NGPCA_DIM], int nk, const ngpca_real *sinv,
+                                     ngpca_real v[NGPCA_COMPONENTS])
 {{
     const ngpca_real *c = ngpca__center + j * NGPCA_DIM;
     const ngpca_real *U = ngpca__basis + j * NGPCA_DIM * NGPCA_COMPONENTS;
-    ngpca_real u[NGPCA_COMPONENTS], energy = ZERO;
+    ngpca_real u[NGPCA_COMPONENTS], pi[NGPCA_DIM], energy = ZERO;
     int a, b, i;
     for (a = 0; a < NGPCA_COMPONENTS; ++a) u[a] = ZERO;
-    for (i = 0; i < NGPCA_DIM; ++i) {{
-        if (known[i]) {{
-            const ngpca_real pi = p[i] - c[i];
-            for (a = 0; a < NGPCA_COMPONENTS; ++a) u[a] += U[i * NGPCA_COMPONENTS + a] * pi;
-        }}
+    for (i = 0; i < nk; ++i) {{
+        pi[i] = p[K[i]] - c[K[i]];
+        for (a = 0; a < NGPCA_COMPONENTS; ++a) u[a] += U[K[i] * NGPCA_COMPONENTS + a] * pi[i];
     }}
     if (sinv) {{
         for (a = 0; a < NGPCA_COMPONENTS; ++a) {{
@@ -283,14 +281,12 @@ static inline ngpca_real ngpca__unit(int j, const ngpca_real p[NGPCA_DIM],
             for (b = 0; b < NGPCA_COMPONENTS; ++b) v[a] += sinv[a * NGPCA_COMPONENTS + b] * u[b];
         }}
     }} else {{
-        ngpca__solve(j, known, u, v);
+        ngpca__solve(j, K, nk, u, v);
     }}
-    for (i = 0; i < NGPCA_DIM; ++i) {{
-        if (known[i]) {{
-            ngpca_real res = p[i] - c[i];
-            for (a = 0; a < NGPCA_COMPONENTS; ++a) res -= U[i * NGPCA_COMPONENTS + a] * v[a];
-            energy += res * res;
-        }}
+    for (i = 0; i < nk; ++i) {{
+        ngpca_real res = pi[i];
+        for (a = 0; a < NGPCA_COMPONENTS; ++a) res -= U[K[i] * NGPCA_COMPONENTS + a] * v[a];
+        energy += res * res;
     }}
     energy /= ngpca__sigma2[j];
     for (a = 0; a < NGPCA_COMPONENTS; ++a) energy += v[a] * v[a];
@@ -306,11 +302,14 @@ static inline int ngpca__recall(const ngpca_real p[NGPCA_DIM],
 {{
     ngpca_real v[NGPCA_COMPONENTS], best_v[NGPCA_COMPONENTS], best_e = ZERO;
     const ngpca_real *c, *U;
-    int j, i, a, best = 0;
+    int K[NGPCA_DIM];
+    int j, i, a, nk = 0, best = 0;
+    for (i = 0; i < NGPCA_DIM; ++i)
+        if (known[i]) K[nk++] = i;
     for (a = 0; a < NGPCA_COMPONENTS; ++a) best_v[a] = ZERO;
     for (j = 0; j < NGPCA_UNITS; ++j) {{
         const ngpca_real *s = sinv ? sinv + j * NGPCA_COMPONENTS * NGPCA_COMPONENTS : NULL;
-        const ngpca_real e = ngpca__unit(j, p, known, s, v);
+        const ngpca_real e = ngpca__unit(j, p, K, nk, s, v);
         if (j == 0 || e < best_e) {{
             best = j;
             best_e = e;
