@@ -4,7 +4,9 @@
 
 - ``train DEMO.csv [DEMO.csv ...] -o MODEL.npz``: learn one or several demonstrations
   into one model (progress on the terminal);
-- ``reproduce MODEL.npz --steps N --start X,Y,Z [--reverse] -o OUT.csv``: play it back;
+- ``reproduce MODEL.npz --steps N --start X,Y,Z [--reverse] [--through-arm] -o OUT.csv``: play
+  it back (through the arm: with the joint trajectory);
+- ``export MODEL.npz -o model.h [--float32]``: the model as a C99 header (microcontrollers);
 - ``experiment ddr|noise|kinematics``: the paper's experiments (Table 2, Fig. 7, kinematics);
 - ``serve``: the browser app with options.
 """
@@ -17,9 +19,12 @@ from pathlib import Path
 
 import numpy as np
 
+from app.arm.joint_trajectory import reproduce_through_arm, save_joint_trajectory
+from app.arm.kinematics import Arm
 from app.experiments.progress import stderr_progress
 from app.resources import SAMPLES, sample_path
 from ngpca import NGPCA
+from ngpca.export_c import write_header
 from ngpca.io import load_demo, save_demo
 from ngpca.preprocess import Preprocessing
 from ngpca.sequence import (
@@ -70,11 +75,24 @@ def cmd_train(args) -> int:
 
 def cmd_reproduce(args) -> int:
     model = NGPCA.load(args.model)
+    if args.through_arm:
+        arm = Arm.load()
+        t, X, Q = reproduce_through_arm(model, arm, args.start, args.steps, args.reverse,
+                                        args.noise, args.seed, dt=SAMPLE_PERIOD)
+        save_joint_trajectory(args.output, t, X, Q, arm.joint_names)
+        print(f"wrote {args.output}: {len(t)} points, joints {', '.join(arm.joint_names)}")
+        return 0
     result = rollout(model, args.start, args.steps, reverse=args.reverse, noise=args.noise,
                      rng=args.seed)
     t = np.arange(len(result.positions)) * SAMPLE_PERIOD
     save_demo(args.output, t, result.positions)
     print(f"wrote {args.output}: {len(t)} points")
+    return 0
+
+
+def cmd_export(args) -> int:
+    write_header(NGPCA.load(args.model), args.output, float32=args.float32)
+    print(f"wrote {args.output}")
     return 0
 
 
@@ -129,9 +147,19 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce.add_argument("--start", type=_point, required=True, help="X,Y,Z in metres")
     reproduce.add_argument("--reverse", action="store_true")
     reproduce.add_argument("--noise", type=float, default=0.0, help="feedback noise e (eq. 18)")
+    reproduce.add_argument("--through-arm", action="store_true",
+                           help="play through the arm (IK, joint limits, eq. 18 on the joints) "
+                                "and add one column per joint, radians")
     reproduce.add_argument("--seed", type=int, default=0)
     reproduce.add_argument("-o", "--output", type=Path, required=True)
     reproduce.set_defaults(func=cmd_reproduce)
+
+    export = sub.add_parser("export", help="write a sequence model as a C99 header")
+    export.add_argument("model", type=Path)
+    export.add_argument("-o", "--output", type=Path, required=True, help="header file (.h)")
+    export.add_argument("--float32", action="store_true",
+                        help="single precision (float) instead of double")
+    export.set_defaults(func=cmd_export)
 
     experiment = sub.add_parser("experiment", help="the paper's experiments")
     experiment.add_argument("name", choices=["ddr", "noise", "kinematics"])

@@ -36,7 +36,7 @@ _DAMPING = 1e-2  # lambda_0, the least damping of the least squares, metres
 _NULL_DAMPING = 1e-6  # mu, regularises the null-space projector only, metres
 _NULL_GAIN = 0.2  # fraction of the way to `home` moved in the null space per iteration
 _MAX_TASK_STEP = 0.05  # largest Cartesian correction asked for in one iteration, metres
-_MAX_JOINT_STEP = 0.3  # largest joint change in one iteration, radians
+MAX_JOINT_STEP = 0.3  # largest joint change in one iteration, radians
 _STALL_ITERS = 5  # a solve gives up after this many iterations without progress ...
 _STALL_PROGRESS = 1e-4  # ... by this fraction of its error (or tol / 100)
 
@@ -306,7 +306,7 @@ class Arm:
         """One damped-least-squares step toward the Cartesian error ``e`` (3,), limit-aware.
 
         ``dq = J# e + N k (home - q)`` (see ``_dls``), ``e`` clipped to ``_MAX_TASK_STEP`` and
-        ``dq`` scaled to at most ``_MAX_JOINT_STEP`` per joint. Joints sitting on a limit that
+        ``dq`` scaled to at most ``MAX_JOINT_STEP`` per joint. Joints sitting on a limit that
         ``dq`` would push past are frozen (their Jacobian column and null-space pull zeroed)
         and the step is redone without them.
         """
@@ -323,7 +323,7 @@ class Arm:
                 dq = _dls(J * free, e, pull * free)
                 blocked = (free > 0.0) & ((at_lower & (dq < 0.0)) | (at_upper & (dq > 0.0)))
         biggest = float(np.abs(dq).max())
-        return dq * (_MAX_JOINT_STEP / biggest) if biggest > _MAX_JOINT_STEP else dq
+        return dq * (MAX_JOINT_STEP / biggest) if biggest > MAX_JOINT_STEP else dq
 
     def ik(self, target, q0=None, *, tol: float = 1e-4, max_iter: int = 100) -> IKResult:
         """Joint angles that put the end effector on ``target`` (the IK of the MiniARM block).
