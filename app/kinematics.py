@@ -19,6 +19,7 @@ Units are SI: metres and radians.
 
 from __future__ import annotations
 
+import logging
 import math
 import pathlib
 from dataclasses import dataclass
@@ -26,8 +27,11 @@ from dataclasses import dataclass
 import numpy as np
 import yourdfpy
 
+from .urdf_chain import build_chain, chain_joints, choose_ee_link
+
 URDF_PATH: pathlib.Path = pathlib.Path(__file__).resolve().parents[1] / "robot" / "miniarm.urdf"
 EE_LINK = "ee_link"
+_log = logging.getLogger(__name__)
 # Elbow up, forearm forward, pen pointing straight down: the tip at (0.25, 0, 0.20) m.
 HOME = np.array([0.0, 0.4185, 0.0, 1.5083, 0.0, 1.2148, 0.0])
 
@@ -63,78 +67,6 @@ class IKResult:
     error: float
     reached: bool
     iterations: int = 0
-
-
-@dataclass(frozen=True)
-class _Chain:
-    """The actuated chain base -> EE as numpy arrays (n joints).
-
-    ``R0``/``p0`` (n, 3, 3)/(n, 3) are each joint's origin in its parent's frame (fixed joints
-    before it folded in) and ``axis0`` (n, 3) its axis in the parent's frame. With ``K`` the
-    skew matrix of the axis in the joint frame, the child's orientation in the parent's frame
-    is ``R0 (I + sin(q) K + (1 - cos(q)) K^2)`` (Rodrigues): ``R0K = R0 K``, ``R0K2 = R0 K^2``.
-    ``tip`` (3,) is the EE origin in the last joint's frame.
-    """
-
-    R0: np.ndarray
-    p0: np.ndarray
-    axis0: np.ndarray
-    R0K: np.ndarray
-    R0K2: np.ndarray
-    tip: np.ndarray
-
-
-def _skew(a: np.ndarray) -> np.ndarray:
-    """Cross-product matrix of a (3,) vector, shape (3, 3)."""
-    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
-
-
-def _chain_joints(urdf: yourdfpy.URDF, base_link: str, ee_link: str) -> list:
-    """The URDF joints from ``base_link`` to ``ee_link`` in chain order."""
-    by_child = {j.child: j for j in urdf.robot.joints}
-    joints, link = [], ee_link
-    while link != base_link:
-        if link not in by_child:
-            raise ValueError(f"link {link!r} is not connected to the base link {base_link!r}")
-        joints.append(by_child[link])
-        link = by_child[link].parent
-    return joints[::-1]
-
-
-def _build_chain(joints: list) -> tuple[list[str], _Chain, np.ndarray, np.ndarray]:
-    """Fold fixed joints into the next actuated one; return names, chain, lower, upper."""
-    names, R0, p0, axes, lower, upper = [], [], [], [], [], []
-    pending = np.eye(4)
-    for joint in joints:
-        origin = pending @ (np.eye(4) if joint.origin is None else np.asarray(joint.origin))
-        if joint.type == "fixed":
-            pending = origin
-            continue
-        if joint.type != "revolute" or joint.limit is None:
-            raise ValueError(
-                f"joint {joint.name!r} is {joint.type!r}: the arm needs revolute joints with "
-                "<limit lower=... upper=...>"
-            )
-        axis = np.asarray(joint.axis, dtype=float)
-        names.append(joint.name)
-        R0.append(origin[:3, :3])
-        p0.append(origin[:3, 3])
-        axes.append(axis / np.linalg.norm(axis))
-        lower.append(float(joint.limit.lower))
-        upper.append(float(joint.limit.upper))
-        pending = np.eye(4)
-    if not names:
-        raise ValueError("the chain from the base link to the end effector has no revolute joint")
-    R0, K = np.stack(R0), np.stack([_skew(a) for a in axes])
-    chain = _Chain(
-        R0=R0,
-        p0=np.stack(p0),
-        axis0=np.einsum("nij,nj->ni", R0, np.stack(axes)),
-        R0K=R0 @ K,
-        R0K2=R0 @ K @ K,
-        tip=pending[:3, 3].copy(),
-    )
-    return names, chain, np.array(lower), np.array(upper)
 
 
 def _distance(a: np.ndarray, b: np.ndarray) -> float:
@@ -180,15 +112,24 @@ def _dls(J: np.ndarray, e: np.ndarray, pull: np.ndarray) -> np.ndarray:
 
 
 class Arm:
-    """The MiniARM's serial chain: FK, analytic Jacobian and damped-least-squares IK.
+    """A robot's serial chain: FK, analytic Jacobian and damped-least-squares IK.
 
     Parameters
     ----------
     urdf : yourdfpy.URDF
-        A parsed robot whose chain from its base link to ``ee_link`` has revolute joints with
-        limits (fixed joints in between are allowed).
+        A parsed robot whose chain from its base link to ``ee_link`` has revolute, continuous
+        or prismatic joints (fixed and mimic joints in between are allowed; see
+        :mod:`app.urdf_chain`).
+    ee_link : str, optional
+        The end-effector link; default :func:`~app.urdf_chain.choose_ee_link`, the tip of the
+        longest actuated chain (logged).
     home : array_like, shape (n,), optional
-        The comfortable posture the IK's null-space motion pulls toward; default ``HOME``.
+        The comfortable posture the IK's null-space motion pulls toward; default the middle
+        of each joint's range (0 for a continuous joint).
+    path : pathlib.Path, optional
+        The file ``urdf`` came from, for the scene's meshes.
+    package_paths : sequence of path-like
+        Folders searched for ``package://`` meshes (:mod:`app.urdf_meshes`).
 
     Attributes
     ----------
@@ -196,63 +137,104 @@ class Arm:
     joint_names : list of str
         The actuated joints in chain order.
     lower, upper : ndarray, shape (n,)
-        Joint limits, radians.
+        Joint limits, radians (metres for prismatic joints); infinite for continuous joints.
+    prismatic : ndarray of bool, shape (n,)
     home : ndarray, shape (n,)
     base_link, ee_link : str
+    path : pathlib.Path or None
+    package_paths : tuple of pathlib.Path
     """
 
-    def __init__(self, urdf: yourdfpy.URDF, home=HOME) -> None:
-        if EE_LINK not in urdf.link_map:
-            raise ValueError(f"the URDF has no end-effector link named {EE_LINK!r}")
+    def __init__(self, urdf: yourdfpy.URDF, ee_link: str | None = None, home=None,
+                 path: pathlib.Path | None = None, package_paths=()) -> None:
         self.urdf = urdf
         self.base_link: str = urdf.base_link
-        self.ee_link: str = EE_LINK
-        joints = _chain_joints(urdf, self.base_link, self.ee_link)
-        self.joint_names, self._chain, self.lower, self.upper = _build_chain(joints)
-        self.home = _as_vector(home, len(self.joint_names), "home").copy()
+        if ee_link is None:
+            ee_link = choose_ee_link(urdf)
+            _log.info("end effector: %r, the tip of the longest actuated chain of %s "
+                      "(choose another with --ee-link)", ee_link, path or "the robot")
+        self.ee_link: str = ee_link
+        spec = build_chain(urdf, chain_joints(urdf, ee_link))
+        self.joint_names, self.lower, self.upper = spec.joint_names, spec.lower, spec.upper
+        self.prismatic, self._chain = spec.prismatic, spec.chain
+        middle = np.where(np.isfinite(self.lower + self.upper), (self.lower + self.upper) / 2, 0.0)
+        self.home = middle if home is None else _as_vector(home, self.n_joints, "home").copy()
         if np.any(self.home < self.lower) or np.any(self.home > self.upper):
-            raise ValueError(f"home {self.home} is outside the joint limits")
+            raise ValueError(f"home {self.home} is outside the joint limits "
+                             f"[{self.lower}, {self.upper}] of {self.joint_names}")
+        self.path = path
+        self.package_paths = tuple(pathlib.Path(p) for p in package_paths)
 
     @classmethod
-    def load(cls, path: str | pathlib.Path = URDF_PATH) -> Arm:
-        """Parse a URDF file with yourdfpy.
+    def load(cls, path: str | pathlib.Path = URDF_PATH, ee_link: str | None = None, home=None,
+             package_paths=()) -> Arm:
+        """Parse a URDF file with yourdfpy (meshes are not read here; see
+        :mod:`app.urdf_meshes`).
+
+        Parameters
+        ----------
+        path : path-like
+            The URDF; default the MiniARM, whose default home is :data:`HOME`.
+        ee_link, home, package_paths
+            As for :class:`Arm`.
 
         Raises
         ------
         ValueError
-            If the file is missing, is not a valid URDF, or its chain is not an arm.
+            Naming the file and the problem: it is missing or does not parse, has no actuated
+            chain, has no single chain to ``ee_link``, has no link ``ee_link``, or ``home``
+            does not fit.
         """
         path = pathlib.Path(path)
         if not path.is_file():
             raise ValueError(f"URDF file not found: {path}")
         try:
-            urdf = yourdfpy.URDF.load(str(path), mesh_dir=str(path.parent))
+            urdf = yourdfpy.URDF.load(str(path), load_meshes=False, build_scene_graph=True,
+                                      mesh_dir=str(path.parent))
+            urdf.base_link  # noqa: B018 - a robot without links fails only here
         except Exception as exc:  # yourdfpy raises many kinds on a malformed file
             raise ValueError(f"could not parse URDF {path}: {exc}") from None
-        return cls(urdf)
+        if home is None and path.resolve() == URDF_PATH:
+            home = HOME
+        try:
+            return cls(urdf, ee_link, home, path=path, package_paths=package_paths)
+        except ValueError as exc:
+            raise ValueError(f"{path}: {exc}") from None
 
     @property
     def n_joints(self) -> int:
         """Number of actuated joints."""
         return len(self.joint_names)
 
-    def _frames(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Joint origins (..., n, 3), world joint axes (..., n, 3) and EE position (..., 3).
+    def sampling_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Finite joint ranges to draw random configurations from: the limits, with
+        continuous joints over one turn (-pi, pi); two (n,) arrays."""
+        return np.maximum(self.lower, -math.pi), np.minimum(self.upper, math.pi)
 
-        ``rot[..., i]`` is the orientation of joint i's parent link; joint i sits at
-        ``o_i = o_(i-1) + rot_i p0_i`` and turns about ``rot_i axis0_i``.
+    def _frames(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Joint origins (..., K, 3), world joint axes (..., K, 3) and EE position (..., 3)
+        of the chain's K moving joints.
+
+        ``rot[..., k]`` is the orientation of joint k's parent link and ``link[..., k]`` its
+        origin; joint k sits at ``o_k = link_k + rot_k p0_k`` and turns about (or slides
+        along) ``a_k = rot_k axis0_k``; its child's origin is ``o_k`` (plus ``t_k a_k`` if it
+        slides).
         """
         c = self._chain
-        s, co = np.sin(q)[..., None, None], np.cos(q)[..., None, None]
-        local = c.R0 + s * c.R0K + (1.0 - co) * c.R0K2  # (..., n, 3, 3)
-        n = q.shape[-1]
-        rot = np.empty(q.shape[:-1] + (n + 1, 3, 3))
+        t = c.values(q)  # (..., K)
+        s, co = np.sin(t)[..., None, None], np.cos(t)[..., None, None]
+        local = c.R0 + s * c.R0K + (1.0 - co) * c.R0K2  # (..., K, 3, 3)
+        n = t.shape[-1]
+        rot = np.empty(t.shape[:-1] + (n + 1, 3, 3))
         rot[..., 0, :, :] = np.eye(3)
         for i in range(n):
             rot[..., i + 1, :, :] = rot[..., i, :, :] @ local[..., i, :, :]
-        origins = np.cumsum((rot[..., :n, :, :] @ c.p0[..., None])[..., 0], axis=-2)
+        offsets = (rot[..., :n, :, :] @ c.p0[..., None])[..., 0]
         axes = (rot[..., :n, :, :] @ c.axis0[..., None])[..., 0]
-        return origins, axes, origins[..., -1, :] + rot[..., n, :, :] @ c.tip
+        slides = np.where(c.prismatic[:, None], t[..., None] * axes, 0.0)
+        links = np.cumsum(offsets + slides, axis=-2)  # child origins of each joint
+        origins = links - slides
+        return origins, axes, links[..., -1, :] + rot[..., n, :, :] @ c.tip
 
     def _check_q(self, q) -> np.ndarray:
         """``q`` as a finite float array of shape (..., n), else ValueError."""
@@ -279,13 +261,18 @@ class Arm:
         return self._frames(self._check_q(q))[2]
 
     def _fk_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """EE position (..., 3) and position Jacobian (..., 3, n) of checked ``q``."""
+        """EE position (..., 3) and position Jacobian (..., 3, n) of checked ``q``.
+
+        A revolute joint's column is ``a_k x (x_ee - o_k)``, a prismatic one's ``a_k``; a
+        mimic joint adds its column times its multiplier to its master's.
+        """
         origins, axes, ee = self._frames(q)
         lever = ee[..., None, :] - origins
         a0, a1, a2 = axes[..., 0], axes[..., 1], axes[..., 2]
         l0, l1, l2 = lever[..., 0], lever[..., 1], lever[..., 2]
-        J = np.stack([a1 * l2 - a2 * l1, a2 * l0 - a0 * l2, a0 * l1 - a1 * l0], axis=-2)
-        return ee, J
+        turning = np.stack([a1 * l2 - a2 * l1, a2 * l0 - a0 * l2, a0 * l1 - a1 * l0], axis=-2)
+        columns = np.where(self._chain.prismatic, np.swapaxes(axes, -1, -2), turning)
+        return ee, self._chain.spread(columns, self.n_joints)
 
     def jacobian(self, q) -> np.ndarray:
         """Analytic position Jacobian d x_ee / d q: column i is axis_i x (x_ee - o_i).
@@ -366,9 +353,10 @@ class Arm:
 
     def _within_reach(self, x: np.ndarray) -> bool:
         """False if ``x`` (3,) is certainly out of reach: farther from the first joint (which
-        never moves) than the sum of the chain's link offsets."""
+        never moves) than the sum of the chain's link offsets and the longest slides."""
         c = self._chain
-        bound = float(np.linalg.norm(c.p0[1:], axis=1).sum() + np.linalg.norm(c.tip))
+        travel = np.maximum(np.abs(self.lower), np.abs(self.upper))[self.prismatic].sum()
+        bound = float(np.linalg.norm(c.p0[1:], axis=1).sum() + np.linalg.norm(c.tip) + travel)
         return _distance(x, c.p0[0]) <= bound
 
     def _solve(self, x_t: np.ndarray, q0: np.ndarray, tol: float, max_iter: int) -> IKResult:

@@ -63,18 +63,18 @@ def test_load_rejects_a_robot_without_ee_link(tmp_path):
     assert "tool_link" in text
     path = tmp_path / "noee.urdf"
     path.write_text(text)
-    with pytest.raises(ValueError, match="ee_link"):
-        Arm.load(path)
+    with pytest.raises(ValueError, match="noee.urdf.*ee_link"):
+        Arm.load(path, ee_link="ee_link")
 
 
-def test_load_rejects_a_prismatic_joint(tmp_path):
+def test_load_rejects_a_floating_joint(tmp_path):
     text = URDF_PATH.read_text().replace(
-        'name="joint4" type="revolute"', 'name="joint4" type="prismatic"'
+        'name="joint4" type="revolute"', 'name="joint4" type="floating"'
     )
-    assert "prismatic" in text
-    path = tmp_path / "prismatic.urdf"
+    assert "floating" in text
+    path = tmp_path / "floating.urdf"
     path.write_text(text)
-    with pytest.raises(ValueError, match="revolute"):
+    with pytest.raises(ValueError, match="floating.urdf.*joint4.*floating"):
         Arm.load(path)
 
 
