@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from app.arm_spec import add_arm_options, arm_spec, normalise_vector_options
 from app.progress import stderr_progress
 from ngpca.io import load_demo, load_model, save_demo, save_model
 from ngpca.preprocess import Preprocessing
@@ -68,7 +69,8 @@ def cmd_reproduce(args) -> int:
 def cmd_experiment(args) -> int:
     from .experiments import run_experiment
 
-    for path in run_experiment(args.name, args.demo, args.seed, args.out, args.quick):
+    for path in run_experiment(args.name, args.demo, args.seed, args.out, args.quick,
+                               arm=arm_spec(args)):
         print(f"wrote {path}")
     return 0
 
@@ -76,7 +78,8 @@ def cmd_experiment(args) -> int:
 def cmd_serve(args) -> int:
     from .server import serve
 
-    serve(host=args.host, port=args.port, data_dir=args.data_dir, demo=args.demo)
+    serve(host=args.host, port=args.port, data_dir=args.data_dir, demo=args.demo,
+          arm=arm_spec(args))
     return 0
 
 
@@ -124,6 +127,7 @@ def build_parser() -> argparse.ArgumentParser:
     experiment.add_argument("--seed", type=int, default=0)
     experiment.add_argument("--out", type=Path, default=Path("results"))
     experiment.add_argument("--quick", action="store_true", help="a small, fast setting")
+    add_arm_options(experiment)
     experiment.set_defaults(func=cmd_experiment)
 
     serve = sub.add_parser("serve", help="the browser app (the default command)")
@@ -142,11 +146,12 @@ def _add_serve_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--demo", type=Path, default=None,
                         help="demonstration CSV to open (default: the last session or the "
                              "square sample)")
+    add_arm_options(parser)
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(normalise_vector_options(sys.argv[1:] if argv is None else argv))
     func = getattr(args, "func", cmd_serve)
     try:
         return func(args)

@@ -45,10 +45,13 @@ from ngpca.sequence import (
     steps_to_reach,
 )
 
+from .arm_spec import ArmSpec
 from .kinematics import Arm
 from .learned_kinematics import fit_kinematics, kinematics_errors, kinematics_patterns
 from .plant import ReachAwarePlant
 from .progress import Progress, stderr_progress
+from .studio_samples import SAMPLES, STATIC_DIR
+from .workspace import place_path, sample_placement
 
 #: Radius, as a fraction of the path's maximum dimension (eq. 20), within which the
 #: reproduction must pass a point of the path for the point to count as covered.
@@ -382,12 +385,15 @@ QUICK = {"ddr": {"ratios": (2, 100), "n_directions": 2, "n_steps": 60},
                         "n_iter": 4000}}
 
 
-def run_experiment(name: str, demo: Path, seed: int, out: Path, quick: bool = False) -> list[Path]:
+def run_experiment(name: str, demo: Path, seed: int, out: Path, quick: bool = False,
+                   arm: ArmSpec | None = None) -> list[Path]:
     """Run one of the paper's experiments, print its table and write ``<name>.csv/.png``.
 
     ``ddr`` and ``noise`` learn ``demo`` with :func:`ngpca.sequence.fit_sequence`'s defaults
-    and reproduce through the MiniARM (:class:`app.plant.ReachAwarePlant`); ``kinematics``
-    learns the arm itself. Everything random follows ``seed``.
+    and reproduce through the arm (:class:`app.plant.ReachAwarePlant`); ``kinematics``
+    learns the arm itself. Everything random follows ``seed``. A shipped sample
+    (``static/<shape>.csv``) is placed in the arm's workspace first
+    (:func:`app.workspace.sample_placement`).
 
     Parameters
     ----------
@@ -399,6 +405,8 @@ def run_experiment(name: str, demo: Path, seed: int, out: Path, quick: bool = Fa
         Output folder (created).
     quick : bool
         A small setting (few directions, steps, units) that still runs end to end.
+    arm : ArmSpec, optional
+        The robot; default the MiniARM.
 
     Returns
     -------
@@ -409,13 +417,15 @@ def run_experiment(name: str, demo: Path, seed: int, out: Path, quick: bool = Fa
         raise ValueError(f"unknown experiment {name!r}; expected one of {', '.join(EXPERIMENTS)}")
     settings = QUICK[name] if quick else {}
     start = time.perf_counter()
-    arm = Arm.load()
+    arm = (arm or ArmSpec()).load()
     progress = stderr_progress(name)
     if name == "kinematics":
         rows = kinematics_sweep(arm, seed=seed, progress=progress, **settings)
         table, png = kinematics_table(rows), kinematics_figure(rows)
     else:
         _, X = load_demo(demo)
+        if Path(demo).resolve().parent == STATIC_DIR and Path(demo).stem in SAMPLES:
+            X = place_path(X, sample_placement(arm))
         model = fit_sequence(X, seed=seed)
         path = prepare(X, SequenceSettings().preprocessing)[0]
         sweep, tabulate, draw = {"ddr": (ddr_sweep, ddr_table, ddr_figure),

@@ -1,20 +1,22 @@
-"""Kinematics of the simulated MiniARM: forward kinematics, Jacobian and inverse kinematics.
+"""Kinematics of a serial arm: forward kinematics, Jacobian and inverse kinematics.
 
 The MiniARM block of the paper's Fig. 2 is controlled in the operating space: a target point
 goes through inverse kinematics to joint angles, and the measured joint angles go back through
 forward kinematics to a point (eq. 13). This module gives both directions for the serial chain
-of ``robot/miniarm.urdf``:
+of a URDF robot, by default the MiniARM of ``robot/miniarm.urdf`` (the chain itself, with
+prismatic, continuous, fixed and mimic joints, is read by :mod:`app.urdf_chain`):
 
 * ``Arm.fk`` evaluates the chain from the URDF joint origins and axes in numpy, vectorised over
   any number of configurations (yourdfpy is used only to parse the file);
-* ``Arm.jacobian`` is the analytic position Jacobian, column ``i`` = axis_i x (x_ee - o_i);
+* ``Arm.jacobian`` is the analytic position Jacobian, column ``i`` = axis_i x (x_ee - o_i)
+  (axis_i for a prismatic joint);
 * ``Arm.ik`` is damped least squares (Levenberg-Marquardt damping) with that Jacobian, joint
   limits respected (joints at a limit that the step would push further are frozen, then the
   result is clamped), and motion in the null space of the task toward the comfortable
   ``home`` posture. Warm-started from the previous solution, consecutive targets give smooth
   joint motion; a warm start that fails is retried from ``home``.
 
-Units are SI: metres and radians.
+Units are SI: metres and radians (metres for prismatic joints).
 """
 
 from __future__ import annotations
@@ -50,7 +52,7 @@ class IKResult:
 
     Attributes
     ----------
-    q : ndarray, shape (7,)
+    q : ndarray, shape (n,)
         Joint angles, within the joint limits, radians.
     position : ndarray, shape (3,)
         Forward kinematics of ``q``, metres.
@@ -157,7 +159,9 @@ class Arm:
         spec = build_chain(urdf, chain_joints(urdf, ee_link))
         self.joint_names, self.lower, self.upper = spec.joint_names, spec.lower, spec.upper
         self.prismatic, self._chain = spec.prismatic, spec.chain
-        middle = np.where(np.isfinite(self.lower + self.upper), (self.lower + self.upper) / 2, 0.0)
+        bounded = np.isfinite(self.lower) & np.isfinite(self.upper)
+        middle = np.zeros(self.n_joints)
+        middle[bounded] = (self.lower[bounded] + self.upper[bounded]) / 2
         self.home = middle if home is None else _as_vector(home, self.n_joints, "home").copy()
         if np.any(self.home < self.lower) or np.any(self.home > self.upper):
             raise ValueError(f"home {self.home} is outside the joint limits "
@@ -206,6 +210,12 @@ class Arm:
         """Number of actuated joints."""
         return len(self.joint_names)
 
+    @property
+    def first_joint(self) -> np.ndarray:
+        """Origin of the chain's first moving joint in the base frame, (3,); no joint moves
+        it."""
+        return self._chain.p0[0].copy()
+
     def sampling_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Finite joint ranges to draw random configurations from: the limits, with
         continuous joints over one turn (-pi, pi); two (n,) arrays."""
@@ -236,6 +246,11 @@ class Arm:
         origins = links - slides
         return origins, axes, links[..., -1, :] + rot[..., n, :, :] @ c.tip
 
+    def joint_positions(self, q) -> np.ndarray:
+        """Where the chain's moving joints sit at configuration ``q`` (n,), shape (K, 3),
+        metres (K counts mimic joints on the chain too)."""
+        return self._frames(self._check_q(q))[0]
+
     def _check_q(self, q) -> np.ndarray:
         """``q`` as a finite float array of shape (..., n), else ValueError."""
         arr = np.asarray(q, dtype=np.float64)
@@ -250,8 +265,8 @@ class Arm:
 
         Parameters
         ----------
-        q : array_like, shape (..., 7)
-            Joint angles, radians.
+        q : array_like, shape (..., n)
+            Joint values, radians (metres for prismatic joints).
 
         Returns
         -------
@@ -279,11 +294,11 @@ class Arm:
 
         Parameters
         ----------
-        q : array_like, shape (7,) or (..., 7)
+        q : array_like, shape (n,) or (..., n)
 
         Returns
         -------
-        ndarray, shape (3, 7) or (..., 3, 7)
+        ndarray, shape (3, n) or (..., 3, n)
             Metres per radian.
         """
         return self._fk_jacobian(self._check_q(q))[1]
@@ -312,7 +327,7 @@ class Arm:
         return dq * (_MAX_JOINT_STEP / biggest) if biggest > _MAX_JOINT_STEP else dq
 
     def ik(self, target, q0=None, *, tol: float = 1e-4, max_iter: int = 100) -> IKResult:
-        """Joint angles that put the end effector on ``target`` (the IK of the MiniARM block).
+        """Joint angles that put the end effector on ``target`` (the IK of the arm block).
 
         Damped least squares with the analytic Jacobian and null-space motion toward
         ``home``, warm-started from ``q0``; every iterate stays within the joint limits. If
@@ -326,7 +341,7 @@ class Arm:
         ----------
         target : array_like, shape (3,)
             Desired EE position, metres.
-        q0 : array_like, shape (7,), optional
+        q0 : array_like, shape (n,), optional
             Start configuration (clamped to the limits); default ``home``.
         tol : float
             Position tolerance, metres.

@@ -1,21 +1,22 @@
 """The arm's kinematics learned by NGPCA: one model, forward and inverse by the mask alone.
 
-Hoffmann (2003), the paper's abstract and section 3: patterns ``p = (theta, x)`` of joint
-angles and the end-effector position they give lie on a 7-dimensional manifold of the
-10-dimensional pattern space (``x = f(theta)``, eq. 13). NGPCA approximates it with ``m``
-local 7-dimensional hyper-ellipsoids (eq. 1-7). Recall then completes whichever part of a
-pattern is missing (eq. 9-11, 15): with ``theta`` known it gives the forward kinematics, with
-``x`` known the inverse kinematics, one of the many solutions of the redundant arm (the one
-nearest the winning unit's centre along its null-space directions), without retraining.
+Hoffmann (2003), the paper's abstract and section 3: patterns ``p = (theta, x)`` of the
+``n`` joint values and the end-effector position they give lie on an ``n``-dimensional
+manifold of the ``(n + 3)``-dimensional pattern space (``x = f(theta)``, eq. 13; 7 in 10 for
+the MiniARM). NGPCA approximates it with ``m`` local ``n``-dimensional hyper-ellipsoids
+(eq. 1-7). Recall then completes whichever part of a pattern is missing (eq. 9-11, 15):
+with ``theta`` known it gives the forward kinematics, with ``x`` known the inverse
+kinematics, one of the many solutions of the redundant arm (the one nearest the winning
+unit's centre along its null-space directions), without retraining.
 
 Both parts are scaled into the unit cube before training, as Hoffmann did, so radians and
 metres weigh alike in the potentials (eq. 2, 6, 8); the recalled parts are scaled back.
 
-Choosing ``n_components``: the patterns have 7 degrees of freedom (the joints; the last one,
-the pen's roll about its own axis, does not move the tip, yet it is still a direction of the
-data), so a unit's principal directions must span a 7-dimensional tangent space or the
-completion cannot follow the joints. Measured on 2000 held-out configurations (40 units,
-60 000 steps), mean FK / IK errors in mm:
+Choosing ``n_components`` (default: the number of joints ``n``): the MiniARM's patterns
+have 7 degrees of freedom (the joints; the last one, the pen's roll about its own axis, does
+not move the tip, yet it is still a direction of the data), so a unit's principal directions
+must span a 7-dimensional tangent space or the completion cannot follow the joints. Measured
+on 2000 held-out configurations (40 units, 60 000 steps), mean FK / IK errors in mm:
 
 =====  ====  ====  ====  ====  ====
 q      3     5     6     7     8
@@ -48,14 +49,13 @@ from .kinematics import Arm
 #: (2nd-98th percentiles): the shipped demonstrations (a 10 cm square, circle and figure eight
 #: about (0.25, 0, 0.20) m) with a margin.
 JOINT_BOX = 0.3
-#: Principal components per unit: the manifold's dimension, chosen by measurement (above).
-N_COMPONENTS = 7
-#: NGPCA parameters of :func:`fit_kinematics` unless overridden.
-KINEMATICS_DEFAULTS = {"n_components": N_COMPONENTS, "n_iter": 100_000}
+#: NGPCA parameters of :func:`fit_kinematics` unless overridden; ``n_components`` defaults
+#: to the arm's number of joints, the manifold's dimension (chosen by measurement, above).
+KINEMATICS_DEFAULTS = {"n_iter": 100_000}
 
 
 def joint_box(arm: Arm, half_width: float = JOINT_BOX) -> tuple[np.ndarray, np.ndarray]:
-    """The sampling box ``home +- half_width`` clipped to the joint limits; two (7,) arrays."""
+    """The sampling box ``home +- half_width`` clipped to the joint limits; two (n,) arrays."""
     return (np.maximum(arm.home - half_width, arm.lower),
             np.minimum(arm.home + half_width, arm.upper))
 
@@ -169,7 +169,8 @@ def fit_kinematics(arm: Arm, n_units: int = 40, n_samples: int = 20_000, seed: i
     callback : callable, optional
         Passed to :meth:`NGPCA.fit` (``callback(step, model)``).
     **ngpca_params
-        :class:`NGPCA` parameters; unset ones come from :data:`KINEMATICS_DEFAULTS`.
+        :class:`NGPCA` parameters; unset ones come from :data:`KINEMATICS_DEFAULTS`, and
+        ``n_components`` is ``arm.n_joints`` unless given.
 
     Returns
     -------
@@ -177,8 +178,10 @@ def fit_kinematics(arm: Arm, n_units: int = 40, n_samples: int = 20_000, seed: i
     """
     P = kinematics_patterns(arm, n_samples, np.random.default_rng([seed, 0]))
     offset = P.min(axis=0)
-    scale = P.max(axis=0) - offset
-    params = {**KINEMATICS_DEFAULTS, "n_units": n_units, "seed": seed, **ngpca_params}
+    spread = P.max(axis=0) - offset
+    scale = np.where(spread > 0, spread, 1.0)  # a joint held by equal limits does not vary
+    params = {"n_components": arm.n_joints, **KINEMATICS_DEFAULTS, "n_units": n_units,
+              "seed": seed, **ngpca_params}
     model = NGPCA(**params).fit((P - offset) / scale, callback=callback)
     return LearnedKinematics(model, offset, scale, arm.lower.copy(), arm.upper.copy())
 

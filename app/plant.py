@@ -60,13 +60,13 @@ class ArmPlant:
     Parameters
     ----------
     arm : Arm
-    q0 : array_like, shape (7,), optional
+    q0 : array_like, shape (n,), optional
         Initial commanded configuration; default ``arm.home``.
 
     Attributes
     ----------
     arm : Arm
-    q : ndarray, shape (7,)
+    q : ndarray, shape (n,)
         The current commanded configuration ``theta_hat``, the warm start of the next IK.
     last_ik : IKResult or None
         The last solve, ``None`` before the first call and after ``reset``.
@@ -79,7 +79,7 @@ class ArmPlant:
         self.last_ik: IKResult | None = None
 
     def _config(self, q) -> np.ndarray:
-        """``q`` (default ``home``) as a (7,) configuration clamped to the joint limits."""
+        """``q`` (default ``home``) as an (n,) configuration clamped to the joint limits."""
         if q is None:
             return self.arm.home.copy()
         q = np.asarray(q, dtype=np.float64)
@@ -129,7 +129,7 @@ class ReachAwarePlant:
     Parameters
     ----------
     arm : Arm
-    q0 : array_like, shape (7,), optional
+    q0 : array_like, shape (n,), optional
         Initial commanded configuration; default ``arm.home``.
     reach_tol : float
         Largest IK error, metres, at which a target counts as reachable.

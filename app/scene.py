@@ -15,6 +15,8 @@ from viser.extras import ViserUrdf
 
 from .kinematics import URDF_PATH, Arm
 from .studio_geometry import UnitGeometry, arrow_heads, cone_mesh, ellipsoid_mesh
+from .urdf_meshes import visual_robot
+from .workspace import SHIPPED, Placement, camera_view
 
 DEMO_COLOR = (70, 120, 200)
 OTHER_DEMO_COLOR = (170, 185, 210)
@@ -40,6 +42,20 @@ def polyline(points: np.ndarray) -> np.ndarray:
     return np.stack([points[:-1], points[1:]], axis=1)
 
 
+def _display_order(arm: Arm, urdf, names: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
+    """For the displayed robot's actuated joints ``names``: the index of each in the arm's
+    ``q`` (-1 off the chain), and the value shown for those off it (0 clipped into their
+    limits)."""
+    index = np.array([arm.joint_names.index(n) if n in arm.joint_names else -1 for n in names],
+                     dtype=int)
+    others = np.zeros(len(names))
+    for i, name in enumerate(names):
+        limit = urdf.joint_map[name].limit
+        if limit is not None and limit.lower is not None and limit.upper is not None:
+            others[i] = min(max(0.0, limit.lower), limit.upper)
+    return index, others
+
+
 class StudioScene:
     """Builds the scene and updates it.
 
@@ -47,12 +63,15 @@ class StudioScene:
     ----------
     server : viser.ViserServer
     arm : Arm
-        Its home pose is shown first.
+        Its home pose is shown first; its meshes are resolved by :mod:`app.urdf_meshes`.
+    placement : Placement
+        Where the samples are drawn; the initial camera frames it with the arm.
     fast_render : bool
         No environment map and no shadows (software WebGL in tests is slow with them).
     """
 
-    def __init__(self, server: viser.ViserServer, arm: Arm, fast_render: bool = False):
+    def __init__(self, server: viser.ViserServer, arm: Arm, placement: Placement = SHIPPED,
+                 fast_render: bool = False):
         self.server = server
         self.arm = arm
         scene = server.scene
@@ -62,9 +81,11 @@ class StudioScene:
             scene.configure_default_lights(enabled=True, cast_shadow=False)
         scene.add_grid("/floor", width=1.0, height=1.0, plane="xy", cell_size=0.05,
                        section_size=0.25, shadow_opacity=0.2)
-        self.robot = ViserUrdf(server, urdf_or_path=URDF_PATH, root_node_name="/arm")
-        self._joint_order = [arm.joint_names.index(n)
-                             for n in self.robot.get_actuated_joint_names()]
+        visual = visual_robot(arm.path or URDF_PATH, arm.package_paths)
+        self.replaced_meshes = visual.replaced
+        self.robot = ViserUrdf(server, urdf_or_path=visual.urdf, root_node_name="/arm")
+        self._joint_order, self._others = _display_order(arm, visual.urdf,
+                                                         self.robot.get_actuated_joint_names())
         ee = arm.fk(arm.home)
         self.gizmo = scene.add_transform_controls(
             "/gizmo", scale=0.07, line_width=3.0, disable_rotations=True, depth_test=False,
@@ -86,16 +107,24 @@ class StudioScene:
         self._colors = np.zeros((0, 3), dtype=np.uint8)
         self._winner: int | None = None
         self.show_arm(arm.home)
+        fov = np.deg2rad(45.0)
+        look_at, position = camera_view(arm, placement, fov)
         server.initial_camera.up = (0.0, 0.0, 1.0)
-        server.initial_camera.fov = np.deg2rad(45.0)
-        server.initial_camera.look_at = (0.15, 0.06, 0.19)
-        server.initial_camera.position = (0.74, -0.26, 0.5)
+        server.initial_camera.fov = fov
+        server.initial_camera.look_at = tuple(look_at)
+        server.initial_camera.position = tuple(position)
 
     # -- the arm ------------------------------------------------------------------------
     def show_arm(self, q: np.ndarray, move_gizmo: bool = True) -> None:
-        """Pose the arm at joint angles ``q`` (7,); the gizmo follows the end effector."""
+        """Pose the arm at joint angles ``q`` (n,); the gizmo follows the end effector.
+
+        Joints off the arm's chain (a gripper's fingers) stay where :func:`_display_order`
+        put them."""
         q = np.asarray(q, dtype=float)
-        self.robot.update_cfg(q[self._joint_order])
+        cfg = self._others.copy()
+        on_chain = self._joint_order >= 0
+        cfg[on_chain] = q[self._joint_order[on_chain]]
+        self.robot.update_cfg(cfg)
         if move_gizmo:
             self.gizmo.position = tuple(self.arm.fk(q))
 

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import viser
 
-from .kinematics import Arm
+from .arm_spec import ArmSpec, arm_data_dir
 from .session import Session, default_data_dir
 from .studio_app import Studio
 
@@ -57,7 +57,8 @@ def warm_up() -> None:
 
 
 def start(host: str = "127.0.0.1", port: int = 8080, data_dir: Path | None = None,
-          demo: Path | None = None, fast_render: bool = False) -> Studio:
+          demo: Path | None = None, fast_render: bool = False,
+          arm: ArmSpec | None = None) -> Studio:
     """Start the studio without blocking.
 
     Parameters
@@ -70,6 +71,9 @@ def start(host: str = "127.0.0.1", port: int = 8080, data_dir: Path | None = Non
         A demonstration CSV to load and select.
     fast_render : bool
         No environment map and no shadows (software WebGL).
+    arm : ArmSpec, optional
+        The robot (``--urdf`` and friends); default the MiniARM. Another robot's work is
+        kept in its own folder of the data directory (:func:`arm_data_dir`).
 
     Returns
     -------
@@ -80,17 +84,18 @@ def start(host: str = "127.0.0.1", port: int = 8080, data_dir: Path | None = Non
     PortBusyError
         If ``port`` is taken.
     ValueError
-        If ``data_dir`` cannot be created, or ``demo`` cannot be read or the arm cannot
-        follow it.
+        If ``data_dir`` cannot be created, the robot cannot be loaded, or ``demo`` cannot be
+        read or the arm cannot follow it.
     """
     check_port(host, port)
-    data_dir = Path(data_dir) if data_dir is not None else default_data_dir()
+    spec = arm if arm is not None else ArmSpec()
+    arm = spec.load()
+    data_dir = arm_data_dir(Path(data_dir) if data_dir is not None else default_data_dir(), arm)
     try:
         data_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ValueError(f"cannot use {data_dir} as the data directory: "
                          f"{exc.strerror or exc}; choose another with --data-dir") from None
-    arm = Arm.load()
     session = Session(data_dir)
     server = viser.ViserServer(host=host, port=port, label="NGPCA Studio", verbose=False)
     if port != 0 and server.get_port() != port:
@@ -107,7 +112,7 @@ def start(host: str = "127.0.0.1", port: int = 8080, data_dir: Path | None = Non
 
 
 def serve(host: str = "127.0.0.1", port: int = 8080, data_dir: Path | None = None,
-          demo: Path | None = None) -> None:
+          demo: Path | None = None, arm: ArmSpec | None = None) -> None:
     """Run NGPCA Studio until interrupted; prints the address to open.
 
     Raises
@@ -117,10 +122,12 @@ def serve(host: str = "127.0.0.1", port: int = 8080, data_dir: Path | None = Non
     ValueError
         If ``demo`` cannot be read or the arm cannot follow it.
     """
-    studio = start(host, port, data_dir, demo)
+    studio = start(host, port, data_dir, demo, arm=arm)
     shown = f"[{host}]" if ":" in host else host
     print(f"NGPCA Studio: open http://{shown}:{studio.server.get_port()} "
           f"(data in {studio.session.data_dir})", flush=True)
+    print(f"arm: {studio.arm.path.name}, end effector {studio.arm.ee_link!r}, "
+          f"{studio.arm.n_joints} joints", flush=True)
     for problem in studio.problems:
         print(f"warning: {problem}", flush=True)
     try:

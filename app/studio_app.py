@@ -33,6 +33,7 @@ from .studio_playback import Player, StepResult
 from .studio_samples import LABELS, load_sample
 from .studio_training import TrainingSetup, learned_paths, train
 from .studio_uploads import check_path, demonstration_from_bytes, model_from_upload
+from .workspace import sample_placement
 
 PROGRESS_FRAMES = 100  # training callbacks (scene and plot updates) per run
 
@@ -66,7 +67,8 @@ class Studio:
         self._recorder = Worker("recording", self._background_error)
         self._trainer = Worker("training", self._background_error)
         self._playback = Worker("playback", self._background_error)
-        self.scene = StudioScene(server, arm, fast_render=fast_render)
+        self.placement = sample_placement(arm)
+        self.scene = StudioScene(server, arm, self.placement, fast_render=fast_render)
         self.panel = StudioPanel(server, self)
         self.experiments = ExperimentRunner(self)
         self.problems: list[str] = []
@@ -76,7 +78,7 @@ class Studio:
 
     @property
     def q(self) -> np.ndarray:
-        """The arm's joint angles (7,) as shown."""
+        """The arm's joint values (n,) as shown."""
         return self.plant.arm_plant.q
 
     # -- start-up -----------------------------------------------------------------------
@@ -90,7 +92,7 @@ class Studio:
             if demo is not None:
                 self._open_demo(Path(demo))
             elif not self.state.demos:
-                t, X = load_sample("square")
+                t, X = load_sample("square", placement=self.placement)
                 self.state.add(Demonstration(name=LABELS["square"], t=t, X=X, kind="sample"))
             if restored.model is not None:
                 self._adopt_model(restored.model, restored.trained_on)
@@ -164,7 +166,7 @@ class Studio:
         with self.state.lock:
             index = self.state.find(LABELS[shape], "sample")
             if index is None:
-                t, X = load_sample(shape)
+                t, X = load_sample(shape, placement=self.placement)
                 self.state.add(Demonstration(name=LABELS[shape], t=t, X=X, kind="sample"))
             else:
                 self.state.select(index)
