@@ -11,6 +11,7 @@
 from __future__ import annotations
 
 import argparse
+import logging
 import sys
 from pathlib import Path
 
@@ -149,7 +150,18 @@ def _add_serve_options(parser: argparse.ArgumentParser) -> None:
     add_arm_options(parser)
 
 
+def _log_to_stderr() -> None:
+    """Show the app's own log (the end effector chosen, meshes replaced) on stderr."""
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("%(levelname)s: %(message)s"))
+    log = logging.getLogger("app")
+    if not log.handlers:
+        log.addHandler(handler)
+        log.setLevel(logging.INFO)
+
+
 def main(argv: list[str] | None = None) -> int:
+    _log_to_stderr()
     parser = build_parser()
     args = parser.parse_args(normalise_vector_options(sys.argv[1:] if argv is None else argv))
     func = getattr(args, "func", cmd_serve)

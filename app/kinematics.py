@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 import yourdfpy
 
-from .urdf_chain import build_chain, chain_joints, choose_ee_link
+from .urdf_chain import build_chain, chain_joints, check_tree, choose_ee_link
 
 URDF_PATH: pathlib.Path = pathlib.Path(__file__).resolve().parents[1] / "robot" / "miniarm.urdf"
 EE_LINK = "ee_link"
@@ -192,6 +192,7 @@ class Arm:
         path = pathlib.Path(path)
         if not path.is_file():
             raise ValueError(f"URDF file not found: {path}")
+        check_tree(path)
         try:
             urdf = yourdfpy.URDF.load(str(path), load_meshes=False, build_scene_graph=True,
                                       mesh_dir=str(path.parent))

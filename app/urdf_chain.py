@@ -20,7 +20,9 @@ From there it goes on through fixed joints to the farthest fixed descendant (a t
 from __future__ import annotations
 
 import math
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import yourdfpy
@@ -153,24 +155,44 @@ def _farthest_fixed_descendant(link: str, children: dict[str, list]) -> str:
     return best
 
 
+def check_tree(path: Path) -> None:
+    """Refuse a URDF whose joints do not form a tree before yourdfpy reads it (it fails on
+    a link with two parents with an unhelpful message).
+
+    Raises
+    ------
+    ValueError
+        If the file is not XML, or a link is the child of two joints.
+    """
+    try:
+        root = ET.parse(path).getroot()
+    except ET.ParseError as exc:
+        raise ValueError(f"could not parse URDF {path}: not valid XML ({exc})") from None
+    parent_of: dict[str, str] = {}
+    for joint in root.iter("joint"):
+        child = joint.find("child")
+        if child is None or joint.find("parent") is None:
+            continue  # a <joint> inside <transmission>, or left for yourdfpy to refuse
+        link, name = child.get("link"), joint.get("name")
+        if link in parent_of:
+            raise ValueError(f"{path}: link {link!r} is the child of two joints "
+                             f"({parent_of[link]!r} and {name!r}); the robot is not a tree, "
+                             "so there is no single chain to the end effector")
+        parent_of[link] = name
+
+
 def chain_joints(urdf: yourdfpy.URDF, ee_link: str) -> list:
     """The URDF joints from the base link to ``ee_link``, in chain order.
 
     Raises
     ------
     ValueError
-        If ``ee_link`` is not a link of the robot, or the tree holds no single path from the
-        base to it (a link with two parents, or one not connected to the base).
+        If ``ee_link`` is not a link of the robot, or no path leads from the base to it
+        (links with two parents are refused earlier by :func:`check_tree`).
     """
     if ee_link not in urdf.link_map:
         raise ValueError(f"the URDF has no end-effector link named {ee_link!r}")
-    by_child: dict[str, object] = {}
-    for joint in urdf.robot.joints:
-        if joint.child in by_child:
-            raise ValueError(f"link {joint.child!r} has two parent joints "
-                             f"({by_child[joint.child].name!r}, {joint.name!r}): the robot is "
-                             "not a tree, so there is no single chain to the end effector")
-        by_child[joint.child] = joint
+    by_child = {joint.child: joint for joint in urdf.robot.joints}
     joints, link, seen = [], ee_link, set()
     while link != urdf.base_link:
         if link not in by_child or link in seen:
