@@ -20,7 +20,10 @@ from numpy.testing import assert_allclose
 from app.arm_spec import ArmSpec, arm_data_dir, normalise_vector_options
 from app.cli import build_parser, main
 from app.kinematics import Arm
+from app.learned_kinematics import fit_kinematics, kinematics_errors, kinematics_patterns
+from app.plant import ArmPlant
 from app.studio_samples import SAMPLES, load_sample
+from app.studio_uploads import check_path
 from app.urdf_meshes import PROXY_RADIUS, resolve_mesh, visual_robot
 from app.workspace import SHIPPED, place_path, sample_placement, workspace_placement
 
@@ -214,6 +217,47 @@ def test_without_ee_link_the_longest_chain_is_chosen_and_logged(tmp_path, caplog
     assert "'tcp'" in caplog.text and "longest actuated chain" in caplog.text
 
 
+def test_a_mimic_joint_whose_master_is_off_the_chain_is_held(tmp_path):
+    # the right finger mimics the left one, which is not on the chain to the right finger
+    text = robot(["base", "palm", "left", "right"], [
+        joint("wrist", "revolute", "base", "palm", xyz="0 0 0.1"),
+        joint("fl", "prismatic", "palm", "left", axis="0 1 0", lo=0.01, hi=0.04),
+        joint("fr", "prismatic", "palm", "right", axis="0 -1 0", lo=0, hi=0.08,
+              extra='<mimic joint="fl" multiplier="2"/>'),
+    ])
+    arm = Arm.load(write(tmp_path, text), ee_link="right")
+    assert arm.joint_names == ["wrist"]
+    # fl held at 0 clipped into [0.01, 0.04]: fr = 0.02 along -y, turned by the wrist
+    assert_allclose(arm.fk([np.pi / 2]), [0.02, 0.0, 0.1], atol=1e-12)
+
+
+# -- the arm in the loop, for any n ------------------------------------------------------
+
+
+def test_the_closed_loop_and_the_learned_kinematics_work_for_four_joints(spatial_path):
+    arm = Arm.load(spatial_path)
+    plant = ArmPlant(arm)
+    target = arm.fk(arm.home + 0.2)
+    assert_allclose(plant(target), target, atol=1e-4)  # e = 0: fk(ik(x)) = x (eq. 13)
+    theta_hat = plant.q.copy()
+    noisy = plant(target, noise=0.1, rng=np.random.default_rng(0))
+    assert 1e-4 < np.linalg.norm(noisy - target) < 0.05  # eq. 18 on the 4 joints
+    assert_allclose(plant.q, theta_hat, atol=1e-6)  # the command itself is not perturbed
+    learned = fit_kinematics(arm, n_units=10, n_samples=2000, n_iter=5000)
+    assert learned.model.n_components == 4 and learned.model.n_features_in_ == 7
+    q = kinematics_patterns(arm, 200, np.random.default_rng(1))[:, :4]
+    fk, ik = kinematics_errors(learned, arm, q)
+    spread = np.linalg.norm(arm.fk(q) - arm.fk(q).mean(axis=0), axis=1).mean()
+    assert fk.mean() < 0.1 * spread and ik.mean() < 0.1 * spread
+
+
+def test_a_path_out_of_reach_names_its_first_unreachable_point(spatial_path):
+    arm = Arm.load(spatial_path)
+    X = np.linspace([0.2, 0.0, 0.3], [0.9, 0.0, 0.3], 30)  # reach is 0.5 m from the shoulder
+    with pytest.raises(ValueError, match=r"far.csv leaves the arm's reach: point \d+"):
+        check_path(X, "far.csv", arm)
+
+
 # -- errors ----------------------------------------------------------------------------
 
 
@@ -345,6 +389,9 @@ def test_home_with_a_leading_minus_parses():
     for argv in (["serve", "--home", "-0.1,0.2,-3"], ["serve", "--home=-0.1,0.2,-3"]):
         args = build_parser().parse_args(normalise_vector_options(argv))
         assert args.home == (-0.1, 0.2, -3.0)
+    args = build_parser().parse_args(normalise_vector_options(
+        ["reproduce", "m.npz", "--steps", "3", "--start", "-0.1,0,0.2", "-o", "o.csv"]))
+    assert_allclose(args.start, [-0.1, 0.0, 0.2])
     args = build_parser().parse_args(normalise_vector_options(
         ["experiment", "noise", "--urdf", "a.urdf", "--ee-link", "${prefix}link_eef",
          "--package-path", "x", "--package-path", "y"]))
