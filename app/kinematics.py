@@ -32,7 +32,6 @@ import yourdfpy
 from .urdf_chain import build_chain, chain_joints, check_tree, choose_ee_link
 
 URDF_PATH: pathlib.Path = pathlib.Path(__file__).resolve().parents[1] / "robot" / "miniarm.urdf"
-EE_LINK = "ee_link"
 _log = logging.getLogger(__name__)
 # Elbow up, forearm forward, pen pointing straight down: the tip at (0.25, 0, 0.20) m.
 HOME = np.array([0.0, 0.4185, 0.0, 1.5083, 0.0, 1.2148, 0.0])
@@ -196,7 +195,6 @@ class Arm:
         try:
             urdf = yourdfpy.URDF.load(str(path), load_meshes=False, build_scene_graph=True,
                                       mesh_dir=str(path.parent))
-            urdf.base_link  # noqa: B018 - a robot without links fails only here
         except Exception as exc:  # yourdfpy raises many kinds on a malformed file
             raise ValueError(f"could not parse URDF {path}: {exc}") from None
         if home is None and path.resolve() == URDF_PATH:
@@ -226,10 +224,10 @@ class Arm:
         """Joint origins (..., K, 3), world joint axes (..., K, 3) and EE position (..., 3)
         of the chain's K moving joints.
 
-        ``rot[..., k]`` is the orientation of joint k's parent link and ``link[..., k]`` its
-        origin; joint k sits at ``o_k = link_k + rot_k p0_k`` and turns about (or slides
-        along) ``a_k = rot_k axis0_k``; its child's origin is ``o_k`` (plus ``t_k a_k`` if it
-        slides).
+        ``rot[..., k]`` is the orientation of joint k's parent link and ``links[..., k]`` the
+        origin of its child; joint k sits at ``o_k = links_(k-1) + rot_k p0_k`` and turns
+        about (or slides along) ``a_k = rot_k axis0_k``; its child's origin is ``o_k``, plus
+        ``t_k a_k`` if it slides.
         """
         c = self._chain
         t = c.values(q)  # (..., K)
@@ -242,9 +240,12 @@ class Arm:
             rot[..., i + 1, :, :] = rot[..., i, :, :] @ local[..., i, :, :]
         offsets = (rot[..., :n, :, :] @ c.p0[..., None])[..., 0]
         axes = (rot[..., :n, :, :] @ c.axis0[..., None])[..., 0]
-        slides = np.where(c.prismatic[:, None], t[..., None] * axes, 0.0)
-        links = np.cumsum(offsets + slides, axis=-2)  # child origins of each joint
-        origins = links - slides
+        if c.slides:
+            slides = np.where(c.prismatic[:, None], t[..., None] * axes, 0.0)
+            links = np.cumsum(offsets + slides, axis=-2)  # child origins of each joint
+            origins = links - slides
+        else:
+            links = origins = np.cumsum(offsets, axis=-2)
         return origins, axes, links[..., -1, :] + rot[..., n, :, :] @ c.tip
 
     def joint_positions(self, q) -> np.ndarray:
@@ -287,8 +288,9 @@ class Arm:
         a0, a1, a2 = axes[..., 0], axes[..., 1], axes[..., 2]
         l0, l1, l2 = lever[..., 0], lever[..., 1], lever[..., 2]
         turning = np.stack([a1 * l2 - a2 * l1, a2 * l0 - a0 * l2, a0 * l1 - a1 * l0], axis=-2)
-        columns = np.where(self._chain.prismatic, np.swapaxes(axes, -1, -2), turning)
-        return ee, self._chain.spread(columns, self.n_joints)
+        if self._chain.slides:
+            turning = np.where(self._chain.prismatic, np.swapaxes(axes, -1, -2), turning)
+        return ee, self._chain.spread(turning, self.n_joints)
 
     def jacobian(self, q) -> np.ndarray:
         """Analytic position Jacobian d x_ee / d q: column i is axis_i x (x_ee - o_i).

@@ -44,6 +44,8 @@ class Chain:
     Joint values are ``t = multiplier * q[source] + offset`` with ``q`` the (n,) actuated
     configuration; ``source`` (K,) indexes ``q`` (actuated joints have multiplier 1 and
     offset 0). ``tip`` (3,) is the EE origin in the last moving joint's child frame.
+    ``direct``: no mimic joint, so ``t = q``; ``slides``: some joint is prismatic (both
+    spare the general computation on the common chains).
     """
 
     R0: np.ndarray
@@ -56,13 +58,17 @@ class Chain:
     multiplier: np.ndarray
     offset: np.ndarray
     tip: np.ndarray
+    direct: bool
+    slides: bool
 
     def values(self, q: np.ndarray) -> np.ndarray:
         """Values (..., K) of the chain's moving joints for actuated ``q`` (..., n)."""
-        return q[..., self.source] * self.multiplier + self.offset
+        return q if self.direct else q[..., self.source] * self.multiplier + self.offset
 
     def spread(self, columns: np.ndarray, n: int) -> np.ndarray:
         """Jacobian over ``q`` (..., 3, n) from per-moving-joint columns (..., 3, K)."""
+        if self.direct:
+            return columns
         S = np.zeros((len(self.source), n))
         S[np.arange(len(self.source)), self.source] = self.multiplier
         return columns @ S
@@ -297,5 +303,7 @@ def build_chain(urdf: yourdfpy.URDF, joints: list) -> ChainSpec:
         multiplier=np.array(multipliers),
         offset=np.array(offsets),
         tip=pending[:3, 3].copy(),
+        direct=len(rows) == len(names),
+        slides=bool(slides.any()),
     )
     return ChainSpec(names, np.array(lower), np.array(upper), np.array(prismatic), chain)
