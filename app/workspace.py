@@ -9,11 +9,12 @@ gets its own :class:`Placement` from :func:`workspace_placement`:
 2. the drawing plane is vertical and faces the arm: its normal is the horizontal direction
    of the end effector at ``home`` (``+x`` when that is straight up), the first in-plane
    axis is horizontal, the second is ``+z``;
-3. squares of several sizes (fractions of the arm's reach) and centres (distances in front
-   of the base, heights) are ranked by how densely the cloud covers a grid on them, and kept
-   above the base's floor plane;
-4. the first ranked square on whose grid the IK, chained from ``home`` along a serpentine,
-   reaches every point is the placement.
+3. squares of several sizes (fractions of the arm's reach, largest first) and centres
+   (distances in front of the base, heights) are kept above the base's floor plane and
+   ranked by how densely the cloud covers a grid on them;
+4. the first of the best-ranked squares of a size on whose grid (10 % larger, for a
+   demonstration's noise) the IK, chained from ``home`` along a serpentine, reaches every
+   point is the placement.
 
 :func:`camera_view` frames the arm and a placement for the studio's initial camera.
 """
@@ -32,7 +33,8 @@ GRID = 5  # points per side of the grid the IK must reach
 SIZES = (0.30, 0.22, 0.16, 0.11, 0.07)  # side of the square, fractions of the reach
 DISTANCES = (0.30, 0.40, 0.50, 0.60, 0.70)  # centre in front of the base, fractions of reach
 HEIGHTS = (-0.30, -0.15, 0.0, 0.15, 0.30)  # centre above the first joint, fractions of reach
-IK_ATTEMPTS = 15  # ranked squares checked with the IK before giving up
+IK_ATTEMPTS = 3  # best-ranked squares of each size checked with the IK
+MARGIN = 1.1  # the IK checks a square this much larger (a demonstration's noise)
 REACH_TOL = 1e-3  # metres, the IK tolerance of the check
 
 
@@ -104,17 +106,6 @@ def _cloud(arm: Arm, rng: np.random.Generator) -> np.ndarray:
     return arm.fk(rng.uniform(low, high, size=(N_SAMPLES, arm.n_joints)))
 
 
-def _reaches(arm: Arm, points: np.ndarray) -> bool:
-    """Whether the IK, chained from ``home`` through ``points`` in order, reaches them all."""
-    q = arm.home
-    for p in points:
-        result = arm.ik(p, q, tol=REACH_TOL)
-        if not result.reached:
-            return False
-        q = result.q
-    return True
-
-
 def workspace_placement(arm: Arm, seed: int = 0) -> Placement:
     """A square in front of ``arm`` that it can draw on (see the module docstring).
 
@@ -145,27 +136,29 @@ def workspace_placement(arm: Arm, seed: int = 0) -> Placement:
     tree = cKDTree(cloud)
     spacing = (4.0 / 3.0 * np.pi * reach**3 / N_SAMPLES) ** (1 / 3)
     floor = 0.05 * reach  # keep clear of the floor plane z = 0 the base stands on
-    candidates = []
+    tried = 0
     for size in SIZES:
+        ranked = []
         for dist in DISTANCES:
             for height in HEIGHTS:
                 center = shoulder + (dist * facing + height * up) * reach
                 placement = Placement(center, size * reach, u, up)
-                if center[2] - placement.size / 2 < floor:
+                if center[2] - MARGIN * placement.size / 2 < floor:
                     continue
                 grid = placement.grid()
-                dist_nn, _ = tree.query(grid)
-                if dist_nn.max() > max(placement.size / 4, 1.5 * spacing):
+                nearest, _ = tree.query(grid)
+                if nearest.max() > max(placement.size / 4, 1.5 * spacing):
                     continue
                 density = min(len(n) for n in tree.query_ball_point(grid, 1.5 * spacing))
-                candidates.append((-size, -density, placement))
-    candidates.sort(key=lambda c: (c[0], c[1]))
-    for _, _, placement in candidates[:IK_ATTEMPTS]:
-        if _reaches(arm, placement.grid()):
-            return placement
+                ranked.append((density, len(ranked), placement))
+        for _, _, placement in sorted(ranked, key=lambda r: (-r[0], r[1]))[:IK_ATTEMPTS]:
+            tried += 1
+            margin = Placement(placement.center, MARGIN * placement.size, u, up)
+            if arm.reachable(margin.grid(), tol=REACH_TOL).all():
+                return placement
     raise ValueError(f"found no square in front of the arm that its IK reaches everywhere "
-                     f"(tried {min(len(candidates), IK_ATTEMPTS)} of {len(candidates)} "
-                     "candidates); the arm's workspace may be very small or oddly shaped")
+                     f"(tried {tried} squares of {len(SIZES)} sizes); the arm's workspace may "
+                     "be very small or oddly shaped")
 
 
 def sample_placement(arm: Arm) -> Placement:
