@@ -475,3 +475,21 @@ def test_the_studio_scene_builds_for_a_published_arm(tmp_path):
         assert_allclose(studio.scene.gizmo.position, arm.fk(arm.home), atol=1e-6)
     finally:
         studio.server.stop()
+
+
+def test_the_studio_starts_on_an_arm_whose_meshes_are_missing(tmp_path):
+    from app.server import start
+
+    links = [f'<link name="{n}">{visual(f"package://gone/{n}.stl")}</link>'
+             for n in ("base", "s", "u", "f", "w")] + ['<link name="pen"/>']
+    text = spatial_text()
+    for name in ("base", "s", "u", "f", "w"):
+        text = text.replace(f'<link name="{name}"/>', "")
+    text = text.replace('<robot name="test">', '<robot name="test">' + "".join(links))
+    urdf = write(tmp_path, text, "ghost.urdf")
+    studio = start(port=0, data_dir=tmp_path / "data", fast_render=True, arm=ArmSpec(urdf))
+    try:
+        assert len(studio.scene.replaced_meshes) == 5
+        assert studio.arm.reachable(studio.state.active_demo.X[::25]).all()
+    finally:
+        studio.server.stop()
