@@ -6,6 +6,9 @@
 - ``reproduce MODEL.npz --steps N --start X,Y,Z [--reverse] -o OUT.csv``: play it back;
 - ``experiment ddr|noise|kinematics``: the paper's experiments (Table 2, Fig. 7, kinematics);
 - ``serve``: the browser app with options.
+
+``serve`` and ``experiment`` take ``--urdf PATH`` (another robot than the MiniARM) with
+``--ee-link NAME``, ``--home q1,...,qn`` and ``--package-path DIR`` (:mod:`app.arm_spec`).
 """
 
 from __future__ import annotations
