@@ -8,7 +8,8 @@ gets its own :class:`Placement` from :func:`workspace_placement`:
    a cloud of points the end effector reaches;
 2. the drawing plane is vertical and faces the arm: its normal is the horizontal direction
    of the end effector at ``home`` (``+x`` when that is straight up), the first in-plane
-   axis is horizontal, the second is ``+z``;
+   axis is horizontal, the second is ``+z``; for an arm that can draw on no vertical square
+   (a planar arm moving in a horizontal plane) the plane is horizontal;
 3. squares of several sizes (fractions of the arm's reach, largest first) and centres
    (distances in front of the base, heights) are kept above the base's floor plane and
    ranked by how densely the cloud covers a grid on them;
@@ -49,14 +50,18 @@ class Placement:
     size : float
         Side of the square, metres.
     u, v : ndarray, shape (3,)
-        Orthonormal in-plane axes (``v`` points up); ``normal = u x v`` points away from
-        the arm's base.
+        Orthonormal in-plane axes: ``u`` horizontal, ``v`` up (a vertical plane; ``normal =
+        u x v`` points away from the arm's base) or forward (a horizontal plane).
+    flat : bool
+        The arm cannot leave the plane (a horizontal placement, found for arms that reach no
+        vertical square): paths placed here lose their off-plane part.
     """
 
     center: np.ndarray
     size: float
     u: np.ndarray
     v: np.ndarray
+    flat: bool = False
 
     @property
     def normal(self) -> np.ndarray:
@@ -68,6 +73,10 @@ class Placement:
         rows = [(s if i % 2 == 0 else s[::-1]) for i in range(k)]
         return np.array([self.center + a * self.u + b * self.v
                          for b, row in zip(s, rows, strict=True) for a in row])
+
+    def scaled(self, factor: float) -> Placement:
+        """The same square ``factor`` times larger about its centre."""
+        return Placement(self.center, factor * self.size, self.u, self.v, self.flat)
 
     def corners(self) -> np.ndarray:
         """The square's four corners, shape (4, 3)."""
@@ -84,13 +93,14 @@ SHIPPED = Placement(center=np.array([0.25, 0.0, 0.20]), size=0.10,
 def place_path(X, placement: Placement, source: Placement = SHIPPED) -> np.ndarray:
     """Move and scale points drawn in ``source`` onto ``placement``, shape (n, 3).
 
-    In-plane coordinates map onto ``placement``'s axes and off-plane ones onto its normal,
-    all scaled by ``placement.size / source.size``.
+    In-plane coordinates map onto ``placement``'s axes and off-plane ones onto its normal
+    (dropped on a ``flat`` placement), all scaled by ``placement.size / source.size``.
     """
     X = np.asarray(X, dtype=float)
     d = X - source.center
     scale = placement.size / source.size
-    local = np.c_[d @ source.u, d @ source.v, d @ source.normal] * scale
+    off_plane = np.zeros(len(d)) if placement.flat else d @ source.normal
+    local = np.c_[d @ source.u, d @ source.v, off_plane] * scale
     return placement.center + local @ np.stack([placement.u, placement.v, placement.normal])
 
 
@@ -137,28 +147,28 @@ def workspace_placement(arm: Arm, seed: int = 0) -> Placement:
     spacing = (4.0 / 3.0 * np.pi * reach**3 / N_SAMPLES) ** (1 / 3)
     floor = 0.05 * reach  # keep clear of the floor plane z = 0 the base stands on
     tried = 0
-    for size in SIZES:
-        ranked = []
-        for dist in DISTANCES:
-            for height in HEIGHTS:
-                center = shoulder + (dist * facing + height * up) * reach
-                placement = Placement(center, size * reach, u, up)
-                if center[2] - MARGIN * placement.size / 2 < floor:
-                    continue
-                grid = placement.grid()
-                nearest, _ = tree.query(grid)
-                if nearest.max() > max(placement.size / 4, 1.5 * spacing):
-                    continue
-                density = min(len(n) for n in tree.query_ball_point(grid, 1.5 * spacing))
-                ranked.append((density, len(ranked), placement))
-        for _, _, placement in sorted(ranked, key=lambda r: (-r[0], r[1]))[:IK_ATTEMPTS]:
-            tried += 1
-            margin = Placement(placement.center, MARGIN * placement.size, u, up)
-            if arm.reachable(margin.grid(), tol=REACH_TOL).all():
-                return placement
+    for v in (up, facing):  # a vertical plane; a horizontal one for arms that cannot
+        for size in SIZES:
+            ranked = []
+            for dist in DISTANCES:
+                for height in HEIGHTS:
+                    center = shoulder + (dist * facing + height * up) * reach
+                    placement = Placement(center, size * reach, u, v, flat=v is facing)
+                    if placement.scaled(MARGIN).corners()[:, 2].min() < floor:
+                        continue
+                    grid = placement.grid()
+                    nearest, _ = tree.query(grid)
+                    if nearest.max() > max(placement.size / 4, 1.5 * spacing):
+                        continue
+                    density = min(len(n) for n in tree.query_ball_point(grid, 1.5 * spacing))
+                    ranked.append((density, len(ranked), placement))
+            for _, _, placement in sorted(ranked, key=lambda r: (-r[0], r[1]))[:IK_ATTEMPTS]:
+                tried += 1
+                if arm.reachable(placement.scaled(MARGIN).grid(), tol=REACH_TOL).all():
+                    return placement
     raise ValueError(f"found no square in front of the arm that its IK reaches everywhere "
-                     f"(tried {tried} squares of {len(SIZES)} sizes); the arm's workspace may "
-                     "be very small or oddly shaped")
+                     f"(tried {tried} squares of {len(SIZES)} sizes, vertical and "
+                     "horizontal); the arm's workspace may be very small or oddly shaped")
 
 
 def sample_placement(arm: Arm) -> Placement:
@@ -171,14 +181,17 @@ def sample_placement(arm: Arm) -> Placement:
 
 def camera_view(arm: Arm, placement: Placement, fov: float) -> tuple[np.ndarray, np.ndarray]:
     """``(look_at, position)`` of a camera that sees the arm's base, its joints at home and the
-    drawing square: from the front-right and above, at a distance that fits them in ``fov``
-    (radians)."""
+    drawing square: from the front-right and above (higher above a horizontal square), at a
+    distance that fits them in ``fov`` (radians)."""
     points = np.vstack([np.zeros(3), arm.joint_positions(arm.home), arm.fk(arm.home),
                         placement.corners()])
     look_at = (points.min(axis=0) + points.max(axis=0)) / 2
     radius = float(np.linalg.norm(points - look_at, axis=1).max())
-    n, u = placement.normal, placement.u
-    direction = 0.8 * n - 0.45 * u + 0.4 * np.array([0.0, 0.0, 1.0])
+    front = placement.normal * np.array([1.0, 1.0, 0.0])
+    vertical = bool(np.linalg.norm(front) > 0.5)
+    front = front if vertical else placement.v  # the horizontal plane's forward axis
+    direction = 0.8 * front - 0.45 * placement.u + (0.4 if vertical else 1.0) * np.array(
+        [0.0, 0.0, 1.0])
     direction /= np.linalg.norm(direction)
     distance = 1.25 * radius / np.sin(fov / 2)
     return look_at, look_at + distance * direction

@@ -377,6 +377,28 @@ def test_the_samples_are_placed_where_the_arm_reaches(spatial_path):
     assert sample_placement(Arm.load()) is SHIPPED
 
 
+def test_a_planar_arm_draws_in_its_horizontal_plane_and_the_studio_shows_it(tmp_path):
+    from app.server import start
+
+    mounted = planar_text().replace('<child link="l1"/><origin xyz="0 0 0"',
+                                    '<child link="l1"/><origin xyz="0 0 0.2"')
+    assert mounted != planar_text()
+    urdf = write(tmp_path, mounted, "planar.urdf")
+    arm = Arm.load(urdf)
+    placement = workspace_placement(arm)
+    assert placement.flat and abs(placement.normal[2]) == pytest.approx(1.0)
+    assert placement.center[2] == pytest.approx(0.2)
+    _, X = load_sample("figure_eight", placement=placement)
+    assert_allclose(X[:, 2], 0.2, atol=1e-12)  # the off-plane noise is dropped
+    assert arm.reachable(X[::20]).all()
+    studio = start(port=0, data_dir=tmp_path / "data", fast_render=True, arm=ArmSpec(urdf))
+    try:
+        assert studio.arm.ee_link == EEF and studio.scene.replaced_meshes == []
+        assert studio.server.initial_camera.position[2] > 0.2  # looking down on the plane
+    finally:
+        studio.server.stop()
+
+
 def test_place_path_is_the_identity_on_the_shipped_placement():
     _, X = load_sample("circle")
     assert_allclose(place_path(X, SHIPPED), X, atol=1e-15)
