@@ -250,7 +250,7 @@ def build_chain(urdf: yourdfpy.URDF, joints: list) -> ChainSpec:
         has no actuated joint.
     """
     names, lower, upper, prismatic = [], [], [], []
-    rows = []  # (origin (4, 4), axis (3,), prismatic, source name or None, multiplier, offset)
+    rows = []  # (origin (4, 4), unit axis (3,), prismatic, master joint, multiplier, offset)
     pending = np.eye(4)
     for joint in joints:
         origin = pending @ _origin(joint)
@@ -290,7 +290,7 @@ def build_chain(urdf: yourdfpy.URDF, joints: list) -> ChainSpec:
             multipliers.append(0.0)
             offsets.append(multiplier * min(max(0.0, lo), hi) + offset)
     R0 = np.stack([r[0][:3, :3] for r in rows])
-    slides = np.array([r[2] for r in rows])
+    sliding = np.array([r[2] for r in rows])
     K = np.stack([np.zeros((3, 3)) if r[2] else _skew(r[1]) for r in rows])
     chain = Chain(
         R0=R0,
@@ -298,12 +298,12 @@ def build_chain(urdf: yourdfpy.URDF, joints: list) -> ChainSpec:
         axis0=np.einsum("nij,nj->ni", R0, np.stack([r[1] for r in rows])),
         R0K=R0 @ K,
         R0K2=R0 @ K @ K,
-        prismatic=slides,
+        prismatic=sliding,
         source=np.array(source, dtype=int),
         multiplier=np.array(multipliers),
         offset=np.array(offsets),
         tip=pending[:3, 3].copy(),
         direct=len(rows) == len(names),
-        slides=bool(slides.any()),
+        slides=bool(sliding.any()),
     )
     return ChainSpec(names, np.array(lower), np.array(upper), np.array(prismatic), chain)
