@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import importlib.metadata
 import logging
+import time
 from pathlib import Path
 
 import numpy as np
@@ -495,7 +496,18 @@ def test_the_studio_scene_builds_for_a_published_arm(tmp_path):
         assert set(arm.joint_names) <= set(names) and "panda_finger_joint1" in names
         studio.scene.show_arm(arm.home)
         assert_allclose(studio.scene.gizmo.position, arm.fk(arm.home), atol=1e-6)
+        studio.start_training(studio.panel.training_setup())  # the defaults
+        deadline = time.monotonic() + 120
+        while (studio.state.learned is None or studio._trainer.running) and \
+                time.monotonic() < deadline:
+            time.sleep(0.05)
+        for _ in range(40):
+            studio.step_once()
+        player = studio.player
+        assert player.reached_at is not None and player.distance < 1e-3  # eq. 19's E_th
+        assert studio.plant.arm_plant.last_ik.error < 1e-3  # the Panda went where commanded
     finally:
+        studio.pause()
         studio.server.stop()
 
 
