@@ -13,7 +13,7 @@ samples are drawn on (:func:`app.workspace.workspace_placement`), then
   path, forward and reversed averaged.
 
 The published arms come from the ``example-robot-data`` wheel (a test extra). Run
-``python benchmarks/arms.py``.
+``PYTHONPATH=. python benchmarks/arms.py`` from the repository root.
 """
 
 from __future__ import annotations
