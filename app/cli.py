@@ -9,18 +9,24 @@
 - ``export MODEL.npz -o model.h [--float32]``: the model as a C99 header (microcontrollers);
 - ``experiment ddr|noise|kinematics``: the paper's experiments (Table 2, Fig. 7, kinematics);
 - ``serve``: the browser app with options.
+
+``serve``, ``experiment`` and ``reproduce --through-arm`` take ``--urdf PATH`` (another robot
+than the MiniARM) with ``--ee-link NAME``, ``--home q1,...,qn`` and ``--package-path DIR``
+(:class:`app.arm.spec.ArmSpec`).
 """
 
 from __future__ import annotations
 
 import argparse
+import logging
+import re
 import sys
 from pathlib import Path
 
 import numpy as np
 
 from app.arm.joint_trajectory import reproduce_through_arm, save_joint_trajectory
-from app.arm.kinematics import Arm
+from app.arm.spec import ArmSpec
 from app.experiments.progress import stderr_progress
 from app.resources import SAMPLES, sample_path
 from ngpca import NGPCA
@@ -76,7 +82,7 @@ def cmd_train(args) -> int:
 def cmd_reproduce(args) -> int:
     model = NGPCA.load(args.model)
     if args.through_arm:
-        arm = Arm.load()
+        arm = arm_spec(args).load()
         t, X, Q = reproduce_through_arm(model, arm, args.start, args.steps, args.reverse,
                                         args.noise, args.seed, dt=SAMPLE_PERIOD)
         save_joint_trajectory(args.output, t, X, Q, arm.joint_names)
@@ -99,7 +105,8 @@ def cmd_export(args) -> int:
 def cmd_experiment(args) -> int:
     from app.experiments.sweeps import run_experiment
 
-    for path in run_experiment(args.name, args.demo, args.seed, args.out, args.quick):
+    for path in run_experiment(args.name, args.demo, args.seed, args.out, args.quick,
+                               arm=arm_spec(args)):
         print(f"wrote {path}")
     return 0
 
@@ -107,7 +114,8 @@ def cmd_experiment(args) -> int:
 def cmd_serve(args) -> int:
     from app.studio.server import serve
 
-    serve(host=args.host, port=args.port, data_dir=args.data_dir, demo=args.demo)
+    serve(host=args.host, port=args.port, data_dir=args.data_dir, demo=args.demo,
+          arm=arm_spec(args))
     return 0
 
 
@@ -152,6 +160,7 @@ def build_parser() -> argparse.ArgumentParser:
                                 "and add one column per joint, radians")
     reproduce.add_argument("--seed", type=int, default=0)
     reproduce.add_argument("-o", "--output", type=Path, required=True)
+    add_arm_options(reproduce)
     reproduce.set_defaults(func=cmd_reproduce)
 
     export = sub.add_parser("export", help="write a sequence model as a C99 header")
@@ -168,6 +177,7 @@ def build_parser() -> argparse.ArgumentParser:
     experiment.add_argument("--seed", type=int, default=0)
     experiment.add_argument("--out", type=Path, default=Path("results"))
     experiment.add_argument("--quick", action="store_true", help="a small, fast setting")
+    add_arm_options(experiment)
     experiment.set_defaults(func=cmd_experiment)
 
     serve = sub.add_parser("serve", help="the browser app (the default command)")
@@ -186,11 +196,75 @@ def _add_serve_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--demo", type=Path, default=None,
                         help="demonstration CSV to open (default: the last session or the "
                              "square sample)")
+    add_arm_options(parser)
+
+
+def _log_to_stderr() -> None:
+    """Show the app's own log (the end effector chosen, meshes replaced) on stderr."""
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("%(levelname)s: %(message)s"))
+    log = logging.getLogger("app")
+    if not log.handlers:
+        log.addHandler(handler)
+        log.setLevel(logging.INFO)
+
+
+#: Options whose value is a comma-separated vector that may start with a minus sign.
+VECTOR_OPTIONS = ("--home", "--start")
+
+
+def _vector(text: str) -> tuple[float, ...]:
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers q1,...,qn; "
+                                         f"got {text!r}") from None
+    if not np.isfinite(values).all():
+        raise argparse.ArgumentTypeError(f"expected finite numbers; got {text!r}")
+    return values
+
+
+def add_arm_options(parser: argparse.ArgumentParser) -> None:
+    """Add ``--urdf``, ``--ee-link``, ``--home`` and ``--package-path`` to ``parser``."""
+    group = parser.add_argument_group("robot")
+    group.add_argument("--urdf", type=Path, default=None,
+                       help="the robot's URDF (default: the MiniARM)")
+    group.add_argument("--ee-link", default=None,
+                       help="end-effector link (default: the tip of the longest actuated "
+                            "chain, named in the log)")
+    group.add_argument("--home", type=_vector, default=None, metavar="Q1,...,QN",
+                       help="home posture, radians (metres for prismatic joints); default the "
+                            "middle of each joint's range")
+    group.add_argument("--package-path", type=Path, action="append", default=[],
+                       metavar="DIR", help="folder searched for package:// meshes "
+                                           "(repeatable; ROS_PACKAGE_PATH is searched too)")
+
+
+def arm_spec(args: argparse.Namespace) -> ArmSpec:
+    """The :class:`ArmSpec` of parsed options from :func:`add_arm_options`."""
+    return ArmSpec(urdf=args.urdf, ee_link=args.ee_link, home=args.home,
+                   package_paths=tuple(args.package_path))
+
+
+def normalise_vector_options(argv: list[str]) -> list[str]:
+    """``["--home", "-0.1,0.2"]`` -> ``["--home=-0.1,0.2"]`` for :data:`VECTOR_OPTIONS`, so
+    that a value starting with a minus sign is not read as an option."""
+    out, i = [], 0
+    while i < len(argv):
+        if argv[i] in VECTOR_OPTIONS and i + 1 < len(argv) and re.match(r"^-[\d.]",
+                                                                         argv[i + 1]):
+            out.append(f"{argv[i]}={argv[i + 1]}")
+            i += 2
+        else:
+            out.append(argv[i])
+            i += 1
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
+    _log_to_stderr()
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(normalise_vector_options(sys.argv[1:] if argv is None else argv))
     func = getattr(args, "func", cmd_serve)
     try:
         return func(args)

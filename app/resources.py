@@ -44,6 +44,12 @@ def sample_path(shape: str) -> Path:
     return _shipped("app.static", f"{shape}.csv")
 
 
+def is_sample(path) -> bool:
+    """Whether ``path`` is one of the shipped sample demonstrations."""
+    path = Path(path)
+    return path.stem in SAMPLES and path.resolve() == sample_path(path.stem).resolve()
+
+
 def load_sample(shape: str) -> tuple[np.ndarray, np.ndarray]:
     """Times (N,) and positions (N, 3) of the shipped sample ``shape``."""
     return load_demo(sample_path(shape))

@@ -1,9 +1,9 @@
 """A learned motion as a joint trajectory for a robot driver (``reproduce --through-arm``).
 
 The motion is played through the arm's closed loop as the studio plays it (Fig. 2, see
-:mod:`app.studio_playback`): each step the model completes the next point (eq. 15, 16-17 or
+:mod:`app.studio.player`): each step the model completes the next point (eq. 15, 16-17 or
 21), the arm is commanded there through inverse kinematics within the joint limits
-(:class:`~app.plant.ReachAwarePlant`), and the joint feedback, perturbed by eq. 18, goes back
+(:class:`~app.arm.plant.ReachAwarePlant`), and the joint feedback, perturbed by eq. 18, goes back
 through forward kinematics (eq. 13) as the next input. What is recorded is the command
 ``theta_hat``, the joint values a driver sends to the robot, with its forward kinematics.
 

@@ -33,8 +33,10 @@ from matplotlib.ticker import NullFormatter, ScalarFormatter
 from app.arm.kinematics import Arm
 from app.arm.learned_kinematics import fit_kinematics, kinematics_errors, kinematics_patterns
 from app.arm.plant import ReachAwarePlant
+from app.arm.spec import ArmSpec
+from app.arm.workspace import place_path, sample_placement
 from app.experiments.progress import Progress, stderr_progress
-from app.resources import load_sample
+from app.resources import is_sample, sample_path
 from ngpca import NGPCA
 from ngpca.io import atomic_write_bytes, load_demo
 from ngpca.preprocess import extent
@@ -382,13 +384,15 @@ QUICK = {"ddr": {"ratios": (2, 100), "n_directions": 2, "n_steps": 60},
                         "n_iter": 4000}}
 
 
-def run_experiment(name: str, demo: Path | None, seed: int, out: Path,
-                   quick: bool = False) -> list[Path]:
+def run_experiment(name: str, demo: Path | None, seed: int, out: Path, quick: bool = False,
+                   arm: ArmSpec | None = None) -> list[Path]:
     """Run one of the paper's experiments, print its table and write ``<name>.csv/.png``.
 
     ``ddr`` and ``noise`` learn ``demo`` with :func:`ngpca.sequence.fit_sequence`'s defaults
-    and reproduce through the MiniARM (:class:`app.arm.plant.ReachAwarePlant`); ``kinematics``
-    learns the arm itself. Everything random follows ``seed``.
+    and reproduce through the arm (:class:`app.arm.plant.ReachAwarePlant`); ``kinematics``
+    learns the arm itself. Everything random follows ``seed``. A shipped sample
+    (the square if ``demo`` is None) is placed in the arm's workspace first
+    (:func:`app.arm.workspace.sample_placement`).
 
     Parameters
     ----------
@@ -400,6 +404,8 @@ def run_experiment(name: str, demo: Path | None, seed: int, out: Path,
         Output folder (created).
     quick : bool
         A small setting (few directions, steps, units) that still runs end to end.
+    arm : ArmSpec, optional
+        The robot; default the MiniARM.
 
     Returns
     -------
@@ -410,13 +416,16 @@ def run_experiment(name: str, demo: Path | None, seed: int, out: Path,
         raise ValueError(f"unknown experiment {name!r}; expected one of {', '.join(EXPERIMENTS)}")
     settings = QUICK[name] if quick else {}
     start = time.perf_counter()
-    arm = Arm.load()
+    arm = (arm or ArmSpec()).load()
     progress = stderr_progress(name)
     if name == "kinematics":
         rows = kinematics_sweep(arm, seed=seed, progress=progress, **settings)
         table, png = kinematics_table(rows), kinematics_figure(rows)
     else:
-        _, X = load_sample("square") if demo is None else load_demo(demo)
+        demo = sample_path("square") if demo is None else Path(demo)
+        _, X = load_demo(demo)
+        if is_sample(demo):
+            X = place_path(X, sample_placement(arm))
         model = fit_sequence(X, seed=seed)
         path = learned_paths(model, [X])[0]
         sweep, tabulate, draw = {"ddr": (ddr_sweep, ddr_table, ddr_figure),

@@ -16,7 +16,8 @@ import viser
 
 from app.arm.kinematics import Arm
 from app.arm.plant import ReachAwarePlant
-from app.resources import LABELS, load_sample
+from app.arm.workspace import placed_sample, sample_placement
+from app.resources import LABELS
 from app.studio.actions import (
     Demonstrations,
     Experiments,
@@ -51,6 +52,8 @@ class Studio:
     ----------
     demos, recording, training, playback, files, experiments
         The controller parts (:class:`~app.studio.actions.StudioActions`).
+    placement : Placement
+        Where the samples are drawn for this arm.
     problems : list of str
         What could not be restored from the data directory (told to every new tab).
     """
@@ -62,10 +65,11 @@ class Studio:
         self.session = session
         self.state = StudioState()
         self.plant = ReachAwarePlant(arm)
-        self.scene = StudioScene(server, arm, fast_render=fast_render)
+        self.placement = sample_placement(arm)
+        self.scene = StudioScene(server, arm, self.placement, fast_render=fast_render)
         self.panel = StudioPanel(server)
-        self.ctx = StudioContext(server, arm, self.plant, self.state, session, self.scene,
-                                 self.panel)
+        self.ctx = StudioContext(server, arm, self.plant, self.placement, self.state, session,
+                                 self.scene, self.panel)
         self.playback = Playback(self.ctx)
         self.demos = Demonstrations(self.ctx, self.playback)
         self.recording = Recording(self.ctx, self.demos, self.playback)
@@ -101,7 +105,7 @@ class Studio:
             if demo is not None:
                 self.demos.open_file(Path(demo))
             elif not self.state.demos:
-                t, X = load_sample("square")
+                t, X = placed_sample("square", self.placement)
                 self.state.add(Demonstration(name=LABELS["square"], t=t, X=X, kind="sample"))
             if restored.model is not None:
                 self.training.adopt(restored.model, restored.trained_on)

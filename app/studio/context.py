@@ -17,6 +17,7 @@ import viser
 
 from app.arm.kinematics import Arm
 from app.arm.plant import ReachAwarePlant
+from app.arm.workspace import Placement
 from app.studio.data_dir import Session
 from app.studio.document import OwnedLock, StudioState
 from app.studio.scene import StudioScene
@@ -46,6 +47,8 @@ class StudioContext:
     arm : Arm
     plant : ReachAwarePlant
         The arm's closed loop; its configuration is the pose on screen.
+    placement : Placement
+        Where the shipped samples are drawn for this arm.
     state : StudioState
         The document; every read or change holds ``state.lock``.
     session : Session
@@ -58,6 +61,7 @@ class StudioContext:
     server: viser.ViserServer
     arm: Arm
     plant: ReachAwarePlant
+    placement: Placement
     state: StudioState
     session: Session
     scene: StudioScene

@@ -7,7 +7,8 @@ from pathlib import Path
 import numpy as np
 import viser
 
-from app.resources import LABELS, load_sample
+from app.arm.workspace import placed_sample
+from app.resources import LABELS
 from app.studio.actions.playback import Playback
 from app.studio.context import StudioContext
 from app.studio.document import Demonstration, holding_lock
@@ -53,7 +54,7 @@ class Demonstrations:
         with self.ctx.lock:
             index = self.ctx.state.find(LABELS[shape], "sample")
             if index is None:
-                t, X = load_sample(shape)
+                t, X = placed_sample(shape, self.ctx.placement)
                 self.keep(Demonstration(name=LABELS[shape], t=t, X=X, kind="sample"))
             else:
                 self.ctx.state.select(index)
