@@ -234,3 +234,33 @@ def test_recording_samples_the_tip_every_dt_and_a_second_record_does_not_restart
     assert recording.X[:, 1].max() - recording.X[:, 1].min() > 0.05
     studio.demos.undo_recording()
     assert studio.state.active_demo.name == "Square"
+
+
+def test_the_played_trajectory_downloads_as_joint_values_a_driver_can_take(studio, monkeypatch):
+    import yourdfpy
+
+    sent = {}
+    monkeypatch.setattr(studio.ctx, "send_file",
+                        lambda client, name, data: sent.update(name=name, data=data))
+    studio.files.download_trajectory(None)
+    assert not sent  # nothing played yet
+    train_quickly(studio)
+    studio.playback.set_start(0.0, (1.0, 0.0, 1.0), reverse=False)  # the path's centre
+    studio.playback.reset()
+    for _ in range(12):
+        studio.playback.step()
+    studio.files.download_trajectory(None)
+    header, *rows = sent["data"].decode().splitlines()
+    arm = studio.arm
+    assert header.split(",") == ["t", "x", "y", "z", *arm.joint_names]
+    table = np.array([[float(v) for v in row.split(",")] for row in rows])
+    assert len(table) == 13  # the start and every step
+    urdf = yourdfpy.URDF.load(str(arm.path), load_meshes=False)
+    for row in table:
+        urdf.update_cfg(dict(zip(arm.joint_names, row[4:], strict=True)))
+        tip = urdf.get_transform(arm.ee_link, urdf.base_link)[:3, 3]
+        np.testing.assert_allclose(row[1:4], tip, atol=1e-6)
+    # the arm went where the reproduction commanded (all within reach here)
+    commanded = np.array(studio.playback.player.positions)
+    np.testing.assert_allclose(table[:, 1:4], commanded, atol=1e-3)
+    assert np.all(table[:, 4:] >= arm.lower - 1e-12) and np.all(table[:, 4:] <= arm.upper + 1e-12)

@@ -316,6 +316,9 @@ class StudioPanel:
                                                   mime_type=".npz,application/octet-stream")
         self.download_demo = gui.add_button("Download demonstration", icon=viser.Icon.DOWNLOAD)
         self.download_model = gui.add_button("Download model", icon=viser.Icon.DOWNLOAD)
+        self.download_trajectory = gui.add_button(
+            "Download played trajectory", icon=viser.Icon.DOWNLOAD,
+            hint="t,x,y,z and one column per joint (radians), for a robot driver.")
         self.files_info = gui.add_markdown("")
 
     def _connect_files(self, actions: StudioActions) -> None:
@@ -333,6 +336,7 @@ class StudioPanel:
 
         self.download_demo.on_click(lambda e: files.download_demo(e.client))
         self.download_model.on_click(lambda e: files.download_model(e.client))
+        self.download_trajectory.on_click(lambda e: files.download_trajectory(e.client))
 
     def show_files_info(self, text: str) -> None:
         """The Files folder's note (where work is saved)."""

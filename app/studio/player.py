@@ -75,6 +75,8 @@ class Player:
     ----------
     positions : deque of ndarray, shape (3,)
         The reproduced path: the start, then every commanded point (the last ``KEEP``).
+    joints : deque of ndarray, shape (n,)
+        The arm's commanded joint values at the same steps (the last ``KEEP``).
     steps : int
         Steps taken so far.
     distance : float
@@ -101,6 +103,7 @@ class Player:
         closest = arm.arm.ik(start, arm.q, tol=plant.reach_tol)
         arm.reset(closest.q)
         self.out_of_reach = closest.error > plant.reach_tol
+        self.joints: deque[np.ndarray] = deque([arm.q.copy()], maxlen=KEEP)
         self.distance = self._distance(start)
         self.reached_at: int | None = 0 if self.distance < E_TH else None
 
@@ -115,6 +118,7 @@ class Player:
         measured = self.plant(target, self.noise, self.rng)
         self._reproducer.observe(measured)
         self.positions.append(target)
+        self.joints.append(self.plant.arm_plant.q.copy())
         self.steps += 1
         self.out_of_reach = self.plant.outside_reach
         self.distance = self._distance(target)

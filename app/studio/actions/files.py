@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import numpy as np
 import viser
 
+from app.arm.joint_trajectory import joint_trajectory_csv
 from app.studio.actions.demos import Demonstrations
 from app.studio.actions.playback import Playback
 from app.studio.actions.training import Training
@@ -12,6 +14,7 @@ from app.studio.document import Demonstration
 from app.studio.texts import model_summary
 from app.studio.uploads import demonstration_from_bytes, model_from_upload
 from ngpca.io import demo_to_csv
+from ngpca.sequence import SAMPLE_PERIOD
 
 
 class Files:
@@ -68,6 +71,22 @@ class Files:
             data = demo_to_csv(demo.t, demo.X).encode()
         name = demo.name if demo.name.endswith(".csv") else f"{demo.name}.csv"
         self.ctx.send_file(client, name.replace(" ", "_").lower(), data)
+
+    def download_trajectory(self, client: viser.ClientHandle | None) -> None:
+        """Send the reproduction just played as ``t,x,y,z,<joints>`` CSV (the format of
+        ``ngpca-studio reproduce --through-arm``): the commanded joint values, radians (metres
+        for a prismatic joint), with ``x,y,z`` their forward kinematics."""
+        with self.ctx.lock:
+            player = self.playback.player
+            if player is None or player.steps == 0:
+                self.ctx.notify(client, "Nothing played yet", "Press Play or Step first.",
+                                error=True)
+                return
+            Q = np.array(player.joints)
+            t = np.arange(len(Q)) * SAMPLE_PERIOD
+            arm = self.ctx.arm
+            data = joint_trajectory_csv(t, arm.fk(Q), Q, arm.joint_names).encode()
+        self.ctx.send_file(client, "ngpca_trajectory.csv", data)
 
     def download_model(self, client: viser.ClientHandle | None) -> None:
         """Send the trained model as ``.npz`` to the tab that asked."""
