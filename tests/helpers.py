@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import importlib.metadata
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
+import pytest
 
 from ngpca import NGPCA
 
@@ -36,3 +39,13 @@ def unit_covariance(model: NGPCA, j: int) -> np.ndarray:
     W, lam, s2 = model.components_[j], model.eigenvalues_[j], model.sigma2_[j]
     d = W.shape[0]
     return W @ np.diag(lam) @ W.T + s2 * (np.eye(d) - W @ W.T)
+
+
+def robots_dir() -> Path:
+    """The published arm descriptions (URDFs with meshes) of the example-robot-data wheel."""
+    try:
+        dist = importlib.metadata.distribution("example-robot-data")
+    except importlib.metadata.PackageNotFoundError:
+        pytest.fail("the published-arm tests need example-robot-data (a test extra): run "
+                    "`bash scripts/test.sh`, which installs it")
+    return Path(dist.locate_file("cmeel.prefix/share/example-robot-data/robots"))

@@ -264,3 +264,64 @@ def test_the_played_trajectory_downloads_as_joint_values_a_driver_can_take(studi
     commanded = np.array(studio.playback.player.positions)
     np.testing.assert_allclose(table[:, 1:4], commanded, atol=1e-3)
     assert np.all(table[:, 4:] >= arm.lower - 1e-12) and np.all(table[:, 4:] <= arm.upper + 1e-12)
+
+
+def _zip(files: dict[str, bytes]) -> bytes:
+    import io
+    import zipfile
+
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w") as archive:
+        for name, data in files.items():
+            archive.writestr(name, data)
+    return buffer.getvalue()
+
+
+def test_an_uploaded_arm_is_kept_and_the_studio_switches_to_it_and_back(tmp_path):
+    import viser
+
+    from app.arm.kinematics import Arm
+    from app.resources import miniarm_urdf
+    from app.studio.server import StudioHost
+
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    host = StudioHost(server, tmp_path / "data", fast_render=True)
+    try:
+        first = host.open(Arm.load())
+        told = []
+        first.ctx.notify = lambda client, title, body, error=False: told.append((title, body))
+        # a robot package: the MiniARM's URDF, renamed, in a folder as a ROS package lays it
+        urdf = miniarm_urdf().read_bytes().replace(b'name="miniarm"', b'name="my_arm"')
+        first.robots.upload("my_arm.zip", _zip({"my_arm/urdf/my_arm.urdf": urdf}))
+        assert told[-1][0] == "Robot kept", told
+        assert "my_arm/my_arm/urdf/my_arm.urdf" in first.robots.choices()
+        first.robots.use("my_arm/my_arm/urdf/my_arm.urdf")
+        wait_until(lambda: host.studio is not first, what="the studio on the new arm")
+        second = host.studio
+        assert second.arm.path.name == "my_arm.urdf"
+        assert second.session.data_dir == tmp_path / "data" / "arms" / "my_arm"
+        assert second.state.active_demo.name == "Square"  # a fresh folder starts on a sample
+        assert second.robots.current() == "my_arm/my_arm/urdf/my_arm.urdf"
+        second.robots.use("MiniARM (built in)")
+        wait_until(lambda: host.studio is not second, what="the studio back on the MiniARM")
+        assert host.studio.arm.is_miniarm and host.studio.session.data_dir == tmp_path / "data"
+    finally:
+        host.studio.stop()
+
+
+@pytest.mark.parametrize("files, problem", [
+    ({"../evil.urdf": b"<robot/>"}, "outside its folder"),
+    ({"/abs/evil.urdf": b"<robot/>"}, "outside its folder"),
+    ({"meshes/link.stl": b"solid"}, "holds no .urdf"),
+    ({"bad.urdf": b"<robot name='x'><link name='a'/></robot>"}, "actuated"),
+])
+def test_a_bad_robot_package_is_refused_and_leaves_nothing(studio, files, problem):
+    from app.studio.robot_files import robots_dir
+
+    told = []
+    studio.ctx.notify = lambda client, title, body, error=False: told.append((title, body))
+    studio.robots.upload("pkg.zip", _zip(files))
+    assert told and told[-1][0] == "Robot refused" and problem in told[-1][1], told
+    folder = robots_dir(studio.robots.data_dir)
+    assert not folder.exists() or list(folder.iterdir()) == []
+    assert studio.robots.choices() == ["MiniARM (built in)"]

@@ -7,7 +7,6 @@ against yourdfpy's own forward kinematics.
 
 from __future__ import annotations
 
-import importlib.metadata
 import logging
 import time
 from pathlib import Path
@@ -33,6 +32,7 @@ from app.arm.workspace import (
 from app.cli import build_parser, main, normalise_vector_options
 from app.resources import SAMPLES, load_sample
 from app.studio.uploads import check_path
+from tests.helpers import robots_dir
 
 L1, L2, L3 = 0.3, 0.2, 0.1
 LIMIT = '<limit lower="{lo}" upper="{hi}" effort="1" velocity="1"/>'
@@ -447,14 +447,6 @@ def test_a_bad_urdf_on_the_command_line_is_an_error(tmp_path, capsys):
 
 
 # -- a published arm ---------------------------------------------------------------------
-
-
-def robots_dir() -> Path:
-    try:
-        dist = importlib.metadata.distribution("example-robot-data")
-    except importlib.metadata.PackageNotFoundError:
-        pytest.skip("example-robot-data (a test extra) is not installed")
-    return Path(dist.locate_file("cmeel.prefix/share/example-robot-data/robots"))
 
 
 PUBLISHED = {"panda": ("panda_description/urdf/panda.urdf", "panda_hand_tcp", 7),

@@ -9,6 +9,7 @@ methods.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +17,7 @@ import viser
 
 from app.arm.kinematics import Arm
 from app.arm.plant import ReachAwarePlant
+from app.arm.spec import ArmSpec
 from app.arm.workspace import placed_sample, sample_placement
 from app.resources import LABELS
 from app.studio.actions import (
@@ -24,6 +26,7 @@ from app.studio.actions import (
     Files,
     Playback,
     Recording,
+    Robots,
     StudioActions,
     Training,
 )
@@ -47,6 +50,11 @@ class Studio:
         A demonstration CSV to load and select on start.
     fast_render : bool
         Scene without environment map and shadows (for software WebGL).
+    robots_in : Path, optional
+        The data directory uploaded robots are kept in (default: ``session.data_dir``).
+    switch_arm : callable, optional
+        ``switch_arm(spec)`` rebuilds the studio on another arm (the Files panel's Arm);
+        None: the arm cannot be changed from the panel.
 
     Attributes
     ----------
@@ -59,7 +67,9 @@ class Studio:
     """
 
     def __init__(self, server: viser.ViserServer, arm: Arm, session: Session,
-                 demo: Path | None = None, fast_render: bool = False):
+                 demo: Path | None = None, fast_render: bool = False,
+                 robots_in: Path | None = None,
+                 switch_arm: Callable[[ArmSpec], object] | None = None):
         self.server = server
         self.arm = arm
         self.session = session
@@ -76,23 +86,28 @@ class Studio:
         self.training = Training(self.ctx, self.demos, self.playback)
         self.files = Files(self.ctx, self.demos, self.training, self.playback)
         self.experiments = Experiments(self.ctx, self.playback)
+        self.robots = Robots(self.ctx, robots_in or session.data_dir, switch_arm)
         self.actions = StudioActions(self.demos, self.recording, self.training, self.playback,
-                                     self.files, self.experiments)
+                                     self.files, self.experiments, self.robots)
         self.panel.connect(self.actions)
         self.problems: list[str] = []
         self._restore(demo)
         self.scene.gizmo.on_update(self.recording.gizmo_moved)
-        server.on_client_connect(self._client_connected)
 
     @property
     def q(self) -> np.ndarray:
         """The arm's joint values as shown."""
         return self.ctx.q
 
-    def stop(self) -> None:
-        """Stop playback and training, then the server."""
+    def stop_work(self) -> None:
+        """Stop playback, recording and training (the model so far is kept)."""
         self.playback.pause()
+        self.recording.stop()
         self.training.stop()
+
+    def stop(self) -> None:
+        """Stop the work, then the server."""
+        self.stop_work()
         self.server.stop()
 
     def _restore(self, demo: Path | None) -> None:
@@ -114,7 +129,8 @@ class Studio:
         self.panel.show_files_info(f"Demonstrations and the model are saved as they are made "
                                    f"in `{self.session.data_dir}`.")
 
-    def _client_connected(self, client: viser.ClientHandle) -> None:
+    def client_connected(self, client: viser.ClientHandle) -> None:
+        """Tell a new tab what could not be restored."""
         for problem in self.problems:
             client.add_notification("Could not restore everything", problem, color="yellow",
                                     auto_close_seconds=15.0)

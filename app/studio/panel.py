@@ -78,6 +78,7 @@ class StudioPanel:
         self._connect_reproduce(actions)
         self._connect_experiments(actions)
         self._connect_files(actions)
+        self._connect_robots(actions)
 
     # -- Teach --------------------------------------------------------------------------
     def _build_teach(self, gui: viser.GuiApi) -> None:
@@ -320,6 +321,13 @@ class StudioPanel:
             "Download played trajectory", icon=viser.Icon.DOWNLOAD,
             hint="t,x,y,z and one column per joint (radians), for a robot driver.")
         self.files_info = gui.add_markdown("")
+        gui.add_markdown("**Arm**: the MiniARM or your own. Upload a `.urdf`, or a `.zip` of "
+                         "a URDF with its mesh folders; each arm keeps its own work.")
+        self.arm_choice = gui.add_dropdown("Arm", [NO_DEMO], initial_value=NO_DEMO)
+        self.use_arm = gui.add_button("Use this arm", icon=viser.Icon.ROBOT)
+        self.upload_arm = gui.add_upload_button("Upload arm (.urdf or .zip)",
+                                                icon=viser.Icon.UPLOAD,
+                                                mime_type=".urdf,.zip,application/zip")
 
     def _connect_files(self, actions: StudioActions) -> None:
         files = actions.files
@@ -337,6 +345,23 @@ class StudioPanel:
         self.download_demo.on_click(lambda e: files.download_demo(e.client))
         self.download_model.on_click(lambda e: files.download_model(e.client))
         self.download_trajectory.on_click(lambda e: files.download_trajectory(e.client))
+
+    def _connect_robots(self, actions: StudioActions) -> None:
+        robots = actions.robots
+        self.use_arm.on_click(lambda e: robots.use(self.arm_choice.value, e.client))
+
+        @self.upload_arm.on_upload
+        def _(event: viser.GuiEvent) -> None:
+            file = self.upload_arm.value
+            robots.upload(file.name, file.content, event.client)
+
+        self.show_robots(robots.choices(), robots.current())
+
+    def show_robots(self, choices: list[str], current: str) -> None:
+        """The arms to choose from, the one in use selected."""
+        with self.server.atomic():
+            self.arm_choice.options = choices if current in choices else [*choices, current]
+            self.arm_choice.value = current
 
     def show_files_info(self, text: str) -> None:
         """The Files folder's note (where work is saved)."""

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import viser
 
+from app.arm.kinematics import Arm
 from app.arm.spec import ArmSpec, arm_data_dir
 from app.studio.app import Studio
 from app.studio.data_dir import Session, default_data_dir
@@ -89,26 +90,82 @@ def start(host: str = "127.0.0.1", port: int = 8080, data_dir: Path | None = Non
     """
     check_port(host, port)
     spec = arm if arm is not None else ArmSpec()
-    arm = spec.load()
-    data_dir = arm_data_dir(Path(data_dir) if data_dir is not None else default_data_dir(), arm)
-    try:
-        data_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ValueError(f"cannot use {data_dir} as the data directory: "
-                         f"{exc.strerror or exc}; choose another with --data-dir") from None
-    session = Session(data_dir)
+    loaded = spec.load()
+    base = Path(data_dir) if data_dir is not None else default_data_dir()
+    _make_data_dir(arm_data_dir(base, loaded))
     server = viser.ViserServer(host=host, port=port, label="NGPCA Studio", verbose=False)
     if port != 0 and server.get_port() != port:
         server.stop()
         raise PortBusyError(f"port {port} on {host} was taken while starting; choose "
                             "another --port")
     try:
-        studio = Studio(server, arm, session, demo=demo, fast_render=fast_render)
+        studio = StudioHost(server, base, fast_render).open(loaded, demo)
     except BaseException:
         server.stop()
         raise
     threading.Thread(target=warm_up, name="numba-warm-up", daemon=True).start()
     return studio
+
+
+def _make_data_dir(data_dir: Path) -> None:
+    try:
+        data_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"cannot use {data_dir} as the data directory: "
+                         f"{exc.strerror or exc}; choose another with --data-dir") from None
+
+
+class StudioHost:
+    """One viser server and the studio on it, rebuilt when the user picks another arm.
+
+    Parameters
+    ----------
+    server : viser.ViserServer
+    data_dir : Path
+        The data directory; each arm other than the MiniARM works in its own folder of it
+        (:func:`~app.arm.spec.arm_data_dir`), and uploaded robots are kept in it.
+    fast_render : bool
+
+    Attributes
+    ----------
+    studio : Studio or None
+        The studio being served.
+    """
+
+    def __init__(self, server: viser.ViserServer, data_dir: Path, fast_render: bool = False):
+        self.server = server
+        self.data_dir = Path(data_dir)
+        self.fast_render = fast_render
+        self.studio: Studio | None = None
+        self._lock = threading.Lock()
+        server.on_client_connect(self._client_connected)
+
+    def open(self, arm: Arm, demo: Path | None = None) -> Studio:
+        """Serve a studio on ``arm``; the one served before is stopped and its panel and
+        scene cleared (its work is saved as it is made)."""
+        with self._lock:
+            data_dir = arm_data_dir(self.data_dir, arm)
+            _make_data_dir(data_dir)
+            if self.studio is not None:
+                self.studio.stop_work()
+                self.server.gui.reset()
+                self.server.scene.reset()
+            self.studio = Studio(self.server, arm, Session(data_dir), demo=demo,
+                                 fast_render=self.fast_render, robots_in=self.data_dir,
+                                 switch_arm=self.switch)
+            camera = self.server.initial_camera
+            for client in self.server.get_clients().values():  # frame the new arm
+                client.camera.look_at, client.camera.position = camera.look_at, camera.position
+            return self.studio
+
+    def switch(self, spec: ArmSpec) -> Studio:
+        """Load the arm ``spec`` (a ValueError leaves the current studio as it is) and serve
+        a studio on it."""
+        return self.open(spec.load())
+
+    def _client_connected(self, client: viser.ClientHandle) -> None:
+        if self.studio is not None:
+            self.studio.client_connected(client)
 
 
 def serve(host: str = "127.0.0.1", port: int = 8080, data_dir: Path | None = None,

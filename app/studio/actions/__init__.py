@@ -13,6 +13,7 @@ from app.studio.actions.experiments import Experiments
 from app.studio.actions.files import Files
 from app.studio.actions.playback import Playback
 from app.studio.actions.recording import Recording
+from app.studio.actions.robot import Robots
 from app.studio.actions.training import Training
 
 
@@ -26,3 +27,4 @@ class StudioActions:
     playback: Playback
     files: Files
     experiments: Experiments
+    robots: Robots
