@@ -56,6 +56,7 @@ def make_demonstration(
     center=(0.25, 0.0, 0.20),
     tilt: float = 0.0,
     seed: int | None = 0,
+    speed_ratio: float = 1.0,
 ):
     """A noisy hand-guided demonstration of a closed planar shape.
 
@@ -77,6 +78,9 @@ def make_demonstration(
     tilt : float
         Lean of the drawing plane, radians.
     seed : int or None
+    speed_ratio : float
+        Fastest over slowest speed along the shape (1: a steady hand). The hand is slowest
+        a quarter of the way round and fastest three quarters of the way round, every lap.
 
     Returns
     -------
@@ -91,10 +95,26 @@ def make_demonstration(
     t = np.arange(n_samples) * dt
     u = t / (n_samples * dt)
     wobble = 0.015 * np.sin(2 * np.pi * 3.1 * u + rng.uniform(0, 2 * np.pi))
-    phase = laps * u + wobble
+    phase = varying_speed_phase(laps * u, speed_ratio) + wobble
     clean = plane_embedding(shape_curve(shape, phase, size), center, tilt)
     X = clean + rng.normal(0.0, noise, clean.shape)
     return t, X, clean
+
+
+def varying_speed_phase(steady, speed_ratio: float) -> np.ndarray:
+    """Phases (laps) reached at the times a steady hand would be at ``steady``, for a hand
+    whose speed along the shape varies as ``1 - a sin(2 pi phase)`` with
+    ``(1 + a) / (1 - a) = speed_ratio``; every lap takes as long as the steady hand's."""
+    if not (np.isfinite(speed_ratio) and speed_ratio >= 1):
+        raise ValueError(f"speed_ratio must be a number >= 1; got {speed_ratio!r}")
+    steady = np.asarray(steady, dtype=float)
+    a = (speed_ratio - 1) / (speed_ratio + 1)
+    grid = np.linspace(0.0, 1.0, 4001)
+    slowness = 1.0 / (1.0 - a * np.sin(2 * np.pi * grid))
+    elapsed = np.r_[0.0, np.cumsum((slowness[1:] + slowness[:-1]) / 2 * np.diff(grid))]
+    elapsed /= elapsed[-1]  # fraction of a lap's time spent up to each phase
+    lap = np.floor(steady)
+    return lap + np.interp(steady - lap, elapsed, grid)
 
 
 def true_path(shape: str, size: float = 0.10, center=(0.25, 0.0, 0.20), tilt: float = 0.0,

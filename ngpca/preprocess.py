@@ -110,6 +110,20 @@ def smooth(X: np.ndarray, sigma: float) -> np.ndarray:
 
 def resample(X: np.ndarray, spacing: float) -> np.ndarray:
     """Points at a constant arc-length ``spacing`` along the polyline ``X`` (N, D)."""
+    return resample_timed(X, np.arange(len(X), dtype=float), spacing)[0]
+
+
+def resample_timed(X: np.ndarray, t: np.ndarray, spacing: float
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """Points at a constant arc-length ``spacing`` along the polyline ``X`` (N, D), each with
+    the time the demonstration passed it (``t`` interpolated along the arc length).
+
+    Returns
+    -------
+    Y : ndarray, shape (N', D)
+    times : ndarray, shape (N',)
+        Non-decreasing; ``diff(times)`` is how long the demonstration took per step.
+    """
     seg = np.linalg.norm(np.diff(X, axis=0), axis=1)
     s = np.r_[0.0, np.cumsum(seg)]
     if s[-1] < 2 * spacing:
@@ -117,17 +131,24 @@ def resample(X: np.ndarray, spacing: float) -> np.ndarray:
                          f"{spacing * 1000:.1f} mm are needed")
     keep = np.r_[True, seg > 0]
     targets = np.arange(0.0, s[-1], spacing)
-    return np.column_stack([np.interp(targets, s[keep], X[keep, k]) for k in range(X.shape[1])])
+    Y = np.column_stack([np.interp(targets, s[keep], X[keep, k]) for k in range(X.shape[1])])
+    # a pause leaves several samples at one arc length: its time goes to the step after it
+    return Y, np.interp(targets, s[keep], np.asarray(t, dtype=float)[keep])
+
+
+def sample_times(t, n: int) -> np.ndarray:
+    """Check a demonstration's sample times: ``n`` finite, strictly increasing seconds."""
+    t = np.asarray(t, dtype=float)
+    if t.shape != (n,):
+        raise ValueError(f"the sample times must be {n} numbers, one per point; got shape "
+                         f"{t.shape}")
+    if not np.isfinite(t).all() or np.any(np.diff(t) <= 0):
+        raise ValueError("the sample times must be finite and strictly increasing")
+    return t
 
 
 def prepare(X, settings: Preprocessing | None = Preprocessing()) -> tuple[np.ndarray, float]:
-    """Smooth and resample a demonstration.
-
-    Parameters
-    ----------
-    X : array-like, shape (N, D)
-    settings : Preprocessing or None
-        ``None`` keeps the raw samples (the paper's path).
+    """Smooth and resample a demonstration (see :func:`prepare_timed`).
 
     Returns
     -------
@@ -137,10 +158,42 @@ def prepare(X, settings: Preprocessing | None = Preprocessing()) -> tuple[np.nda
         The spacing used (for raw samples: their median step).
     """
     X = as_patterns(X, "demonstration", min_rows=3)
+    Y, _, spacing = prepare_timed(X, np.arange(len(X), dtype=float), settings)
+    return Y, spacing
+
+
+def prepare_timed(X, t, settings: Preprocessing | None = Preprocessing()
+                  ) -> tuple[np.ndarray, np.ndarray, float]:
+    """Smooth and resample a demonstration, keeping when each prepared point was passed.
+
+    Parameters
+    ----------
+    X : array-like, shape (N, D)
+    t : array-like, shape (N,)
+        Sample times, seconds, strictly increasing.
+    settings : Preprocessing or None
+        ``None`` keeps the raw samples (the paper's path).
+
+    Returns
+    -------
+    Y : ndarray, shape (N', D)
+        The prepared path.
+    times : ndarray, shape (N',)
+        The demonstration's time at each prepared point, seconds.
+    spacing : float
+        The spacing used (for raw samples: their median step).
+    """
+    X = as_patterns(X, "demonstration", min_rows=3)
+    t = sample_times(t, len(X))
     if settings is None:
-        return X.copy(), float(np.median(np.linalg.norm(np.diff(X, axis=0), axis=1)))
+        spacing = float(np.median(np.linalg.norm(np.diff(X, axis=0), axis=1)))
+        if spacing <= 0:
+            raise ValueError("the demonstration does not move: most samples repeat the "
+                             "previous one")
+        return X.copy(), t.copy(), spacing
     Y = smooth(X, settings.smoothing)
     spacing = settings.spacing or extent(Y) / settings.points_per_extent
     if spacing <= 0:
         raise ValueError("the demonstration does not move: all samples are the same point")
-    return resample(Y, spacing), float(spacing)
+    Y, times = resample_timed(Y, t, spacing)
+    return Y, times, float(spacing)

@@ -15,13 +15,17 @@ import numpy as np
 
 from .._validation import as_patterns
 from ..model import NGPCA
-from ..preprocess import Preprocessing, prepare
+from ..preprocess import Preprocessing, prepare, prepare_timed
+from .loops import arc_length, first_loop
 from .metadata import SequenceMetadata
-from .patterns import windows
+from .patterns import SAMPLE_PERIOD, windows
 
 #: NGPCA parameters of :func:`fit_sequence` unless overridden; chosen by measurement on noisy
 #: 10 cm squares, circles and figure eights (see the README's "Choosing the defaults").
 SEQUENCE_DEFAULTS = {"n_units": 30, "n_components": 2, "n_iter": 20_000}
+
+#: Prepared points per unit that :func:`capacity` keeps (the defaults' ratio on a square).
+POINTS_PER_UNIT = 4.0
 
 
 @dataclass(frozen=True)
@@ -58,19 +62,23 @@ class SequenceSettings:
         return cls(preprocessing=None, window=2, sigma_floor=0.0)
 
 
-def prepared_paths(demos: Sequence, preprocessing: Preprocessing | None
-                   ) -> tuple[list[np.ndarray], float]:
-    """The paths a model learns from demonstrations, with one common spacing.
+def timed_paths(demos: Sequence, preprocessing: Preprocessing | None, times: Sequence = ()
+                ) -> tuple[list[np.ndarray], list[np.ndarray], float]:
+    """The paths a model learns from demonstrations, with one common spacing, and the time
+    the demonstration passed each of their points.
 
     Parameters
     ----------
     demos : sequence of array-like, shape (N_k, D)
     preprocessing : Preprocessing or None
         ``None`` keeps the raw samples (the spacing is then the median raw step).
+    times : sequence of array-like, shape (N_k,), optional
+        Each demonstration's sample times, seconds; empty: every ``SAMPLE_PERIOD``.
 
     Returns
     -------
     paths : list of ndarray, shape (N'_k, D)
+    path_times : list of ndarray, shape (N'_k,)
     spacing : float
         Distance between consecutive points of the prepared paths.
     """
@@ -81,12 +89,39 @@ def prepared_paths(demos: Sequence, preprocessing: Preprocessing | None
     if len(dims) > 1:
         raise ValueError(f"the demonstrations must share one dimension; got points of "
                          f"dimension {', '.join(map(str, dims))}")
-    if preprocessing is None:
-        paths = [prepare(X, None) for X in demos]
-        return [Y for Y, _ in paths], float(np.median([s for _, s in paths]))
-    spacing = preprocessing.spacing or min(prepare(X, preprocessing)[1] for X in demos)
-    common = replace(preprocessing, spacing=spacing)
-    return [prepare(X, common)[0] for X in demos], float(spacing)
+    if len(times) == 0:
+        times = [np.arange(len(X)) * SAMPLE_PERIOD for X in demos]
+    if len(times) != len(demos):
+        raise ValueError(f"got {len(times)} lists of sample times for {len(demos)} "
+                         f"demonstrations")
+
+    def each(settings):
+        prepared = []
+        for k, (X, t) in enumerate(zip(demos, times, strict=True)):
+            try:
+                prepared.append(prepare_timed(X, t, settings))
+            except ValueError as exc:
+                raise ValueError(f"demonstration {k + 1}: {exc}") from None
+        return prepared
+
+    if preprocessing is None or preprocessing.spacing is None:
+        first = each(preprocessing)
+        if preprocessing is None:
+            return ([Y for Y, _, _ in first], [t for _, t, _ in first],
+                    float(np.median([s for _, _, s in first])))
+        spacing = min(s for _, _, s in first)
+    else:
+        spacing = preprocessing.spacing
+    prepared = each(replace(preprocessing, spacing=spacing))
+    return [Y for Y, _, _ in prepared], [t for _, t, _ in prepared], float(spacing)
+
+
+def prepared_paths(demos: Sequence, preprocessing: Preprocessing | None
+                   ) -> tuple[list[np.ndarray], float]:
+    """The paths a model learns from demonstrations, with one common spacing (see
+    :func:`timed_paths`)."""
+    paths, _, spacing = timed_paths(demos, preprocessing)
+    return paths, spacing
 
 
 def training_patterns(paths: Sequence[np.ndarray], window: int = 2) -> np.ndarray:
@@ -99,9 +134,60 @@ def training_patterns(paths: Sequence[np.ndarray], window: int = 2) -> np.ndarra
     return np.vstack([windows(Y, window) for Y in paths])
 
 
+def capacity(paths: Sequence[np.ndarray], spacing: float, window: int = 4) -> dict:
+    """Units and online steps for paths of a given total length, when the user sets neither.
+
+    The defaults (:data:`SEQUENCE_DEFAULTS`) were measured on one 10 cm square: 30 units for
+    its 120 points per loop, one unit per ``POINTS_PER_UNIT`` = 4 points. The capacity keeps
+    that ratio over the total length of the distinct motion (each path's first loop, or the
+    whole of an open path, :func:`~ngpca.sequence.loops.first_loop`), never below the
+    defaults, and the online steps grow in proportion to the units.
+
+    Returns
+    -------
+    dict
+        ``n_units`` and ``n_iter``.
+    """
+    length = sum(arc_length(first_loop(Y, spacing)[0])[-1] for Y in paths)
+    n_patterns = sum(len(Y) - window + 1 for Y in paths)
+    units = max(SEQUENCE_DEFAULTS["n_units"], int(np.ceil(length / (POINTS_PER_UNIT * spacing))))
+    units = max(1, min(units, n_patterns // 2))
+    steps = int(SEQUENCE_DEFAULTS["n_iter"] * max(units / SEQUENCE_DEFAULTS["n_units"], 1.0))
+    return {"n_units": units, "n_iter": steps}
+
+
+def step_durations(model: NGPCA, paths: Sequence[np.ndarray], path_times: Sequence[np.ndarray],
+                   window: int) -> np.ndarray:
+    """How long one step takes in each unit: the mean over the training windows it wins
+    (eq. 8) of the demonstrated seconds per step across the window.
+
+    A unit that wins no window gets the mean over all windows. The reproduction reports the
+    winner's duration for each step (:meth:`~ngpca.sequence.reproduce.Reproducer.duration`),
+    so it keeps the demonstrated speed profile: a step is about one spacing long everywhere,
+    and it lasts as long as the demonstration took for it there.
+
+    Returns
+    -------
+    ndarray, shape (n_units,)
+        Seconds per step.
+    """
+    P = training_patterns(paths, window)
+    per_window = np.concatenate([(t[window - 1 :] - t[: len(t) - window + 1]) / (window - 1)
+                                 for t in path_times])
+    winners = model.potential(P).argmin(axis=1)
+    m = len(model.centers_)
+    counts = np.bincount(winners, minlength=m)
+    sums = np.bincount(winners, weights=per_window, minlength=m)
+    return np.where(counts > 0, sums / np.maximum(counts, 1), per_window.mean())
+
+
 def fit_demonstrations(demos: Sequence, settings: SequenceSettings = SequenceSettings(),
-                       callback=None, names: Sequence[str] = (), **params) -> NGPCA:
-    """Learn one model of one or several demonstrations (the CLI and the studio call this).
+                       callback=None, names: Sequence[str] = (), times: Sequence = (),
+                       **params) -> NGPCA:
+    """Learn one model of one or several demonstrations, with their timing.
+
+    This is the bare fit; :func:`~ngpca.sequence.verify.fit_verified` (what the CLI and the
+    studio call) checks the result and retries on failure.
 
     Parameters
     ----------
@@ -112,27 +198,45 @@ def fit_demonstrations(demos: Sequence, settings: SequenceSettings = SequenceSet
         Passed to :meth:`NGPCA.fit`; returning True stops training.
     names : sequence of str, optional
         The demonstrations' names, recorded in the metadata.
+    times : sequence of array-like, shape (N_k,), optional
+        Sample times of each demonstration, seconds (default: every ``SAMPLE_PERIOD``).
     **params
-        :class:`NGPCA` parameters; unset ones come from :data:`SEQUENCE_DEFAULTS`.
+        :class:`NGPCA` parameters; unset units and steps follow the total path length
+        (:func:`capacity`), others come from :data:`SEQUENCE_DEFAULTS`.
 
     Returns
     -------
     NGPCA
-        Fitted; ``metadata_`` is a :class:`SequenceMetadata`'s dict.
+        Fitted; ``metadata_`` is a :class:`SequenceMetadata`'s dict, with the seconds per
+        step of each unit.
     """
-    paths, spacing = prepared_paths(demos, settings.preprocessing)
+    paths, path_times, spacing = timed_paths(demos, settings.preprocessing, times)
+    return fit_prepared(paths, path_times, spacing, settings, callback, names, **params)
+
+
+def fit_prepared(paths: Sequence[np.ndarray], path_times: Sequence[np.ndarray], spacing: float,
+                 settings: SequenceSettings = SequenceSettings(), callback=None,
+                 names: Sequence[str] = (), **params) -> NGPCA:
+    """:func:`fit_demonstrations` on paths already prepared by :func:`timed_paths`."""
     preprocessing = settings.preprocessing
     if preprocessing is not None:
         preprocessing = replace(preprocessing, spacing=spacing)
     if settings.sigma_floor > 0:
         params.setdefault("min_variance", (settings.sigma_floor * spacing) ** 2)
-    model = NGPCA(**{**SEQUENCE_DEFAULTS, **params})
-    model.metadata_ = SequenceMetadata(
+    auto = capacity(paths, spacing, settings.window)
+    if "n_units" in params:
+        auto["n_iter"] = SEQUENCE_DEFAULTS["n_iter"]
+    model = NGPCA(**{**SEQUENCE_DEFAULTS, **auto, **params})
+    meta = SequenceMetadata(
         point_dim=paths[0].shape[1], window=settings.window, spacing=spacing,
         sigma_floor=settings.sigma_floor,
         preprocessing=None if preprocessing is None else preprocessing.to_dict(),
-        n_demonstrations=len(paths), demonstrations=tuple(names)).to_dict()
-    return model.fit(training_patterns(paths, settings.window), callback=callback)
+        n_demonstrations=len(paths), demonstrations=tuple(names))
+    model.metadata_ = meta.to_dict()
+    model.fit(training_patterns(paths, settings.window), callback=callback)
+    durations = step_durations(model, paths, path_times, settings.window)
+    model.metadata_ = replace(meta, step_durations=tuple(map(float, durations))).to_dict()
+    return model
 
 
 def fit_sequence(X, settings: SequenceSettings = SequenceSettings(), callback=None,

@@ -29,6 +29,15 @@ class SequenceMetadata:
         How many demonstrations were learned together.
     demonstrations : tuple of str
         Their names (file names in the CLI, the studio's keys), when known.
+    step_durations : tuple of float
+        Seconds one reproduction step takes in each unit (one per unit, in unit order), as
+        demonstrated; empty for models trained before timing was kept (a step then takes
+        ``SAMPLE_PERIOD``).
+    verified : bool or None
+        Whether the model passed :func:`~ngpca.sequence.verify.verify` on its own
+        demonstrations (None: not checked).
+    verification : str
+        The verification's report in plain language (why it failed, when it did).
     """
 
     point_dim: int | None = None
@@ -38,11 +47,15 @@ class SequenceMetadata:
     preprocessing: dict | None = None
     n_demonstrations: int = 1
     demonstrations: tuple[str, ...] = ()
+    step_durations: tuple[float, ...] = ()
+    verified: bool | None = None
+    verification: str = ""
 
     def to_dict(self) -> dict:
         """The JSON-ready dict stored as ``NGPCA.metadata_``."""
         meta = asdict(self)
         meta["demonstrations"] = list(self.demonstrations)
+        meta["step_durations"] = list(self.step_durations)
         return meta
 
     @classmethod
@@ -53,4 +66,6 @@ class SequenceMetadata:
         known = {k: meta[k] for k in cls.__dataclass_fields__ if k in meta}
         if "demonstrations" in known:
             known["demonstrations"] = tuple(str(name) for name in known["demonstrations"])
+        if "step_durations" in known:
+            known["step_durations"] = tuple(float(v) for v in known["step_durations"])
         return cls(**known)

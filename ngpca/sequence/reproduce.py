@@ -14,7 +14,8 @@ import numpy as np
 
 from .._validation import positive_int
 from ..model import NGPCA
-from .patterns import point_dim, step_constraint, window_of
+from .metadata import SequenceMetadata
+from .patterns import SAMPLE_PERIOD, point_dim, step_constraint, window_of
 
 Plant = Callable[[np.ndarray, float, np.random.Generator], np.ndarray]
 
@@ -79,6 +80,9 @@ class Reproducer:
 
                 memory_threshold = float(chi2.ppf(0.999, (self.window - 2) * D))
         self.memory_threshold = memory_threshold
+        durations = SequenceMetadata.from_dict(model.metadata_).step_durations
+        self._durations = (np.asarray(durations, dtype=float)
+                           if len(durations) == len(model.centers_) else None)
         self.reset(x0)
 
     def reset(self, x0) -> None:
@@ -103,6 +107,11 @@ class Reproducer:
             if not energy - energy_current <= self.memory_threshold:
                 z, winner = z_current, winner_current
         return z[self._free_slice].copy(), winner
+
+    def duration(self, winner: int) -> float:
+        """Seconds the step predicted with unit ``winner`` takes, as demonstrated there
+        (``SAMPLE_PERIOD`` for a model that records no timing)."""
+        return SAMPLE_PERIOD if self._durations is None else float(self._durations[winner])
 
     def observe(self, x) -> None:
         """Feed back the measured position (D,) reached after the last prediction."""
@@ -143,11 +152,15 @@ class Rollout:
         What the model asked for at each step.
     winners : ndarray of int, shape (n_steps,)
         The winning unit of each step.
+    times : ndarray, shape (n_steps + 1,)
+        When each position is reached, seconds from the start: the sum of the steps'
+        demonstrated durations (:meth:`Reproducer.duration`).
     """
 
     positions: np.ndarray
     targets: np.ndarray
     winners: np.ndarray
+    times: np.ndarray
 
 
 def rollout(model: NGPCA, x0, n_steps: int, reverse: bool = False, plant: Plant | None = None,
@@ -184,9 +197,11 @@ def rollout(model: NGPCA, x0, n_steps: int, reverse: bool = False, plant: Plant 
     positions = np.empty((n_steps + 1, D))
     targets = np.empty((n_steps, D))
     winners = np.empty(n_steps, dtype=int)
+    durations = np.empty(n_steps)
     positions[0] = reproducer.recent[-1]
     for i in range(n_steps):
         targets[i], winners[i] = reproducer.predict()
+        durations[i] = reproducer.duration(winners[i])
         positions[i + 1] = plant(targets[i], noise, rng)
         reproducer.observe(positions[i + 1])
-    return Rollout(positions, targets, winners)
+    return Rollout(positions, targets, winners, np.r_[0.0, np.cumsum(durations)])

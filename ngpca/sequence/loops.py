@@ -1,0 +1,60 @@
+"""Where a prepared demonstration closes its first loop, and the arc length along a path.
+
+A hand demonstration of a closed motion goes round several times; an open one goes from its
+start to its end once. The first loop (or the whole open path) is what a model must learn
+once: it sets the capacity (:func:`~ngpca.sequence.fitting.capacity`) and is the reference
+the verification tracks a reproduction along (:mod:`~ngpca.sequence.verify`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: The path closes where it comes back within this many spacings of its start...
+RETURN_RADIUS = 3.0
+#: ... heading the way it started (cosine of the angle between the two headings at least
+#: this): a figure eight passing its start at the crossing, or an out-and-back motion coming
+#: back along its line, has not closed its loop yet.
+RETURN_HEADING = 0.9
+
+
+def arc_length(path: np.ndarray) -> np.ndarray:
+    """Cumulative arc length at every point of the polyline ``path`` (N, D), from 0."""
+    return np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))]
+
+
+def _headings(path: np.ndarray) -> np.ndarray:
+    ahead = np.r_[path[2:], path[-1:], path[-1:]]
+    behind = np.r_[path[:1], path[:1], path[:-2]]
+    step = ahead - behind
+    return step / np.maximum(np.linalg.norm(step, axis=1, keepdims=True), 1e-300)
+
+
+def loop_end(path: np.ndarray, spacing: float) -> int | None:
+    """Index at which ``path`` (N, D) first closes its loop, or None for an open path.
+
+    The loop closes at the point nearest the start among those within ``RETURN_RADIUS``
+    spacings of it that head the start's way (``RETURN_HEADING``), after the path has first
+    left that neighbourhood.
+    """
+    path = np.asarray(path, dtype=float)
+    near = np.linalg.norm(path - path[0], axis=1) < RETURN_RADIUS * spacing
+    left = np.flatnonzero(~near)
+    if len(left) == 0:
+        return None
+    heading = _headings(path)
+    aligned = heading @ heading[0] >= RETURN_HEADING
+    candidates = np.flatnonzero(near & aligned & (np.arange(len(path)) > left[0]))
+    if len(candidates) == 0:
+        return None
+    # the first stretch of candidates is the first return; its point nearest the start
+    breaks = np.flatnonzero(np.diff(candidates) > 1)
+    stretch = candidates[: breaks[0] + 1] if len(breaks) else candidates
+    return int(stretch[np.argmin(np.linalg.norm(path[stretch] - path[0], axis=1))])
+
+
+def first_loop(path: np.ndarray, spacing: float) -> tuple[np.ndarray, bool]:
+    """The first loop of ``path`` (its points up to :func:`loop_end`), or the whole path if
+    it is open; with whether it is closed."""
+    end = loop_end(path, spacing)
+    return (np.asarray(path[: end + 1]), True) if end is not None else (np.asarray(path), False)
