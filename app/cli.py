@@ -23,10 +23,9 @@ from ngpca import NGPCA
 from ngpca.io import load_demo, save_demo
 from ngpca.preprocess import Preprocessing
 from ngpca.sequence import (
-    SAMPLE_PERIOD,
     SEQUENCE_DEFAULTS,
     SequenceSettings,
-    fit_demonstrations,
+    fit_verified,
     rollout,
 )
 
@@ -50,21 +49,31 @@ def _demo_path(text: str) -> Path:
 
 
 def cmd_train(args) -> int:
-    demos = [load_demo(path)[1] for path in args.demos]
+    loaded = [load_demo(path) for path in args.demos]
     preprocessing = None if args.raw else Preprocessing(smoothing=args.smoothing,
                                                          spacing=args.spacing)
     settings = SequenceSettings(preprocessing=preprocessing, window=args.window,
                                 sigma_floor=args.sigma_floor)
-    total = args.epochs if args.solver == "batch" else args.iterations
-    params = dict(n_units=args.units, n_components=args.components, n_iter=args.iterations,
-                  n_epochs=args.epochs, seed=args.seed, solver=args.solver,
-                  callback_every=max(args.iterations // 50, 1))
+    params = dict(n_components=args.components, n_epochs=args.epochs, seed=args.seed,
+                  solver=args.solver)
+    params.update({name: value for name, value in
+                   (("n_units", args.units), ("n_iter", args.iterations)) if value is not None})
     progress = stderr_progress("training")
-    model = fit_demonstrations(demos, settings, callback=lambda step, _: progress(step, total),
-                               names=[path.name for path in args.demos], **params)
+
+    def report(step: int, model: NGPCA) -> None:
+        progress(step, model.n_epochs if model.solver == "batch" else model.n_iter)
+
+    model, verification = fit_verified([X for _, X in loaded], settings, callback=report,
+                                       names=[path.name for path in args.demos],
+                                       times=[t for t, _ in loaded], **params)
     model.save(args.output)
     print(f"saved {args.output}: {model.n_units} units, d={model.n_features_in_}, "
           f"q={model.n_components}, {model.n_iter_} steps")
+    print("\n".join(verification.lines()))
+    if not verification.passed and not args.allow_unverified:
+        print("ngpca-studio: the model is saved but unverified (pass --allow-unverified to "
+              "accept it)", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -72,9 +81,8 @@ def cmd_reproduce(args) -> int:
     model = NGPCA.load(args.model)
     result = rollout(model, args.start, args.steps, reverse=args.reverse, noise=args.noise,
                      rng=args.seed)
-    t = np.arange(len(result.positions)) * SAMPLE_PERIOD
-    save_demo(args.output, t, result.positions)
-    print(f"wrote {args.output}: {len(t)} points")
+    save_demo(args.output, result.times, result.positions)
+    print(f"wrote {args.output}: {len(result.times)} points, {result.times[-1]:.1f} s")
     return 0
 
 
@@ -105,9 +113,13 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("demos", type=_demo_path, nargs="+", metavar="DEMO",
                        help=f"a CSV file, or a shipped sample: {', '.join(SAMPLES)}")
     train.add_argument("-o", "--output", type=Path, required=True, help="model file (.npz)")
-    train.add_argument("--units", type=int, default=SEQUENCE_DEFAULTS["n_units"])
+    train.add_argument("--units", type=int, default=None,
+                       help="default: one per 4 resampled points of the distinct path, at "
+                            f"least {SEQUENCE_DEFAULTS['n_units']}")
     train.add_argument("--components", type=int, default=SEQUENCE_DEFAULTS["n_components"])
-    train.add_argument("--iterations", type=int, default=SEQUENCE_DEFAULTS["n_iter"])
+    train.add_argument("--iterations", type=int, default=None,
+                       help=f"online steps; default {SEQUENCE_DEFAULTS['n_iter']:,} per "
+                            f"{SEQUENCE_DEFAULTS['n_units']} units")
     train.add_argument("--solver", choices=["online", "batch"], default="online")
     train.add_argument("--epochs", type=int, default=30, help="passes of the batch solver")
     train.add_argument("--window", type=int, default=SequenceSettings.window,
@@ -121,6 +133,8 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--raw", action="store_true",
                        help="no smoothing or resampling (the paper's raw pairs)")
     train.add_argument("--seed", type=int, default=0)
+    train.add_argument("--allow-unverified", action="store_true",
+                       help="exit 0 even when the model fails its verification")
     train.set_defaults(func=cmd_train)
 
     reproduce = sub.add_parser("reproduce", help="play a trained model back into a CSV")

@@ -3,19 +3,24 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from app.cli import main
 from app.resources import sample_path
 from ngpca import NGPCA
-from ngpca.datasets import true_path
-from ngpca.io import load_demo
+from ngpca.datasets import make_demonstration, true_path
+from ngpca.io import load_demo, save_demo
+from ngpca.preprocess import prepare
 from ngpca.sequence import distance_to_path
+from ngpca.sequence.loops import arc_length
 
 
 def test_train_then_reproduce_forward_and_reverse(tmp_path, capsys):
     model_path = tmp_path / "circle.npz"
     assert main(["train", str(sample_path("circle")), "-o", str(model_path)]) == 0
     assert "training [" in capsys.readouterr().err
+    t_demo, X_demo = load_demo(sample_path("circle"))
+    demo_speed = arc_length(prepare(X_demo)[0])[-1] / (t_demo[-1] - t_demo[0])
     model = NGPCA.load(model_path)
     assert model.metadata_["window"] == 4 and model.n_iter_ == model.n_iter
     path = true_path("circle")
@@ -25,16 +30,42 @@ def test_train_then_reproduce_forward_and_reverse(tmp_path, capsys):
         assert main(["reproduce", str(model_path), "--steps", "200", "--start", start,
                      "-o", str(out), *flag]) == 0
         t, X = load_demo(out)
-        assert len(X) == 201 and np.allclose(np.diff(t), 0.08)
+        assert len(X) == 201
+        # real time: the arm moves as fast as the hand did, not one step per 0.08 s
+        assert arc_length(X)[-1] / t[-1] == pytest.approx(demo_speed, rel=0.15)
         assert distance_to_path(X, path).max() < 0.004
 
 
-def test_train_with_the_batch_solver_and_raw_pairs(tmp_path):
+def test_raw_pairs_fail_verification_but_are_saved_and_marked(tmp_path, capsys):
     out = tmp_path / "m.npz"
-    assert main(["train", str(sample_path("square")), "-o", str(out), "--solver", "batch",
-                 "--epochs", "5", "--raw", "--window", "2", "--units", "10"]) == 0
+    args = ["train", str(sample_path("square")), "-o", str(out), "--solver", "batch",
+            "--epochs", "5", "--raw", "--window", "2", "--units", "10"]
+    assert main(args) == 1  # the paper's raw pairs stand still (README)
+    captured = capsys.readouterr()
+    assert "Not verified" in captured.out and "--allow-unverified" in captured.err
     model = NGPCA.load(out)
     assert model.n_features_in_ == 6 and model.metadata_["preprocessing"] is None
+    assert model.metadata_["verified"] is False
+    assert model.metadata_["verification"].startswith("Not verified")
+    assert main([*args, "--allow-unverified"]) == 0
+
+
+def test_several_demonstrations_then_each_is_reproduced_from_its_start(tmp_path, capsys):
+    model_path = tmp_path / "both.npz"
+    t, X, _ = make_demonstration("figure_eight", seed=5, center=(0.25, 0.0, 0.34))
+    save_demo(tmp_path / "eight.csv", t, X)
+    demos = [sample_path("square"), tmp_path / "eight.csv"]
+    assert main(["train", *map(str, demos), "-o", str(model_path)]) == 0
+    assert "Verified" in capsys.readouterr().out
+    for demo in demos:
+        _, X = load_demo(demo)
+        path = prepare(X)[0]
+        out = tmp_path / f"{demo.stem}.csv"
+        start = ",".join(f"{v:.4f}" for v in path[5])
+        assert main(["reproduce", str(model_path), "--steps", "150", "--start", start,
+                     "-o", str(out)]) == 0
+        _, Y = load_demo(out)
+        assert distance_to_path(Y, path).max() < 0.005
 
 
 def test_bad_inputs_give_an_error_and_write_nothing(tmp_path, capsys):

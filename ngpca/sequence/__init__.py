@@ -5,16 +5,20 @@ forward or reversed from the same model (paper sections 3 and 5).
 * :mod:`~ngpca.sequence.fitting`: learning from one demonstration or several;
 * :mod:`~ngpca.sequence.reproduce`: the step-by-step reproduction and the closed loop (Fig. 2);
 * :mod:`~ngpca.sequence.metrics`: the paper's measures (eq. 19, 20);
-* :mod:`~ngpca.sequence.metadata`: what a sequence model records about its training.
+* :mod:`~ngpca.sequence.metadata`: what a sequence model records about its training;
+* :mod:`~ngpca.sequence.loops`: where a demonstration closes its first loop;
+* :mod:`~ngpca.sequence.verify`: training that checks itself against its demonstrations.
 """
 
 from .fitting import (
     SEQUENCE_DEFAULTS,
     SequenceSettings,
+    capacity,
     fit_demonstrations,
     fit_sequence,
     learned_paths,
     prepared_paths,
+    timed_paths,
     training_patterns,
 )
 from .metadata import SequenceMetadata
@@ -29,12 +33,14 @@ from .metrics import (
 )
 from .patterns import SAMPLE_PERIOD, pairs, point_dim, step_constraint, window_of, windows
 from .reproduce import Plant, Reproducer, Rollout, identity_plant, next_point, rollout
+from .verify import VerificationReport, fit_verified, verify
 
 __all__ = [
     "E_TH", "SAMPLE_PERIOD", "SEQUENCE_DEFAULTS", "Plant", "Reproducer", "Rollout",
     "SequenceMetadata",
-    "SequenceSettings", "coverage", "ddr", "distance_to_path", "fit_demonstrations",
-    "fit_sequence", "identity_plant", "learned_paths", "next_point", "pairs", "path_center",
-    "point_dim", "prepared_paths", "rollout", "start_at_ddr", "step_constraint",
-    "steps_to_reach", "training_patterns", "window_of", "windows",
+    "SequenceSettings", "VerificationReport", "capacity", "coverage", "ddr",
+    "distance_to_path", "fit_demonstrations", "fit_sequence", "fit_verified",
+    "identity_plant", "learned_paths", "next_point", "pairs", "path_center", "point_dim",
+    "prepared_paths", "rollout", "start_at_ddr", "step_constraint", "steps_to_reach",
+    "timed_paths", "training_patterns", "verify", "window_of", "windows",
 ]

@@ -258,10 +258,16 @@ def learned_paths(model: NGPCA, demos: Sequence) -> list[np.ndarray]:
     -------
     list of ndarray
     """
+    preprocessing = preprocessing_of(model)
+    return [prepare(X, preprocessing)[0] for X in demos]
+
+
+def preprocessing_of(model: NGPCA) -> Preprocessing | None:
+    """The preprocessing, with its spacing, that ``model`` was trained with (its metadata)."""
     meta = SequenceMetadata.from_dict(model.metadata_)
     if meta.preprocessing is None:
-        return [prepare(X, None)[0] for X in demos]
+        return None
     settings = Preprocessing(**meta.preprocessing)
     if settings.spacing is None and meta.spacing:
         settings = replace(settings, spacing=float(meta.spacing))
-    return [prepare(X, settings)[0] for X in demos]
+    return settings

@@ -23,38 +23,45 @@ def arc_length(path: np.ndarray) -> np.ndarray:
     return np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))]
 
 
-def _headings(path: np.ndarray) -> np.ndarray:
-    ahead = np.r_[path[2:], path[-1:], path[-1:]]
-    behind = np.r_[path[:1], path[:1], path[:-2]]
-    step = ahead - behind
+#: The start is judged this many points in: the smoothing is one-sided at a path's ends.
+START_OFFSET = 3
+
+
+def _headings(path: np.ndarray, reach: int = 2) -> np.ndarray:
+    """Unit direction of travel at every point, over ``reach`` points either side."""
+    index = np.arange(len(path))
+    step = path[np.minimum(index + reach, len(path) - 1)] - path[np.maximum(index - reach, 0)]
     return step / np.maximum(np.linalg.norm(step, axis=1, keepdims=True), 1e-300)
 
 
 def loop_end(path: np.ndarray, spacing: float) -> int | None:
     """Index at which ``path`` (N, D) first closes its loop, or None for an open path.
 
-    The loop closes at the point nearest the start among those within ``RETURN_RADIUS``
-    spacings of it that head the start's way (``RETURN_HEADING``), after the path has first
-    left that neighbourhood.
+    The loop closes at the point nearest the start (``START_OFFSET`` points in) among those
+    within ``RETURN_RADIUS`` spacings of it that head the start's way (``RETURN_HEADING``),
+    after the path has first left that neighbourhood.
     """
     path = np.asarray(path, dtype=float)
-    near = np.linalg.norm(path - path[0], axis=1) < RETURN_RADIUS * spacing
-    left = np.flatnonzero(~near)
+    start = min(START_OFFSET, len(path) - 1)
+    near = np.linalg.norm(path - path[start], axis=1) < RETURN_RADIUS * spacing
+    left = np.flatnonzero(~near & (np.arange(len(path)) > start))
     if len(left) == 0:
         return None
     heading = _headings(path)
-    aligned = heading @ heading[0] >= RETURN_HEADING
+    aligned = heading @ heading[start] >= RETURN_HEADING
     candidates = np.flatnonzero(near & aligned & (np.arange(len(path)) > left[0]))
     if len(candidates) == 0:
         return None
     # the first stretch of candidates is the first return; its point nearest the start
     breaks = np.flatnonzero(np.diff(candidates) > 1)
     stretch = candidates[: breaks[0] + 1] if len(breaks) else candidates
-    return int(stretch[np.argmin(np.linalg.norm(path[stretch] - path[0], axis=1))])
+    return int(stretch[np.argmin(np.linalg.norm(path[stretch] - path[start], axis=1))])
 
 
 def first_loop(path: np.ndarray, spacing: float) -> tuple[np.ndarray, bool]:
-    """The first loop of ``path`` (its points up to :func:`loop_end`), or the whole path if
-    it is open; with whether it is closed."""
+    """The first loop of ``path`` (from ``START_OFFSET`` points in to :func:`loop_end`), or
+    the whole path if it is open; with whether it is closed."""
     end = loop_end(path, spacing)
-    return (np.asarray(path[: end + 1]), True) if end is not None else (np.asarray(path), False)
+    if end is None:
+        return np.asarray(path), False
+    return np.asarray(path[min(START_OFFSET, len(path) - 1) : end + 1]), True

@@ -1,0 +1,345 @@
+"""Training that checks itself: is a model's reproduction its demonstration, the right way?
+
+Nearness alone (:func:`~ngpca.sequence.metrics.coverage`) cannot see a reproduction that
+goes the wrong way round or takes the other branch at a crossing: both stay near the path.
+:func:`verify` therefore tracks every reproduced point along the demonstration's own
+arc-length parameter ``s`` - searching only near the previous ``s``, so that a jump to the
+other branch of a crossing shows as a distance, not as progress - and measures the order:
+``s`` must grow (forward, eq. 16-17) or shrink (reversed, eq. 21) round a full loop, or to
+the end (the start) of an open path, and stop there.
+
+:func:`fit_verified` is the training the CLI and the studio run: it fits, verifies, and on
+failure climbs :data:`LADDER` before it gives up and marks the model unverified.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..model import NGPCA
+from .fitting import SequenceSettings, capacity, fit_prepared, preprocessing_of, timed_paths
+from .loops import START_OFFSET, arc_length, first_loop
+from .metadata import SequenceMetadata
+from .metrics import E_TH, distance_to_path, start_at_ddr, steps_to_reach
+from .reproduce import rollout
+
+#: A reproduced point counts as on the path within this many spacings of it.
+ON_PATH = 1.5
+#: Search for a point's place on the path this many spacings either side of the last place.
+TRACK_REACH = 4.0
+#: A step going back along the path by more than this many spacings counts as wrong-way ...
+BACKWARD_STEP = 0.3
+#: ... and at most this fraction of the steps may.
+MAX_WRONG_WAY = 0.02
+#: Far starts of the check: DDRs (eq. 20) and directions.
+FAR_RATIOS = (2.0, 10.0)
+FAR_DIRECTIONS = np.array([[1.0, 0.0, 1.0], [-1.0, 1.0, 0.0], [0.0, -1.0, -1.0],
+                           [1.0, 1.0, -1.0]])
+#: Steps a far start may take to reach the path, and steps it must then follow it.
+FAR_STEPS, FAR_FOLLOW = 120, 60
+
+
+@dataclass(frozen=True)
+class DirectionCheck:
+    """One reproduction from a demonstration's start (forward) or its end (reversed).
+
+    Attributes
+    ----------
+    demonstration : int
+        Index of the demonstration.
+    reverse : bool
+    closed : bool
+        Whether the demonstration is a loop (else it must stop at its end).
+    travelled : float
+        Progress along the path in the expected direction: loops (closed) or the fraction of
+        the open path.
+    wrong_way : float
+        Fraction of the steps that went back along the path.
+    max_distance : float
+        Largest distance from the path at the tracked place, metres.
+    seconds : float
+        Time the reproduction took for one loop (or the whole open path); nan if it never
+        got round.
+    demonstrated_seconds : float
+        Time the demonstration took for it.
+    problem : str
+        Empty when the check passed, else what went wrong, in plain language.
+    """
+
+    demonstration: int
+    reverse: bool
+    closed: bool
+    travelled: float
+    wrong_way: float
+    max_distance: float
+    seconds: float
+    demonstrated_seconds: float
+    problem: str
+
+
+@dataclass(frozen=True)
+class VerificationReport:
+    """What :func:`verify` found.
+
+    Attributes
+    ----------
+    checks : tuple of DirectionCheck
+        Forward and reversed, for every demonstration.
+    far_returned, far_total : int
+        Far starts that reached a path within ``E_th`` (eq. 19) and then followed it.
+    attempt : str
+        Which rung of :data:`LADDER` trained this model (:func:`fit_verified`).
+    """
+
+    checks: tuple[DirectionCheck, ...]
+    far_returned: int
+    far_total: int
+    attempt: str = ""
+
+    @property
+    def passed(self) -> bool:
+        """Every direction check passed and every far start came back."""
+        return all(not c.problem for c in self.checks) and self.far_returned == self.far_total
+
+    @property
+    def problems(self) -> list[str]:
+        """What went wrong, one plain sentence each."""
+        problems = [c.problem for c in self.checks if c.problem]
+        if self.far_returned < self.far_total:
+            problems.append(f"{self.far_total - self.far_returned} of {self.far_total} "
+                            f"far starts did not come back to the path")
+        return problems
+
+    def summary(self) -> str:
+        """One line: verified or not, why, and the timing."""
+        if self.passed:
+            text = (f"Verified: follows the demonstration forward and reversed; "
+                    f"{self.far_returned}/{self.far_total} far starts return")
+        else:
+            text = "Not verified: " + "; ".join(self.problems)
+        timed = [c for c in self.checks if not c.reverse and np.isfinite(c.seconds)]
+        if timed:
+            c = timed[0]
+            what = "a loop" if c.closed else "the path"
+            text += (f". Timing: {what} takes {c.seconds:.1f} s "
+                     f"(demonstrated {c.demonstrated_seconds:.1f} s)")
+        if self.attempt:
+            text += f". Trained with {self.attempt}"
+        return text + "."
+
+    def lines(self) -> list[str]:
+        """The report as a few lines for a terminal."""
+        lines = [self.summary()]
+        for c in self.checks:
+            unit = "loops" if c.closed else "of the path"
+            lines.append(f"  demonstration {c.demonstration + 1} "
+                         f"{'reversed' if c.reverse else 'forward '}: {c.travelled:.2f} {unit}, "
+                         f"wrong way {c.wrong_way:.0%}, max distance "
+                         f"{c.max_distance * 1000:.1f} mm"
+                         + (f", {c.seconds:.1f} s (shown {c.demonstrated_seconds:.1f} s)"
+                            if np.isfinite(c.seconds) else "")
+                         + (f" - {c.problem}" if c.problem else ""))
+        lines.append(f"  far starts (DDR {', '.join(f'{r:g}' for r in FAR_RATIOS)}): "
+                     f"{self.far_returned}/{self.far_total} came back and followed")
+        return lines
+
+
+class _Track:
+    """Places ``s`` of points along one path, each searched near the last (the tracking)."""
+
+    def __init__(self, path: np.ndarray, closed: bool, spacing: float):
+        self.path, self.closed = path, closed
+        self.S = arc_length(path)
+        self.length = float(self.S[-1])
+        self.a, self.ab = path[:-1], np.diff(path, axis=0)
+        self.mid = (self.S[:-1] + self.S[1:]) / 2
+        self.reach = TRACK_REACH * spacing
+
+    def wrap(self, ds: np.ndarray) -> np.ndarray:
+        """Arc-length differences, round the loop the short way if closed."""
+        if not self.closed:
+            return ds
+        return (ds + self.length / 2) % self.length - self.length / 2
+
+    def nearest(self, point: np.ndarray) -> float:
+        """The place of the path's nearest point (no tracking)."""
+        return self.place(point, np.arange(len(self.a)))[0]
+
+    def place(self, point: np.ndarray, segments: np.ndarray) -> tuple[float, float]:
+        a, ab = self.a[segments], self.ab[segments]
+        f = np.clip(((point - a) * ab).sum(1) / np.maximum((ab**2).sum(1), 1e-300), 0.0, 1.0)
+        d = np.linalg.norm(point - (a + f[:, None] * ab), axis=1)
+        k = int(np.argmin(d))
+        seg = segments[k]
+        return float(self.S[seg] + f[k] * (self.S[seg + 1] - self.S[seg])), float(d[k])
+
+    def follow(self, points: np.ndarray, s0: float) -> tuple[np.ndarray, np.ndarray]:
+        """Tracked places and distances of ``points`` starting near ``s0``."""
+        s, places, distances = s0, [], []
+        for point in points:
+            segments = np.flatnonzero(np.abs(self.wrap(self.mid - s)) <= self.reach)
+            if len(segments) == 0:
+                segments = np.arange(len(self.a))
+            s, d = self.place(point, segments)
+            places.append(s)
+            distances.append(d)
+        return np.array(places), np.array(distances)
+
+
+def _direction_check(model: NGPCA, k: int, path: np.ndarray, times: np.ndarray,
+                     spacing: float, reverse: bool) -> DirectionCheck:
+    loop, closed = first_loop(path, spacing)
+    offset = START_OFFSET if closed else 0
+    loop_times = times[offset : offset + len(loop)]
+    track = _Track(loop, closed, spacing)
+    L = track.length
+    n_steps = int(np.ceil(1.3 * L / spacing)) + 30
+    start = loop[-1] if reverse and not closed else loop[0]
+    result = rollout(model, start, n_steps, reverse=reverse)
+    s, distance = track.follow(result.positions, L if reverse and not closed else 0.0)
+    sign = -1.0 if reverse else 1.0
+    progress = sign * track.wrap(np.diff(s))
+    travelled = float(progress.sum() / L)
+    wrong_way = float(np.mean(progress < -BACKWARD_STEP * spacing))
+    max_distance = float(distance.max())
+    done = np.flatnonzero(np.cumsum(progress) >= (1.0 if closed else 0.97) * L)
+    seconds = float(result.times[done[0] + 1]) if len(done) else float("nan")
+    name = f"demonstration {k + 1} {'reversed' if reverse else 'forward'}"
+    problem = ""
+    if max_distance > ON_PATH * spacing:
+        problem = (f"{name} leaves the path ({max_distance * 1000:.1f} mm from it, or onto "
+                   f"another branch)")
+    elif wrong_way > MAX_WRONG_WAY or travelled < 0:
+        problem = f"{name} goes the wrong way along the path"
+    elif closed and travelled < 1.0:
+        problem = f"{name} does not get round the loop ({travelled:.2f} loops)"
+    elif not closed:
+        end = 0.0 if reverse else L
+        rest = s[-10:]
+        if np.abs(rest - end).max() > 2 * spacing:
+            problem = (f"{name} does not stop at the path's {'start' if reverse else 'end'}")
+    return DirectionCheck(k, reverse, closed, travelled, wrong_way, max_distance, seconds,
+                          float(loop_times[-1] - loop_times[0]), problem)
+
+
+def _far_start_returns(model: NGPCA, start: np.ndarray, tracks: list[_Track],
+                       spacing: float) -> bool:
+    positions = rollout(model, start, FAR_STEPS + FAR_FOLLOW).positions
+    reached = [steps_to_reach(positions[:FAR_STEPS + 1], t.path) for t in tracks]
+    if all(n is None for n in reached):
+        return False
+    n = min(r for r in reached if r is not None)
+    track = tracks[int(np.argmin([distance_to_path(positions[n][None], t.path)[0]
+                                  for t in tracks]))]
+    after = positions[n:]
+    s, distance = track.follow(after, track.nearest(after[0]))
+    progress = track.wrap(np.diff(s))
+    return bool(distance.max() <= ON_PATH * spacing
+                and np.mean(progress < -BACKWARD_STEP * spacing) <= MAX_WRONG_WAY)
+
+
+def verify_prepared(model: NGPCA, paths: Sequence[np.ndarray], path_times: Sequence[np.ndarray],
+                    spacing: float) -> VerificationReport:
+    """:func:`verify` on paths prepared by :func:`~ngpca.sequence.fitting.timed_paths`."""
+    checks = tuple(_direction_check(model, k, np.asarray(Y), np.asarray(t), spacing, reverse)
+                   for k, (Y, t) in enumerate(zip(paths, path_times, strict=True))
+                   for reverse in (False, True))
+    tracks = [_Track(*first_loop(np.asarray(Y), spacing), spacing) for Y in paths]
+    reference = np.vstack(paths)
+    returned = sum(_far_start_returns(model, start_at_ddr(reference, ratio, direction), tracks,
+                                      spacing)
+                   for ratio in FAR_RATIOS for direction in FAR_DIRECTIONS[:, :reference.shape[1]])
+    return VerificationReport(checks, int(returned), len(FAR_RATIOS) * len(FAR_DIRECTIONS))
+
+
+def verify(model: NGPCA, demos: Sequence, times: Sequence = ()) -> VerificationReport:
+    """Check a sequence model against the demonstrations it learned.
+
+    For every demonstration: a forward reproduction from its start and a reversed one (from
+    its start round a loop, from its end along an open path) must stay within
+    ``ON_PATH`` spacings of it at the tracked place, go the demonstrated way (at most
+    ``MAX_WRONG_WAY`` of the steps back), get round a full loop (or to the end of an open
+    path and stop there). Far starts (``FAR_RATIOS`` x ``FAR_DIRECTIONS``, eq. 20) must
+    reach a path within ``E_th`` (eq. 19) in ``FAR_STEPS`` steps and then follow it.
+
+    Parameters
+    ----------
+    model : NGPCA
+        A sequence model (its metadata records how its demonstrations were prepared).
+    demos : sequence of array-like, shape (N_k, D)
+    times : sequence of array-like, shape (N_k,), optional
+        Sample times, seconds (default: every ``SAMPLE_PERIOD``).
+
+    Returns
+    -------
+    VerificationReport
+    """
+    paths, path_times, spacing = timed_paths(demos, preprocessing_of(model), times)
+    return verify_prepared(model, paths, path_times, spacing)
+
+
+def _more_units(settings: SequenceSettings, params: dict, auto: dict):
+    units = 2 * int(params.get("n_units", auto["n_units"]))
+    steps = 2 * int(params.get("n_iter", auto["n_iter"]))
+    return settings, {**params, "n_units": units, "n_iter": steps}
+
+
+#: What :func:`fit_verified` tries, in order, until the model verifies: the settings as
+#: given, twice the units and steps (a long or complicated path), windows two points longer
+#: (a longer memory for crossings), a higher floor on sigma (far starts that do not come
+#: back), each from the settings as given.
+LADDER: tuple[tuple[str, Callable], ...] = (
+    ("the settings as given", lambda settings, params, auto: (settings, params)),
+    ("twice the units", _more_units),
+    ("windows two points longer",
+     lambda settings, params, auto: (replace(settings, window=settings.window + 2), params)),
+    ("a sigma floor of 0.9 spacings",
+     lambda settings, params, auto: (replace(settings, sigma_floor=0.9), params)),
+)
+
+
+def fit_verified(demos: Sequence, settings: SequenceSettings = SequenceSettings(),
+                 callback=None, names: Sequence[str] = (), times: Sequence = (),
+                 **params) -> tuple[NGPCA, VerificationReport]:
+    """Train, verify, and climb :data:`LADDER` until the model verifies.
+
+    Parameters are those of :func:`~ngpca.sequence.fitting.fit_demonstrations`. A training
+    stopped by ``callback`` is verified as it is, without retries. When no rung verifies,
+    the first rung's model is returned (the settings the user chose), marked unverified.
+
+    Returns
+    -------
+    model : NGPCA
+        Its metadata records ``verified`` and the report's summary as ``verification``.
+    report : VerificationReport
+    """
+    paths, path_times, spacing = timed_paths(demos, settings.preprocessing, times)
+    auto = capacity(paths, spacing, settings.window)
+    first = None
+    for name, rung in LADDER:
+        stopped = []
+
+        def watch(step, model, _stopped=stopped):
+            stop = bool(callback(step, model)) if callback is not None else False
+            if stop:
+                _stopped.append(step)
+            return stop
+
+        rung_settings, rung_params = rung(settings, dict(params), auto)
+        model = fit_prepared(paths, path_times, spacing, rung_settings, watch, names,
+                             **rung_params)
+        report = verify_prepared(model, paths, path_times, spacing)
+        report = replace(report, attempt="" if first is None else name)
+        if first is None:
+            first = (model, report)
+        if report.passed or stopped:
+            break
+    else:
+        model, report = first
+    meta = SequenceMetadata.from_dict(model.metadata_)
+    model.metadata_ = replace(meta, verified=report.passed,
+                              verification=report.summary()).to_dict()
+    return model, report
