@@ -23,7 +23,7 @@ from ..model import NGPCA
 from .fitting import SequenceSettings, capacity, fit_prepared, preprocessing_of, timed_paths
 from .loops import START_OFFSET, arc_length, first_loop
 from .metadata import SequenceMetadata
-from .metrics import E_TH, distance_to_path, start_at_ddr, steps_to_reach
+from .metrics import distance_to_path, start_at_ddr, steps_to_reach
 from .reproduce import rollout
 
 #: A reproduced point counts as on the path within this many spacings of it.
@@ -91,7 +91,8 @@ class VerificationReport:
     far_returned, far_total : int
         Far starts that reached a path within ``E_th`` (eq. 19) and then followed it.
     attempt : str
-        Which rung of :data:`LADDER` trained this model (:func:`fit_verified`).
+        The rungs of :data:`LADDER` climbed above the settings as given to train this model
+        (:func:`fit_verified`), empty if none.
     """
 
     checks: tuple[DirectionCheck, ...]
@@ -287,26 +288,28 @@ def _more_units(settings: SequenceSettings, params: dict, auto: dict):
     return settings, {**params, "n_units": units, "n_iter": steps}
 
 
-#: What :func:`fit_verified` tries, in order, until the model verifies: the settings as
-#: given, twice the units and steps (a long or complicated path), windows two points longer
-#: (a longer memory for crossings), a higher floor on sigma (far starts that do not come
-#: back), each from the settings as given.
+#: What :func:`fit_verified` tries, in order, until the model verifies, each rung on top of
+#: the one before: the settings as given, twice the units and steps (a long or complicated
+#: path), windows two points longer (a longer memory for crossings), a floor on sigma of 0.9
+#: spacings (far starts that do not come back).
 LADDER: tuple[tuple[str, Callable], ...] = (
     ("the settings as given", lambda settings, params, auto: (settings, params)),
     ("twice the units", _more_units),
     ("windows two points longer",
      lambda settings, params, auto: (replace(settings, window=settings.window + 2), params)),
     ("a sigma floor of 0.9 spacings",
-     lambda settings, params, auto: (replace(settings, sigma_floor=0.9), params)),
+     lambda settings, params, auto: (replace(settings, sigma_floor=0.9),
+                                     {k: v for k, v in params.items() if k != "min_variance"})),
 )
 
 
-def fit_verified(demos: Sequence, settings: SequenceSettings = SequenceSettings(),
+def fit_verified(demos: Sequence, settings: SequenceSettings | None = None,
                  callback=None, names: Sequence[str] = (), times: Sequence = (),
                  **params) -> tuple[NGPCA, VerificationReport]:
     """Train, verify, and climb :data:`LADDER` until the model verifies.
 
-    Parameters are those of :func:`~ngpca.sequence.fitting.fit_demonstrations`. A training
+    Parameters are those of :func:`~ngpca.sequence.fitting.fit_demonstrations` (``settings``
+    None: :class:`SequenceSettings`'s defaults). A training
     stopped by ``callback`` is verified as it is, without retries. When no rung verifies,
     the first rung's model is returned (the settings the user chose), marked unverified.
 
@@ -316,9 +319,12 @@ def fit_verified(demos: Sequence, settings: SequenceSettings = SequenceSettings(
         Its metadata records ``verified`` and the report's summary as ``verification``.
     report : VerificationReport
     """
+    settings = settings if settings is not None else SequenceSettings()
     paths, path_times, spacing = timed_paths(demos, settings.preprocessing, times)
     auto = capacity(paths, spacing, settings.window)
     first = None
+    rung_settings, rung_params = settings, dict(params)
+    climbed: list[str] = []
     for name, rung in LADDER:
         stopped = []
 
@@ -328,11 +334,12 @@ def fit_verified(demos: Sequence, settings: SequenceSettings = SequenceSettings(
                 _stopped.append(step)
             return stop
 
-        rung_settings, rung_params = rung(settings, dict(params), auto)
+        rung_settings, rung_params = rung(rung_settings, rung_params, auto)
         model = fit_prepared(paths, path_times, spacing, rung_settings, watch, names,
                              **rung_params)
         report = verify_prepared(model, paths, path_times, spacing)
-        report = replace(report, attempt="" if first is None else name)
+        climbed.append(name)
+        report = replace(report, attempt=", ".join(climbed[1:]))
         if first is None:
             first = (model, report)
         if report.passed or stopped:

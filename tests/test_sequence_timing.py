@@ -1,0 +1,128 @@
+"""The demonstrated timing is kept: resampled points carry time, units their seconds per step,
+reproductions report real time; capacity follows the path length; loops are found."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from ngpca import NGPCA
+from ngpca.datasets import make_demonstration, true_path, varying_speed_phase
+from ngpca.preprocess import Preprocessing, prepare_timed
+from ngpca.sequence import (
+    SAMPLE_PERIOD,
+    SEQUENCE_DEFAULTS,
+    capacity,
+    fit_demonstrations,
+    rollout,
+    timed_paths,
+)
+from ngpca.sequence.loops import arc_length, first_loop, loop_end
+
+T, CIRCLE, CLEAN = make_demonstration("circle", seed=21, speed_ratio=4.0)
+
+
+def test_the_planted_phase_speed_varies_four_times():
+    steady = np.linspace(0, 1, 20001)
+    speed = np.gradient(varying_speed_phase(steady, 4.0), steady)
+    assert speed.max() / speed.min() == pytest.approx(4.0, rel=0.01)
+    assert varying_speed_phase(np.array([1.0, 2.0]), 4.0) == pytest.approx([1.0, 2.0])
+
+
+def test_resampled_points_carry_the_demonstrated_time():
+    t = np.linspace(0.0, 10.0, 200) ** 2 / 10  # decelerating clock: slow start in space
+    X = np.c_[np.linspace(0.0, 0.2, 200), np.zeros((200, 2))]
+    Y, times, spacing = prepare_timed(X, t, Preprocessing(smoothing=0, spacing=0.01))
+    # along a straight line at constant sample spacing, time at x is t(x) exactly
+    expected = np.interp(Y[:, 0], X[:, 0], t)
+    np.testing.assert_allclose(times, expected, atol=1e-9)
+
+
+def place_speeds(positions, durations, path, bins=40):
+    """Mean speed in each of ``bins`` stretches of ``path`` (by the step's midpoint)."""
+    steps = np.linalg.norm(np.diff(positions, axis=0), axis=1)
+    _, index = cKDTree(path).query((positions[1:] + positions[:-1]) / 2)
+    where = index * bins // len(path)
+    return np.array([steps[where == k].sum() / durations[where == k].sum()
+                     if (where == k).any() else np.nan for k in range(bins)])
+
+
+def test_a_planted_varying_speed_is_reproduced():
+    model = fit_demonstrations([CIRCLE], times=[T])
+    path = true_path("circle")
+    shown = place_speeds(CLEAN, np.diff(T), path)
+    result = rollout(model, CLEAN[0], 500)
+    reproduced = place_speeds(result.positions[50:], np.diff(result.times[50:]), path)
+    ok = np.isfinite(reproduced)
+    assert ok.mean() > 0.9
+    assert np.corrcoef(shown[ok], reproduced[ok])[0, 1] > 0.9
+    mean_shown = arc_length(CLEAN)[-1] / (T[-1] - T[0])
+    mean_reproduced = arc_length(result.positions[50:])[-1] / np.ptp(result.times[50:])
+    assert mean_reproduced == pytest.approx(mean_shown, rel=0.1)
+
+
+def test_a_slower_hand_gives_slower_steps():
+    # the same positions shown at half the speed: every step takes twice as long
+    model = fit_demonstrations([CIRCLE], times=[T], n_units=20, n_iter=4000)
+    slow = fit_demonstrations([CIRCLE], times=[2 * T], n_units=20, n_iter=4000)
+    np.testing.assert_allclose(rollout(slow, CLEAN[0], 100).times,
+                               2 * rollout(model, CLEAN[0], 100).times)
+
+
+def test_timing_survives_save_and_load():
+    model = fit_demonstrations([CIRCLE], times=[T], n_units=20, n_iter=4000)
+    again = NGPCA.from_bytes(model.to_bytes())
+    np.testing.assert_allclose(rollout(again, CLEAN[0], 50).times,
+                               rollout(model, CLEAN[0], 50).times)
+
+
+def test_a_model_without_timing_takes_the_sample_period():
+    model = fit_demonstrations([CIRCLE], n_units=20, n_iter=4000)
+    model.metadata_ = {**model.metadata_, "step_durations": []}
+    np.testing.assert_allclose(np.diff(rollout(model, CLEAN[0], 10).times), SAMPLE_PERIOD)
+
+
+def test_capacity_follows_the_distinct_path_length():
+    paths, _, spacing = timed_paths([CIRCLE], Preprocessing())
+    one = capacity(paths, spacing)
+    assert one == {"n_units": SEQUENCE_DEFAULTS["n_units"], "n_iter": SEQUENCE_DEFAULTS["n_iter"]}
+    # the same loop demonstrated twice as long (more laps) needs no more units
+    _, longer, _ = make_demonstration("circle", n_samples=2000, laps=8, seed=3)
+    paths2, _, spacing2 = timed_paths([longer], Preprocessing(spacing=spacing))
+    assert capacity(paths2, spacing2)["n_units"] == one["n_units"]
+    # six distinct loops need about six times the units of one (4 points per unit)
+    shapes = [make_demonstration(s, seed=k, center=(0.25, 0.0, 0.2 + 0.15 * k))[1]
+              for k, s in enumerate(["square", "circle", "figure_eight"] * 2)]
+    paths6, _, spacing6 = timed_paths(shapes, Preprocessing())
+    six = capacity(paths6, spacing6)
+    total = sum(arc_length(first_loop(Y, spacing6)[0])[-1] for Y in paths6)
+    assert six["n_units"] == int(np.ceil(total / (4 * spacing6)))
+    assert six["n_units"] > 4 * one["n_units"] and six["n_iter"] > 4 * one["n_iter"]
+    model = fit_demonstrations(shapes, n_iter=2000)
+    assert model.n_units == six["n_units"]
+
+
+def test_loops_close_where_the_path_comes_back_heading_its_way():
+    phase = np.linspace(0, 3, 900, endpoint=False)
+    eight = np.c_[np.sin(2 * np.pi * phase), np.sin(2 * np.pi * phase) * np.cos(2 * np.pi * phase)]
+    # starts at the crossing: passing it again half a lap later does not close the loop
+    assert loop_end(eight, 0.01) == pytest.approx(303, abs=3)
+    line = np.r_[np.linspace(0, 1, 100), np.linspace(1, 0, 100)[1:]] * 0.3
+    out_and_back = np.c_[np.r_[line, line[1:]], np.zeros(2 * len(line) - 1)]
+    end = loop_end(out_and_back, 0.003)
+    assert end is not None and end > 190  # back at the start and heading out again
+    assert loop_end(np.c_[np.linspace(0, 1, 50), np.zeros(50)], 0.02) is None
+
+
+def test_bad_input_is_named():
+    with pytest.raises(ValueError, match="demonstration 2: the demonstration does not move"):
+        fit_demonstrations([CIRCLE, np.tile(CIRCLE[:1], (50, 1))])
+    with pytest.raises(ValueError, match="share one dimension"):
+        fit_demonstrations([CIRCLE, CIRCLE[:, :2]])
+    with pytest.raises(ValueError, match="sample times"):
+        fit_demonstrations([CIRCLE], times=[T[:-1]])
+    with pytest.raises(ValueError, match="strictly increasing"):
+        fit_demonstrations([CIRCLE], times=[T[::-1]])
+    with pytest.raises(ValueError, match="2 lists of sample times for 1"):
+        fit_demonstrations([CIRCLE], times=[T, T])

@@ -1,0 +1,98 @@
+"""Training checks itself (ngpca.sequence.verify): planted wrong-way, wrong-branch and
+standing-still models are caught; good ones pass; open paths stop at their ends."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ngpca import NGPCA
+from ngpca.datasets import make_demonstration, plane_embedding, shape_curve
+from ngpca.sequence import SequenceMetadata, SequenceSettings, fit_sequence, fit_verified, verify
+from ngpca.sequence.verify import LADDER
+
+_, EIGHT, _ = make_demonstration("figure_eight", seed=31)
+
+
+def open_arc(seed=3, n=300):
+    a = np.linspace(0, 1.2 * np.pi, n)
+    clean = np.c_[0.25 + 0 * a, 0.06 * np.cos(a), 0.2 + 0.06 * np.sin(a)]
+    return clean + np.random.default_rng(seed).normal(0, 0.002, clean.shape)
+
+
+def test_a_good_model_passes_both_ways_with_its_far_starts():
+    report = verify(fit_sequence(EIGHT), [EIGHT])
+    assert report.passed, report.lines()
+    assert {c.reverse for c in report.checks} == {False, True}
+    assert all(c.travelled >= 1.0 and c.wrong_way == 0 for c in report.checks)
+    assert report.far_returned == report.far_total == 8
+    assert report.summary().startswith("Verified: follows the demonstration forward and "
+                                       "reversed; 8/8 far starts return")
+
+
+def test_a_planted_wrong_way_model_is_caught():
+    # learned from the demonstration played backwards: on the path, near it, wrong order
+    report = verify(fit_sequence(EIGHT[::-1]), [EIGHT])
+    assert not report.passed
+    assert all("wrong way" in c.problem for c in report.checks)
+    assert "goes the wrong way" in report.summary()
+
+
+def test_a_model_that_stands_still_is_caught():
+    report = verify(fit_sequence(EIGHT, SequenceSettings.paper(), n_units=20), [EIGHT])
+    assert not report.passed and report.problems
+
+
+def test_a_planted_wrong_branch_is_caught():
+    # the figure eight's points, but its second lobe taken the other way round: at the
+    # crossing this motion turns onto the other branch; near the eight all the way, never
+    # the eight's order
+    phase = np.mod(np.linspace(0, 4, 1000, endpoint=False), 1.0)
+    swapped = np.where(phase < 0.5, phase, 1.5 - phase)
+    planted = plane_embedding(shape_curve("figure_eight", swapped), (0.25, 0.0, 0.20))
+    planted += np.random.default_rng(1).normal(0.0, 0.002, planted.shape)
+    model = fit_sequence(planted)
+    assert verify(model, [planted]).passed  # a good model of what it learned ...
+    report = verify(model, [EIGHT])  # ... but not of the figure eight
+    assert not report.passed
+    assert all("leaves the path" in c.problem or "wrong way" in c.problem
+               for c in report.checks)
+
+
+def test_open_paths_stop_at_their_end_and_start():
+    arc = open_arc()
+    report = verify(fit_sequence(arc), [arc])
+    assert report.passed, report.lines()
+    assert all(not c.closed and c.travelled > 0.95 for c in report.checks)
+
+
+def test_an_unverifiable_model_is_saved_marked_with_the_reason():
+    model, report = fit_verified([EIGHT], SequenceSettings.paper(), n_units=20, n_iter=3000)
+    assert not report.passed
+    meta = SequenceMetadata.from_dict(NGPCA.from_bytes(model.to_bytes()).metadata_)
+    assert meta.verified is False and meta.verification.startswith("Not verified: ")
+    assert meta.window == 2  # the user's settings are kept when no rung verifies
+
+
+def test_the_ladder_retries_until_a_rung_verifies():
+    # 8 units cannot hold the figure eight; the ladder climbs until a model verifies
+    first = verify(fit_sequence(EIGHT, n_units=8, n_iter=6000), [EIGHT])
+    assert not first.passed
+    model, report = fit_verified([EIGHT], n_units=8, n_iter=6000)
+    assert report.passed
+    assert report.attempt == ", ".join(name for name, _ in LADDER[1:])
+    assert (model.n_units, model.n_iter) == (16, 12000)
+    meta = SequenceMetadata.from_dict(model.metadata_)
+    assert (meta.window, meta.sigma_floor) == (6, 0.9)
+    assert meta.verified is True and "Trained with twice the units" in meta.verification
+
+
+def test_a_stopped_training_is_verified_as_it_is():
+    calls = []
+
+    def stop(step, model):
+        calls.append(step)
+        return True
+
+    model, report = fit_verified([EIGHT], SequenceSettings.paper(), callback=stop,
+                                 n_units=20, callback_every=100)
+    assert model.n_iter_ <= 100 and not report.passed and len(calls) == 1
