@@ -90,3 +90,12 @@ def test_the_distance_is_to_the_nearest_learned_path():
     player = Player(MODEL, [PATH, other], ReachAwarePlant(ARM), other[0])
     assert player.distance == pytest.approx(0.0, abs=1e-12) and player.reached_at == 0
     assert Player(MODEL, [], ReachAwarePlant(ARM), PATH[0]).distance == np.inf
+
+
+def test_each_step_lasts_as_long_as_the_demonstration_took_there():
+    # the model's seconds per step, an independent record: each unit's mean over its windows
+    durations = np.asarray(MODEL.metadata_["step_durations"])
+    player = Player(MODEL, PATHS, ReachAwarePlant(ARM), PATH[0])
+    for _ in range(20):
+        result = player.step()
+        assert player.last_duration == pytest.approx(durations[result.winner])

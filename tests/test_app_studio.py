@@ -76,6 +76,23 @@ def test_a_corrupted_saved_model_is_reported_and_the_demonstration_kept(data_dir
         again.server.stop()
 
 
+def test_training_shows_its_verification(studio):
+    train_quickly(studio)
+    assert "Verified: follows the demonstration forward and reversed" in \
+        studio.panel.train_status.content
+    assert studio.state.learned.model.metadata_["verified"] is True
+
+
+def test_an_unverified_model_is_shown_with_a_warning(studio):
+    studio.panel.preprocess.value = False  # the paper's raw pairs stand still (README)
+    studio.panel.window.value = 2
+    studio.panel.sigma_floor.value = 0.0
+    train_quickly(studio)
+    assert "Unverified" in studio.panel.train_status.content
+    assert studio.state.learned.model.metadata_["verified"] is False
+    assert studio.session.model_file.exists()  # saved all the same
+
+
 def test_stop_training_leaves_a_usable_model(studio):
     studio.panel.iterations.value = 2_000_000
     studio.training.start(studio.panel.training_setup())

@@ -22,6 +22,7 @@ from app.studio.actions.training import TrainingSetup
 from ngpca import NGPCA
 from ngpca.preprocess import Preprocessing
 from ngpca.sequence import SAMPLE_PERIOD, SEQUENCE_DEFAULTS, SequenceSettings
+from ngpca.sequence.fitting import POINTS_PER_UNIT
 
 DIRECTIONS = ("forward", "reverse")
 DDR_MARKS = ((0.0, "0"), (1.0, "1"), (2.0, "10"), (3.0, "100"), (4.0, "1000"))
@@ -147,11 +148,16 @@ class StudioPanel:
         defaults, settings = {**NGPCA().get_params(), **SEQUENCE_DEFAULTS}, SequenceSettings()
         prep = settings.preprocessing or Preprocessing()
         with gui.add_folder("Parameters", expand_by_default=False):
-            self.units = gui.add_number("Units m", defaults["n_units"], min=1, max=500, step=1)
+            self.units = gui.add_number("Units m", 0, min=0, max=2000, step=1,
+                                        hint="0: follow the path length (one unit per "
+                                             f"{POINTS_PER_UNIT:g} resampled points of the "
+                                             f"distinct motion, at least "
+                                             f"{defaults['n_units']}).")
             self.components = gui.add_number("Components q", defaults["n_components"],
                                              min=1, max=5, step=1)
-            self.iterations = gui.add_number("Iterations", defaults["n_iter"], min=100,
-                                             max=2_000_000, step=100)
+            self.iterations = gui.add_number("Iterations", 0, min=0, max=2_000_000, step=100,
+                                             hint=f"0: {defaults['n_iter']:,} per "
+                                                  f"{defaults['n_units']} units.")
             self.eps = gui.add_vector2("ε start, end", tuple(defaults["eps"]), step=0.0001,
                                        hint="Learning rate, decays exponentially (eq. 1).")
             self.rho = gui.add_vector2("ϱ start, end", tuple(defaults["rho"]), step=0.001,
@@ -181,13 +187,15 @@ class StudioPanel:
         settings = SequenceSettings(preprocessing=preprocessing, window=int(self.window.value),
                                     sigma_floor=float(self.sigma_floor.value))
         params = {
-            "n_units": int(self.units.value),
             "n_components": int(self.components.value),
-            "n_iter": int(self.iterations.value),
             "eps": tuple(float(v) for v in self.eps.value),
             "rho": tuple(float(v) for v in self.rho.value),
             "seed": int(self.seed.value),
         }
+        # 0 units or iterations: the capacity follows the path length (fit_demonstrations)
+        params.update({name: int(widget.value) for name, widget in
+                       (("n_units", self.units), ("n_iter", self.iterations))
+                       if int(widget.value) > 0})
         return TrainingSetup(settings=settings, params=params, all_demos=self.train_all.value)
 
     def show_training(self, running: bool) -> None:
@@ -218,9 +226,9 @@ class StudioPanel:
                                        "per decade (its box shows the slider position; the "
                                        "status below shows the DDR).")
         self.start_dir = gui.add_vector3("Start direction", (1.0, 0.0, 1.0), step=0.1)
-        self.speed = gui.add_slider("Speed (steps/s)", 1.0, 50.0, 0.5, 1.0 / SAMPLE_PERIOD,
-                                    hint=f"{1.0 / SAMPLE_PERIOD:g} steps/s is the "
-                                         f"demonstration's {SAMPLE_PERIOD} s.")
+        self.speed = gui.add_slider("Speed (× real time)", 0.25, 4.0, 0.25, 1.0,
+                                    hint="1: each step takes as long as the demonstration "
+                                         "took there.")
         self.play_status = gui.add_markdown("")
 
     def _connect_reproduce(self, actions: StudioActions) -> None:

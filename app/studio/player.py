@@ -22,7 +22,7 @@ import numpy as np
 
 from app.arm.plant import ReachAwarePlant
 from ngpca import NGPCA
-from ngpca.sequence import E_TH, Reproducer, distance_to_path
+from ngpca.sequence import E_TH, SAMPLE_PERIOD, Reproducer, distance_to_path
 
 KEEP = 5000  # positions of a reproduction kept for the trail
 
@@ -83,6 +83,9 @@ class Player:
         The first step whose distance is below ``E_th`` (eq. 19).
     out_of_reach : bool
         Whether the last position lies outside the arm's reach.
+    last_duration : float
+        Seconds the last step takes in real time, as demonstrated
+        (:meth:`~ngpca.sequence.reproduce.Reproducer.duration`).
     """
 
     def __init__(self, model: NGPCA, paths: Sequence[np.ndarray], plant: ReachAwarePlant,
@@ -97,6 +100,7 @@ class Player:
         self._reproducer = Reproducer(model, start, self.reverse)
         self.positions: deque[np.ndarray] = deque([start.copy()], maxlen=KEEP)
         self.steps = 0
+        self.last_duration = SAMPLE_PERIOD
         arm = plant.arm_plant
         closest = arm.arm.ik(start, arm.q, tol=plant.reach_tol)
         arm.reset(closest.q)
@@ -116,6 +120,7 @@ class Player:
         self._reproducer.observe(measured)
         self.positions.append(target)
         self.steps += 1
+        self.last_duration = self._reproducer.duration(winner)
         self.out_of_reach = self.plant.outside_reach
         self.distance = self._distance(target)
         if self.reached_at is None and self.distance < E_TH:

@@ -20,6 +20,17 @@ def model_summary(model: NGPCA) -> str:
             f"{plural(demos, 'demonstration')}")
 
 
+def verification_status(model: NGPCA) -> str:
+    """The model's verification against its demonstrations (ngpca.sequence.verify), with a
+    visible warning when it failed."""
+    meta = SequenceMetadata.from_dict(model.metadata_)
+    if meta.verified is None:
+        return "Not checked against its demonstrations."
+    if meta.verified:
+        return f"✅ {meta.verification}"
+    return f"⚠️ **Unverified — do not trust this model.** {meta.verification}"
+
+
 def playback_status(player: Player | None, playing: bool, ddr: float, trained: bool) -> str:
     """The Reproduce folder's readout: state, step, distance to the path, eq. 19."""
     if player is None:

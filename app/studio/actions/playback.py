@@ -30,7 +30,7 @@ class Playback:
         self.ddr = 2.0
         self.direction = DEFAULT_DIRECTION.copy()
         self.reverse = False
-        self.speed = 1.0 / SAMPLE_PERIOD
+        self.speed = 1.0
         self._worker = Worker("playback", ctx.background_error)
 
     @property
@@ -64,9 +64,15 @@ class Playback:
         with self.ctx.lock:
             self.ddr, self.direction, self.reverse = float(ddr), direction, bool(reverse)
 
-    def set_speed(self, steps_per_second: float) -> None:
-        """Playback rate, steps per second."""
-        self.speed = max(float(steps_per_second), 1e-3)
+    def set_speed(self, times_real_time: float) -> None:
+        """Playback rate as a multiple of real time (1: as fast as the demonstration)."""
+        self.speed = max(float(times_real_time), 1e-3)
+
+    def _period(self) -> float:
+        """Seconds to wait after a step: its demonstrated duration at the panel's speed."""
+        player = self.player
+        duration = player.last_duration if player is not None else SAMPLE_PERIOD
+        return duration / self.speed
 
     def set_noise(self, e: float) -> None:
         """Feedback error amplitude of eq. 18 for the running and later reproductions."""
@@ -81,7 +87,7 @@ class Playback:
         with self.ctx.lock:
             if self._ensure_player(client) is None:
                 return
-            self._worker.start(lambda stop: repeat(stop, lambda: 1.0 / self.speed, self._tick))
+            self._worker.start(lambda stop: repeat(stop, self._period, self._tick))
             self._show_status()
 
     def pause(self) -> None:

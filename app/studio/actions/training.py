@@ -15,14 +15,9 @@ from app.studio.context import StudioContext
 from app.studio.document import Demonstration, Learned, holding_lock
 from app.studio.geometry import unit_geometry
 from app.studio.jobs import Worker
-from app.studio.texts import model_summary, plural
+from app.studio.texts import model_summary, plural, verification_status
 from ngpca import NGPCA
-from ngpca.sequence import (
-    SEQUENCE_DEFAULTS,
-    SequenceSettings,
-    fit_demonstrations,
-    learned_paths,
-)
+from ngpca.sequence import SequenceSettings, fit_verified, learned_paths
 
 PROGRESS_FRAMES = 100  # training callbacks (scene and plot updates) per run
 
@@ -101,25 +96,27 @@ class Training:
                 sources = [self.ctx.state.active_demo]
             self._set_learned(model, sources)
         history = model.history_ if len(model.history_) else np.zeros((0, 2))
-        self.ctx.view.show_progress(1.0, model_summary(model), history)
+        self.ctx.view.show_progress(1.0, f"{model_summary(model)}  \n"
+                                         f"{verification_status(model)}", history)
 
     def _train(self, demos: list[Demonstration], setup: TrainingSetup,
                stop: threading.Event, client: viser.ClientHandle | None) -> None:
         ctx = self.ctx
-        n_iter = int(setup.params.get("n_iter", SEQUENCE_DEFAULTS["n_iter"]))
         started = time.perf_counter()
 
         def progress(step: int, model: NGPCA) -> bool:
             ctx.scene.show_units(unit_geometry(model))
-            ctx.view.show_progress(step / n_iter, f"Training: step {step:,} of {n_iter:,}",
-                                   model.history_)
+            ctx.view.show_progress(step / model.n_iter,
+                                   f"Training {plural(model.n_units, 'unit')}: step {step:,} "
+                                   f"of {model.n_iter:,}", model.history_)
             return stop.is_set()
 
+        n_iter = setup.params.get("n_iter")
+        every = {"callback_every": max(1, int(n_iter) // PROGRESS_FRAMES)} if n_iter else {}
         try:
-            model = fit_demonstrations([d.X for d in demos], setup.settings, callback=progress,
-                                       names=[d.key for d in demos],
-                                       callback_every=max(1, n_iter // PROGRESS_FRAMES),
-                                       **setup.params)
+            model, _ = fit_verified([d.X for d in demos], setup.settings, callback=progress,
+                                    names=[d.key for d in demos], times=[d.t for d in demos],
+                                    **every, **setup.params)
         except ValueError as exc:
             ctx.notify(client, "Training failed", str(exc), error=True)
             ctx.view.show_progress(0.0, f"Training failed: {exc}", np.zeros((0, 2)))
@@ -130,9 +127,10 @@ class Training:
         self.playback.discard()
         with ctx.lock:
             self._set_learned(model, demos)
-        verb = "Stopped" if model.n_iter_ < n_iter else "Trained"
+        verb = "Stopped" if model.n_iter_ < model.n_iter else "Trained"
         ctx.view.show_progress(1.0, f"{verb} after {plural(model.n_iter_, 'step')} in "
-                                    f"{seconds:.1f} s · {model_summary(model)}", model.history_)
+                                    f"{seconds:.1f} s · {model_summary(model)}  \n"
+                                    f"{verification_status(model)}", model.history_)
 
     @holding_lock
     def _set_learned(self, model: NGPCA, sources: list[Demonstration]) -> None:
