@@ -1,28 +1,63 @@
-"""Reproduction quality: the paper's raw pairs against this project's defaults.
+"""Reproduction quality on held-out demonstrations of every class of motion.
 
-For noisy hand-like demonstrations (1000 samples, 2 mm noise, 10 cm shapes, several seeds)
-each setting is trained and then asked to (a) go round the path from a point on it, forward
-and reversed, and (b) come back from start points at DDR 2, 10, 100, 1000 (eq. 20) in
-eight directions, reaching the planted path within E_th = 1 mm (eq. 19) and then following
-it. Prints one row per setting and shape; run ``python benchmarks/reproduction.py``.
+``python benchmarks/reproduction.py [--quick]``: for each class (closed with corners, smooth
+closed, self-crossing at a wide and a sharp angle and three times, a 3-D knot whose branches
+pass 1.5 cm apart in depth, out and back along nearly one line, open paths, a speed varying
+4x along the path) at 2 mm and 4 mm of hand noise, on seeds 41-43 (never used to choose a
+default), the model is trained as the CLI and the studio train it (:func:`fit_verified`)
+and then judged against the planted, noiseless path:
+
+* right way: forward and reversed from the path's start (reversed from an open path's end),
+  tracked along the path's arc length (:class:`~ngpca.sequence.verify.PathTrack`): within
+  4 mm, at most 2 % of the steps backwards, a full loop, or to the end and stopped there;
+* far starts at DDR 2, 10, 100, 1000 (eq. 20) in 8 directions: within E_th = 1 mm (eq. 19)
+  in 200 steps, then following the path for 100 steps the right way within 4 mm;
+* timing: the correlation between the demonstrated and the reproduced speed at the same
+  place (40 stretches of the path), and the reproduced over the demonstrated mean speed.
+
+``--settings`` prints the older comparison of settings (the paper's raw pairs against the
+defaults) on seeds 11-13.
 """
 
 from __future__ import annotations
 
+import argparse
 import time
 
 import numpy as np
+from scipy.spatial import cKDTree
 
-from ngpca.datasets import SHAPES, make_demonstration, true_path
+from ngpca.datasets import OPEN_SHAPES, SHAPES, make_demonstration, true_path
 from ngpca.sequence import (
+    SequenceMetadata,
     SequenceSettings,
     coverage,
     distance_to_path,
     fit_sequence,
+    fit_verified,
     rollout,
     start_at_ddr,
     steps_to_reach,
 )
+from ngpca.sequence.loops import arc_length
+from ngpca.sequence.verify import PathTrack, check_direction, far_start_returns
+
+CASES = (
+    ("closed, corners", "square", 1.0),
+    ("smooth closed", "circle", 1.0),
+    ("crossing", "figure_eight", 1.0),
+    ("crossing at 28 degrees", "narrow_eight", 1.0),
+    ("three crossings", "trefoil", 1.0),
+    ("3-D, branches 1.5 cm apart", "trefoil_3d", 1.0),
+    ("out and back, 6 mm apart", "out_and_back", 1.0),
+    ("open", "arc", 1.0),
+    ("open", "s_curve", 1.0),
+    ("speed varying 4x", "circle", 4.0),
+    ("speed varying 4x, slowest at corners", "square", 4.0),
+)
+NOISES = (0.002, 0.004)
+HELD_OUT = (41, 42, 43)
+TOLERANCE = 0.004  # metres from the planted path at the tracked place
 
 RATIOS = (2, 10, 100, 1000)
 SEEDS = (11, 12, 13)
@@ -57,7 +92,96 @@ def evaluate(model, path, directions) -> dict:
     return result
 
 
-def main() -> None:
+def speed_match(clean, t, result, path, bins: int = 40) -> tuple[float, float]:
+    """Correlation of demonstrated and reproduced speed over ``bins`` stretches of ``path``,
+    and the reproduced over the demonstrated mean speed."""
+    tree = cKDTree(path)
+
+    def per_place(positions, durations):
+        steps = np.linalg.norm(np.diff(positions, axis=0), axis=1)
+        where = tree.query((positions[1:] + positions[:-1]) / 2)[1] * bins // len(path)
+        return np.array([steps[where == k].sum() / durations[where == k].sum()
+                         if (where == k).any() else np.nan for k in range(bins)])
+
+    shown = per_place(clean, np.diff(t))
+    positions, times = result.positions[30:], result.times[30:]
+    reproduced = per_place(positions, np.diff(times))
+    ok = np.isfinite(shown) & np.isfinite(reproduced)
+    ratio = (arc_length(positions)[-1] / np.ptp(times)) / (arc_length(clean)[-1] / np.ptp(t))
+    return float(np.corrcoef(shown[ok], reproduced[ok])[0, 1]), float(ratio)
+
+
+def judge(shape: str, speed_ratio: float, noise: float, seed: int, directions) -> dict:
+    """Train one held-out demonstration and judge it against the planted path."""
+    is_open = shape in OPEN_SHAPES
+    t, X, clean = make_demonstration(shape, n_samples=300 if is_open else 1000, noise=noise,
+                                     seed=seed, speed_ratio=speed_ratio,
+                                     speed_cycles=4 if shape == "square" else 1)
+    model, report = fit_verified([X], times=[t])
+    spacing = SequenceMetadata.from_dict(model.metadata_).spacing
+    path = true_path(shape)
+    if not is_open:  # start 5 % in: at a crossing (the eights' phase 0) either way is right
+        path = np.roll(path, -len(path) // 20, axis=0)
+    track = PathTrack(path if is_open else np.r_[path, path[:1]], not is_open, spacing)
+    checks = [check_direction(model, track, spacing, reverse, TOLERANCE)
+              for reverse in (False, True)]
+    steps = {ratio: [start_steps for direction in directions
+                     if (start_steps := far_start_returns(
+                         model, start_at_ddr(path, ratio, direction), [track], spacing,
+                         TOLERANCE, n_steps=200, follow=100)) is not None]
+             for ratio in RATIOS}
+    timing = (speed_match(clean, t, rollout(model, clean[0], 500), path)
+              if speed_ratio > 1 else (np.nan, np.nan))
+    return {"right_way": [not c.problem for c in checks], "problems": [c.problem for c in checks],
+            "steps": steps, "verified": report.passed, "units": model.n_units,
+            "timing": timing}
+
+
+def classes_table(seeds) -> None:
+    """The table of the README: one row per class and noise level."""
+    directions = np.random.default_rng(0).normal(size=(8, 3))
+    started = time.perf_counter()
+    print("| class | shape | noise | right way fwd / rev | far starts back | median steps "
+          "at DDR " + " / ".join(map(str, RATIOS)) + " | verified | speed corr. | mean speed |")
+    print("| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+    totals = {"right": 0, "cases": 0, "far": 0, "far_total": 0, "steps_1000": []}
+    for label, shape, speed_ratio in CASES:
+        for noise in NOISES:
+            runs = [judge(shape, speed_ratio, noise, seed, directions) for seed in seeds]
+            fwd = sum(r["right_way"][0] for r in runs)
+            rev = sum(r["right_way"][1] for r in runs)
+            back = sum(len(s) for r in runs for s in r["steps"].values())
+            total = len(runs) * len(RATIOS) * len(directions)
+            medians = " / ".join(
+                f"{np.median(v):.0f}" if (v := [n for r in runs for n in r["steps"][k]]) else "-"
+                for k in RATIOS)
+            timing = "- | -"
+            if speed_ratio > 1:
+                corr = min(r["timing"][0] for r in runs)
+                means = [r["timing"][1] for r in runs]
+                timing = f"{corr:.2f} (lowest) | {min(means):.2f}-{max(means):.2f}"
+            verified = sum(r["verified"] for r in runs)
+            print(f"| {label} | {shape} | {noise * 1000:.0f} mm | {fwd}/{len(runs)} / "
+                  f"{rev}/{len(runs)} | {back}/{total} | {medians} | {verified}/{len(runs)} "
+                  f"| {timing} |", flush=True)
+            for r in runs:
+                for problem in r["problems"]:
+                    if problem:
+                        print(f"    {shape} {noise * 1000:.0f} mm: {problem}")
+            totals["right"] += fwd + rev
+            totals["cases"] += 2 * len(runs)
+            totals["far"] += back
+            totals["far_total"] += total
+            totals["steps_1000"] += [n for r in runs for n in r["steps"][1000]]
+    print(f"\nright way {totals['right']}/{totals['cases']}; far starts back "
+          f"{totals['far']}/{totals['far_total']} "
+          f"({100 * totals['far'] / totals['far_total']:.1f} %); median steps at DDR 1000 "
+          f"{np.median(totals['steps_1000']):.0f}; seeds {tuple(seeds)}; "
+          f"{time.perf_counter() - started:.0f} s")
+
+
+def settings_table() -> None:
+    """The older comparison: the paper's raw pairs and other settings against the defaults."""
     directions = np.random.default_rng(0).normal(size=(8, 3))
     start = time.perf_counter()
     print("| setting | shape | forward coverage | reverse coverage | far starts failed "
@@ -82,6 +206,18 @@ def main() -> None:
                   f"| {steps} |", flush=True)
     print(f"\n{len(SEEDS)} demonstrations per shape (seeds {SEEDS}), 8 start directions; "
           f"the paper's Table 2: 13 / 18 / 24 / 36. Whole run {time.perf_counter() - start:.0f} s.")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--quick", action="store_true", help="one seed instead of three")
+    parser.add_argument("--settings", action="store_true",
+                        help="the older comparison of settings instead")
+    args = parser.parse_args()
+    if args.settings:
+        settings_table()
+    else:
+        classes_table(HELD_OUT[:1] if args.quick else HELD_OUT)
 
 
 if __name__ == "__main__":

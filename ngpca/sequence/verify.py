@@ -39,7 +39,7 @@ FAR_RATIOS = (2.0, 10.0)
 FAR_DIRECTIONS = np.array([[1.0, 0.0, 1.0], [-1.0, 1.0, 0.0], [0.0, -1.0, -1.0],
                            [1.0, 1.0, -1.0]])
 #: Steps a far start may take to reach the path, and steps it must then follow it.
-FAR_STEPS, FAR_FOLLOW = 120, 60
+FAR_STEPS, FAR_FOLLOW = 120, 80
 
 
 @dataclass(frozen=True)
@@ -148,8 +148,18 @@ class VerificationReport:
         return lines
 
 
-class _Track:
-    """Places ``s`` of points along one path, each searched near the last (the tracking)."""
+class PathTrack:
+    """Places ``s`` of points along one path, each searched near the last (the tracking).
+
+    Parameters
+    ----------
+    path : ndarray, shape (N, D)
+        One loop (closed) or the whole path (open).
+    closed : bool
+        Whether the path's end joins its start (places then wrap round).
+    spacing : float
+        The step of a reproduction; the search reaches ``TRACK_REACH`` of them either side.
+    """
 
     def __init__(self, path: np.ndarray, closed: bool, spacing: float):
         self.path, self.closed = path, closed
@@ -170,6 +180,7 @@ class _Track:
         return self.place(point, np.arange(len(self.a)))[0]
 
     def place(self, point: np.ndarray, segments: np.ndarray) -> tuple[float, float]:
+        """Place and distance of the nearest point on the given ``segments``."""
         a, ab = self.a[segments], self.ab[segments]
         f = np.clip(((point - a) * ab).sum(1) / np.maximum((ab**2).sum(1), 1e-300), 0.0, 1.0)
         d = np.linalg.norm(point - (a + f[:, None] * ab), axis=1)
@@ -190,70 +201,102 @@ class _Track:
         return np.array(places), np.array(distances)
 
 
-def _direction_check(model: NGPCA, k: int, path: np.ndarray, times: np.ndarray,
-                     spacing: float, reverse: bool) -> DirectionCheck:
-    loop, closed = first_loop(path, spacing)
-    offset = START_OFFSET if closed else 0
-    loop_times = times[offset : offset + len(loop)]
-    track = _Track(loop, closed, spacing)
-    L = track.length
+def check_direction(model: NGPCA, track: PathTrack, spacing: float, reverse: bool,
+                    tolerance: float, demonstration: int = 0,
+                    loop_seconds: float = float("nan")) -> DirectionCheck:
+    """Reproduce from a path's start (forward; reversed from its end if open) and judge the
+    order: within ``tolerance`` of the tracked place, the right way, a full loop or to the
+    end and stopped there.
+
+    Parameters
+    ----------
+    model : NGPCA
+    track : PathTrack
+        The path (one loop, or the whole open path).
+    spacing : float
+        The model's step.
+    reverse : bool
+    tolerance : float
+        Largest accepted distance from the tracked place, metres.
+    demonstration : int
+        Index reported in the check.
+    loop_seconds : float
+        How long the demonstration took for the path.
+
+    Returns
+    -------
+    DirectionCheck
+    """
+    L, closed = track.length, track.closed
     n_steps = int(np.ceil(1.3 * L / spacing)) + 30
-    start = loop[-1] if reverse and not closed else loop[0]
-    result = rollout(model, start, n_steps, reverse=reverse)
-    s, distance = track.follow(result.positions, L if reverse and not closed else 0.0)
-    sign = -1.0 if reverse else 1.0
-    progress = sign * track.wrap(np.diff(s))
+    at_end = reverse and not closed
+    result = rollout(model, track.path[-1] if at_end else track.path[0], n_steps,
+                     reverse=reverse)
+    s, distance = track.follow(result.positions, L if at_end else 0.0)
+    progress = (-1.0 if reverse else 1.0) * track.wrap(np.diff(s))
     travelled = float(progress.sum() / L)
     wrong_way = float(np.mean(progress < -BACKWARD_STEP * spacing))
     max_distance = float(distance.max())
     done = np.flatnonzero(np.cumsum(progress) >= (1.0 if closed else 0.97) * L)
     seconds = float(result.times[done[0] + 1]) if len(done) else float("nan")
-    name = f"demonstration {k + 1} {'reversed' if reverse else 'forward'}"
+    name = f"demonstration {demonstration + 1} {'reversed' if reverse else 'forward'}"
     problem = ""
-    if max_distance > ON_PATH * spacing:
+    if max_distance > tolerance:
         problem = (f"{name} leaves the path ({max_distance * 1000:.1f} mm from it, or onto "
                    f"another branch)")
     elif wrong_way > MAX_WRONG_WAY or travelled < 0:
         problem = f"{name} goes the wrong way along the path"
     elif closed and travelled < 1.0:
         problem = f"{name} does not get round the loop ({travelled:.2f} loops)"
-    elif not closed:
-        end = 0.0 if reverse else L
-        rest = s[-10:]
-        if np.abs(rest - end).max() > 2 * spacing:
-            problem = (f"{name} does not stop at the path's {'start' if reverse else 'end'}")
-    return DirectionCheck(k, reverse, closed, travelled, wrong_way, max_distance, seconds,
-                          float(loop_times[-1] - loop_times[0]), problem)
+    elif not closed and np.abs(s[-10:] - (0.0 if reverse else L)).max() > 2 * spacing:
+        problem = f"{name} does not stop at the path's {'start' if reverse else 'end'}"
+    return DirectionCheck(demonstration, reverse, closed, travelled, wrong_way, max_distance,
+                          seconds, loop_seconds, problem)
 
 
-def _far_start_returns(model: NGPCA, start: np.ndarray, tracks: list[_Track],
-                       spacing: float) -> bool:
-    positions = rollout(model, start, FAR_STEPS + FAR_FOLLOW).positions
-    reached = [steps_to_reach(positions[:FAR_STEPS + 1], t.path) for t in tracks]
+def far_start_returns(model: NGPCA, start, tracks: Sequence[PathTrack], spacing: float,
+                      tolerance: float, n_steps: int = FAR_STEPS,
+                      follow: int = FAR_FOLLOW) -> int | None:
+    """Steps a start takes to come within ``E_th`` of one of the paths (eq. 19), if it does
+    so within ``n_steps`` and then follows that path for ``follow`` steps (within
+    ``tolerance``, the right way, on round a loop or to the end of an open path); else None.
+    """
+    positions = rollout(model, start, n_steps + follow).positions
+    reached = [steps_to_reach(positions[: n_steps + 1], t.path) for t in tracks]
     if all(n is None for n in reached):
-        return False
+        return None
     n = min(r for r in reached if r is not None)
     track = tracks[int(np.argmin([distance_to_path(positions[n][None], t.path)[0]
                                   for t in tracks]))]
     after = positions[n:]
     s, distance = track.follow(after, track.nearest(after[0]))
     progress = track.wrap(np.diff(s))
-    return bool(distance.max() <= ON_PATH * spacing
+    if track.closed:
+        moved = progress.sum() >= min(0.5 * follow * spacing, 0.5 * track.length)
+    else:
+        moved = abs(s[-1] - track.length) <= 2 * spacing
+    followed = (distance.max() <= tolerance and moved
                 and np.mean(progress < -BACKWARD_STEP * spacing) <= MAX_WRONG_WAY)
+    return n if followed else None
 
 
 def verify_prepared(model: NGPCA, paths: Sequence[np.ndarray], path_times: Sequence[np.ndarray],
                     spacing: float) -> VerificationReport:
     """:func:`verify` on paths prepared by :func:`~ngpca.sequence.fitting.timed_paths`."""
-    checks = tuple(_direction_check(model, k, np.asarray(Y), np.asarray(t), spacing, reverse)
-                   for k, (Y, t) in enumerate(zip(paths, path_times, strict=True))
-                   for reverse in (False, True))
-    tracks = [_Track(*first_loop(np.asarray(Y), spacing), spacing) for Y in paths]
+    tolerance = ON_PATH * spacing
+    checks, tracks = [], []
+    for k, (Y, t) in enumerate(zip(paths, path_times, strict=True)):
+        loop, closed = first_loop(np.asarray(Y), spacing)
+        offset = START_OFFSET if closed else 0
+        seconds = float(t[offset + len(loop) - 1] - t[offset])
+        tracks.append(PathTrack(loop, closed, spacing))
+        checks += [check_direction(model, tracks[-1], spacing, reverse, tolerance, k, seconds)
+                   for reverse in (False, True)]
     reference = np.vstack(paths)
-    returned = sum(_far_start_returns(model, start_at_ddr(reference, ratio, direction), tracks,
-                                      spacing)
+    returned = sum(far_start_returns(model, start_at_ddr(reference, ratio, direction), tracks,
+                                     spacing, tolerance) is not None
                    for ratio in FAR_RATIOS for direction in FAR_DIRECTIONS[:, :reference.shape[1]])
-    return VerificationReport(checks, int(returned), len(FAR_RATIOS) * len(FAR_DIRECTIONS))
+    return VerificationReport(tuple(checks), int(returned), len(FAR_RATIOS) * len(FAR_DIRECTIONS))
 
 
 def verify(model: NGPCA, demos: Sequence, times: Sequence = ()) -> VerificationReport:
@@ -283,7 +326,7 @@ def verify(model: NGPCA, demos: Sequence, times: Sequence = ()) -> VerificationR
 
 
 def _more_units(settings: SequenceSettings, params: dict, auto: dict):
-    units = 2 * int(params.get("n_units", auto["n_units"]))
+    units = min(2 * int(params.get("n_units", auto["n_units"])), auto["most_units"])
     steps = 2 * int(params.get("n_iter", auto["n_iter"]))
     return settings, {**params, "n_units": units, "n_iter": steps}
 
@@ -321,7 +364,8 @@ def fit_verified(demos: Sequence, settings: SequenceSettings | None = None,
     """
     settings = settings if settings is not None else SequenceSettings()
     paths, path_times, spacing = timed_paths(demos, settings.preprocessing, times)
-    auto = capacity(paths, spacing, settings.window)
+    auto = {**capacity(paths, spacing, settings.window),
+            "most_units": max(1, sum(len(Y) - settings.window + 1 for Y in paths) // 2)}
     first = None
     rung_settings, rung_params = settings, dict(params)
     climbed: list[str] = []
