@@ -157,9 +157,10 @@ def classes_table(seeds) -> None:
                 for k in RATIOS)
             timing = "- | -"
             if speed_ratio > 1:
-                corr = min(r["timing"][0] for r in runs)
+                corr = [r["timing"][0] for r in runs]
                 means = [r["timing"][1] for r in runs]
-                timing = f"{corr:.2f} (lowest) | {min(means):.2f}-{max(means):.2f}"
+                timing = (f"{np.mean(corr):.2f} (lowest {min(corr):.2f}) "
+                          f"| {min(means):.2f}-{max(means):.2f}")
             verified = sum(r["verified"] for r in runs)
             print(f"| {label} | {shape} | {noise * 1000:.0f} mm | {fwd}/{len(runs)} / "
                   f"{rev}/{len(runs)} | {back}/{total} | {medians} | {verified}/{len(runs)} "

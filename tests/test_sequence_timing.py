@@ -83,6 +83,14 @@ def test_a_model_without_timing_takes_the_sample_period():
     np.testing.assert_allclose(np.diff(rollout(model, CLEAN[0], 10).times), SAMPLE_PERIOD)
 
 
+def test_bad_step_durations_are_named():
+    model = fit_demonstrations([CIRCLE], n_units=20, n_iter=4000)
+    for bad in ([0.1] * 19, [0.1] * 19 + [-1.0], [0.1] * 19 + [float("nan")]):
+        model.metadata_ = {**model.metadata_, "step_durations": bad}
+        with pytest.raises(ValueError, match="step_durations"):
+            rollout(model, CLEAN[0], 3)
+
+
 def test_capacity_follows_the_distinct_path_length():
     paths, _, spacing = timed_paths([CIRCLE], Preprocessing())
     one = capacity(paths, spacing)

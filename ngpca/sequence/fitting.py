@@ -240,9 +240,11 @@ def fit_prepared(paths: Sequence[np.ndarray], path_times: Sequence[np.ndarray], 
 
 
 def fit_sequence(X, settings: SequenceSettings = SequenceSettings(), callback=None,
-                 **params) -> NGPCA:
-    """Learn a motion from one demonstration ``X`` (N, D); see :func:`fit_demonstrations`."""
-    return fit_demonstrations([X], settings, callback, **params)
+                 t=None, **params) -> NGPCA:
+    """Learn a motion from one demonstration ``X`` (N, D) sampled at times ``t`` (N,)
+    (default: every ``SAMPLE_PERIOD``); see :func:`fit_demonstrations`."""
+    return fit_demonstrations([X], settings, callback, times=() if t is None else [t],
+                              **params)
 
 
 def learned_paths(model: NGPCA, demos: Sequence) -> list[np.ndarray]:

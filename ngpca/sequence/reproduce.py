@@ -80,9 +80,14 @@ class Reproducer:
 
                 memory_threshold = float(chi2.ppf(0.999, (self.window - 2) * D))
         self.memory_threshold = memory_threshold
-        durations = SequenceMetadata.from_dict(model.metadata_).step_durations
-        self._durations = (np.asarray(durations, dtype=float)
-                           if len(durations) == len(model.centers_) else None)
+        durations = np.asarray(SequenceMetadata.from_dict(model.metadata_).step_durations,
+                               dtype=float)
+        if len(durations) and (durations.shape != (len(model.centers_),)
+                               or not np.all(np.isfinite(durations) & (durations > 0))):
+            raise ValueError(f"the model's step_durations must be one positive number of "
+                             f"seconds per unit ({len(model.centers_)}); got "
+                             f"{len(durations)} values")
+        self._durations = durations if len(durations) else None
         self.reset(x0)
 
     def reset(self, x0) -> None:
