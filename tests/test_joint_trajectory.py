@@ -18,7 +18,7 @@ from app.resources import miniarm_urdf
 from ngpca import NGPCA
 from ngpca.datasets import true_path
 from ngpca.io import load_demo
-from ngpca.sequence import distance_to_path, fit_sequence
+from ngpca.sequence import SequenceMetadata, distance_to_path, fit_sequence
 
 ROOT = Path(__file__).resolve().parents[1]
 ARM = Arm.load()
@@ -56,7 +56,11 @@ def test_exported_rows_are_a_feasible_joint_trajectory(eight, urdf, tmp_path, fl
     actuated = [j for j in urdf.robot.joints if j.type != "fixed"]
     assert header == ["t", "x", "y", "z", *(j.name for j in actuated)]
     assert rows.shape == (301, 4 + len(actuated))
-    np.testing.assert_allclose(np.diff(rows[:, 0]), 0.08)
+    # real time: every step lasts the demonstrated duration of one of the model's units
+    durations = np.array(SequenceMetadata.from_dict(NGPCA.load(model_path).metadata_)
+                         .step_durations)
+    steps = np.diff(rows[:, 0])
+    assert np.abs(steps[:, None] - durations[None]).min(axis=1).max() < 1e-7  # CSV's digits
     Q = rows[:, 4:]
     for row, q in zip(rows, Q, strict=True):  # x,y,z is the FK of the joint columns
         urdf.update_cfg(dict(zip(header[4:], q, strict=True)))
@@ -116,8 +120,7 @@ def test_a_motion_that_leaves_the_reach_names_the_first_unreachable_target(tmp_p
 def test_bad_arguments_raise(eight):
     model = NGPCA.load(eight[0])
     x0 = eight[1][0]
-    for kwargs, message in (({"noise": 1.5}, "noise"), ({"n_steps": -1}, "n_steps"),
-                            ({"dt": 0.0}, "dt")):
+    for kwargs, message in (({"noise": 1.5}, "noise"), ({"n_steps": -1}, "n_steps")):
         args = {"n_steps": 5, **kwargs}
         with pytest.raises(ValueError, match=message):
             reproduce_through_arm(model, ARM, x0, **args)

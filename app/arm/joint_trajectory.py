@@ -26,7 +26,7 @@ from ngpca.sequence import Reproducer
 
 
 def reproduce_through_arm(model: NGPCA, arm: Arm, x0, n_steps: int, reverse: bool = False,
-                          noise: float = 0.0, rng=None, dt: float = 0.08):
+                          noise: float = 0.0, rng=None):
     """Reproduce a motion through the arm and record the commanded joint values.
 
     Parameters
@@ -45,13 +45,12 @@ def reproduce_through_arm(model: NGPCA, arm: Arm, x0, n_steps: int, reverse: boo
         Feedback error amplitude ``e`` of eq. 18 on the joint angles, in [0, 1].
     rng : numpy Generator or int, optional
         Source of the feedback error.
-    dt : float
-        Seconds per step.
 
     Returns
     -------
     t : ndarray, shape (n_steps + 1,)
-        Seconds, ``i dt``.
+        Seconds in real time: each step lasts as long as the demonstration took there
+        (:meth:`ngpca.sequence.Reproducer.duration`).
     X : ndarray, shape (n_steps + 1, 3)
         Forward kinematics of ``Q``, metres.
     Q : ndarray, shape (n_steps + 1, arm.n_joints)
@@ -69,8 +68,6 @@ def reproduce_through_arm(model: NGPCA, arm: Arm, x0, n_steps: int, reverse: boo
         raise ValueError(f"n_steps must be a non-negative integer; got {n_steps!r}")
     if not (isinstance(noise, int | float) and 0.0 <= noise <= 1.0):
         raise ValueError(f"noise e must be a number in [0, 1] (eq. 18); got {noise!r}")
-    if not (np.isfinite(dt) and dt > 0):
-        raise ValueError(f"dt must be a positive number of seconds; got {dt!r}")
     rng = np.random.default_rng(rng)
     reproducer = Reproducer(model, x0, reverse)
     plant = ReachAwarePlant(arm)
@@ -80,9 +77,11 @@ def reproduce_through_arm(model: NGPCA, arm: Arm, x0, n_steps: int, reverse: boo
         raise _out_of_reach("the start point", start, closest.position)
     plant.arm_plant.reset(closest.q)
     Q = np.empty((n_steps + 1, arm.n_joints))
+    t = np.zeros(n_steps + 1)
     Q[0] = plant.arm_plant.q
     for i in range(1, n_steps + 1):
-        target, _ = reproducer.predict()
+        target, winner = reproducer.predict()
+        t[i] = t[i - 1] + reproducer.duration(winner)
         measured = plant(target, noise, rng)
         if plant.outside_reach:
             raise _out_of_reach(f"step {i}'s target", target, arm.fk(plant.arm_plant.q))
@@ -92,7 +91,7 @@ def reproduce_through_arm(model: NGPCA, arm: Arm, x0, n_steps: int, reverse: boo
             raise ValueError(f"step {i} moves a joint by {jump:.3f} rad, more than the IK's "
                              f"step limit of {MAX_JOINT_STEP} rad")
         reproducer.observe(measured)
-    return np.arange(n_steps + 1) * float(dt), arm.fk(Q), Q
+    return t, arm.fk(Q), Q
 
 
 def _out_of_reach(what: str, point: np.ndarray, closest: np.ndarray) -> ValueError:

@@ -22,7 +22,7 @@ import numpy as np
 
 from app.arm.plant import ReachAwarePlant
 from ngpca import NGPCA
-from ngpca.sequence import E_TH, Reproducer, distance_to_path
+from ngpca.sequence import E_TH, SAMPLE_PERIOD, Reproducer, distance_to_path
 
 KEEP = 5000  # positions of a reproduction kept for the trail
 
@@ -77,6 +77,8 @@ class Player:
         The reproduced path: the start, then every commanded point (the last ``KEEP``).
     joints : deque of ndarray, shape (n,)
         The arm's commanded joint values at the same steps (the last ``KEEP``).
+    times : deque of float
+        Seconds from the start, in real time, at the same steps (the last ``KEEP``).
     steps : int
         Steps taken so far.
     distance : float
@@ -85,6 +87,9 @@ class Player:
         The first step whose distance is below ``E_th`` (eq. 19).
     out_of_reach : bool
         Whether the last position lies outside the arm's reach.
+    last_duration : float
+        Seconds the last step takes in real time, as demonstrated
+        (:meth:`~ngpca.sequence.reproduce.Reproducer.duration`).
     """
 
     def __init__(self, model: NGPCA, paths: Sequence[np.ndarray], plant: ReachAwarePlant,
@@ -99,11 +104,13 @@ class Player:
         self._reproducer = Reproducer(model, start, self.reverse)
         self.positions: deque[np.ndarray] = deque([start.copy()], maxlen=KEEP)
         self.steps = 0
+        self.last_duration = SAMPLE_PERIOD
         arm = plant.arm_plant
         closest = arm.arm.ik(start, arm.q, tol=plant.reach_tol)
         arm.reset(closest.q)
         self.out_of_reach = closest.error > plant.reach_tol
         self.joints: deque[np.ndarray] = deque([arm.q.copy()], maxlen=KEEP)
+        self.times: deque[float] = deque([0.0], maxlen=KEEP)
         self.distance = self._distance(start)
         self.reached_at: int | None = 0 if self.distance < E_TH else None
 
@@ -120,6 +127,8 @@ class Player:
         self.positions.append(target)
         self.joints.append(self.plant.arm_plant.q.copy())
         self.steps += 1
+        self.last_duration = self._reproducer.duration(winner)
+        self.times.append(self.times[-1] + self.last_duration)
         self.out_of_reach = self.plant.outside_reach
         self.distance = self._distance(target)
         if self.reached_at is None and self.distance < E_TH:

@@ -14,7 +14,6 @@ from app.studio.document import Demonstration
 from app.studio.texts import model_summary
 from app.studio.uploads import demonstration_from_bytes, model_from_upload
 from ngpca.io import demo_to_csv
-from ngpca.sequence import SAMPLE_PERIOD
 
 
 class Files:
@@ -83,9 +82,9 @@ class Files:
                                 error=True)
                 return
             Q = np.array(player.joints)
-            t = np.arange(len(Q)) * SAMPLE_PERIOD
             arm = self.ctx.arm
-            data = joint_trajectory_csv(t, arm.fk(Q), Q, arm.joint_names).encode()
+            data = joint_trajectory_csv(np.array(player.times), arm.fk(Q), Q,
+                                        arm.joint_names).encode()
         self.ctx.send_file(client, "ngpca_trajectory.csv", data)
 
     def download_model(self, client: viser.ClientHandle | None) -> None:
