@@ -7,6 +7,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from .limits import MAX_SCHEDULE_RANGE
+
 
 def as_patterns(P, name: str = "P", min_rows: int = 1) -> np.ndarray:
     """Return ``P`` as a finite float64 array of shape (n, d).
@@ -56,13 +58,31 @@ def positive_int(value, name: str, minimum: int = 1) -> int:
     return int(value)
 
 
+def positive_float(value, name: str, alternative: str = "") -> float:
+    """Return ``value`` as a positive finite float (not a string, bool or container).
+
+    ``alternative`` names what else is allowed, for the message (e.g. ``"or None"``).
+    """
+    expected = f"a positive finite number{' ' + alternative if alternative else ''}"
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise ValueError(f"{name} must be {expected}; got {value!r}"[:200])
+    if not (np.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be {expected}; got {value!r}")
+    return float(value)
+
+
 def decay_pair(value, name: str) -> tuple[float, float]:
-    """Return a (start, end) schedule of two positive finite floats."""
-    if not isinstance(value, Sequence) or len(value) != 2:
+    """Return a (start, end) schedule of two positive finite floats within
+    :data:`~ngpca.limits.MAX_SCHEDULE_RANGE` of 1 and of each other."""
+    if isinstance(value, str | bytes) or not isinstance(value, Sequence) or len(value) != 2:
         raise ValueError(f"{name} must be a pair (start, end); got {value!r}")
-    start, end = (float(v) for v in value)
-    if not (np.isfinite(start) and np.isfinite(end) and start > 0 and end > 0):
-        raise ValueError(f"{name} must hold two positive finite numbers; got {value!r}")
+    start, end = (positive_float(v, f"each value of {name}") for v in value)
+    bound = MAX_SCHEDULE_RANGE
+    if not (1 / bound <= start <= bound and 1 / bound <= end <= bound
+            and 1 / bound <= end / start <= bound):
+        raise ValueError(f"{name} must hold two numbers within {1 / bound:g} .. {bound:g} whose "
+                         f"ratio is within the same range (else the schedule under- or "
+                         f"overflows); got {value!r}")
     return start, end
 
 

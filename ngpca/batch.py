@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from .online import fitted_arrays
 from .potentials import log_volume_terms, sigma2_from_residual
 
 _CHUNK_ELEMENTS = 1 << 20  # bound on the per-chunk temporaries (rows x m (q + 1), rows x d^2)
@@ -32,7 +31,8 @@ def fit_batch(model, P: np.ndarray, state, rng: np.random.Generator, callback):
     Parameters
     ----------
     model : NGPCA
-        Supplies ``n_epochs``, ``rho``, ``ranking`` and ``variance_floor_``.
+        Supplies ``n_epochs``, ``rho``, ``ranking``, the floor ``_training_floor`` in the
+        normalised units of ``P`` and ``_publish`` to set each epoch's state.
     P : ndarray, shape (N, d)
     state : (centers (m, d), W (m, d, q), lam (m, q), v_res (m,))
         Initial units, updated in place.
@@ -56,10 +56,9 @@ def fit_batch(model, P: np.ndarray, state, rng: np.random.Generator, callback):
         winner = np.argmin(dist, axis=1)  # rank 0
         error = float(residual[np.arange(len(X)), winner].mean())
         h = np.exp(-ranks(dist) / rho)
-        _update_units(X, h, offset, state, model.variance_floor_)
+        _update_units(X, h, offset, state, model._training_floor)
         history.append((epoch, error))
-        model.set_fitted(*fitted_arrays(state, model.variance_floor_),
-                         variance_floor=model.variance_floor_, n_iter=epoch, history=history)
+        model._publish(state, epoch, history)
         if callback is not None and callback(epoch, model) is True:
             break
     return history

@@ -11,18 +11,44 @@ from __future__ import annotations
 
 import io
 import json
+import math
 import os
+import re
+import stat
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from ._npz import Member, read_npz
 from ._validation import as_patterns
+from .limits import (
+    MAX_ARRAY_ELEMENTS,
+    MAX_DEMO_BYTES,
+    MAX_DEMO_POINTS,
+    MAX_JSON_DEPTH,
+    MAX_METADATA_CHARS,
+    MAX_MODEL_BYTES,
+)
 
 MODEL_FORMAT = "ngpca-model"
 MODEL_VERSION = 1
 DEMO_COLUMNS = ("t", "x", "y", "z")
 MODEL_ARRAYS = ("centers_", "components_", "eigenvalues_", "sigma2_", "history_")
+
+_ARRAY_BYTES = 8 * MAX_ARRAY_ELEMENTS
+#: Every member a model file may hold, with its dtype kinds, number of dimensions and size
+#: limit; :func:`unpack_model` refuses any other member before reading anything. A new
+#: optional array is one more entry here with ``required=False`` (and a shape check where
+#: the estimator reads it).
+MODEL_MEMBERS: dict[str, Member] = {
+    "meta": Member("U", 0, 4 * MAX_METADATA_CHARS),
+    "centers_": Member("fiu", 2, _ARRAY_BYTES),
+    "components_": Member("fiu", 3, _ARRAY_BYTES),
+    "eigenvalues_": Member("fiu", 2, _ARRAY_BYTES),
+    "sigma2_": Member("fiu", 1, _ARRAY_BYTES),
+    "history_": Member("fiu", 2, _ARRAY_BYTES),
+}
 
 
 def atomic_write_bytes(path, data: bytes) -> None:
@@ -54,49 +80,142 @@ def pack_model(meta: dict, arrays: dict[str, np.ndarray]) -> bytes:
 def unpack_model(data: bytes, source: str = "model file") -> tuple[dict, dict[str, np.ndarray]]:
     """Open a model container written by :func:`pack_model`; nothing in it is ever unpickled.
 
+    The archive's members are checked against :data:`MODEL_MEMBERS` (names, dtypes, number
+    of dimensions, sizes) before any is read, and the metadata against the container's
+    schema (:func:`check_model_meta`).
+
     Returns
     -------
     meta : dict
         The JSON metadata (format, version, parameters, ...).
     arrays : dict of str to ndarray
         The unit arrays ``centers_``, ``components_``, ``eigenvalues_``, ``sigma2_``,
-        ``history_``.
+        ``history_`` as float64, and any optional member the file holds.
 
     Raises
     ------
     ValueError
-        If ``data`` is not an ``.npz``, lacks an array, or is from another program or
-        format version.
+        If ``data`` is not an ``.npz``, holds an unknown or oversized member, lacks an array,
+        has malformed metadata, or is from another program or format version.
     """
+    files = read_npz(data, MODEL_MEMBERS, source)
+    meta = check_model_meta(parse_json(str(files.pop("meta")), f"{source} metadata"), source)
+    return meta, {name: value.astype(np.float64) for name, value in files.items()}
+
+
+def parse_json(text: str, source: str):
+    """``json.loads`` of untrusted text, refusing nesting deeper than :data:`MAX_JSON_DEPTH`.
+
+    Raises
+    ------
+    ValueError
+        If ``text`` is not JSON or nests too deep (before the parser would recurse).
+    """
+    depth = deepest = 0
+    in_string = escaped = False
+    for char in text:  # brackets outside strings; the parse below checks the rest
+        if in_string:
+            if escaped:
+                escaped = False
+            elif char == "\\":
+                escaped = True
+            elif char == '"':
+                in_string = False
+        elif char == '"':
+            in_string = True
+        elif char in "[{":
+            depth += 1
+            deepest = max(deepest, depth)
+        elif char in "]}":
+            depth -= 1
+    if deepest > MAX_JSON_DEPTH:
+        raise ValueError(f"{source} nests {deepest} levels deep; at most {MAX_JSON_DEPTH} are "
+                         "allowed")
     try:
-        with np.load(io.BytesIO(data), allow_pickle=False) as npz:
-            files = {name: npz[name] for name in npz.files}
-    except Exception as exc:
-        raise ValueError(f"{source} is not a readable .npz model: {exc}") from None
-    if "meta" not in files:
-        raise ValueError(f"{source} is not an NGPCA model: it has no 'meta' entry")
-    try:
-        meta = json.loads(str(files["meta"]))
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{source} has corrupted metadata: {exc}") from None
-    if not isinstance(meta, dict) or meta.get("format") != MODEL_FORMAT:
+        return json.loads(text)
+    except (json.JSONDecodeError, RecursionError) as exc:
+        raise ValueError(f"{source} is not valid JSON: {exc}") from None
+
+
+def check_model_meta(meta, source: str) -> dict:
+    """Check the container's metadata schema (types only; values are the estimator's job).
+
+    Required: ``format`` and ``version`` of this container, ``params`` a dict; optional:
+    ``n_iter_`` an integer >= 0, ``variance_floor_`` a positive finite number, ``metadata``
+    a dict.
+
+    Raises
+    ------
+    ValueError
+        Naming ``source`` and the first field that is missing or of the wrong type.
+    """
+    if not isinstance(meta, dict):
+        raise ValueError(f"{source} is not an NGPCA model: its metadata is a "
+                         f"{type(meta).__name__}, not a JSON object")
+    if meta.get("format") != MODEL_FORMAT:
         raise ValueError(f"{source} is not an NGPCA model (format {meta.get('format')!r})")
     if meta.get("version") != MODEL_VERSION:
         raise ValueError(f"{source} has model format version {meta.get('version')!r}; this "
                          f"ngpca reads version {MODEL_VERSION}")
-    missing = [name for name in MODEL_ARRAYS if name not in files]
-    if missing:
-        raise ValueError(f"{source} lacks the arrays {missing}")
-    return meta, {name: files[name] for name in MODEL_ARRAYS}
+    if not isinstance(meta.get("params"), dict):
+        raise ValueError(f"{source} has no training parameters (metadata 'params' must be a "
+                         "JSON object)")
+    n_iter = meta.get("n_iter_", 0)
+    if isinstance(n_iter, bool) or not isinstance(n_iter, int) or n_iter < 0:
+        raise ValueError(f"{source}: metadata 'n_iter_' must be an integer >= 0; got {n_iter!r}")
+    floor = meta.get("variance_floor_", 1e-300)
+    if (isinstance(floor, bool) or not isinstance(floor, int | float)
+            or not (math.isfinite(floor) and floor > 0)):
+        raise ValueError(f"{source}: metadata 'variance_floor_' must be a positive number; "
+                         f"got {floor!r}")
+    if not isinstance(meta.get("metadata", {}), dict):
+        raise ValueError(f"{source}: metadata 'metadata' must be a JSON object")
+    return meta
+
+
+def read_regular_file(path, what: str, limit: int) -> bytes:
+    """The bytes of the regular file ``path``, at most ``limit`` of them.
+
+    The file is opened without blocking and checked on its descriptor (no race with a
+    swapped path): a directory, FIFO, socket or device is refused without reading.
+
+    Raises
+    ------
+    ValueError
+        Naming ``what`` it should be and ``path``: missing, unreadable, not a regular file,
+        or larger than ``limit`` bytes.
+    """
+    path = Path(path)
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    except OSError as exc:
+        raise ValueError(f"cannot read {what} {path}: {exc.strerror}") from None
+    with os.fdopen(fd, "rb") as f:
+        info = os.fstat(fd)
+        if not stat.S_ISREG(info.st_mode):
+            raise ValueError(f"{what} {path} is not a regular file ({_file_kind(info.st_mode)})")
+        if info.st_size > limit:
+            raise ValueError(f"{what} {path} is {info.st_size / 2**20:.1f} MiB; the limit is "
+                             f"{limit / 2**20:.0f} MiB")
+        try:
+            data = f.read(limit + 1)
+        except OSError as exc:
+            raise ValueError(f"cannot read {what} {path}: {exc.strerror}") from None
+    if len(data) > limit:
+        raise ValueError(f"{what} {path} grew beyond the limit of {limit / 2**20:.0f} MiB")
+    return data
 
 
 def read_file_bytes(path, what: str) -> bytes:
-    """The bytes of ``path``; a clear ``ValueError`` naming ``what`` it should be if unreadable."""
-    path = Path(path)
-    try:
-        return path.read_bytes()
-    except OSError as exc:
-        raise ValueError(f"cannot read {what} {path}: {exc.strerror}") from None
+    """The bytes of a model-sized regular file; see :func:`read_regular_file`."""
+    return read_regular_file(path, what, MAX_MODEL_BYTES)
+
+
+def _file_kind(mode: int) -> str:
+    kinds = ((stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a FIFO"),
+             (stat.S_ISSOCK, "a socket"), (stat.S_ISCHR, "a character device"),
+             (stat.S_ISBLK, "a block device"))
+    return next((name for test, name in kinds if test(mode)), "a special file")
 
 
 # -- demonstrations ---------------------------------------------------------------------
@@ -115,11 +234,20 @@ def save_demo(path, t, X) -> None:
     atomic_write_bytes(path, demo_to_csv(t, X).encode())
 
 
+def points_phrase(n: int) -> str:
+    """``"1 point"``, ``"5 points"``: a count of points for messages."""
+    return f"{n} point" if n == 1 else f"{n} points"
+
+
+_DECIMAL = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
+
+
 def demo_from_csv(text: str, source: str = "demonstration", min_points: int = 3):
     """Parse demonstration CSV text.
 
-    The header must name the columns ``t, x, y, z`` (any order, extra columns ignored);
-    values must be finite numbers and ``t`` strictly increasing.
+    The header must name the columns ``t, x, y, z`` (any order, extra columns allowed);
+    every row must have one cell per header column, every used cell a plain decimal number
+    (no ``nan``, ``inf``, ``1_0``, complex or hex), and ``t`` strictly increasing.
 
     Returns
     -------
@@ -129,8 +257,9 @@ def demo_from_csv(text: str, source: str = "demonstration", min_points: int = 3)
     Raises
     ------
     ValueError
-        Naming what is wrong: not CSV text, missing columns, non-numbers, NaN/inf, too few
-        points, times not increasing.
+        Naming the line and what is wrong: not CSV text, missing columns, a row with too
+        many or too few cells, non-numbers, values too large for float64, too few or too
+        many points (:data:`~ngpca.limits.MAX_DEMO_POINTS`), times not increasing.
     """
     lines = [line.strip() for line in text.strip().splitlines() if line.strip()]
     if not lines:
@@ -140,34 +269,66 @@ def demo_from_csv(text: str, source: str = "demonstration", min_points: int = 3)
     if missing:
         raise ValueError(f"{source} lacks the column(s) {', '.join(missing)}; expected a "
                          f"header t,x,y,z (got {lines[0][:80]!r})")
+    if len(lines) - 1 > MAX_DEMO_POINTS:
+        raise ValueError(f"{source} has {len(lines) - 1} rows; a demonstration is limited to "
+                         f"{MAX_DEMO_POINTS} points")
     index = [header.index(c) for c in DEMO_COLUMNS]
     values = []
     for number, line in enumerate(lines[1:], start=2):
-        cells = line.split(",")
-        if len(cells) < len(header):
-            raise ValueError(f"{source}, line {number}: expected {len(header)} values, got "
-                             f"{len(cells)}")
-        try:
-            values.append([float(cells[i]) for i in index])
-        except ValueError:
-            raise ValueError(f"{source}, line {number}: not a number in {line[:80]!r}") from None
+        cells = [cell.strip() for cell in line.split(",")]
+        if len(cells) != len(header):
+            raise ValueError(f"{source}, line {number}: expected {len(header)} values (one per "
+                             f"header column), got {len(cells)} in {line[:80]!r}")
+        row = [cells[i] for i in index]
+        bad = [cell for cell in row if not _DECIMAL.fullmatch(cell)]
+        if bad:
+            raise ValueError(f"{source}, line {number}: {bad[0][:40]!r} is not a number in plain "
+                             "decimal notation (NaN, inf, 1_0, complex and hex are refused)")
+        values.append([float(cell) for cell in row])
     data = np.array(values, dtype=float).reshape(-1, 4)
-    if len(data) < min_points:
-        raise ValueError(f"{source} has {len(data)} points; at least {min_points} are needed")
     if not np.isfinite(data).all():
         row = int(np.argwhere(~np.isfinite(data))[0][0]) + 2
-        raise ValueError(f"{source}, line {row}: NaN or inf values are not allowed")
+        raise ValueError(f"{source}, line {row}: a value is too large for a 64-bit float")
+    if len(data) < min_points:
+        raise ValueError(f"{source} has {points_phrase(len(data))}; at least {min_points} are "
+                         "needed")
     if np.any(np.diff(data[:, 0]) <= 0):
-        raise ValueError(f"{source}: times t must be strictly increasing")
+        row = int(np.argmax(np.diff(data[:, 0]) <= 0)) + 3
+        raise ValueError(f"{source}, line {row}: times t must be strictly increasing")
     return data[:, 0], data[:, 1:]
 
 
-def load_demo(path, min_points: int = 3):
-    """Read a demonstration CSV; see :func:`demo_from_csv`."""
-    path = Path(path)
-    raw = read_file_bytes(path, "demonstration")
+def demo_from_bytes(raw: bytes, source: str, min_points: int = 3):
+    """Parse the bytes of a demonstration CSV (UTF-8, with or without a byte-order mark).
+
+    The one reader of demonstration bytes: files (:func:`load_demo`) and the studio's
+    uploads both go through it. See :func:`demo_from_csv`.
+
+    Raises
+    ------
+    ValueError
+        If ``raw`` is larger than :data:`~ngpca.limits.MAX_DEMO_BYTES`, not UTF-8 text,
+        binary, or as :func:`demo_from_csv`.
+    """
+    if len(raw) > MAX_DEMO_BYTES:
+        raise ValueError(f"{source} is {len(raw) / 2**20:.0f} MiB; demonstration files are "
+                         f"limited to {MAX_DEMO_BYTES // 2**20} MiB")
     try:
-        text = raw.decode("utf-8")
+        text = raw.decode("utf-8-sig")
     except UnicodeDecodeError:
-        raise ValueError(f"{path} is not a text CSV file") from None
-    return demo_from_csv(text, source=str(path), min_points=min_points)
+        raise ValueError(f"{source} is not a text file; expected a CSV with the header t,x,y,z "
+                         "(seconds, metres)") from None
+    if "\x00" in text:
+        raise ValueError(f"{source} is a binary file; expected a CSV with the header t,x,y,z")
+    return demo_from_csv(text, source=source, min_points=min_points)
+
+
+def load_demo(path, min_points: int = 3):
+    """Read a demonstration CSV file; see :func:`demo_from_bytes`.
+
+    Only a regular file is read: a directory, FIFO or device is refused before reading (a
+    FIFO would block, a device never end), as is a file above the size limit.
+    """
+    path = Path(path)
+    return demo_from_bytes(read_regular_file(path, "demonstration", MAX_DEMO_BYTES),
+                           str(path), min_points)

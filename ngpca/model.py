@@ -10,9 +10,25 @@ from typing import Any
 import numpy as np
 
 from . import online
-from ._validation import as_patterns, as_points, choice, decay_pair, positive_int
+from ._validation import (
+    as_patterns,
+    as_points,
+    choice,
+    decay_pair,
+    positive_float,
+    positive_int,
+)
 from .batch import fit_batch
 from .io import MODEL_ARRAYS, atomic_write_bytes, pack_model, read_file_bytes, unpack_model
+from .limits import (
+    MAX_COORDINATE,
+    MAX_DIMENSION,
+    MAX_FLOOR_RATIO,
+    MIN_FLOOR_RATIO,
+    MIN_SPREAD,
+    MIN_VARIANCE_RATIO,
+    ORTHONORMAL_TOL,
+)
 from .potentials import potential as _potential
 from .recall import ConstrainedRecall, mask_constraint
 
@@ -137,18 +153,20 @@ class NGPCA:
                 f"n_components must be smaller than the pattern dimension d={d}; "
                 f"got {self.n_components}"
             )
-        decay_pair(self.eps, "eps")
+        if d > MAX_DIMENSION:
+            raise ValueError(f"the pattern dimension d={d} exceeds the limit of {MAX_DIMENSION} "
+                             "(recall needs O(m d^2) memory and time per unit)")
+        eps = decay_pair(self.eps, "eps")
         decay_pair(self.rho, "rho")
-        if not all(0 < e <= 1 for e in self.eps):
+        if not all(0 < e <= 1 for e in eps):
             raise ValueError(f"eps values must lie in (0, 1]; got {self.eps!r}")
         choice(self.ranking, "ranking", online.RANKINGS)
         choice(self.solver, "solver", SOLVERS)
         choice(self.backend, "backend", BACKENDS)
-        if self.min_variance is not None and not (
-            np.isfinite(self.min_variance) and self.min_variance > 0
-        ):
-            raise ValueError(f"min_variance must be a positive number or None; got "
-                             f"{self.min_variance!r}")
+        if self.min_variance is not None:
+            positive_float(self.min_variance, "min_variance", "or None")
+        if self.seed is not None:
+            positive_int(self.seed, "seed", minimum=0)
 
     # -- training -----------------------------------------------------------------------
     def fit(self, P, callback: Callback | None = None) -> NGPCA:
@@ -176,16 +194,38 @@ class NGPCA:
                 f"n_units={self.n_units}"
             )
         rng = np.random.default_rng(self.seed)
+        P, unit = normalised(P)
         scale = float(P.var(axis=0).mean())
         if scale <= 0:
             raise ValueError("P has zero variance: all patterns are identical")
-        floor = self.min_variance if self.min_variance is not None else 1e-9 * scale
-        self.variance_floor_ = float(floor)
+        spread = np.sqrt(scale) * unit
+        if spread < MIN_SPREAD:
+            raise ValueError(f"P spreads only {spread:.3g} units; training needs a spread of at "
+                             f"least {MIN_SPREAD:g} (variances must be representable)")
+        floor = 1e-9 * scale if self.min_variance is None else self.min_variance / unit**2
+        if not MIN_FLOOR_RATIO <= floor / scale <= MAX_FLOOR_RATIO:
+            raise ValueError(f"min_variance={self.min_variance!r} is {floor / scale:.3g} times the "
+                             f"data's mean variance {scale * unit**2:.3g}; it must lie within "
+                             f"{MIN_FLOOR_RATIO:g} .. {MAX_FLOOR_RATIO:g} times it (a smaller "
+                             "floor lets units collapse, a larger one covers all data with "
+                             "one sphere)")
+        self._unit = unit
+        self._training_floor = floor
+        self.variance_floor_ = float(floor * unit**2)
         self.n_features_in_ = d
         state = online.initial_units(P, self.n_units, self.n_components, rng)
         runner = fit_batch if self.solver == "batch" else _fit_online
         runner(self, P, state, rng, callback)
         return self
+
+    def _publish(self, state, n_iter: int, history) -> None:
+        """Set a training state (in the normalised units of :func:`normalised`) as the
+        fitted state, scaled back exactly to the data's units."""
+        centers, W, lam, sigma2 = online.fitted_arrays(state, self._training_floor)
+        u, u2 = self._unit, self._unit**2
+        errors = np.asarray(history, dtype=float).reshape(-1, 2) * [1.0, u2]
+        self.set_fitted(centers * u, W, lam * u2, sigma2 * u2,
+                        variance_floor=self.variance_floor_, n_iter=n_iter, history=errors)
 
     def set_fitted(self, centers, components, eigenvalues, sigma2, *, variance_floor: float,
                    n_iter: int = 0, history=None, metadata: dict | None = None) -> NGPCA:
@@ -220,15 +260,15 @@ class NGPCA:
             If the shapes disagree with each other or with ``n_components``, or a value is not
             finite, or a variance is not positive.
         """
-        centers = np.asarray(centers, dtype=float)
+        arrays = {name: _float_array(value, name) for name, value in
+                  (("centers_", centers), ("components_", components),
+                   ("eigenvalues_", eigenvalues), ("sigma2_", sigma2))}
+        centers = arrays["centers_"]
         if centers.ndim != 2 or centers.shape[0] < 1:
-            raise ValueError(f"centers_ must have shape (m, d) with m >= 1; got {centers.shape}")
+            raise ValueError(f"centers_ must have shape (m, d) with m >= 1 units; got "
+                             f"{centers.shape}")
         m, d = centers.shape
-        q = self.n_components
-        arrays = {"centers_": centers,
-                  "components_": np.asarray(components, dtype=float),
-                  "eigenvalues_": np.asarray(eigenvalues, dtype=float),
-                  "sigma2_": np.asarray(sigma2, dtype=float)}
+        q = positive_int(self.n_components, "n_components")
         expected = {"centers_": (m, d), "components_": (m, d, q), "eigenvalues_": (m, q),
                     "sigma2_": (m,)}
         for name, shape in expected.items():
@@ -236,14 +276,18 @@ class NGPCA:
                 raise ValueError(f"{name} must have shape {shape}; got {arrays[name].shape}")
             if not np.isfinite(arrays[name]).all():
                 raise ValueError(f"{name} holds NaN or inf")
-        if np.any(arrays["eigenvalues_"] <= 0) or np.any(arrays["sigma2_"] <= 0):
-            raise ValueError("eigenvalues_ and sigma2_ must be positive")
+        check_units(**arrays)
+        history = _float_array([] if history is None else history, "history_")
+        if history.size and (history.ndim != 2 or history.shape[1] != 2):
+            raise ValueError(f"history_ must have shape (k, 2); got {history.shape}")
+        if metadata is not None and not isinstance(metadata, dict):
+            raise ValueError(f"metadata must be a dict; got {type(metadata).__name__}")
         for name, value in arrays.items():
             setattr(self, name, value)
-        self.variance_floor_ = float(variance_floor)
+        self.variance_floor_ = positive_float(variance_floor, "variance_floor")
         self.n_features_in_ = d
-        self.n_iter_ = int(n_iter)
-        self.history_ = np.asarray([] if history is None else history, float).reshape(-1, 2)
+        self.n_iter_ = positive_int(n_iter, "n_iter", minimum=0)
+        self.history_ = history.reshape(-1, 2)
         if metadata is not None:
             self.metadata_ = dict(metadata)
         self._recall_cache = OrderedDict()
@@ -362,14 +406,15 @@ class NGPCA:
         meta, arrays = unpack_model(data, source)
         try:
             model = cls(**meta["params"])
-        except (TypeError, KeyError) as exc:
+        except TypeError as exc:
             raise ValueError(f"{source} has unknown training parameters: {exc}") from None
         try:
+            model._check_params(arrays["centers_"].shape[1])
             model.set_fitted(arrays["centers_"], arrays["components_"], arrays["eigenvalues_"],
                              arrays["sigma2_"],
-                             variance_floor=float(meta.get("variance_floor_", 1e-300)),
-                             n_iter=int(meta.get("n_iter_", 0)), history=arrays["history_"],
-                             metadata=dict(meta.get("metadata") or {}))
+                             variance_floor=meta.get("variance_floor_", 1e-300),
+                             n_iter=meta.get("n_iter_", 0), history=arrays["history_"],
+                             metadata=meta.get("metadata", {}))
         except ValueError as exc:
             raise ValueError(f"{source}: {exc}") from None
         return model
@@ -407,14 +452,74 @@ def _fit_online(model: NGPCA, P, state, rng, callback):
     while step < n_iter:
         stop = min(step + model.callback_every, n_iter)
         error = online_steps(P, order[step:stop], eps_t[step:stop], rho_t[step:stop], centers, W,
-                             lam, v_res, model.variance_floor_, model.ranking)
+                             lam, v_res, model._training_floor, model.ranking)
         step = stop
         history.append((step, error))
-        model.set_fitted(*online.fitted_arrays(state, model.variance_floor_),
-                         variance_floor=model.variance_floor_, n_iter=step, history=history)
+        model._publish(state, step, history)
         if callback is not None and callback(step, model) is True:
             break
     return history
+
+
+def normalised(P: np.ndarray) -> tuple[np.ndarray, float]:
+    """``P`` divided by the power of two ``unit`` at or above its largest magnitude.
+
+    Training runs on data of magnitude below 1 whatever the unit of length, and the fitted
+    state is scaled back by ``unit`` (``unit^2`` for variances); both are exact in binary
+    floating point, so a model of ``2^k P`` is exactly ``2^k`` times the model of ``P``.
+
+    Raises
+    ------
+    ValueError
+        If a coordinate exceeds :data:`~ngpca.limits.MAX_COORDINATE` (its square, a
+        variance, would not be representable).
+    """
+    largest = float(np.max(np.abs(P)))
+    if largest > MAX_COORDINATE:
+        raise ValueError(f"P holds values up to {largest:.3g}; training accepts magnitudes up to "
+                         f"{MAX_COORDINATE:g} (variances must be representable): use a "
+                         "larger unit of length")
+    unit = float(np.ldexp(1.0, np.frexp(largest)[1])) if largest > 0 else 1.0
+    return P / unit, unit
+
+
+def check_units(centers_, components_, eigenvalues_, sigma2_) -> None:
+    """Refuse a degenerate set of units (eq. 3, 5, 8 need them well formed).
+
+    Raises
+    ------
+    ValueError
+        If ``W_j`` is not orthonormal within :data:`~ngpca.limits.ORTHONORMAL_TOL`, a
+        variance is not positive, a variance or centre lies outside the representable
+        range, or a ``sigma^2`` is below :data:`~ngpca.limits.MIN_VARIANCE_RATIO` times the
+        largest variance (recall would divide by almost nothing).
+    """
+    if np.any(eigenvalues_ <= 0) or np.any(sigma2_ <= 0):
+        raise ValueError("eigenvalues_ and sigma2_ must be positive")
+    if np.max(np.abs(centers_)) > MAX_COORDINATE:
+        raise ValueError(f"centers_ exceed the magnitude limit {MAX_COORDINATE:g}")
+    largest = max(float(eigenvalues_.max()), float(sigma2_.max()))
+    if largest > MAX_COORDINATE**2 or float(sigma2_.min()) < MIN_SPREAD**2:
+        raise ValueError(f"the unit variances span {float(sigma2_.min()):.3g} .. {largest:.3g}; "
+                         f"they must lie within {MIN_SPREAD**2:g} .. {MAX_COORDINATE**2:g}")
+    ratio = float(sigma2_.min()) / largest
+    if ratio < MIN_VARIANCE_RATIO:
+        raise ValueError(f"a unit's sigma2_ is {ratio:.3g} of the largest variance; at least "
+                         f"{MIN_VARIANCE_RATIO:g} is needed for a finite recall (eq. 8)")
+    q = components_.shape[2]
+    gram = np.einsum("mdi,mdj->mij", components_, components_)
+    deviation = float(np.max(np.abs(gram - np.eye(q)))) if len(gram) else 0.0
+    if deviation > ORTHONORMAL_TOL:
+        raise ValueError(f"components_ are not orthonormal (W^T W deviates from I by "
+                         f"{deviation:.3g}; eq. 5 needs orthonormal principal directions)")
+
+
+def _float_array(value, name: str) -> np.ndarray:
+    """``value`` as a float64 array; a ``ValueError`` naming ``name`` if it is not numeric."""
+    try:
+        return np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a numeric array: {exc}") from None
 
 
 def _jsonable(value):

@@ -86,7 +86,8 @@ def test_a_unit_without_weight_keeps_its_state():
     """rho = 0.01 and a unit far from all data: its weights exp(-r / rho) underflow to 0."""
     X, _ = planted_clusters(n=200)
     model = NGPCA(n_units=10, n_components=2, solver="batch", n_epochs=3, rho=(0.01, 0.01))
-    model.variance_floor_ = 1e-9
+    model.variance_floor_ = model._training_floor = 1e-9  # what fit() sets up for its runner
+    model._unit = 1.0
     state = online.initial_units(X, 10, 2, np.random.default_rng(0))
     state[0][9] = 1e6
     before = [a[9].copy() for a in state]

@@ -60,15 +60,15 @@ def test_corrupted_and_foreign_model_files_are_rejected(tmp_path):
     good = random_model(2, 4, 2, np.random.default_rng(0)).to_bytes()
     with pytest.raises(ValueError, match="not a readable .npz"):
         NGPCA.from_bytes(good[: len(good) // 2])
-    with pytest.raises(ValueError, match="no 'meta'"):
+    with pytest.raises(ValueError, match="does not have: 'weights.npy'"):
         NGPCA.from_bytes(_npz(weights=np.zeros(3)))
-    with pytest.raises(ValueError, match="not an NGPCA model"):
-        NGPCA.from_bytes(_npz(meta=np.array(json.dumps({"format": "other"}))))
-    with pytest.raises(ValueError, match="version"):
-        NGPCA.from_bytes(_npz(meta=np.array(json.dumps({"format": "ngpca-model",
-                                                         "version": 99}))))
     with np.load(io.BytesIO(good)) as npz:
         files = {k: npz[k] for k in npz.files}
+    with pytest.raises(ValueError, match="not an NGPCA model"):
+        NGPCA.from_bytes(_npz(**{**files, "meta": np.array(json.dumps({"format": "other"}))}))
+    with pytest.raises(ValueError, match="version"):
+        NGPCA.from_bytes(_npz(**{**files, "meta": np.array(json.dumps({"format": "ngpca-model",
+                                                                        "version": 99}))}))
     files["sigma2_"] = np.array([np.nan, 1.0])
     with pytest.raises(ValueError, match="NaN"):
         NGPCA.from_bytes(_npz(**files))
@@ -132,7 +132,7 @@ def test_demo_columns_may_come_in_any_order_and_binary_files_are_refused(tmp_pat
     t, X = demo_from_csv("z,y,x,t,extra\n3,2,1,0,9\n6,5,4,1,9\n9,8,7,2,9\n")
     np.testing.assert_array_equal(X[0], [1, 2, 3])
     (tmp_path / "b.csv").write_bytes(b"\x89PNG\x00\xff\xfe")
-    with pytest.raises(ValueError, match="not a text CSV"):
+    with pytest.raises(ValueError, match="not a text file"):
         load_demo(tmp_path / "b.csv")
     save_demo(tmp_path / "d.csv", t, X)
     np.testing.assert_array_equal(load_demo(tmp_path / "d.csv")[1], X)

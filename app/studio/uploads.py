@@ -10,7 +10,7 @@ import numpy as np
 
 from app.arm.kinematics import Arm
 from ngpca import NGPCA
-from ngpca.io import demo_from_csv
+from ngpca.io import demo_from_bytes, points_phrase
 from ngpca.preprocess import extent
 from ngpca.sequence import SAMPLE_PERIOD, point_dim
 
@@ -38,14 +38,7 @@ def demonstration_from_bytes(content: bytes, source: str,
     t : ndarray, shape (N,)
     X : ndarray, shape (N, 3)
     """
-    try:
-        text = content.decode("utf-8-sig")
-    except UnicodeDecodeError:
-        raise ValueError(f"{source} is not a text file; expected a CSV with the header "
-                         "t,x,y,z (seconds, metres)") from None
-    if "\x00" in text:
-        raise ValueError(f"{source} is a binary file; expected a CSV with the header t,x,y,z")
-    t, X = demo_from_csv(text, source=source, min_points=MIN_POINTS)
+    t, X = demo_from_bytes(content, source, min_points=MIN_POINTS)
     check_path(X, source, arm)
     return t, X
 
@@ -65,7 +58,7 @@ def check_path(X: np.ndarray, source: str, arm: Arm) -> None:
     arm : Arm
     """
     if len(X) < MIN_POINTS:
-        raise ValueError(f"{source} has {len(X)} points; at least {MIN_POINTS} are needed "
+        raise ValueError(f"{source} has {points_phrase(len(X))}; at least {MIN_POINTS} are needed "
                          f"(record for {MIN_POINTS * SAMPLE_PERIOD:.1f} s or more)")
     size = extent(X)
     if size < MIN_EXTENT:

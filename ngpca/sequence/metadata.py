@@ -6,7 +6,11 @@ Every reader and writer of a sequence model's metadata goes through
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
+
+from .._validation import positive_float, positive_int
+from ..preprocess import Preprocessing
 
 
 @dataclass(frozen=True)
@@ -47,10 +51,62 @@ class SequenceMetadata:
 
     @classmethod
     def from_dict(cls, meta: dict) -> SequenceMetadata:
-        """Read ``metadata_``; keys it does not know are ignored, missing ones default."""
+        """Read ``metadata_``; keys it does not know are ignored, missing ones default.
+
+        Raises
+        ------
+        ValueError
+            If ``meta`` is not a mapping or a known key has a value of the wrong type or
+            range (it may come from a file: :meth:`ngpca.NGPCA.load`).
+        """
         if not isinstance(meta, dict):
             raise ValueError(f"sequence metadata must be a mapping; got {type(meta).__name__}")
         known = {k: meta[k] for k in cls.__dataclass_fields__ if k in meta}
-        if "demonstrations" in known:
-            known["demonstrations"] = tuple(str(name) for name in known["demonstrations"])
+        for name, check in _CHECKS.items():
+            if name in known:
+                known[name] = check(known[name], f"model metadata {name!r}")
         return cls(**known)
+
+
+def _optional(check):
+    return lambda value, name: None if value is None else check(value, name)
+
+
+def _number(value, name: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise ValueError(f"{name} must be a finite number; got {value!r}"[:200])
+    return float(value)
+
+
+def _non_negative(value, name: str) -> float:
+    if _number(value, name) < 0:
+        raise ValueError(f"{name} must be >= 0; got {value!r}")
+    return float(value)
+
+
+def _names(value, name: str) -> tuple[str, ...]:
+    if not isinstance(value, list | tuple) or not all(isinstance(v, str) for v in value):
+        raise ValueError(f"{name} must be a list of names; got {value!r}"[:200])
+    return tuple(value)
+
+
+def _preprocessing(value, name: str) -> dict:
+    if not isinstance(value, dict) or not set(value) <= set(Preprocessing.__dataclass_fields__):
+        raise ValueError(f"{name} must be a dict of Preprocessing settings; got {value!r}"[:200])
+    fields = {key: None if key == "spacing" and setting is None else _number(setting, name)
+              for key, setting in value.items()}
+    try:
+        return Preprocessing(**fields).to_dict()
+    except ValueError as exc:
+        raise ValueError(f"{name}: {exc}") from None
+
+
+_CHECKS = {
+    "point_dim": _optional(positive_int),
+    "window": lambda value, name: positive_int(value, name, minimum=2),
+    "spacing": _optional(positive_float),
+    "sigma_floor": _non_negative,
+    "preprocessing": _optional(_preprocessing),
+    "n_demonstrations": positive_int,
+    "demonstrations": _names,
+}
