@@ -20,7 +20,7 @@ import numpy as np
 from app.experiments.progress import stderr_progress
 from app.resources import SAMPLES, sample_path
 from ngpca import NGPCA
-from ngpca.io import load_demo, save_demo
+from ngpca.io import check_output, load_demo, save_demo
 from ngpca.preprocess import Preprocessing
 from ngpca.sequence import (
     SAMPLE_PERIOD,
@@ -29,6 +29,25 @@ from ngpca.sequence import (
     fit_demonstrations,
     rollout,
 )
+
+#: Options whose value is a comma-separated vector, which may start with a minus sign.
+VECTOR_OPTIONS = ("--start",)
+
+
+def _join_vector_values(argv: list[str]) -> list[str]:
+    """``--start -0.05,0,0.2`` as ``--start=-0.05,0,0.2``: argparse would otherwise read a
+    value starting with ``-`` as an option (half of every workspace is negative)."""
+    out, i = [], 0
+    while i < len(argv):
+        if argv[i] == "--":
+            return out + argv[i:]
+        if argv[i] in VECTOR_OPTIONS and i + 1 < len(argv) and argv[i + 1].startswith("-"):
+            out.append(f"{argv[i]}={argv[i + 1]}")
+            i += 2
+        else:
+            out.append(argv[i])
+            i += 1
+    return out
 
 
 def _point(text: str) -> np.ndarray:
@@ -50,6 +69,7 @@ def _demo_path(text: str) -> Path:
 
 
 def cmd_train(args) -> int:
+    check_output(args.output, inputs=args.demos)
     demos = [load_demo(path)[1] for path in args.demos]
     preprocessing = None if args.raw else Preprocessing(smoothing=args.smoothing,
                                                          spacing=args.spacing)
@@ -69,6 +89,7 @@ def cmd_train(args) -> int:
 
 
 def cmd_reproduce(args) -> int:
+    check_output(args.output, inputs=[args.model])
     model = NGPCA.load(args.model)
     result = rollout(model, args.start, args.steps, reverse=args.reverse, noise=args.noise,
                      rng=args.seed)
@@ -162,12 +183,20 @@ def _add_serve_options(parser: argparse.ArgumentParser) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(_join_vector_values(sys.argv[1:] if argv is None else list(argv)))
     func = getattr(args, "func", cmd_serve)
     try:
         return func(args)
     except ValueError as exc:
         print(f"ngpca-studio: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # a file system failure no check foresaw (e.g. a disk removed)
+        print(f"ngpca-studio: error: {exc.filename or 'a file'}: {exc.strerror or exc}",
+              file=sys.stderr)
+        return 2
+    except MemoryError:
+        print("ngpca-studio: error: out of memory; see the README's Limits for the sizes "
+              "this program is made for", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         return 130

@@ -49,12 +49,16 @@ def as_points(x, d: int, name: str = "x") -> tuple[np.ndarray, bool]:
     return arr, single
 
 
-def positive_int(value, name: str, minimum: int = 1) -> int:
-    """Return ``value`` as an int no smaller than ``minimum``."""
+def positive_int(value, name: str, minimum: int = 1, maximum: int | None = None) -> int:
+    """Return ``value`` as an int no smaller than ``minimum`` (and at most ``maximum``,
+    one of the documented :mod:`ngpca.limits`)."""
     if isinstance(value, bool) or not isinstance(value, int | np.integer):
-        raise ValueError(f"{name} must be an integer >= {minimum}; got {value!r}")
+        raise ValueError(f"{name} must be an integer >= {minimum}; got {value!r}"[:200])
     if value < minimum:
         raise ValueError(f"{name} must be an integer >= {minimum}; got {value}")
+    if maximum is not None and value > maximum:
+        raise ValueError(f"{name} must be at most {maximum} (see ngpca.limits for the reason); "
+                         f"got {value}")
     return int(value)
 
 
@@ -68,6 +72,14 @@ def positive_float(value, name: str, alternative: str = "") -> float:
         raise ValueError(f"{name} must be {expected}; got {value!r}"[:200])
     if not (np.isfinite(value) and value > 0):
         raise ValueError(f"{name} must be {expected}; got {value!r}")
+    return float(value)
+
+
+def non_negative_float(value, name: str) -> float:
+    """Return ``value`` as a finite float >= 0 (not a string, bool or container)."""
+    if (isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating)
+            or not (np.isfinite(value) and value >= 0)):
+        raise ValueError(f"{name} must be a finite number >= 0; got {value!r}"[:200])
     return float(value)
 
 

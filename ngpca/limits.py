@@ -36,6 +36,18 @@ MAX_DEMO_POINTS = 1_000_000
 #: Most steps of one reproduction: 1e6 steps are 22 hours of motion and 24 MB of positions.
 MAX_STEPS = 1_000_000
 
+#: Most units of a model: recall and training cost O(m d^2) per pattern; the measured
+#: defaults use 30.
+MAX_UNITS = 10_000
+
+#: Most training steps of the online solver (and epochs of the batch solver): the schedules
+#: take 24 bytes a step, 240 MB at the limit, and 1e7 steps already take minutes.
+MAX_ITERATIONS = 10_000_000
+
+#: Widest Gaussian smoothing, samples: the kernel spans 8 sigma, and 1000 samples (80 s at the
+#: paper's period) already flattens any demonstrated motion.
+MAX_SMOOTHING = 1000.0
+
 #: Most training patterns after preprocessing: a path resampled finer than this would take
 #: hours to train and gigabytes to hold (``--spacing`` far below the path's length).
 MAX_PATTERNS = 1_000_000

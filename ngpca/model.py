@@ -24,6 +24,8 @@ from .limits import (
     MAX_COORDINATE,
     MAX_DIMENSION,
     MAX_FLOOR_RATIO,
+    MAX_ITERATIONS,
+    MAX_UNITS,
     MIN_FLOOR_RATIO,
     MIN_SPREAD,
     MIN_VARIANCE_RATIO,
@@ -143,10 +145,10 @@ class NGPCA:
         return {name: _jsonable(getattr(self, name)) for name in names}
 
     def _check_params(self, d: int) -> None:
-        positive_int(self.n_units, "n_units")
+        positive_int(self.n_units, "n_units", maximum=MAX_UNITS)
         positive_int(self.n_components, "n_components")
-        positive_int(self.n_iter, "n_iter")
-        positive_int(self.n_epochs, "n_epochs")
+        positive_int(self.n_iter, "n_iter", maximum=MAX_ITERATIONS)
+        positive_int(self.n_epochs, "n_epochs", maximum=MAX_ITERATIONS)
         positive_int(self.callback_every, "callback_every")
         if self.n_components >= d:
             raise ValueError(

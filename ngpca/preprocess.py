@@ -16,6 +16,7 @@ from scipy.ndimage import gaussian_filter1d
 from scipy.spatial import ConvexHull, QhullError
 
 from ._validation import as_patterns
+from .limits import MAX_PATTERNS, MAX_SMOOTHING
 
 
 @dataclass(frozen=True)
@@ -38,8 +39,14 @@ class Preprocessing:
     points_per_extent: float = 30.0
 
     def __post_init__(self):
-        if not (np.isfinite(self.smoothing) and self.smoothing >= 0):
-            raise ValueError(f"smoothing must be >= 0 samples; got {self.smoothing!r}")
+        for name in ("smoothing", "spacing", "points_per_extent"):
+            value = getattr(self, name)
+            if not (value is None and name == "spacing") and (
+                    isinstance(value, bool) or not isinstance(value, int | float | np.number)):
+                raise ValueError(f"{name} must be a number; got {value!r}"[:200])
+        if not (np.isfinite(self.smoothing) and 0 <= self.smoothing <= MAX_SMOOTHING):
+            raise ValueError(f"smoothing must lie in 0 .. {MAX_SMOOTHING:g} samples (a wider "
+                             f"kernel flattens any motion); got {self.smoothing!r}")
         if self.spacing is not None and not (np.isfinite(self.spacing) and self.spacing > 0):
             raise ValueError(f"spacing must be a positive distance in metres or None; got "
                              f"{self.spacing!r}")
@@ -115,6 +122,12 @@ def resample(X: np.ndarray, spacing: float) -> np.ndarray:
     if s[-1] < 2 * spacing:
         raise ValueError(f"the path is {s[-1] * 1000:.1f} mm long; at least two steps of "
                          f"{spacing * 1000:.1f} mm are needed")
+    if not np.isfinite(s[-1]):
+        raise ValueError("the path's length overflows float64; use a larger unit of length")
+    if s[-1] / spacing > MAX_PATTERNS:
+        raise ValueError(f"a spacing of {spacing:.3g} along a path of length {s[-1]:.3g} gives "
+                         f"{s[-1] / spacing:.3g} points; at most {MAX_PATTERNS} are allowed "
+                         "(choose a larger spacing)")
     keep = np.r_[True, seg > 0]
     targets = np.arange(0.0, s[-1], spacing)
     return np.column_stack([np.interp(targets, s[keep], X[keep, k]) for k in range(X.shape[1])])

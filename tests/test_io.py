@@ -95,7 +95,7 @@ def test_atomic_write_leaves_the_old_file_when_writing_fails(tmp_path, monkeypat
         raise OSError("disk gone")
 
     monkeypatch.setattr("ngpca.io.os.replace", failing_replace)
-    with pytest.raises(OSError, match="disk gone"):
+    with pytest.raises(ValueError, match="disk gone"):
         atomic_write_bytes(target, b"new contents")
     assert target.read_text() == "old"
     assert [p.name for p in tmp_path.iterdir()] == ["demo.csv"]

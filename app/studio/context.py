@@ -85,7 +85,7 @@ class StudioContext:
         """Run a data-directory write; a failure is told to every tab, not raised."""
         try:
             write(*args)
-        except OSError as exc:
+        except (OSError, ValueError) as exc:
             self.notify(None, "Could not save your work",
                         f"Writing to {self.session.data_dir} failed: {exc}", error=True)
 

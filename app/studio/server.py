@@ -7,6 +7,7 @@ blocking (tests start one in-process on ``port=0``).
 from __future__ import annotations
 
 import errno
+import ipaddress
 import socket
 import threading
 from pathlib import Path
@@ -25,6 +26,28 @@ class PortBusyError(ValueError):
     """
 
 
+def check_address(host: str, port: int) -> None:
+    """Refuse an address the studio does not serve on: it binds to this machine only.
+
+    Raises
+    ------
+    ValueError
+        If ``port`` is not in 0..65535 or ``host`` is not ``localhost`` or a loopback
+        address (127.0.0.0/8, ::1): the studio has no login, so it never listens on a
+        network.
+    """
+    if isinstance(port, bool) or not isinstance(port, int) or not 0 <= port <= 65535:
+        raise ValueError(f"--port must be a TCP port 0..65535 (0: any free port); got {port!r}")
+    try:
+        loopback = host == "localhost" or ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        loopback = False
+    if not loopback:
+        raise ValueError(f"--host must be localhost or a loopback address such as 127.0.0.1 or "
+                         f"::1 (the studio has no login and serves this machine only); got "
+                         f"{host!r}")
+
+
 def check_port(host: str, port: int) -> None:
     """Raise :class:`PortBusyError` if nothing could listen on ``host:port`` now.
 
@@ -41,7 +64,7 @@ def check_port(host: str, port: int) -> None:
             if exc.errno == errno.EADDRINUSE:
                 raise PortBusyError(f"port {port} on {host} is already in use; stop the "
                                     "other program or choose another --port") from None
-            raise
+            raise ValueError(f"cannot listen on {host}:{port}: {exc.strerror}") from None
 
 
 def warm_up() -> None:
@@ -83,6 +106,7 @@ def start(host: str = "127.0.0.1", port: int = 8080, data_dir: Path | None = Non
         If ``data_dir`` cannot be created, or ``demo`` cannot be read or the arm cannot
         follow it.
     """
+    check_address(host, port)
     check_port(host, port)
     data_dir = Path(data_dir) if data_dir is not None else default_data_dir()
     try:

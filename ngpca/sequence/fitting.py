@@ -13,7 +13,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .._validation import as_patterns
+from .._validation import as_patterns, non_negative_float, positive_int
 from ..model import NGPCA
 from ..preprocess import Preprocessing, prepare
 from .metadata import SequenceMetadata
@@ -51,6 +51,13 @@ class SequenceSettings:
     preprocessing: Preprocessing | None = Preprocessing()
     window: int = 4
     sigma_floor: float = 0.6
+
+    def __post_init__(self):
+        positive_int(self.window, "window", minimum=2)
+        non_negative_float(self.sigma_floor, "sigma_floor")
+        if self.preprocessing is not None and not isinstance(self.preprocessing, Preprocessing):
+            raise ValueError(f"preprocessing must be a Preprocessing or None; got "
+                             f"{self.preprocessing!r}"[:200])
 
     @classmethod
     def paper(cls) -> SequenceSettings:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-from .._validation import positive_float, positive_int
+from .._validation import non_negative_float, positive_float, positive_int
 from ..preprocess import Preprocessing
 
 
@@ -78,12 +78,6 @@ def _number(value, name: str) -> float:
     return float(value)
 
 
-def _non_negative(value, name: str) -> float:
-    if _number(value, name) < 0:
-        raise ValueError(f"{name} must be >= 0; got {value!r}")
-    return float(value)
-
-
 def _names(value, name: str) -> tuple[str, ...]:
     if not isinstance(value, list | tuple) or not all(isinstance(v, str) for v in value):
         raise ValueError(f"{name} must be a list of names; got {value!r}"[:200])
@@ -105,7 +99,7 @@ _CHECKS = {
     "point_dim": _optional(positive_int),
     "window": lambda value, name: positive_int(value, name, minimum=2),
     "spacing": _optional(positive_float),
-    "sigma_floor": _non_negative,
+    "sigma_floor": non_negative_float,
     "preprocessing": _optional(_preprocessing),
     "n_demonstrations": positive_int,
     "demonstrations": _names,

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._validation import positive_int
+from ..limits import MAX_STEPS
 from ..model import NGPCA
 from .patterns import point_dim, step_constraint, window_of
 
@@ -174,7 +175,7 @@ def rollout(model: NGPCA, x0, n_steps: int, reverse: bool = False, plant: Plant 
     -------
     Rollout
     """
-    n_steps = positive_int(n_steps, "n_steps", minimum=0)
+    n_steps = positive_int(n_steps, "n_steps", minimum=0, maximum=MAX_STEPS)
     if not (0.0 <= noise <= 1.0):
         raise ValueError(f"noise e must lie in [0, 1] (eq. 18); got {noise!r}")
     rng = np.random.default_rng(rng)
