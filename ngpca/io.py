@@ -298,13 +298,14 @@ def read_regular_file(path, what: str, limit: int) -> bytes:
         fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
     except OSError as exc:
         raise ValueError(f"cannot read {what} {path}: {exc.strerror}") from None
-    with os.fdopen(fd, "rb") as f:
-        info = os.fstat(fd)
+    info = os.fstat(fd)
+    if not stat.S_ISREG(info.st_mode) or info.st_size > limit:
+        os.close(fd)
         if not stat.S_ISREG(info.st_mode):
             raise ValueError(f"{what} {path} is not a regular file ({_file_kind(info.st_mode)})")
-        if info.st_size > limit:
-            raise ValueError(f"{what} {path} is {info.st_size / 2**20:.1f} MiB; the limit is "
-                             f"{limit / 2**20:.0f} MiB")
+        raise ValueError(f"{what} {path} is {info.st_size / 2**20:.1f} MiB; the limit is "
+                         f"{limit / 2**20:.0f} MiB")
+    with os.fdopen(fd, "rb") as f:
         try:
             data = f.read(limit + 1)
         except OSError as exc:
