@@ -7,7 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .limits import MAX_SCHEDULE_RANGE
+from .limits import MAX_COORDINATE, MAX_SCHEDULE_RANGE
 
 
 def as_patterns(P, name: str = "P", min_rows: int = 1) -> np.ndarray:
@@ -34,6 +34,17 @@ def as_patterns(P, name: str = "P", min_rows: int = 1) -> np.ndarray:
         row = int(np.argwhere(bad)[0][0])
         raise ValueError(f"{name} must be finite; row {row} holds NaN or inf")
     return arr
+
+
+def check_magnitude(arr: np.ndarray, name: str) -> float:
+    """The largest magnitude in ``arr``; a ``ValueError`` if it exceeds
+    :data:`~ngpca.limits.MAX_COORDINATE` (squares, i.e. variances, must stay finite)."""
+    largest = float(np.max(np.abs(arr))) if arr.size else 0.0
+    if largest > MAX_COORDINATE:
+        raise ValueError(f"{name} holds values up to {largest:.3g}; magnitudes up to "
+                         f"{MAX_COORDINATE:g} are accepted (their squares, variances, must be "
+                         "representable in float64): use a larger unit of length")
+    return largest
 
 
 def as_points(x, d: int, name: str = "x") -> tuple[np.ndarray, bool]:

@@ -13,6 +13,7 @@ from . import online
 from ._validation import (
     as_patterns,
     as_points,
+    check_magnitude,
     choice,
     decay_pair,
     positive_float,
@@ -476,11 +477,7 @@ def normalised(P: np.ndarray) -> tuple[np.ndarray, float]:
         If a coordinate exceeds :data:`~ngpca.limits.MAX_COORDINATE` (its square, a
         variance, would not be representable).
     """
-    largest = float(np.max(np.abs(P)))
-    if largest > MAX_COORDINATE:
-        raise ValueError(f"P holds values up to {largest:.3g}; training accepts magnitudes up to "
-                         f"{MAX_COORDINATE:g} (variances must be representable): use a "
-                         "larger unit of length")
+    largest = check_magnitude(P, "P")
     unit = float(np.ldexp(1.0, np.frexp(largest)[1])) if largest > 0 else 1.0
     return P / unit, unit
 

@@ -15,7 +15,7 @@ import numpy as np
 from scipy.ndimage import gaussian_filter1d
 from scipy.spatial import ConvexHull, QhullError
 
-from ._validation import as_patterns
+from ._validation import as_patterns, check_magnitude
 from .limits import MAX_PATTERNS, MAX_SMOOTHING
 
 
@@ -150,6 +150,7 @@ def prepare(X, settings: Preprocessing | None = Preprocessing()) -> tuple[np.nda
         The spacing used (for raw samples: their median step).
     """
     X = as_patterns(X, "demonstration", min_rows=3)
+    check_magnitude(X, "the demonstration")
     if settings is None:
         return X.copy(), float(np.median(np.linalg.norm(np.diff(X, axis=0), axis=1)))
     Y = smooth(X, settings.smoothing)
