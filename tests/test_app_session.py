@@ -76,7 +76,9 @@ def test_a_corrupted_index_is_reported(tmp_path):
     session.save([demo("a")], 0, [])
     session.session_file.write_text("{not json")
     restored = Session(tmp_path).restore()
-    assert restored.demos == [] and "could not be read" in restored.problems[0]
+    assert "could not be read" in restored.problems[0] and "kept as" in restored.problems[0]
+    assert len(restored.demos) == 1 and restored.demos[0].kind == "file"  # from its file
+    assert [p.read_text() for p in tmp_path.glob("session.json.damaged-*")] == ["{not json"]
 
 
 def test_a_missing_or_broken_demo_file_is_skipped(tmp_path):

@@ -8,22 +8,33 @@ Layout of the data directory::
 
 Every file is written atomically (temporary file + rename, :func:`ngpca.io.atomic_write_bytes`),
 so a crash or a closed tab loses at most the step in progress, never a file. Reading is
-forgiving: a missing or corrupted file is reported in :attr:`Restored.problems` and skipped.
+forgiving: a missing file is skipped and a damaged one moved aside (renamed, never deleted);
+both are reported in :attr:`Restored.problems`.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from app.studio.document import KINDS, Demonstration
+from app.studio.uploads import model_from_upload
 from ngpca import NGPCA
-from ngpca.io import atomic_write_bytes, demo_to_csv, load_demo
+from ngpca.io import (
+    atomic_write_bytes,
+    demo_to_csv,
+    load_demo,
+    parse_json,
+    read_file_bytes,
+    read_regular_file,
+)
 
 SESSION_FORMAT = "ngpca-studio-session"
 SESSION_VERSION = 1
+MAX_SESSION_BYTES = 2**20  # the index lists keys and names only: a few kB
 
 
 def default_data_dir() -> Path:
@@ -110,43 +121,95 @@ class Session:
 
     # -- reading ------------------------------------------------------------------------
     def restore(self) -> Restored:
-        """Read what the data directory holds; never raises for bad content."""
+        """Read what the data directory holds; never raises for bad content.
+
+        A damaged session index, model or demonstration file is moved aside (renamed
+        ``NAME.damaged-YYYYmmdd-HHMMSS``, kept for the user) and reported in
+        :attr:`Restored.problems`; the studio then starts on what is left. If the index is
+        damaged, the demonstration files it listed are recovered from ``demos/``.
+        """
         out = Restored()
-        if self.session_file.exists():
+        if self.session_file.exists() or self.session_file.is_symlink():
             self._restore_demos(out)
-        if self.model_file.exists():
+        elif self.demo_dir.is_dir():
+            self._recover_demos(out)
+        if self.model_file.exists() or self.model_file.is_symlink():
             try:
-                out.model = NGPCA.load(self.model_file)
+                out.model = model_from_upload(read_file_bytes(self.model_file, "saved model"),
+                                              str(self.model_file))
             except ValueError as exc:
-                out.problems.append(f"The saved model could not be read ({exc}); starting "
-                                    "without a model.")
+                out.problems.append(f"The saved model could not be read ({exc}); "
+                                    f"{self._move_aside(self.model_file)} Starting without a "
+                                    "model.")
         if out.model is None:
             out.trained_on = []
         return out
 
+    def _move_aside(self, path: Path) -> str:
+        """Rename a damaged file to ``NAME.damaged-TIMESTAMP``; a sentence saying where."""
+        stamp = time.strftime("%Y%m%d-%H%M%S")
+        target = path.with_name(f"{path.name}.damaged-{stamp}")
+        for n in range(2, 100):
+            if not target.exists():
+                break
+            target = path.with_name(f"{path.name}.damaged-{stamp}-{n}")
+        try:
+            os.replace(path, target)
+        except OSError as exc:
+            return f"it could not be moved aside ({exc.strerror}) and was left as it is."
+        return f"it was kept as {target}."
+
     def _restore_demos(self, out: Restored) -> None:
         try:
-            index = json.loads(self.session_file.read_text())
+            raw = read_regular_file(self.session_file, "session index", MAX_SESSION_BYTES)
+            index = parse_json(raw.decode("utf-8"), str(self.session_file))
             if not isinstance(index, dict) or index.get("format") != SESSION_FORMAT:
                 raise ValueError("it is not an NGPCA Studio session file")
-            entries = list(index.get("demos", []))
-        except (OSError, UnicodeDecodeError, ValueError, TypeError) as exc:
+            entries = index.get("demos", [])
+            if not isinstance(entries, list):
+                raise ValueError("its 'demos' entry is not a list")
+        except (UnicodeDecodeError, ValueError) as exc:
             out.problems.append(f"The session index {self.session_file} could not be read "
-                                f"({exc}); starting with no demonstrations.")
+                                f"({exc}); {self._move_aside(self.session_file)} The saved "
+                                "demonstrations are recovered from their files.")
+            self._recover_demos(out)
             return
         for entry in entries:
             try:
+                if not isinstance(entry, dict):
+                    raise ValueError(f"bad entry {entry!r}"[:200])
                 key, name, kind = str(entry["key"]), str(entry["name"]), str(entry["kind"])
                 if kind not in KINDS or not key.isalnum():
-                    raise ValueError(f"bad entry {entry!r}")
-                t, X = load_demo(self.demo_dir / f"{key}.csv")
-            except (KeyError, TypeError, ValueError) as exc:
+                    raise ValueError(f"bad entry {entry!r}"[:200])
+            except (KeyError, ValueError) as exc:
                 out.problems.append(f"A saved demonstration was skipped: {exc}")
                 continue
-            out.demos.append(Demonstration(name=name, t=t, X=X, kind=kind, key=key))
+            self._restore_demo(out, key, name, kind)
         keys = [d.key for d in out.demos]
         active = index.get("active")
         if out.demos:
             out.active = keys.index(active) if active in keys else len(keys) - 1
         trained_on = index.get("trained_on", [])
         out.trained_on = [str(k) for k in trained_on] if isinstance(trained_on, list) else []
+
+    def _restore_demo(self, out: Restored, key: str, name: str, kind: str) -> None:
+        path = self.demo_dir / f"{key}.csv"
+        try:
+            t, X = load_demo(path)
+        except ValueError as exc:
+            moved = self._move_aside(path) if path.exists() else "the file is missing."
+            out.problems.append(f"The saved demonstration {name!r} could not be read ({exc}); "
+                                f"{moved}")
+            return
+        out.demos.append(Demonstration(name=name, t=t, X=X, kind=kind, key=key))
+
+    def _recover_demos(self, out: Restored) -> None:
+        """Keep every readable ``demos/*.csv`` (oldest first) when the index is lost."""
+        if not self.demo_dir.is_dir():
+            return
+        paths = sorted(self.demo_dir.glob("*.csv"), key=lambda p: p.stat().st_mtime)
+        for path in paths:
+            if path.stem.isalnum():
+                self._restore_demo(out, path.stem, f"recovered {path.stem[:6]}", "file")
+        if out.demos:
+            out.active = len(out.demos) - 1
