@@ -20,6 +20,7 @@ from app.arm.plant import ReachAwarePlant
 from app.studio.data_dir import Session
 from app.studio.document import OwnedLock, StudioState
 from app.studio.scene import StudioScene
+from app.studio.upload_toasts import UploadToasts
 
 
 class View(Protocol):
@@ -62,6 +63,14 @@ class StudioContext:
     session: Session
     scene: StudioScene
     view: View
+
+    def __post_init__(self):
+        self._upload_toasts = UploadToasts(self.server)
+
+    def refuse_upload(self, client: viser.ClientHandle | None, reason: str) -> None:
+        """Say why an upload was refused, in place of viser's "uploaded successfully"."""
+        self._upload_toasts.dismiss(client)
+        self.notify(client, "Upload refused", reason, error=True)
 
     @property
     def lock(self) -> OwnedLock:

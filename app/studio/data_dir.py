@@ -5,6 +5,8 @@ Layout of the data directory::
     session.json         the kept demonstrations in order, the active one, the model's sources
     demos/<key>.csv      one demonstration each (t,x,y,z; ngpca.io format)
     model.npz            the last trained model (ngpca.io format)
+    removed/<key>.csv    demonstrations removed (Undo, Remove, Clear): kept, never deleted
+    *.damaged-<time>     a file that could not be read at start-up, moved aside
 
 Every file is written atomically (temporary file + rename, :func:`ngpca.io.atomic_write_bytes`),
 so a crash or a closed tab loses at most the step in progress, never a file. Reading is
@@ -79,6 +81,7 @@ class Session:
         self.session_file = self.data_dir / "session.json"
         self.model_file = self.data_dir / "model.npz"
         self.demo_dir = self.data_dir / "demos"
+        self.removed_dir = self.data_dir / "removed"
 
     def demo_file(self, demo: Demonstration) -> Path:
         """Where ``demo`` is stored."""
@@ -87,7 +90,8 @@ class Session:
     # -- writing ------------------------------------------------------------------------
     def save(self, demos: list[Demonstration], active: int | None,
              trained_on: list[str]) -> None:
-        """Write new demonstrations and the session index; drop files no longer listed.
+        """Write new demonstrations and the session index; move files no longer listed
+        into ``removed/`` (a restored demonstration's file comes back from there).
 
         Parameters
         ----------
@@ -101,7 +105,11 @@ class Session:
         for demo in demos:
             path = self.demo_file(demo)
             if not path.exists():
-                atomic_write_bytes(path, demo_to_csv(demo.t, demo.X).encode())
+                kept = self.removed_dir / path.name
+                if kept.is_file():
+                    os.replace(kept, path)  # restored: the same file comes back
+                else:
+                    atomic_write_bytes(path, demo_to_csv(demo.t, demo.X).encode())
         index = {
             "format": SESSION_FORMAT,
             "version": SESSION_VERSION,
@@ -113,7 +121,8 @@ class Session:
         keep = {self.demo_file(d).name for d in demos}
         for path in self.demo_dir.glob("*.csv"):
             if path.name not in keep:
-                path.unlink(missing_ok=True)
+                self.removed_dir.mkdir(parents=True, exist_ok=True)
+                os.replace(path, self.removed_dir / path.name)
 
     def save_model(self, model: NGPCA) -> None:
         """Write the trained model (call :meth:`save` after it to record its sources)."""

@@ -139,6 +139,7 @@ class StudioState:
         self.demos: list[Demonstration] = []
         self.active: int | None = None
         self.learned: Learned | None = None
+        self.removed: list[list[tuple[int, Demonstration]]] = []  # undo stack of removals
 
     # -- demonstrations -----------------------------------------------------------------
     @property
@@ -172,20 +173,54 @@ class StudioState:
             return self.demos[index]
 
     def undo_recording(self) -> Demonstration | None:
-        """Forget the most recent recording; returns it (None if there is none)."""
+        """Forget the most recent recording; returns it (None if there is none).
+
+        Like every removal it can be taken back with :meth:`restore_removed`.
+        """
         with self.lock:
             for i in range(len(self.demos) - 1, -1, -1):
                 if self.demos[i].kind == "recording":
-                    removed = self.demos.pop(i)
-                    self._fix_active(i)
-                    return removed
+                    return self.remove(i)
             return None
 
+    def remove(self, index: int) -> Demonstration:
+        """Forget demonstration ``index`` (recoverable with :meth:`restore_removed`)."""
+        with self.lock:
+            if not 0 <= index < len(self.demos):
+                raise ValueError(f"no demonstration number {index + 1}; "
+                                 f"{len(self.demos)} are kept")
+            removed = self.demos.pop(index)
+            self.removed.append([(index, removed)])
+            self._fix_active(index)
+            return removed
+
     def clear(self) -> list[Demonstration]:
-        """Forget every demonstration (the model stays); returns them."""
+        """Forget every demonstration (the model stays; recoverable); returns them."""
         with self.lock:
             removed, self.demos, self.active = self.demos, [], None
+            if removed:
+                self.removed.append(list(enumerate(removed)))
             return removed
+
+    def restore_removed(self) -> list[Demonstration]:
+        """Bring back what the last removal or clear took, at its old places; returns it
+        (empty if nothing was removed)."""
+        with self.lock:
+            if not self.removed:
+                return []
+            batch = self.removed.pop()
+            for index, demo in batch:
+                self.demos.insert(min(index, len(self.demos)), demo)
+            self.active = min(batch[-1][0], len(self.demos) - 1)
+            return [demo for _, demo in batch]
+
+    def forgotten_sources(self) -> list[str]:
+        """Keys the current model was trained on that are no longer kept."""
+        with self.lock:
+            if self.learned is None:
+                return []
+            kept = {d.key for d in self.demos}
+            return [k for k in self.learned.trained_on if k not in kept]
 
     def _fix_active(self, removed: int) -> None:
         """Keep the selection on the same demonstration after ``demos[removed]`` went."""

@@ -27,6 +27,7 @@ DIRECTIONS = ("forward", "reverse")
 DDR_MARKS = ((0.0, "0"), (1.0, "1"), (2.0, "10"), (3.0, "100"), (4.0, "1000"))
 NO_DEMO = "(none)"
 RECORD_ACTIONS = ("Record", "Stop", "Undo", "Clear")
+DEMO_ACTIONS = ("Remove", "Restore")
 PLAY_ACTIONS = ("Play", "Pause", "Step", "Reset")
 # viser 1.1.1's client never draws a plot that was created with no points, even after its
 # data is set: start with one missing value instead
@@ -83,13 +84,15 @@ class StudioPanel:
     def _build_teach(self, gui: viser.GuiApi) -> None:
         gui.add_markdown("Drag the arrows at the arm's tip to move it; **Record** samples "
                          "the tip every *dt*; **Undo** drops the last recording, **Clear** "
-                         "all demonstrations.")
+                         "all demonstrations, **Remove** the selected one; **Restore** "
+                         "brings back what the last of these took.")
         self.sample = gui.add_dropdown("Sample", [LABELS[s] for s in SAMPLES],
                                        initial_value=LABELS[SAMPLES[0]])
         self.load = gui.add_button("Load sample", icon=viser.Icon.SHAPE)
         self.demo = gui.add_dropdown("Demonstration", [NO_DEMO], initial_value=NO_DEMO,
                                      hint="The kept demonstrations; the selected one is "
                                           "drawn in blue and sets the start point.")
+        self.demo_actions = gui.add_button_group("Selected", DEMO_ACTIONS)
         self.demo_info = gui.add_markdown("")
         self.dt = gui.add_number("dt (s)", SAMPLE_PERIOD, min=0.01, max=1.0, step=0.01,
                                  hint=f"Sampling period of a recording (the paper: "
@@ -107,8 +110,11 @@ class StudioPanel:
             "Stop": lambda e: recording.stop(e.client),
             "Undo": lambda e: demos.undo_recording(e.client),
             "Clear": lambda e: demos.clear(e.client),
+            "Remove": lambda e: demos.remove_selected(e.client),
+            "Restore": lambda e: demos.restore(e.client),
         }
         self.recording.on_click(lambda e: buttons[e.target.value](e))
+        self.demo_actions.on_click(lambda e: buttons[e.target.value](e))
 
         @self.demo.on_update
         def _(event: viser.GuiEvent) -> None:

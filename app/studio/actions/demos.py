@@ -11,6 +11,7 @@ from app.resources import LABELS, load_sample
 from app.studio.actions.playback import Playback
 from app.studio.context import StudioContext
 from app.studio.document import Demonstration, holding_lock
+from app.studio.texts import plural
 from app.studio.uploads import check_path
 from ngpca.io import load_demo
 
@@ -68,20 +69,59 @@ class Demonstrations:
         self.playback.restart()
 
     def undo_recording(self, client: viser.ClientHandle | None = None) -> None:
-        """Forget the most recent recording."""
+        """Forget the most recent recording (recoverable with :meth:`restore`)."""
         with self.ctx.lock:
             removed = self.ctx.state.undo_recording()
             if removed is None:
                 self.ctx.notify(client, "Nothing to undo", "There is no recording to remove.")
                 return
-            self.changed()
-        self.ctx.notify(client, "Recording removed", f"{removed.name} is gone.")
+            self._removed(client, "Recording removed", [removed])
+
+    def remove_selected(self, client: viser.ClientHandle | None = None) -> None:
+        """Forget the selected demonstration (recoverable with :meth:`restore`)."""
+        with self.ctx.lock:
+            state = self.ctx.state
+            if state.active is None:
+                self.ctx.notify(client, "Nothing to remove", "No demonstration is selected.")
+                return
+            self._removed(client, "Demonstration removed", [state.remove(state.active)])
+        self.playback.restart()
 
     def clear(self, client: viser.ClientHandle | None = None) -> None:
-        """Forget every kept demonstration; the model stays."""
+        """Forget every kept demonstration; the model stays (recoverable with
+        :meth:`restore`)."""
         with self.ctx.lock:
-            self.ctx.state.clear()
+            removed = self.ctx.state.clear()
+            if not removed:
+                self.ctx.notify(client, "Nothing to clear", "No demonstration is kept.")
+                return
+            self._removed(client, "Demonstrations cleared", removed)
+
+    def restore(self, client: viser.ClientHandle | None = None) -> None:
+        """Bring back what the last Undo, Remove or Clear took."""
+        with self.ctx.lock:
+            back = self.ctx.state.restore_removed()
+            if not back:
+                self.ctx.notify(client, "Nothing to restore",
+                                "No demonstration was removed in this session.")
+                return
             self.changed()
+        self.playback.restart()
+        self.ctx.notify(client, "Restored", f"{removed_names(back)} {_is_are(back)} back.")
+
+    @holding_lock
+    def _removed(self, client, title: str, removed: list[Demonstration]) -> None:
+        """Save and tell what went, whether the model learned from it, and how to undo."""
+        self.changed()
+        learned = self.ctx.state.learned
+        used = [d for d in removed if learned is not None and d.key in learned.trained_on]
+        lines = [f"{removed_names(removed)} {_is_are(removed)} gone; **Restore** brings "
+                 f"{'it' if len(removed) == 1 else 'them'} back."]
+        if used:
+            lines.append(f"The current model was trained on {removed_names(used)}; it keeps "
+                         "what it learned, but cannot be measured against "
+                         f"{'it' if len(used) == 1 else 'them'} any more.")
+        self.ctx.notify(client, title, " ".join(lines))
 
     @holding_lock
     def changed(self) -> None:
@@ -89,7 +129,22 @@ class Demonstrations:
         ctx, state = self.ctx, self.ctx.state
         active = state.active_demo
         info = active.summary() if active else "No demonstration: load a sample or record."
+        forgotten = state.forgotten_sources()
+        if forgotten:
+            info += (f"  \n⚠ The model was trained on {plural(len(forgotten), 'demonstration')} "
+                     "no longer kept (**Restore** brings back the last removed).")
         ctx.view.show_demos(state.names(), state.active, info)
         ctx.scene.show_demos([d.X for d in state.demos], state.active)
         trained_on = state.learned.trained_on if state.learned else []
         ctx.saving(ctx.session.save, state.demos, state.active, trained_on)
+
+
+def removed_names(demos: list[Demonstration]) -> str:
+    """``'a'``, ``'a' and 'b'``, ``3 demonstrations``: what a message names."""
+    if len(demos) > 2:
+        return f"{len(demos)} demonstrations"
+    return " and ".join(repr(d.name) for d in demos)
+
+
+def _is_are(demos: list) -> str:
+    return "is" if len(demos) == 1 else "are"

@@ -40,7 +40,7 @@ class Files:
         try:
             t, X = demonstration_from_bytes(content, name, self.ctx.arm)
         except ValueError as exc:
-            self.ctx.notify(client, "Upload refused", str(exc), error=True)
+            self.ctx.refuse_upload(client, str(exc))
             return
         self.demos.keep(Demonstration(name=name, t=t, X=X, kind="upload"))
         self.playback.restart()
@@ -52,7 +52,7 @@ class Files:
         try:
             model = model_from_upload(content, name)
         except ValueError as exc:
-            self.ctx.notify(client, "Upload refused", str(exc), error=True)
+            self.ctx.refuse_upload(client, str(exc))
             return
         self.training.adopt(model, [])
         self.ctx.notify(client, "Model loaded", f"{name}: {model_summary(model)}.")
