@@ -69,6 +69,8 @@ def read_npz(data: bytes, members: Mapping[str, Member], source: str) -> dict[st
         dtype or shape, claims more than its ``max_bytes`` or more than the archive's total
         limit, or its data is damaged.
     """
+    if not isinstance(data, bytes | bytearray | memoryview):
+        raise ValueError(f"{source} must be given as bytes; got {type(data).__name__}")
     if len(data) > MAX_MODEL_BYTES:
         raise ValueError(f"{source} is {len(data) / 2**20:.0f} MiB; model files are limited "
                          f"to {MAX_MODEL_BYTES // 2**20} MiB")

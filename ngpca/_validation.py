@@ -48,8 +48,19 @@ def check_magnitude(arr: np.ndarray, name: str) -> float:
 
 
 def as_points(x, d: int, name: str = "x") -> tuple[np.ndarray, bool]:
-    """Return ``x`` as a finite (n, d) array and whether it was a single (d,) vector."""
-    arr = np.asarray(x, dtype=np.float64)
+    """Return ``x`` as a finite (n, d) array and whether it was a single (d,) vector.
+
+    Raises
+    ------
+    ValueError
+        If ``x`` is not numeric, of the wrong shape, not finite, or beyond
+        :data:`~ngpca.limits.MAX_COORDINATE`.
+    """
+    try:
+        arr = np.asarray(x, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a numeric array of shape ({d},) or (n, {d}): "
+                         f"{exc}") from None
     single = arr.ndim == 1
     if single:
         arr = arr[None, :]
@@ -57,6 +68,7 @@ def as_points(x, d: int, name: str = "x") -> tuple[np.ndarray, bool]:
         raise ValueError(f"{name} must have shape ({d},) or (n, {d}); got {np.shape(x)}")
     if not np.isfinite(arr).all():
         raise ValueError(f"{name} must be finite; it holds NaN or inf")
+    check_magnitude(arr, name)
     return arr, single
 
 

@@ -334,7 +334,7 @@ class NGPCA:
     def recall(self, M) -> ConstrainedRecall:
         """The precomputed recall of eq. 10-11 for constraint matrix ``M`` (cached)."""
         self._check_fitted()
-        M = np.asarray(M, dtype=float)
+        M = _float_array(M, "M")
         key = (M.shape, M.tobytes())
         cache = self.__dict__.setdefault("_recall_cache", OrderedDict())
         if key in cache:

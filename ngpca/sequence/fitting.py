@@ -81,6 +81,7 @@ def prepared_paths(demos: Sequence, preprocessing: Preprocessing | None
     spacing : float
         Distance between consecutive points of the prepared paths.
     """
+    _check_demo_list(demos)
     if len(demos) == 0:
         raise ValueError("no demonstration to train on: give at least one")
     demos = [as_patterns(X, f"demonstration {k + 1}") for k, X in enumerate(demos)]
@@ -94,6 +95,13 @@ def prepared_paths(demos: Sequence, preprocessing: Preprocessing | None
     spacing = preprocessing.spacing or min(prepare(X, preprocessing)[1] for X in demos)
     common = replace(preprocessing, spacing=spacing)
     return [prepare(X, common)[0] for X in demos], float(spacing)
+
+
+def _check_demo_list(demos) -> None:
+    """Refuse anything but a sequence of demonstrations (a string, a number, None)."""
+    if isinstance(demos, str | bytes) or not isinstance(demos, Sequence | np.ndarray):
+        raise ValueError(f"demonstrations must be a list of (N, D) arrays; got "
+                         f"{type(demos).__name__}")
 
 
 def training_patterns(paths: Sequence[np.ndarray], window: int = 2) -> np.ndarray:
@@ -127,6 +135,9 @@ def fit_demonstrations(demos: Sequence, settings: SequenceSettings = SequenceSet
     NGPCA
         Fitted; ``metadata_`` is a :class:`SequenceMetadata`'s dict.
     """
+    if isinstance(names, str) or not isinstance(names, Sequence) or not all(
+            isinstance(name, str) for name in names):
+        raise ValueError(f"names must be a list of strings; got {names!r}"[:200])
     paths, spacing = prepared_paths(demos, settings.preprocessing)
     preprocessing = settings.preprocessing
     if preprocessing is not None:
@@ -162,6 +173,7 @@ def learned_paths(model: NGPCA, demos: Sequence) -> list[np.ndarray]:
     list of ndarray
     """
     meta = SequenceMetadata.from_dict(model.metadata_)
+    _check_demo_list(demos)
     if meta.preprocessing is None:
         return [prepare(X, None)[0] for X in demos]
     settings = Preprocessing(**meta.preprocessing)

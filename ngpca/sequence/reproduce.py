@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validation import positive_int
+from .._validation import as_points, non_negative_float, positive_int
 from ..limits import MAX_STEPS
 from ..model import NGPCA
 from .patterns import point_dim, step_constraint, window_of
@@ -84,9 +84,7 @@ class Reproducer:
 
     def reset(self, x0) -> None:
         """Start again from ``x0`` (D,), forgetting the memory."""
-        x0 = np.asarray(x0, dtype=float).reshape(-1)
-        if x0.shape != (self.point,) or not np.isfinite(x0).all():
-            raise ValueError(f"start point must be {self.point} finite numbers; got {x0!r}")
+        x0 = as_points(x0, self.point, "start point")[0][0]
         self.recent = deque([x0.copy()] * (self.window - 1), maxlen=self.window - 1)
 
     def predict(self) -> tuple[np.ndarray, int]:
@@ -176,8 +174,10 @@ def rollout(model: NGPCA, x0, n_steps: int, reverse: bool = False, plant: Plant 
     Rollout
     """
     n_steps = positive_int(n_steps, "n_steps", minimum=0, maximum=MAX_STEPS)
-    if not (0.0 <= noise <= 1.0):
+    if non_negative_float(noise, "noise e") > 1.0:
         raise ValueError(f"noise e must lie in [0, 1] (eq. 18); got {noise!r}")
+    if rng is not None and not isinstance(rng, np.random.Generator):
+        positive_int(rng, "rng (a seed)", minimum=0)
     rng = np.random.default_rng(rng)
     plant = plant or identity_plant
     reproducer = Reproducer(model, x0, reverse)
