@@ -52,13 +52,18 @@ MAX_SMOOTHING = 1000.0
 #: hours to train and gigabytes to hold (``--spacing`` far below the path's length).
 MAX_PATTERNS = 1_000_000
 
-#: Largest magnitude of a coordinate, and smallest spread of a data set, in its own unit.
-#: Variances (squares of lengths) must be representable in float64 (up to ~1e308, down to
-#: ~1e-308 without losing precision), so lengths are kept within 1e-150 .. 1e150.
-#: Inside this range training normalises the data internally, so the result does not depend
-#: on the unit of length.
+#: Largest magnitude of a coordinate, and smallest spread (standard deviation) of a data
+#: set, in its own unit. Variances (squares of lengths) and their floors (1e-9 of the data's
+#: variance and less) must be representable in float64 (~1e-308 .. 1e308), so lengths are kept
+#: within 1e-140 .. 1e150. Inside this range training normalises the data internally, so
+#: the result does not depend on the unit of length.
 MAX_COORDINATE = 1e150
-MIN_SPREAD = 1e-150
+MIN_SPREAD = 1e-140
+
+#: Range of every variance of a loaded or trained unit: representable in float64 with room
+#: for the potential's sums (eq. 8).
+MIN_VARIANCE = 1e-300
+MAX_VARIANCE = 1e307
 
 #: Largest ratio between the start and end of a decay schedule (eps, rho), and between the
 #: largest value and 1: beyond it the schedule underflows or overflows within one run.

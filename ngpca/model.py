@@ -27,8 +27,10 @@ from .limits import (
     MAX_FLOOR_RATIO,
     MAX_ITERATIONS,
     MAX_UNITS,
+    MAX_VARIANCE,
     MIN_FLOOR_RATIO,
     MIN_SPREAD,
+    MIN_VARIANCE,
     MIN_VARIANCE_RATIO,
     ORTHONORMAL_TOL,
 )
@@ -498,9 +500,9 @@ def check_units(centers_, components_, eigenvalues_, sigma2_) -> None:
     if np.max(np.abs(centers_)) > MAX_COORDINATE:
         raise ValueError(f"centers_ exceed the magnitude limit {MAX_COORDINATE:g}")
     largest = max(float(eigenvalues_.max()), float(sigma2_.max()))
-    if largest > MAX_COORDINATE**2 or float(sigma2_.min()) < MIN_SPREAD**2:
+    if largest > MAX_VARIANCE or float(sigma2_.min()) < MIN_VARIANCE:
         raise ValueError(f"the unit variances span {float(sigma2_.min()):.3g} .. {largest:.3g}; "
-                         f"they must lie within {MIN_SPREAD**2:g} .. {MAX_COORDINATE**2:g}")
+                         f"they must lie within {MIN_VARIANCE:g} .. {MAX_VARIANCE:g}")
     ratio = float(sigma2_.min()) / largest
     if ratio < MIN_VARIANCE_RATIO:
         raise ValueError(f"a unit's sigma2_ is {ratio:.3g} of the largest variance; at least "

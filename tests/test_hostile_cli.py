@@ -178,7 +178,7 @@ def test_stale_temporaries_are_cleaned_by_the_next_write(tmp_path):
     assert not stale.exists() and fresh.exists() and other.exists()
 
 
-@pytest.mark.parametrize("scale", [1e-100, 1e-3, 1e100, 1e140])
+@pytest.mark.parametrize("scale", [1e-140, 1e-100, 1e-3, 1e100, 1e149])
 def test_learning_does_not_depend_on_the_unit_of_length(tmp_path, scale):
     t, X = load_demo(sample_path("square"))
     demo = tmp_path / "scaled.csv"

@@ -148,7 +148,9 @@ def test_a_bad_upload_is_refused_with_a_reason(page, studio, tmp_path):
         page.get_by_role("button", name="Upload demonstration (CSV)").click()
     chooser.value.set_files(str(bad))
     page.get_by_text("Upload refused").wait_for()
-    page.get_by_text("NaN or inf values are not allowed").wait_for()
+    page.get_by_text("'nan' is not a number in plain decimal notation").wait_for()
+    # viser's own "File uploaded successfully." toast is taken back (issue 10)
+    page.get_by_text("File uploaded successfully").wait_for(state="hidden", timeout=1000)
     assert [d.key for d in studio.state.demos] == kept
 
 
