@@ -202,3 +202,21 @@ def test_scales_beyond_float64_variances_are_refused_naming_the_range(tmp_path, 
     demo = tmp_path / "huge.csv"
     save_demo(demo, t, X * scale)
     _fails(["train", demo, "-o", tmp_path / "m.npz"], capsys, "1e+150")
+
+
+def test_experiment_outputs_are_checked_before_the_sweep(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr("app.experiments.sweeps.fit_sequence",
+                        lambda *a, **k: pytest.fail("ran before checking the output"))
+    afile = tmp_path / "results"
+    afile.write_text("not a directory")
+    _fails(["experiment", "ddr", "--quick", "--out", afile], capsys, "is a file")
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out" / "ddr.csv").mkdir()
+    _fails(["experiment", "ddr", "--quick", "--out", tmp_path / "out"], capsys,
+           "it is a directory")
+
+
+def test_a_data_dir_that_is_a_file_is_refused(tmp_path, capsys):
+    afile = tmp_path / "data"
+    afile.write_text("x")
+    _fails(["serve", "--port", "0", "--data-dir", afile], capsys, "cannot use")

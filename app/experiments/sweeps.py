@@ -36,7 +36,7 @@ from app.arm.plant import ReachAwarePlant
 from app.experiments.progress import Progress, stderr_progress
 from app.resources import load_sample
 from ngpca import NGPCA
-from ngpca.io import atomic_write_bytes, load_demo
+from ngpca.io import atomic_write_bytes, check_output, load_demo
 from ngpca.preprocess import extent
 from ngpca.sequence import (
     E_TH,
@@ -409,6 +409,16 @@ def run_experiment(name: str, demo: Path | None, seed: int, out: Path,
     if name not in EXPERIMENTS:
         raise ValueError(f"unknown experiment {name!r}; expected one of {', '.join(EXPERIMENTS)}")
     settings = QUICK[name] if quick else {}
+    out = Path(out)
+    written = [out / f"{name}.csv", out / f"{name}.png"]
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {out} is a file; the results go into a directory")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"cannot create the results directory {out}: {exc.strerror}") from None
+    for path in written:  # before the sweep's minutes, not after
+        check_output(path, inputs=[] if demo is None else [demo])
     start = time.perf_counter()
     arm = Arm.load()
     progress = stderr_progress(name)
@@ -424,8 +434,6 @@ def run_experiment(name: str, demo: Path | None, seed: int, out: Path,
         rows = sweep(model, path, arm=arm, seed=seed, progress=progress, **settings)
         table, png = tabulate(rows), draw(rows)
     print(table)
-    out = Path(out)
-    written = [out / f"{name}.csv", out / f"{name}.png"]
     atomic_write_bytes(written[0], rows_to_csv(rows))
     atomic_write_bytes(written[1], png)
     print(f"{name}: {time.perf_counter() - start:.1f} s", file=sys.stderr)
