@@ -72,14 +72,14 @@ MAX_SCHEDULE_RANGE = 1e12
 #: Smallest ratio of a unit's sigma^2 to the model's largest variance. Below it the
 #: potential (eq. 8) divides by a number so small that recall returns values around 1e22 or
 #: NaN; a trained model's floor is 1e-9 of the data's mean variance.
-MIN_VARIANCE_RATIO = 1e-14
+MIN_VARIANCE_RATIO = 1e-15
 
 #: Largest deviation of ``W_j^T W_j`` from the identity for a loaded model (eq. 5 needs
 #: orthonormal columns).
 ORTHONORMAL_TOL = 1e-6
 
-#: Range of ``min_variance`` relative to the data's mean variance. Below 1e-12 units can
+#: Range of ``min_variance`` relative to the data's mean variance. Below 1e-10 units can
 #: collapse until recall divides by almost nothing (see MIN_VARIANCE_RATIO); above 1e6 every
 #: unit is a sphere far larger than the data and the model learns nothing of its shape.
-MIN_FLOOR_RATIO = 1e-12
+MIN_FLOOR_RATIO = 1e-10
 MAX_FLOOR_RATIO = 1e6

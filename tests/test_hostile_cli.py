@@ -178,7 +178,7 @@ def test_stale_temporaries_are_cleaned_by_the_next_write(tmp_path):
     assert not stale.exists() and fresh.exists() and other.exists()
 
 
-@pytest.mark.parametrize("scale", [1e-140, 1e-100, 1e-3, 1e100, 1e149])
+@pytest.mark.parametrize("scale", [1e-135, 1e-100, 1e-3, 1e100, 1e149])
 def test_learning_does_not_depend_on_the_unit_of_length(tmp_path, scale):
     t, X = load_demo(sample_path("square"))
     demo = tmp_path / "scaled.csv"
@@ -220,3 +220,10 @@ def test_a_data_dir_that_is_a_file_is_refused(tmp_path, capsys):
     afile = tmp_path / "data"
     afile.write_text("x")
     _fails(["serve", "--port", "0", "--data-dir", afile], capsys, "cannot use")
+
+
+def test_a_spread_below_the_limit_is_refused_naming_it(tmp_path, capsys):
+    t, X = load_demo(sample_path("square"))
+    demo = tmp_path / "tiny.csv"
+    save_demo(demo, t, X * 1e-145)
+    _fails(["train", demo, "-o", tmp_path / "m.npz"], capsys, "at least 1e-140")

@@ -146,3 +146,10 @@ def test_removing_what_the_model_learned_from_is_said(studio):
     assert "no longer kept" in studio.panel.demo_info.content
     studio.demos.restore()
     assert "no longer kept" not in studio.panel.demo_info.content
+
+
+def test_train_settings_beyond_a_limit_are_refused_with_a_notification(studio):
+    studio.panel.smoothing.value = 5000.0
+    studio.panel.start_training(studio.training)
+    assert studio.told[-1][0] == "Training settings refused"
+    assert "smoothing must lie in" in studio.told[-1][1] and not studio.training.running

@@ -176,8 +176,18 @@ class StudioPanel:
 
     def _connect_train(self, actions: StudioActions) -> None:
         training = actions.training
-        self.train.on_click(lambda e: training.start(self.training_setup(), e.client))
+        self.train.on_click(lambda e: self.start_training(training, e.client))
         self.stop_train.on_click(lambda e: training.stop())
+
+    def start_training(self, training, client: viser.ClientHandle | None = None) -> None:
+        """Pass the Train folder's values to ``training``, or have it say which value is
+        beyond its limit."""
+        try:
+            setup = self.training_setup()
+        except ValueError as exc:
+            training.refuse(str(exc), client)
+            return
+        training.start(setup, client)
 
     def training_setup(self) -> TrainingSetup:
         """The Train folder's values."""

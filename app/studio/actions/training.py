@@ -86,6 +86,10 @@ class Training:
                 return
         ctx.view.show_training(True)
 
+    def refuse(self, reason: str, client: viser.ClientHandle | None = None) -> None:
+        """Say why the Train folder's settings cannot be used (nothing starts)."""
+        self.ctx.notify(client, "Training settings refused", reason, error=True)
+
     def stop(self) -> None:
         """Stop training; the model as learned so far is kept."""
         self._worker.stop()
