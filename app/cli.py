@@ -28,6 +28,7 @@ from ngpca.sequence import (
     SequenceSettings,
     fit_demonstrations,
     rollout,
+    sequence_point_dim,
 )
 
 #: Options whose value is a comma-separated vector, which may start with a minus sign.
@@ -91,6 +92,7 @@ def cmd_train(args) -> int:
 def cmd_reproduce(args) -> int:
     check_output(args.output, inputs=[args.model])
     model = NGPCA.load(args.model)
+    sequence_point_dim(model, str(args.model))
     result = rollout(model, args.start, args.steps, reverse=args.reverse, noise=args.noise,
                      rng=args.seed)
     t = np.arange(len(result.positions)) * SAMPLE_PERIOD

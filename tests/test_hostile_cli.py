@@ -4,6 +4,8 @@ failures give exit 2 and one clear message, and never touch an existing file (is
 from __future__ import annotations
 
 import errno
+import io
+import json
 import os
 import stat
 import time
@@ -227,3 +229,18 @@ def test_a_spread_below_the_limit_is_refused_naming_it(tmp_path, capsys):
     demo = tmp_path / "tiny.csv"
     save_demo(demo, t, X * 1e-145)
     _fails(["train", demo, "-o", tmp_path / "m.npz"], capsys, "at least 1e-140")
+
+
+def test_a_model_with_a_bad_window_names_the_file(model_path, tmp_path, capsys):
+    with np.load(model_path) as npz:
+        files = {k: npz[k] for k in npz.files}
+    meta = json.loads(str(files["meta"]))
+    meta["metadata"]["window"] = 0
+    files["meta"] = np.array(json.dumps(meta))
+    buffer = io.BytesIO()
+    np.savez(buffer, **files)
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(buffer.getvalue())
+    err = _fails(["reproduce", bad, "--steps", "5", "--start", "0.2,0,0.2", "-o",
+                  tmp_path / "o.csv"], capsys, "is not a sequence model")
+    assert str(bad) in err and "window" in err

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import io
 import json
+import os
 import tracemalloc
 import zipfile
 
@@ -284,3 +285,16 @@ def test_fuzz_mutated_metadata(sequence_files, where, key, value):
     except ValueError:
         return
     assert np.isfinite(result.positions).all()
+
+
+@pytest.mark.parametrize("kind", ["fifo", "directory", "device"])
+def test_special_files_are_refused_as_models_without_reading(tmp_path, kind):
+    path = tmp_path / "model.npz"
+    if kind == "fifo":
+        os.mkfifo(path)
+    elif kind == "directory":
+        path.mkdir()
+    else:
+        path = "/dev/zero"
+    with pytest.raises(ValueError, match="not a regular file"):
+        NGPCA.load(path)

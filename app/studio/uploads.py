@@ -12,7 +12,7 @@ from app.arm.kinematics import Arm
 from ngpca import NGPCA
 from ngpca.io import demo_from_bytes, points_phrase
 from ngpca.preprocess import extent
-from ngpca.sequence import SAMPLE_PERIOD, point_dim
+from ngpca.sequence import SAMPLE_PERIOD, sequence_point_dim
 
 MIN_POINTS = 10
 MIN_EXTENT = 0.005  # metres
@@ -78,10 +78,7 @@ def check_path(X: np.ndarray, source: str, arm: Arm) -> None:
 def model_from_upload(content: bytes, source: str) -> NGPCA:
     """Read and check an uploaded model: an ``.npz`` sequence model of 3-D points."""
     model = NGPCA.from_bytes(content, source=source)
-    try:
-        D = point_dim(model)
-    except ValueError as exc:
-        raise ValueError(f"{source} is not a sequence model: {exc}") from None
+    D = sequence_point_dim(model, source)
     if D != 3:
         raise ValueError(f"{source} is a sequence model of {D}-D points; the arm needs 3-D "
                          "points (x, y, z)")

@@ -27,7 +27,15 @@ from .metrics import (
     start_at_ddr,
     steps_to_reach,
 )
-from .patterns import SAMPLE_PERIOD, pairs, point_dim, step_constraint, window_of, windows
+from .patterns import (
+    SAMPLE_PERIOD,
+    pairs,
+    point_dim,
+    sequence_point_dim,
+    step_constraint,
+    window_of,
+    windows,
+)
 from .reproduce import Plant, Reproducer, Rollout, identity_plant, next_point, rollout
 
 __all__ = [
@@ -35,6 +43,6 @@ __all__ = [
     "SequenceMetadata",
     "SequenceSettings", "coverage", "ddr", "distance_to_path", "fit_demonstrations",
     "fit_sequence", "identity_plant", "learned_paths", "next_point", "pairs", "path_center",
-    "point_dim", "prepared_paths", "rollout", "start_at_ddr", "step_constraint",
-    "steps_to_reach", "training_patterns", "window_of", "windows",
+    "point_dim", "prepared_paths", "rollout", "sequence_point_dim", "start_at_ddr",
+    "step_constraint", "steps_to_reach", "training_patterns", "window_of", "windows",
 ]

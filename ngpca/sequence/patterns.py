@@ -59,6 +59,21 @@ def point_dim(model: NGPCA) -> int:
     return model.n_features_in_ // k
 
 
+def sequence_point_dim(model: NGPCA, source: str) -> int:
+    """:func:`point_dim` of a model read from ``source``, with its metadata checked.
+
+    Raises
+    ------
+    ValueError
+        Starting with ``source``, if the model's metadata is not a sequence model's
+        (:class:`SequenceMetadata`) or its dimension is not a whole number of points.
+    """
+    try:
+        return point_dim(model)
+    except ValueError as exc:
+        raise ValueError(f"{source} is not a sequence model: {exc}") from None
+
+
 def step_constraint(d: int, point: int, reverse: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Mask of known dimensions and ``M`` for one reproduction step.
 
