@@ -12,6 +12,7 @@
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from pathlib import Path
 
@@ -42,7 +43,7 @@ def _join_vector_values(argv: list[str]) -> list[str]:
     while i < len(argv):
         if argv[i] == "--":
             return out + argv[i:]
-        if argv[i] in VECTOR_OPTIONS and i + 1 < len(argv) and argv[i + 1].startswith("-"):
+        if _is_vector_option(argv[i]) and i + 1 < len(argv) and argv[i + 1].startswith("-"):
             out.append(f"{argv[i]}={argv[i + 1]}")
             i += 2
         else:
@@ -51,9 +52,16 @@ def _join_vector_values(argv: list[str]) -> list[str]:
     return out
 
 
+def _is_vector_option(arg: str) -> bool:
+    """``--start`` or an abbreviation argparse accepts for it (``--sta``)."""
+    return len(arg) >= 4 and any(option.startswith(arg) for option in VECTOR_OPTIONS)
+
+
 def _point(text: str) -> np.ndarray:
+    """X,Y,Z as people type it: commas and/or spaces, optional brackets, a Unicode minus."""
+    cleaned = text.replace("\u2212", "-").strip().strip("()[]")
     try:
-        values = np.array([float(v) for v in text.split(",")])
+        values = np.array([float(v) for v in re.split(r"[,;\s]+", cleaned.strip()) if v])
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected X,Y,Z in metres; got {text!r}") from None
     if values.shape != (3,) or not np.isfinite(values).all():

@@ -40,7 +40,10 @@ def _fails(args, capsys, message) -> str:
 
 
 @pytest.mark.parametrize("form", [["--start=-0.05,0,0.2"], ["--start", "-0.05,0,0.2"],
-                                  ["--start", " -0.05, 0, 0.2"], ["--start", "-5e-2,-0,0.2"]])
+                                  ["--start", " -0.05, 0, 0.2"], ["--start", "-5e-2,-0,0.2"],
+                                  ["--start", "-0.05 0 0.2"], ["--start", "(-0.05, 0, 0.2)"],
+                                  ["--start", "[-0.05,0,0.2]"], ["--start", "\u22120.05,0,0.2"],
+                                  ["--sta", "-0.05,0,0.2"], ["--start", "-.05,0,.2"]])
 def test_negative_start_coordinates_parse_in_every_form(model_path, tmp_path, form):
     out = tmp_path / "o.csv"
     assert main(["reproduce", str(model_path), "--steps", "5", *form, "-o", str(out)]) == 0
