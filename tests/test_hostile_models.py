@@ -225,9 +225,9 @@ def _check_guarantee(data: bytes) -> None:
         assert SOURCE in str(exc)
         return
     d = model.n_features_in_
-    x = model.centers_[0]
-    z, unit = model.complete_masked(x, np.arange(d) < max(d // 2, 1))
-    assert np.isfinite(z).all() and 0 <= unit < len(model.centers_)
+    for x in (model.centers_[0], np.zeros(d)):
+        z, unit = model.complete_masked(x, np.arange(d) < max(d // 2, 1))
+        assert np.isfinite(z).all() and 0 <= unit < len(model.centers_)
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -298,3 +298,14 @@ def test_special_files_are_refused_as_models_without_reading(tmp_path, kind):
         path = "/dev/zero"
     with pytest.raises(ValueError, match="not a regular file"):
         NGPCA.load(path)
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.data(), name=st.sampled_from(["centers_", "components_", "eigenvalues_",
+                                             "sigma2_"]))
+def test_fuzz_mutated_values_of_the_right_shape(good, data, name):
+    """Values anywhere in float64 (tiny, huge, subnormal, NaN) in arrays of valid shapes."""
+    array = data.draw(arrays(np.float64, good[name].shape,
+                             elements=st.floats(allow_nan=True, allow_infinity=True,
+                                                allow_subnormal=True, width=64)))
+    _check_guarantee(_npz({**good, name: array}))
