@@ -373,7 +373,7 @@ def demo_from_csv(text: str, source: str = "demonstration", min_points: int = 3)
     lines = [line.strip() for line in text.strip().splitlines() if line.strip()]
     if not lines:
         raise ValueError(f"{source} is empty; expected CSV with header t,x,y,z")
-    header = [h.strip().lower() for h in lines[0].split(",")]
+    header = [_cell(h).lower() for h in lines[0].split(",")]
     missing = [c for c in DEMO_COLUMNS if c not in header]
     if missing:
         raise ValueError(f"{source} lacks the column(s) {', '.join(missing)}; expected a "
@@ -384,7 +384,7 @@ def demo_from_csv(text: str, source: str = "demonstration", min_points: int = 3)
     index = [header.index(c) for c in DEMO_COLUMNS]
     values = []
     for number, line in enumerate(lines[1:], start=2):
-        cells = [cell.strip() for cell in line.split(",")]
+        cells = [_cell(cell) for cell in line.split(",")]
         if len(cells) != len(header):
             raise ValueError(f"{source}, line {number}: expected {len(header)} values (one per "
                              f"header column), got {len(cells)} in {line[:80]!r}")
@@ -405,6 +405,12 @@ def demo_from_csv(text: str, source: str = "demonstration", min_points: int = 3)
         row = int(np.argmax(np.diff(data[:, 0]) <= 0)) + 3
         raise ValueError(f"{source}, line {row}: times t must be strictly increasing")
     return data[:, 0], data[:, 1:]
+
+
+def _cell(text: str) -> str:
+    """A CSV cell without surrounding blanks and the double quotes spreadsheets may add."""
+    text = text.strip()
+    return text[1:-1].strip() if len(text) >= 2 and text[0] == text[-1] == '"' else text
 
 
 def demo_from_bytes(raw: bytes, source: str, min_points: int = 3):

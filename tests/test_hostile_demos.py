@@ -77,8 +77,10 @@ def test_malformed_rows_and_numbers_name_the_line(text, message):
 
 
 def test_plain_decimal_notations_are_read():
-    t, X = demo_from_csv("t,x,y,z\n0,+1.5,-2.,.5\n1,1E-3,2e+2,3\n2, 1 ,2,3\n")
+    t, X = demo_from_csv("t,x,y,z\n0,+1.5,-2.,.5\n1,1E-3,2e+2,3\n2, 1 ,2,3\r\n")
     np.testing.assert_array_equal(X[:2], [[1.5, -2.0, 0.5], [1e-3, 200.0, 3.0]])
+    t, X = demo_from_csv('"t","x","y","z"\n"0","1","2","3"\n1,1,2,3\n2,1,2,3\n')
+    np.testing.assert_array_equal(X[0], [1, 2, 3])
 
 
 def _message(function, *args) -> str:
