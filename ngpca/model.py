@@ -508,9 +508,12 @@ def check_units(centers_, components_, eigenvalues_, sigma2_) -> None:
         raise ValueError(f"a unit's sigma2_ is {ratio:.3g} of the largest variance; at least "
                          f"{MIN_VARIANCE_RATIO:g} is needed for a finite recall (eq. 8)")
     q = components_.shape[2]
+    if float(np.max(np.abs(components_))) > 1.0 + ORTHONORMAL_TOL:  # before W^T W overflows
+        raise ValueError("components_ are not orthonormal (an entry exceeds 1 in magnitude; "
+                         "eq. 5 needs orthonormal principal directions)")
     gram = np.einsum("mdi,mdj->mij", components_, components_)
-    deviation = float(np.max(np.abs(gram - np.eye(q)))) if len(gram) else 0.0
-    if deviation > ORTHONORMAL_TOL:
+    deviation = float(np.max(np.abs(gram - np.eye(q))))
+    if not deviation <= ORTHONORMAL_TOL:
         raise ValueError(f"components_ are not orthonormal (W^T W deviates from I by "
                          f"{deviation:.3g}; eq. 5 needs orthonormal principal directions)")
 

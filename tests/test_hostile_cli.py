@@ -116,7 +116,7 @@ def test_train_checks_its_output_before_training(tmp_path, capsys, monkeypatch):
     def denied(*args, **kwargs):
         raise PermissionError(errno.EACCES, "Permission denied")
 
-    monkeypatch.setattr("ngpca.io.tempfile.mkstemp", denied)
+    monkeypatch.setattr("ngpca.files.tempfile.mkstemp", denied)
     _fails(["train", square, "-o", tmp_path / "m.npz"], capsys, "Permission denied")
 
 
@@ -148,7 +148,7 @@ def test_a_full_disk_is_a_clear_error_and_keeps_the_old_file(model_path, tmp_pat
     def full(fd):
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
-    monkeypatch.setattr("ngpca.io.os.fsync", full)
+    monkeypatch.setattr("ngpca.files.os.fsync", full)
     _fails(["reproduce", model_path, "--steps", "5", "--start", "0.2,0,0.2", "-o", out], capsys,
            "No space left on device")
     assert out.read_text() == "previous"

@@ -94,7 +94,7 @@ def test_atomic_write_leaves_the_old_file_when_writing_fails(tmp_path, monkeypat
     def failing_replace(src, dst):
         raise OSError("disk gone")
 
-    monkeypatch.setattr("ngpca.io.os.replace", failing_replace)
+    monkeypatch.setattr("ngpca.files.os.replace", failing_replace)
     with pytest.raises(ValueError, match="disk gone"):
         atomic_write_bytes(target, b"new contents")
     assert target.read_text() == "old"
