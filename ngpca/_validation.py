@@ -85,24 +85,30 @@ def positive_int(value, name: str, minimum: int = 1, maximum: int | None = None)
     return int(value)
 
 
+def finite_float(value, name: str, expected: str = "a finite number") -> float:
+    """Return ``value`` as a finite float; a string, bool, container or NaN is refused with
+    a message saying ``name`` must be ``expected``."""
+    if (isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating)
+            or not np.isfinite(value)):
+        raise ValueError(f"{name} must be {expected}; got {value!r}"[:200])
+    return float(value)
+
+
 def positive_float(value, name: str, alternative: str = "") -> float:
-    """Return ``value`` as a positive finite float (not a string, bool or container).
+    """Return ``value`` as a positive finite float.
 
     ``alternative`` names what else is allowed, for the message (e.g. ``"or None"``).
     """
     expected = f"a positive finite number{' ' + alternative if alternative else ''}"
-    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
-        raise ValueError(f"{name} must be {expected}; got {value!r}"[:200])
-    if not (np.isfinite(value) and value > 0):
+    if finite_float(value, name, expected) <= 0:
         raise ValueError(f"{name} must be {expected}; got {value!r}")
     return float(value)
 
 
 def non_negative_float(value, name: str) -> float:
-    """Return ``value`` as a finite float >= 0 (not a string, bool or container)."""
-    if (isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating)
-            or not (np.isfinite(value) and value >= 0)):
-        raise ValueError(f"{name} must be a finite number >= 0; got {value!r}"[:200])
+    """Return ``value`` as a finite float >= 0."""
+    if finite_float(value, name, "a finite number >= 0") < 0:
+        raise ValueError(f"{name} must be a finite number >= 0; got {value!r}")
     return float(value)
 
 

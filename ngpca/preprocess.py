@@ -15,7 +15,7 @@ import numpy as np
 from scipy.ndimage import gaussian_filter1d
 from scipy.spatial import ConvexHull, QhullError
 
-from ._validation import as_patterns, check_magnitude
+from ._validation import as_patterns, check_magnitude, finite_float, positive_float
 from .limits import MAX_PATTERNS, MAX_SMOOTHING
 
 
@@ -39,18 +39,13 @@ class Preprocessing:
     points_per_extent: float = 30.0
 
     def __post_init__(self):
-        for name in ("smoothing", "spacing", "points_per_extent"):
-            value = getattr(self, name)
-            if not (value is None and name == "spacing") and (
-                    isinstance(value, bool) or not isinstance(value, int | float | np.number)):
-                raise ValueError(f"{name} must be a number; got {value!r}"[:200])
-        if not (np.isfinite(self.smoothing) and 0 <= self.smoothing <= MAX_SMOOTHING):
+        smoothing = finite_float(self.smoothing, "smoothing")
+        if not 0 <= smoothing <= MAX_SMOOTHING:
             raise ValueError(f"smoothing must lie in 0 .. {MAX_SMOOTHING:g} samples (a wider "
                              f"kernel flattens any motion); got {self.smoothing!r}")
-        if self.spacing is not None and not (np.isfinite(self.spacing) and self.spacing > 0):
-            raise ValueError(f"spacing must be a positive distance in metres or None; got "
-                             f"{self.spacing!r}")
-        if not (np.isfinite(self.points_per_extent) and self.points_per_extent >= 2):
+        if self.spacing is not None:
+            positive_float(self.spacing, "spacing", "(a distance in metres) or None")
+        if finite_float(self.points_per_extent, "points_per_extent") < 2:
             raise ValueError(f"points_per_extent must be >= 2; got {self.points_per_extent!r}")
 
     def to_dict(self) -> dict:

@@ -6,10 +6,9 @@ Every reader and writer of a sequence model's metadata goes through
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass
 
-from .._validation import non_negative_float, positive_float, positive_int
+from .._validation import finite_float, non_negative_float, positive_float, positive_int
 from ..preprocess import Preprocessing
 
 
@@ -72,12 +71,6 @@ def _optional(check):
     return lambda value, name: None if value is None else check(value, name)
 
 
-def _number(value, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise ValueError(f"{name} must be a finite number; got {value!r}"[:200])
-    return float(value)
-
-
 def _names(value, name: str) -> tuple[str, ...]:
     if not isinstance(value, list | tuple) or not all(isinstance(v, str) for v in value):
         raise ValueError(f"{name} must be a list of names; got {value!r}"[:200])
@@ -87,7 +80,7 @@ def _names(value, name: str) -> tuple[str, ...]:
 def _preprocessing(value, name: str) -> dict:
     if not isinstance(value, dict) or not set(value) <= set(Preprocessing.__dataclass_fields__):
         raise ValueError(f"{name} must be a dict of Preprocessing settings; got {value!r}"[:200])
-    fields = {key: None if key == "spacing" and setting is None else _number(setting, name)
+    fields = {key: None if key == "spacing" and setting is None else finite_float(setting, name)
               for key, setting in value.items()}
     try:
         return Preprocessing(**fields).to_dict()
