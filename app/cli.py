@@ -31,22 +31,48 @@ from app.experiments.progress import stderr_progress
 from app.resources import SAMPLES, sample_path
 from ngpca import NGPCA
 from ngpca.export_c import write_header
-from ngpca.io import load_demo, save_demo
+from ngpca.io import check_output, load_demo, save_demo
 from ngpca.preprocess import Preprocessing
 from ngpca.sequence import (
     SEQUENCE_DEFAULTS,
     SequenceSettings,
     fit_verified,
     rollout,
+    sequence_point_dim,
 )
+
+#: Options whose value is a comma-separated vector, which may start with a minus sign.
+VECTOR_OPTIONS = ("--start", "--home")
+
+
+def join_vector_values(argv: list[str]) -> list[str]:
+    """``--start -0.05,0,0.2`` as ``--start=-0.05,0,0.2``: argparse would otherwise read a
+    value starting with ``-`` as an option (half of every workspace is negative)."""
+    out, i = [], 0
+    while i < len(argv):
+        if argv[i] == "--":
+            return out + argv[i:]
+        if _is_vector_option(argv[i]) and i + 1 < len(argv) and argv[i + 1].startswith("-"):
+            out.append(f"{argv[i]}={argv[i + 1]}")
+            i += 2
+        else:
+            out.append(argv[i])
+            i += 1
+    return out
+
+
+def _is_vector_option(arg: str) -> bool:
+    """``--start`` or an abbreviation argparse accepts for it (``--sta``)."""
+    return len(arg) >= 4 and any(option.startswith(arg) for option in VECTOR_OPTIONS)
 
 
 def _point(text: str) -> np.ndarray:
+    """X,Y,Z in metres, typed as :func:`_vector` reads it."""
     try:
-        values = np.array([float(v) for v in text.split(",")])
-    except ValueError:
+        values = np.array(_vector(text))
+    except argparse.ArgumentTypeError:
         raise argparse.ArgumentTypeError(f"expected X,Y,Z in metres; got {text!r}") from None
-    if values.shape != (3,) or not np.isfinite(values).all():
+    if values.shape != (3,):
         raise argparse.ArgumentTypeError(f"expected three finite numbers X,Y,Z; got {text!r}")
     return values
 
@@ -60,6 +86,7 @@ def _demo_path(text: str) -> Path:
 
 
 def cmd_train(args) -> int:
+    check_output(args.output, inputs=args.demos)
     loaded = [load_demo(path) for path in args.demos]
     preprocessing = None if args.raw else Preprocessing(smoothing=args.smoothing,
                                                          spacing=args.spacing)
@@ -89,7 +116,9 @@ def cmd_train(args) -> int:
 
 
 def cmd_reproduce(args) -> int:
+    check_output(args.output, inputs=[args.model])
     model = NGPCA.load(args.model)
+    sequence_point_dim(model, str(args.model))
     if args.through_arm:
         arm = arm_spec(args).load()
         t, X, Q = reproduce_through_arm(model, arm, args.start, args.steps, args.reverse,
@@ -213,9 +242,21 @@ def _add_serve_options(parser: argparse.ArgumentParser) -> None:
     add_arm_options(parser)
 
 
+class _StderrHandler(logging.StreamHandler):
+    """Writes to whatever ``sys.stderr`` is when a record is emitted (not when created)."""
+
+    @property
+    def stream(self):
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, value) -> None:  # StreamHandler.__init__ sets it; always sys.stderr
+        pass
+
+
 def _log_to_stderr() -> None:
     """Show the app's own log (the end effector chosen, meshes replaced) on stderr."""
-    handler = logging.StreamHandler(sys.stderr)
+    handler = _StderrHandler()
     handler.setFormatter(logging.Formatter("%(levelname)s: %(message)s"))
     log = logging.getLogger("app")
     if not log.handlers:
@@ -223,17 +264,16 @@ def _log_to_stderr() -> None:
         log.setLevel(logging.INFO)
 
 
-#: Options whose value is a comma-separated vector that may start with a minus sign.
-VECTOR_OPTIONS = ("--home", "--start")
-
-
 def _vector(text: str) -> tuple[float, ...]:
+    """Q1,...,QN as people type it: commas and/or spaces, optional brackets, a Unicode
+    minus."""
+    cleaned = text.replace("\u2212", "-").strip().strip("()[]")
     try:
-        values = tuple(float(v) for v in text.split(","))
+        values = tuple(float(v) for v in re.split(r"[,;\s]+", cleaned.strip()) if v)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated numbers q1,...,qn; "
-                                         f"got {text!r}") from None
-    if not np.isfinite(values).all():
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers; got "
+                                         f"{text!r}") from None
+    if not values or not np.isfinite(values).all():
         raise argparse.ArgumentTypeError(f"expected finite numbers; got {text!r}")
     return values
 
@@ -260,30 +300,23 @@ def arm_spec(args: argparse.Namespace) -> ArmSpec:
                    package_paths=tuple(args.package_path))
 
 
-def normalise_vector_options(argv: list[str]) -> list[str]:
-    """``["--home", "-0.1,0.2"]`` -> ``["--home=-0.1,0.2"]`` for :data:`VECTOR_OPTIONS`, so
-    that a value starting with a minus sign is not read as an option."""
-    out, i = [], 0
-    while i < len(argv):
-        if argv[i] in VECTOR_OPTIONS and i + 1 < len(argv) and re.match(r"^-[\d.]",
-                                                                         argv[i + 1]):
-            out.append(f"{argv[i]}={argv[i + 1]}")
-            i += 2
-        else:
-            out.append(argv[i])
-            i += 1
-    return out
-
-
 def main(argv: list[str] | None = None) -> int:
     _log_to_stderr()
     parser = build_parser()
-    args = parser.parse_args(normalise_vector_options(sys.argv[1:] if argv is None else argv))
+    args = parser.parse_args(join_vector_values(sys.argv[1:] if argv is None else list(argv)))
     func = getattr(args, "func", cmd_serve)
     try:
         return func(args)
     except ValueError as exc:
         print(f"ngpca-studio: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # a file system failure no check foresaw (e.g. a disk removed)
+        print(f"ngpca-studio: error: {exc.filename or 'a file'}: {exc.strerror or exc}",
+              file=sys.stderr)
+        return 2
+    except MemoryError:
+        print("ngpca-studio: error: out of memory; see the README's Limits for the sizes "
+              "this program is made for", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         return 130

@@ -16,13 +16,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from .online import fitted_arrays
 from .potentials import log_volume_terms, sigma2_from_residual
 
 _CHUNK_ELEMENTS = 1 << 20  # bound on the per-chunk temporaries (rows x m (q + 1), rows x d^2)
 
 
-def fit_batch(model, P: np.ndarray, state, rng: np.random.Generator, callback):
+def fit_batch(model, P: np.ndarray, state, rng: np.random.Generator, callback, floor: float,
+              publish):
     """Train ``state`` on ``P`` for ``model.n_epochs`` epochs of batch NGPCA, in place.
 
     ``rho`` decays exponentially from ``model.rho[0]`` to ``model.rho[1]`` over the epochs.
@@ -32,7 +32,7 @@ def fit_batch(model, P: np.ndarray, state, rng: np.random.Generator, callback):
     Parameters
     ----------
     model : NGPCA
-        Supplies ``n_epochs``, ``rho``, ``ranking`` and ``variance_floor_``.
+        Supplies ``n_epochs``, ``rho`` and ``ranking``; passed to ``callback``.
     P : ndarray, shape (N, d)
     state : (centers (m, d), W (m, d, q), lam (m, q), v_res (m,))
         Initial units, updated in place.
@@ -40,6 +40,10 @@ def fit_batch(model, P: np.ndarray, state, rng: np.random.Generator, callback):
         Unused: batch Neural Gas is deterministic given its start (kept for the common
         solver signature).
     callback : callable or None
+    floor : float
+        Least residual variance per minor dimension, in the units of ``P``.
+    publish : callable
+        ``publish(state, epoch, history)`` sets each epoch's state as the model's.
 
     Returns
     -------
@@ -56,10 +60,9 @@ def fit_batch(model, P: np.ndarray, state, rng: np.random.Generator, callback):
         winner = np.argmin(dist, axis=1)  # rank 0
         error = float(residual[np.arange(len(X)), winner].mean())
         h = np.exp(-ranks(dist) / rho)
-        _update_units(X, h, offset, state, model.variance_floor_)
+        _update_units(X, h, offset, state, floor)
         history.append((epoch, error))
-        model.set_fitted(*fitted_arrays(state, model.variance_floor_),
-                         variance_floor=model.variance_floor_, n_iter=epoch, history=history)
+        publish(state, epoch, history)
         if callback is not None and callback(epoch, model) is True:
             break
     return history

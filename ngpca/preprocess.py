@@ -15,7 +15,8 @@ import numpy as np
 from scipy.ndimage import gaussian_filter1d
 from scipy.spatial import ConvexHull, QhullError
 
-from ._validation import as_patterns
+from ._validation import as_patterns, check_magnitude, finite_float, positive_float
+from .limits import MAX_PATTERNS, MAX_SMOOTHING
 
 
 @dataclass(frozen=True)
@@ -38,12 +39,13 @@ class Preprocessing:
     points_per_extent: float = 30.0
 
     def __post_init__(self):
-        if not (np.isfinite(self.smoothing) and self.smoothing >= 0):
-            raise ValueError(f"smoothing must be >= 0 samples; got {self.smoothing!r}")
-        if self.spacing is not None and not (np.isfinite(self.spacing) and self.spacing > 0):
-            raise ValueError(f"spacing must be a positive distance in metres or None; got "
-                             f"{self.spacing!r}")
-        if not (np.isfinite(self.points_per_extent) and self.points_per_extent >= 2):
+        smoothing = finite_float(self.smoothing, "smoothing")
+        if not 0 <= smoothing <= MAX_SMOOTHING:
+            raise ValueError(f"smoothing must lie in 0 .. {MAX_SMOOTHING:g} samples (a wider "
+                             f"kernel flattens any motion); got {self.smoothing!r}")
+        if self.spacing is not None:
+            positive_float(self.spacing, "spacing", "(a distance in metres) or None")
+        if finite_float(self.points_per_extent, "points_per_extent") < 2:
             raise ValueError(f"points_per_extent must be >= 2; got {self.points_per_extent!r}")
 
     def to_dict(self) -> dict:
@@ -129,6 +131,12 @@ def resample_timed(X: np.ndarray, t: np.ndarray, spacing: float
     if s[-1] < 2 * spacing:
         raise ValueError(f"the path is {s[-1] * 1000:.1f} mm long; at least two steps of "
                          f"{spacing * 1000:.1f} mm are needed")
+    if not np.isfinite(s[-1]):
+        raise ValueError("the path's length overflows float64; use a larger unit of length")
+    if s[-1] / spacing > MAX_PATTERNS:
+        raise ValueError(f"a spacing of {spacing:.3g} along a path of length {s[-1]:.3g} gives "
+                         f"{s[-1] / spacing:.3g} points; at most {MAX_PATTERNS} are allowed "
+                         "(choose a larger spacing)")
     keep = np.r_[True, seg > 0]
     targets = np.arange(0.0, s[-1], spacing)
     Y = np.column_stack([np.interp(targets, s[keep], X[keep, k]) for k in range(X.shape[1])])
@@ -184,6 +192,7 @@ def prepare_timed(X, t, settings: Preprocessing | None = Preprocessing()
         The spacing used (for raw samples: their median step).
     """
     X = as_patterns(X, "demonstration", min_rows=3)
+    check_magnitude(X, "the demonstration")
     t = sample_times(t, len(X))
     if settings is None:
         spacing = float(np.median(np.linalg.norm(np.diff(X, axis=0), axis=1)))

@@ -86,11 +86,11 @@ def test_a_unit_without_weight_keeps_its_state():
     """rho = 0.01 and a unit far from all data: its weights exp(-r / rho) underflow to 0."""
     X, _ = planted_clusters(n=200)
     model = NGPCA(n_units=10, n_components=2, solver="batch", n_epochs=3, rho=(0.01, 0.01))
-    model.variance_floor_ = 1e-9
     state = online.initial_units(X, 10, 2, np.random.default_rng(0))
     state[0][9] = 1e6
     before = [a[9].copy() for a in state]
-    fit_batch(model, X, state, np.random.default_rng(0), None)
+    fit_batch(model, X, state, np.random.default_rng(0), None, floor=1e-9,
+              publish=lambda state, epoch, history: None)
     for a, old in zip(state, before, strict=True):
         assert_array_equal(a[9], old)
     assert np.isfinite(state[0]).all()

@@ -29,7 +29,7 @@ from app.arm.workspace import (
     sample_placement,
     workspace_placement,
 )
-from app.cli import build_parser, main, normalise_vector_options
+from app.cli import build_parser, join_vector_values, main
 from app.resources import SAMPLES, load_sample
 from app.studio.uploads import check_path
 from tests.helpers import robots_dir
@@ -416,12 +416,12 @@ def test_place_path_is_the_identity_on_the_shipped_placement():
 
 def test_home_with_a_leading_minus_parses():
     for argv in (["serve", "--home", "-0.1,0.2,-3"], ["serve", "--home=-0.1,0.2,-3"]):
-        args = build_parser().parse_args(normalise_vector_options(argv))
+        args = build_parser().parse_args(join_vector_values(argv))
         assert args.home == (-0.1, 0.2, -3.0)
-    args = build_parser().parse_args(normalise_vector_options(
+    args = build_parser().parse_args(join_vector_values(
         ["reproduce", "m.npz", "--steps", "3", "--start", "-0.1,0,0.2", "-o", "o.csv"]))
     assert_allclose(args.start, [-0.1, 0.0, 0.2])
-    args = build_parser().parse_args(normalise_vector_options(
+    args = build_parser().parse_args(join_vector_values(
         ["experiment", "noise", "--urdf", "a.urdf", "--ee-link", "${prefix}link_eef",
          "--package-path", "x", "--package-path", "y"]))
     assert args.urdf == Path("a.urdf") and args.ee_link == "${prefix}link_eef"

@@ -21,6 +21,7 @@ from app.arm.workspace import Placement
 from app.studio.data_dir import Session
 from app.studio.document import OwnedLock, StudioState
 from app.studio.scene import StudioScene
+from app.studio.upload_toasts import UploadToasts
 
 
 class View(Protocol):
@@ -68,6 +69,14 @@ class StudioContext:
     scene: StudioScene
     view: View
 
+    def __post_init__(self):
+        self._upload_toasts = UploadToasts(self.server)
+
+    def refuse_upload(self, client: viser.ClientHandle | None, reason: str) -> None:
+        """Say why an upload was refused, in place of viser's "uploaded successfully"."""
+        self._upload_toasts.dismiss(client)
+        self.notify(client, "Upload refused", reason, error=True)
+
     @property
     def lock(self) -> OwnedLock:
         """The document's lock."""
@@ -90,7 +99,7 @@ class StudioContext:
         """Run a data-directory write; a failure is told to every tab, not raised."""
         try:
             write(*args)
-        except OSError as exc:
+        except (OSError, ValueError) as exc:
             self.notify(None, "Could not save your work",
                         f"Writing to {self.session.data_dir} failed: {exc}", error=True)
 

@@ -31,7 +31,15 @@ from .metrics import (
     start_at_ddr,
     steps_to_reach,
 )
-from .patterns import SAMPLE_PERIOD, pairs, point_dim, step_constraint, window_of, windows
+from .patterns import (
+    SAMPLE_PERIOD,
+    pairs,
+    point_dim,
+    sequence_point_dim,
+    step_constraint,
+    window_of,
+    windows,
+)
 from .reproduce import Plant, Reproducer, Rollout, identity_plant, next_point, rollout
 from .verify import VerificationReport, fit_verified, verify
 
@@ -41,6 +49,7 @@ __all__ = [
     "SequenceSettings", "VerificationReport", "capacity", "coverage", "ddr",
     "distance_to_path", "fit_demonstrations", "fit_sequence", "fit_verified",
     "identity_plant", "learned_paths", "next_point", "pairs", "path_center", "point_dim",
-    "prepared_paths", "rollout", "start_at_ddr", "step_constraint", "steps_to_reach",
+    "prepared_paths", "rollout", "sequence_point_dim", "start_at_ddr", "step_constraint",
+    "steps_to_reach",
     "timed_paths", "training_patterns", "verify", "window_of", "windows",
 ]

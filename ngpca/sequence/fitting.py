@@ -13,7 +13,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .._validation import as_patterns
+from .._validation import as_patterns, non_negative_float, positive_int
 from ..model import NGPCA
 from ..preprocess import Preprocessing, prepare, prepare_timed
 from .loops import arc_length, first_loop
@@ -56,6 +56,13 @@ class SequenceSettings:
     window: int = 4
     sigma_floor: float = 0.6
 
+    def __post_init__(self):
+        positive_int(self.window, "window", minimum=2)
+        non_negative_float(self.sigma_floor, "sigma_floor")
+        if self.preprocessing is not None and not isinstance(self.preprocessing, Preprocessing):
+            raise ValueError(f"preprocessing must be a Preprocessing or None; got "
+                             f"{self.preprocessing!r}"[:200])
+
     @classmethod
     def paper(cls) -> SequenceSettings:
         """The paper's path: raw pairs, no preprocessing, no floor beyond the numerical one."""
@@ -82,6 +89,7 @@ def timed_paths(demos: Sequence, preprocessing: Preprocessing | None, times: Seq
     spacing : float
         Distance between consecutive points of the prepared paths.
     """
+    _check_demo_list(demos)
     if len(demos) == 0:
         raise ValueError("no demonstration to train on: give at least one")
     demos = [as_patterns(X, f"demonstration {k + 1}") for k, X in enumerate(demos)]
@@ -122,6 +130,13 @@ def prepared_paths(demos: Sequence, preprocessing: Preprocessing | None
     :func:`timed_paths`)."""
     paths, _, spacing = timed_paths(demos, preprocessing)
     return paths, spacing
+
+
+def _check_demo_list(demos) -> None:
+    """Refuse anything but a sequence of demonstrations (a string, a number, None)."""
+    if isinstance(demos, str | bytes) or not isinstance(demos, Sequence | np.ndarray):
+        raise ValueError(f"demonstrations must be a list of (N, D) arrays; got "
+                         f"{type(demos).__name__}")
 
 
 def training_patterns(paths: Sequence[np.ndarray], window: int = 2) -> np.ndarray:
@@ -210,6 +225,9 @@ def fit_demonstrations(demos: Sequence, settings: SequenceSettings = SequenceSet
         Fitted; ``metadata_`` is a :class:`SequenceMetadata`'s dict, with the seconds per
         step of each unit.
     """
+    if isinstance(names, str) or not isinstance(names, Sequence) or not all(
+            isinstance(name, str) for name in names):
+        raise ValueError(f"names must be a list of strings; got {names!r}"[:200])
     paths, path_times, spacing = timed_paths(demos, settings.preprocessing, times)
     return fit_prepared(paths, path_times, spacing, settings, callback, names, **params)
 
@@ -260,6 +278,7 @@ def learned_paths(model: NGPCA, demos: Sequence) -> list[np.ndarray]:
     -------
     list of ndarray
     """
+    _check_demo_list(demos)
     preprocessing = preprocessing_of(model)
     return [prepare(X, preprocessing)[0] for X in demos]
 

@@ -8,6 +8,10 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
+from .._validation import finite_float, non_negative_float, positive_float, positive_int
+from ..limits import MAX_UNITS
+from ..preprocess import Preprocessing
+
 
 @dataclass(frozen=True)
 class SequenceMetadata:
@@ -60,12 +64,72 @@ class SequenceMetadata:
 
     @classmethod
     def from_dict(cls, meta: dict) -> SequenceMetadata:
-        """Read ``metadata_``; keys it does not know are ignored, missing ones default."""
+        """Read ``metadata_``; keys it does not know are ignored, missing ones default.
+
+        Raises
+        ------
+        ValueError
+            If ``meta`` is not a mapping or a known key has a value of the wrong type or
+            range (it may come from a file: :meth:`ngpca.NGPCA.load`).
+        """
         if not isinstance(meta, dict):
             raise ValueError(f"sequence metadata must be a mapping; got {type(meta).__name__}")
         known = {k: meta[k] for k in cls.__dataclass_fields__ if k in meta}
-        if "demonstrations" in known:
-            known["demonstrations"] = tuple(str(name) for name in known["demonstrations"])
-        if "step_durations" in known:
-            known["step_durations"] = tuple(float(v) for v in known["step_durations"])
+        for name, check in _CHECKS.items():
+            if name in known:
+                known[name] = check(known[name], f"model metadata {name!r}")
         return cls(**known)
+
+
+def _optional(check):
+    return lambda value, name: None if value is None else check(value, name)
+
+
+def _names(value, name: str) -> tuple[str, ...]:
+    if not isinstance(value, list | tuple) or not all(isinstance(v, str) for v in value):
+        raise ValueError(f"{name} must be a list of names; got {value!r}"[:200])
+    return tuple(value)
+
+
+def _preprocessing(value, name: str) -> dict:
+    if not isinstance(value, dict) or not set(value) <= set(Preprocessing.__dataclass_fields__):
+        raise ValueError(f"{name} must be a dict of Preprocessing settings; got {value!r}"[:200])
+    fields = {key: None if key == "spacing" and setting is None else finite_float(setting, name)
+              for key, setting in value.items()}
+    try:
+        return Preprocessing(**fields).to_dict()
+    except ValueError as exc:
+        raise ValueError(f"{name}: {exc}") from None
+
+
+def _durations(value, name: str) -> tuple[float, ...]:
+    if not isinstance(value, list | tuple) or len(value) > MAX_UNITS:
+        raise ValueError(f"{name} must be a list of at most {MAX_UNITS} durations; got "
+                         f"{value!r}"[:200])
+    return tuple(positive_float(v, name) for v in value)
+
+
+def _flag(value, name: str) -> bool:
+    if not isinstance(value, bool):
+        raise ValueError(f"{name} must be true or false; got {value!r}"[:200])
+    return value
+
+
+def _text(value, name: str) -> str:
+    if not isinstance(value, str) or len(value) > 10_000:
+        raise ValueError(f"{name} must be a text of at most 10,000 characters")
+    return value
+
+
+_CHECKS = {
+    "point_dim": _optional(positive_int),
+    "window": lambda value, name: positive_int(value, name, minimum=2),
+    "spacing": _optional(positive_float),
+    "sigma_floor": non_negative_float,
+    "preprocessing": _optional(_preprocessing),
+    "n_demonstrations": positive_int,
+    "demonstrations": _names,
+    "step_durations": _durations,
+    "verified": _optional(_flag),
+    "verification": _text,
+}

@@ -34,6 +34,10 @@ TRACK_REACH = 4.0
 BACKWARD_STEP = 0.3
 #: ... and at most this fraction of the steps may.
 MAX_WRONG_WAY = 0.02
+#: A far start has reached the path within this many spacings of it: the paper's
+#: E_th = 0.1 cm (eq. 19) at the default 3-5 mm spacing, in the path's own scale, so that the
+#: verdict does not depend on the unit of length.
+REACHED = 0.3
 #: Far starts of the check: DDRs (eq. 20) and directions.
 FAR_RATIOS = (2.0, 10.0)
 FAR_DIRECTIONS = np.array([[1.0, 0.0, 1.0], [-1.0, 1.0, 0.0], [0.0, -1.0, -1.0],
@@ -257,12 +261,14 @@ def check_direction(model: NGPCA, track: PathTrack, spacing: float, reverse: boo
 def far_start_returns(model: NGPCA, start, tracks: Sequence[PathTrack], spacing: float,
                       tolerance: float, n_steps: int = FAR_STEPS,
                       follow: int = FAR_FOLLOW) -> int | None:
-    """Steps a start takes to come within ``E_th`` of one of the paths (eq. 19), if it does
+    """Steps a start takes to come within ``REACHED`` spacings of one of the paths (eq. 19,
+    with ``E_th`` in the path's scale), if it does
     so within ``n_steps`` and then follows that path for ``follow`` steps (within
     ``tolerance``, the right way, on round a loop or to the end of an open path); else None.
     """
     positions = rollout(model, start, n_steps + follow).positions
-    reached = [steps_to_reach(positions[: n_steps + 1], t.path) for t in tracks]
+    reached = [steps_to_reach(positions[: n_steps + 1], t.path, REACHED * spacing)
+               for t in tracks]
     if all(n is None for n in reached):
         return None
     n = min(r for r in reached if r is not None)
