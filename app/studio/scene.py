@@ -25,6 +25,7 @@ MARKER_COLOR = (255, 140, 0)
 ARROW_COLOR = (60, 60, 60)
 WINNER_COLOR = np.array([255, 215, 0], dtype=np.uint8)
 UNIT_OPACITY, WINNER_OPACITY = 0.4, 0.9
+WINNER_GROWTH = 1.6  # the winner's shell is drawn larger than its unit, to show round the tip
 TRAIL_MAX = 1500  # points of the reproduction trail kept on screen
 LINE_PX = 3.0
 
@@ -84,6 +85,8 @@ class StudioScene:
         self._units: viser.BatchedMeshHandle | None = None
         self._heads: viser.BatchedMeshHandle | None = None
         self._arrows: viser.LineSegmentsHandle | None = None
+        self._winner_shell: viser.BatchedMeshHandle | None = None
+        self._geometry: UnitGeometry | None = None
         self._colors = np.zeros((0, 3), dtype=np.uint8)
         self._winner: int | None = None
         self.show_arm(arm.home)
@@ -146,12 +149,14 @@ class StudioScene:
     def show_units(self, geometry: UnitGeometry | None) -> None:
         """Draw one ellipsoid and arrow per unit in batched meshes (None hides them)."""
         if geometry is None:
+            self.highlight(None)
             for handle in (self._units, self._heads, self._arrows):
                 if handle is not None:
                     handle.visible = False
             return
         m = len(geometry.centers)
         heads = arrow_heads(geometry)
+        self._geometry = geometry
         with self.server.atomic():
             if self._units is None or len(self._colors) != m:
                 self._create_units(geometry, heads)
@@ -164,9 +169,11 @@ class StudioScene:
                 self._arrows.points = geometry.arrows.astype(np.float32)
             for handle in (self._units, self._heads, self._arrows):
                 handle.visible = True
+            if self._winner is not None:
+                self._place_winner(self._winner)
 
     def _create_units(self, geometry: UnitGeometry, heads: tuple[np.ndarray, ...]) -> None:
-        for handle in (self._units, self._heads, self._arrows):
+        for handle in (self._units, self._heads, self._arrows, self._winner_shell):
             if handle is not None:
                 handle.remove()
         m = len(geometry.centers)
@@ -174,6 +181,11 @@ class StudioScene:
         self._winner = None
         vertices, faces = ellipsoid_mesh()
         scene = self.server.scene
+        self._winner_shell = scene.add_batched_meshes_simple(
+            "/model/winner", vertices, faces, batched_wxyzs=geometry.wxyzs[:1],
+            batched_positions=geometry.centers[:1], batched_scales=geometry.scales[:1],
+            batched_colors=WINNER_COLOR, batched_opacities=np.array([WINNER_OPACITY]),
+            lod="off", cast_shadow=False, receive_shadow=False, visible=False)
         self._units = scene.add_batched_meshes_simple(
             "/model/units", vertices, faces, batched_wxyzs=geometry.wxyzs,
             batched_positions=geometry.centers, batched_scales=geometry.scales,
@@ -205,15 +217,24 @@ class StudioScene:
         return bool(self._marker.visible)
 
     def highlight(self, winner: int | None) -> None:
-        """Colour the winning unit of the last reproduction step (None: no highlight)."""
-        if self._units is None or winner == self._winner:
+        """Mark the winning unit of the last reproduction step (None: no highlight).
+
+        The winner is a separate one-instance shell moved onto the unit: the units' own
+        colours and opacities never change while playing, since changing them makes the
+        browser rebuild the whole batched mesh, which at playback rates never gets drawn.
+        """
+        if self._winner_shell is None or winner == self._winner:
             return
-        colors = self._colors.copy()
-        opacities = np.full(len(colors), UNIT_OPACITY)
-        if winner is not None:
-            colors[winner] = WINNER_COLOR
-            opacities[winner] = WINNER_OPACITY
-        with self.server.atomic():
-            self._units.batched_colors = colors
-            self._units.batched_opacities = opacities
+        if winner is None:
+            self._winner_shell.visible = False
+        else:
+            self._place_winner(winner)
         self._winner = winner
+
+    def _place_winner(self, winner: int) -> None:
+        geometry, shell = self._geometry, self._winner_shell
+        with self.server.atomic():
+            shell.batched_positions = geometry.centers[winner:winner + 1]
+            shell.batched_wxyzs = geometry.wxyzs[winner:winner + 1]
+            shell.batched_scales = WINNER_GROWTH * geometry.scales[winner:winner + 1]
+            shell.visible = True
