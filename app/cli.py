@@ -4,7 +4,8 @@
 
 - ``train DEMO.csv [DEMO.csv ...] -o MODEL.npz``: learn one or several demonstrations
   into one model (progress on the terminal);
-- ``reproduce MODEL.npz --steps N --start X,Y,Z [--reverse] -o OUT.csv``: play it back;
+- ``reproduce MODEL.npz --steps N --start X,Y,Z [--reverse] [--offset DX,DY,DZ] -o OUT.csv``:
+  play it back, optionally moved by the offset ``P_d`` (eq. 13);
 - ``experiment ddr|noise|kinematics``: the paper's experiments (Table 2, Fig. 7, kinematics);
 - ``serve``: the browser app with options.
 """
@@ -41,6 +42,23 @@ def _point(text: str) -> np.ndarray:
     return values
 
 
+#: Options whose value is a point: ``--offset -0.1,0,0`` is joined to ``--offset=-0.1,0,0``
+#: before parsing, since argparse takes a value starting with "-" for an option.
+POINT_OPTIONS = ("--start", "--offset")
+
+
+def _join_point_values(argv: list[str]) -> list[str]:
+    joined, i = [], 0
+    while i < len(argv):
+        if argv[i] in POINT_OPTIONS and i + 1 < len(argv) and argv[i + 1].startswith("-"):
+            joined.append(f"{argv[i]}={argv[i + 1]}")
+            i += 2
+        else:
+            joined.append(argv[i])
+            i += 1
+    return joined
+
+
 def _demo_path(text: str) -> Path:
     """A demonstration CSV path, or the name of a shipped sample (``square``, ...)."""
     path = Path(text)
@@ -71,7 +89,7 @@ def cmd_train(args) -> int:
 def cmd_reproduce(args) -> int:
     model = NGPCA.load(args.model)
     result = rollout(model, args.start, args.steps, reverse=args.reverse, noise=args.noise,
-                     rng=args.seed)
+                     rng=args.seed, offset=args.offset)
     t = np.arange(len(result.positions)) * SAMPLE_PERIOD
     save_demo(args.output, t, result.positions)
     print(f"wrote {args.output}: {len(t)} points")
@@ -128,6 +146,9 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce.add_argument("--steps", type=int, required=True)
     reproduce.add_argument("--start", type=_point, required=True, help="X,Y,Z in metres")
     reproduce.add_argument("--reverse", action="store_true")
+    reproduce.add_argument("--offset", type=_point, default=None, metavar="DX,DY,DZ",
+                           help="play the motion moved by this translation, metres (P_d, "
+                                "eq. 13); the start is in the moved frame")
     reproduce.add_argument("--noise", type=float, default=0.0, help="feedback noise e (eq. 18)")
     reproduce.add_argument("--seed", type=int, default=0)
     reproduce.add_argument("-o", "--output", type=Path, required=True)
@@ -162,7 +183,7 @@ def _add_serve_options(parser: argparse.ArgumentParser) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(_join_point_values(sys.argv[1:] if argv is None else argv))
     func = getattr(args, "func", cmd_serve)
     try:
         return func(args)

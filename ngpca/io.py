@@ -12,6 +12,7 @@ from __future__ import annotations
 import io
 import json
 import os
+import re
 import tempfile
 from pathlib import Path
 
@@ -23,6 +24,11 @@ MODEL_FORMAT = "ngpca-model"
 MODEL_VERSION = 1
 DEMO_COLUMNS = ("t", "x", "y", "z")
 MODEL_ARRAYS = ("centers_", "components_", "eigenvalues_", "sigma2_", "history_")
+#: Optional arrays travel in the container as ``extra.<name>`` entries (version 1 readers
+#: that predate them ignore them); names and total size are bounded.
+EXTRA_PREFIX = "extra."
+EXTRA_NAME = re.compile(r"[a-z][a-z0-9_]{0,39}")
+EXTRA_MAX_BYTES = 8_000_000
 
 
 def atomic_write_bytes(path, data: bytes) -> None:
@@ -42,16 +48,39 @@ def atomic_write_bytes(path, data: bytes) -> None:
 
 
 # -- models ------------------------------------------------------------------------------
-def pack_model(meta: dict, arrays: dict[str, np.ndarray]) -> bytes:
+def pack_model(meta: dict, arrays: dict[str, np.ndarray],
+               extras: dict[str, np.ndarray] | None = None) -> bytes:
     """An ``.npz`` model container: ``meta`` as a JSON entry (with the format name and
-    version added) beside the unit ``arrays``."""
+    version added) beside the unit ``arrays`` and the optional ``extras``."""
     meta = {"format": MODEL_FORMAT, "version": MODEL_VERSION, **meta}
+    extras = {f"{EXTRA_PREFIX}{name}": value for name, value in (extras or {}).items()}
     buffer = io.BytesIO()
-    np.savez(buffer, meta=np.array(json.dumps(meta)), **arrays)
+    np.savez(buffer, meta=np.array(json.dumps(meta)), **arrays, **extras)
     return buffer.getvalue()
 
 
-def unpack_model(data: bytes, source: str = "model file") -> tuple[dict, dict[str, np.ndarray]]:
+def check_extra(name: str, value, kept: dict[str, np.ndarray]) -> np.ndarray:
+    """An optional array to keep beside ``kept`` as float32; ``ValueError`` if its name is
+    not :data:`EXTRA_NAME`, it is not finite numbers, or all of them would exceed
+    :data:`EXTRA_MAX_BYTES`."""
+    if not isinstance(name, str) or not EXTRA_NAME.fullmatch(name):
+        raise ValueError(f"extra array name {name!r} must be lower-case letters, digits and "
+                         f"'_', starting with a letter, at most 40 characters")
+    array = np.asarray(value)
+    if array.dtype.kind not in "biuf":
+        raise ValueError(f"extra array {name!r} must hold numbers; got {array.dtype}")
+    array = array.astype(np.float32)
+    if not np.isfinite(array).all():
+        raise ValueError(f"extra array {name!r} holds NaN or inf")
+    total = array.nbytes + sum(v.nbytes for k, v in kept.items() if k != name)
+    if total > EXTRA_MAX_BYTES:
+        raise ValueError(f"extra arrays would take {total:,} bytes; at most "
+                         f"{EXTRA_MAX_BYTES:,} are kept with a model")
+    return array
+
+
+def unpack_model(data: bytes, source: str = "model file"
+                 ) -> tuple[dict, dict[str, np.ndarray], dict[str, np.ndarray]]:
     """Open a model container written by :func:`pack_model`; nothing in it is ever unpickled.
 
     Returns
@@ -61,6 +90,9 @@ def unpack_model(data: bytes, source: str = "model file") -> tuple[dict, dict[st
     arrays : dict of str to ndarray
         The unit arrays ``centers_``, ``components_``, ``eigenvalues_``, ``sigma2_``,
         ``history_``.
+    extras : dict of str to ndarray
+        The optional arrays, by name without :data:`EXTRA_PREFIX` (checked when the model
+        keeps them, :func:`check_extra`).
 
     Raises
     ------
@@ -87,7 +119,9 @@ def unpack_model(data: bytes, source: str = "model file") -> tuple[dict, dict[st
     missing = [name for name in MODEL_ARRAYS if name not in files]
     if missing:
         raise ValueError(f"{source} lacks the arrays {missing}")
-    return meta, {name: files[name] for name in MODEL_ARRAYS}
+    extras = {name[len(EXTRA_PREFIX):]: value for name, value in files.items()
+              if name.startswith(EXTRA_PREFIX)}
+    return meta, {name: files[name] for name in MODEL_ARRAYS}, extras
 
 
 def read_file_bytes(path, what: str) -> bytes:

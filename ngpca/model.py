@@ -12,7 +12,14 @@ import numpy as np
 from . import online
 from ._validation import as_patterns, as_points, choice, decay_pair, positive_int
 from .batch import fit_batch
-from .io import MODEL_ARRAYS, atomic_write_bytes, pack_model, read_file_bytes, unpack_model
+from .io import (
+    MODEL_ARRAYS,
+    atomic_write_bytes,
+    check_extra,
+    pack_model,
+    read_file_bytes,
+    unpack_model,
+)
 from .potentials import potential as _potential
 from .recall import ConstrainedRecall, mask_constraint
 
@@ -78,6 +85,10 @@ class NGPCA:
     metadata_ : dict
         Free JSON-serialisable information saved with the model (e.g. how sequence
         patterns were built).
+    extras_ : dict of str to ndarray
+        Optional named numeric arrays saved with the model (e.g. the paths a sequence model
+        learned, :mod:`ngpca.sequence.carried`); set with :meth:`set_extra`, emptied by
+        :meth:`set_fitted` since they describe one fitted state.
 
     Examples
     --------
@@ -119,6 +130,7 @@ class NGPCA:
         self.callback_every = callback_every
         self.seed = seed
         self.metadata_: dict = {}
+        self.extras_: dict[str, np.ndarray] = {}
 
     # -- parameters ---------------------------------------------------------------------
     def get_params(self) -> dict:
@@ -246,8 +258,28 @@ class NGPCA:
         self.history_ = np.asarray([] if history is None else history, float).reshape(-1, 2)
         if metadata is not None:
             self.metadata_ = dict(metadata)
+        self.extras_ = {}
         self._recall_cache = OrderedDict()
         return self
+
+    def set_extra(self, name: str, value) -> None:
+        """Keep a named numeric array with the fitted model; it is saved with it.
+
+        Parameters
+        ----------
+        name : str
+            Lower-case letters, digits and ``_``, starting with a letter (at most 40).
+        value : array-like
+            Finite numbers; stored as float32 (at most :data:`ngpca.io.EXTRA_MAX_BYTES` for
+            all extras together).
+
+        Raises
+        ------
+        ValueError
+            If the model is not fitted, or the name or the value is not acceptable.
+        """
+        self._check_fitted()
+        self.extras_[name] = check_extra(name, value, self.extras_)
 
     # -- recall -------------------------------------------------------------------------
     def _check_fitted(self) -> None:
@@ -347,7 +379,8 @@ class NGPCA:
         self._check_fitted()
         meta = {"params": self.get_params(), "n_iter_": int(self.n_iter_),
                 "variance_floor_": float(self.variance_floor_), "metadata": self.metadata_}
-        return pack_model(meta, {name: np.asarray(getattr(self, name)) for name in MODEL_ARRAYS})
+        return pack_model(meta, {name: np.asarray(getattr(self, name)) for name in MODEL_ARRAYS},
+                          self.extras_)
 
     @classmethod
     def from_bytes(cls, data: bytes, source: str = "model file") -> NGPCA:
@@ -359,7 +392,7 @@ class NGPCA:
             If the bytes are not a model of this format version, or its parameters or
             arrays are inconsistent or not finite; the message starts with ``source``.
         """
-        meta, arrays = unpack_model(data, source)
+        meta, arrays, extras = unpack_model(data, source)
         try:
             model = cls(**meta["params"])
         except (TypeError, KeyError) as exc:
@@ -370,6 +403,8 @@ class NGPCA:
                              variance_floor=float(meta.get("variance_floor_", 1e-300)),
                              n_iter=int(meta.get("n_iter_", 0)), history=arrays["history_"],
                              metadata=dict(meta.get("metadata") or {}))
+            for name, value in extras.items():
+                model.set_extra(name, value)
         except ValueError as exc:
             raise ValueError(f"{source}: {exc}") from None
         return model

@@ -119,7 +119,8 @@ class Learned:
         The prepared paths the patterns were built from (reproduction is measured
         against them, eq. 19).
     trained_on : list of str
-        Keys of the demonstrations (may name demonstrations no longer kept).
+        Keys of the demonstrations, one per path (may name demonstrations no longer kept),
+        or empty: a model's own paths whose demonstrations are not known here.
     """
 
     model: NGPCA

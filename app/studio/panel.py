@@ -24,7 +24,10 @@ from ngpca.preprocess import Preprocessing
 from ngpca.sequence import SAMPLE_PERIOD, SEQUENCE_DEFAULTS, SequenceSettings
 
 DIRECTIONS = ("forward", "reverse")
-DDR_MARKS = ((0.0, "0"), (1.0, "1"), (2.0, "10"), (3.0, "100"), (4.0, "1000"))
+DDR_LOG_RANGE = (-1.0, 3.0)  # the DDR slider spans DDR 0.1 to 1000 (eq. 20)
+DDR_MARKS = ((-1.0, "0.1"), (0.0, "1"), (1.0, "10"), (2.0, "100"), (3.0, "1000"))
+DEFAULT_DDR = 2.0
+DDR_MAX = 1000.0
 NO_DEMO = "(none)"
 RECORD_ACTIONS = ("Record", "Stop", "Undo", "Clear")
 PLAY_ACTIONS = ("Play", "Pause", "Step", "Reset")
@@ -34,15 +37,13 @@ EMPTY_PLOT = (np.array([0.0]), np.array([np.nan]))
 
 
 def ddr_from_slider(v: float) -> float:
-    """The DDR slider's position -> DDR: linear 0-1 on [0, 1], then log scale up to 1000."""
-    v = float(np.clip(v, 0.0, 4.0))
-    return v if v <= 1.0 else 10.0 ** (v - 1.0)
+    """The DDR slider's position (log10 of the DDR) -> DDR."""
+    return float(10.0 ** np.clip(v, DDR_LOG_RANGE[0], DDR_LOG_RANGE[1]))
 
 
 def slider_from_ddr(ddr: float) -> float:
-    """Inverse of :func:`ddr_from_slider`."""
-    ddr = float(np.clip(ddr, 0.0, 1000.0))
-    return ddr if ddr <= 1.0 else 1.0 + math.log10(ddr)
+    """Inverse of :func:`ddr_from_slider`, clipped to the slider's range."""
+    return float(np.clip(math.log10(max(ddr, 1e-12)), *DDR_LOG_RANGE))
 
 
 class StudioPanel:
@@ -211,12 +212,13 @@ class StudioPanel:
                                           hint="Reverse completes the previous point (eq. 21).")
         self.noise = gui.add_slider("Noise e", 0.0, 0.3, 0.01, 0.0,
                                     hint="Feedback error θ = θ̂ (1 + e (rand − ½)), eq. 18.")
-        self.ddr = gui.add_slider("Start DDR (log)", 0.0, 4.0, 0.05, 1.3,
-                                  marks=DDR_MARKS,
+        self.ddr = gui.add_number("Start DDR", DEFAULT_DDR, min=0.0, max=DDR_MAX, step=0.1,
                                   hint="Start distance from the path's centre over its size "
-                                       "(eq. 20). The slider is linear up to 1, then one step "
-                                       "per decade (its box shows the slider position; the "
-                                       "status below shows the DDR).")
+                                       "(eq. 20); type any DDR from 0 to 1000.")
+        self.ddr_slider = gui.add_slider("log₁₀ DDR", *DDR_LOG_RANGE, 0.05,
+                                         slider_from_ddr(DEFAULT_DDR), marks=DDR_MARKS,
+                                         hint="The start DDR on a log scale (moves the box "
+                                              "above).")
         self.start_dir = gui.add_vector3("Start direction", (1.0, 0.0, 1.0), step=0.1)
         self.speed = gui.add_slider("Speed (steps/s)", 1.0, 50.0, 0.5, 1.0 / SAMPLE_PERIOD,
                                     hint=f"{1.0 / SAMPLE_PERIOD:g} steps/s is the "
@@ -247,7 +249,19 @@ class StudioPanel:
                 playback.set_start(*self.start)
                 playback.reset(event.client, keep_playing=True)
 
-        for handle in (self.direction, self.ddr, self.start_dir):
+        @self.ddr_slider.on_update
+        def _(event: viser.GuiEvent) -> None:
+            if event.client is not None:
+                self.ddr.value = round(ddr_from_slider(self.ddr_slider.value), 3)
+                start_changed(event)
+
+        @self.ddr.on_update
+        def _(event: viser.GuiEvent) -> None:
+            if event.client is not None:
+                self.ddr_slider.value = slider_from_ddr(self.start[0])
+                start_changed(event)
+
+        for handle in (self.direction, self.start_dir):
             handle.on_update(start_changed)
         playback.set_start(*self.start)
         playback.set_speed(float(self.speed.value))
@@ -255,7 +269,9 @@ class StudioPanel:
     @property
     def start(self) -> tuple[float, np.ndarray, bool]:
         """The start DDR, start direction (3,) and whether to reproduce in reverse."""
-        return (ddr_from_slider(self.ddr.value), np.asarray(self.start_dir.value, float),
+        ddr = float(self.ddr.value)
+        ddr = DEFAULT_DDR if not math.isfinite(ddr) else float(np.clip(ddr, 0.0, DDR_MAX))
+        return (ddr, np.asarray(self.start_dir.value, float),
                 self.direction.value == "reverse")
 
     def show_playback(self, status: str) -> None:

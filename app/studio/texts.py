@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from app.studio.player import Player
 from ngpca import NGPCA
 from ngpca.sequence import E_TH, SequenceMetadata
@@ -10,6 +12,17 @@ from ngpca.sequence import E_TH, SequenceMetadata
 def plural(n: int, word: str) -> str:
     """``1 step``, ``2 steps``."""
     return f"{n:,} {word}{'' if n == 1 else 's'}"
+
+
+def length(metres: float) -> str:
+    """A distance in readable units: mm below 10 cm, cm below 1 m, then m."""
+    if not math.isfinite(metres):
+        return "∞"
+    if metres < 0.1:
+        return f"{metres * 1000:.2f} mm"
+    if metres < 1.0:
+        return f"{metres * 100:.1f} cm"
+    return f"{metres:,.2f} m"
 
 
 def model_summary(model: NGPCA) -> str:
@@ -24,10 +37,10 @@ def playback_status(player: Player | None, playing: bool, ddr: float, trained: b
     """The Reproduce folder's readout: state, step, distance to the path, eq. 19."""
     if player is None:
         ready = "Press **Play**." if trained else "Train a model first."
-        return f"Start DDR {ddr:.3g}. {ready}"
+        return f"Start DDR {ddr:.4g}. {ready}"
     state = "▶ Playing" if playing else "❚❚ Paused"
-    lines = [f"{state} · start DDR {ddr:.3g} · step {player.steps} · "
-             f"distance to path **{player.distance * 1000:.2f} mm**"]
+    lines = [f"{state} · start DDR {ddr:.4g} · step {player.steps} · "
+             f"distance to path **{length(player.distance)}**"]
     if player.reached_at is not None:
         lines.append(f"Reached the path (E < {E_TH * 1000:g} mm, eq. 19) after "
                      f"**{plural(player.reached_at, 'step')}**.")

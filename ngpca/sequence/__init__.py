@@ -5,9 +5,11 @@ forward or reversed from the same model (paper sections 3 and 5).
 * :mod:`~ngpca.sequence.fitting`: learning from one demonstration or several;
 * :mod:`~ngpca.sequence.reproduce`: the step-by-step reproduction and the closed loop (Fig. 2);
 * :mod:`~ngpca.sequence.metrics`: the paper's measures (eq. 19, 20);
-* :mod:`~ngpca.sequence.metadata`: what a sequence model records about its training.
+* :mod:`~ngpca.sequence.metadata`: what a sequence model records about its training;
+* :mod:`~ngpca.sequence.carried`: the paths and training snapshots a model carries.
 """
 
+from .carried import Snapshots, carried_paths, carried_snapshots
 from .fitting import (
     SEQUENCE_DEFAULTS,
     SequenceSettings,
@@ -33,7 +35,8 @@ from .reproduce import Plant, Reproducer, Rollout, identity_plant, next_point, r
 __all__ = [
     "E_TH", "SAMPLE_PERIOD", "SEQUENCE_DEFAULTS", "Plant", "Reproducer", "Rollout",
     "SequenceMetadata",
-    "SequenceSettings", "coverage", "ddr", "distance_to_path", "fit_demonstrations",
+    "SequenceSettings", "Snapshots", "carried_paths", "carried_snapshots", "coverage", "ddr",
+    "distance_to_path", "fit_demonstrations",
     "fit_sequence", "identity_plant", "learned_paths", "next_point", "pairs", "path_center",
     "point_dim", "prepared_paths", "rollout", "start_at_ddr", "step_constraint",
     "steps_to_reach", "training_patterns", "window_of", "windows",

@@ -16,6 +16,7 @@ import numpy as np
 from .._validation import as_patterns
 from ..model import NGPCA
 from ..preprocess import Preprocessing, prepare
+from .carried import SnapshotRecorder, carry_paths, carry_snapshots
 from .metadata import SequenceMetadata
 from .patterns import windows
 
@@ -118,7 +119,8 @@ def fit_demonstrations(demos: Sequence, settings: SequenceSettings = SequenceSet
     Returns
     -------
     NGPCA
-        Fitted; ``metadata_`` is a :class:`SequenceMetadata`'s dict.
+        Fitted; ``metadata_`` is a :class:`SequenceMetadata`'s dict, and the model carries
+        its prepared paths and snapshots of its training (:mod:`ngpca.sequence.carried`).
     """
     paths, spacing = prepared_paths(demos, settings.preprocessing)
     preprocessing = settings.preprocessing
@@ -132,7 +134,16 @@ def fit_demonstrations(demos: Sequence, settings: SequenceSettings = SequenceSet
         sigma_floor=settings.sigma_floor,
         preprocessing=None if preprocessing is None else preprocessing.to_dict(),
         n_demonstrations=len(paths), demonstrations=tuple(names)).to_dict()
-    return model.fit(training_patterns(paths, settings.window), callback=callback)
+    recorder = SnapshotRecorder()
+
+    def recording(step: int, fitted: NGPCA):
+        recorder.record(step, fitted)
+        return None if callback is None else callback(step, fitted)
+
+    model.fit(training_patterns(paths, settings.window), callback=recording)
+    carry_paths(model, paths)
+    carry_snapshots(model, recorder.snapshots())
+    return model
 
 
 def fit_sequence(X, settings: SequenceSettings = SequenceSettings(), callback=None,

@@ -2,6 +2,12 @@
 
 A window longer than a pair gives the state some memory, which tells the branches of a
 self-crossing path apart (section 3's longer-term prediction).
+
+The reproduction can be led to another place, the paper's reference ``P_d`` of eq. 13
+(``x_i = f(theta_i, P_d)``): with an ``offset`` (a translation of the operating space) the
+model recalls in its own frame, and the plant moves in the shifted one. Points going in
+(the start, the measured positions) have the offset taken off; points coming out (the
+targets) have it added.
 """
 
 from __future__ import annotations
@@ -54,12 +60,16 @@ class Reproducer:
     memory_threshold : float or None
         Largest accepted potential excess of the memory; ``None`` picks the 99.9 % quantile of
         chi-square with ``(k - 2) D`` degrees of freedom; ``inf`` always trusts the memory.
+    offset : array-like, shape (D,), optional
+        ``P_d`` of eq. 13: where the plant's frame lies in the model's (zero by default).
+        ``x0``, :meth:`observe` and :meth:`predict` are in the plant's frame.
     """
 
     def __init__(self, model: NGPCA, x0, reverse: bool = False,
-                 memory_threshold: float | None = None):
+                 memory_threshold: float | None = None, offset=None):
         self.model = model
         self.point = point_dim(model)
+        self.offset = as_offset(offset, self.point)
         self.window = window_of(model)
         self.reverse = bool(reverse)
         d = model.n_features_in_
@@ -86,10 +96,12 @@ class Reproducer:
         x0 = np.asarray(x0, dtype=float).reshape(-1)
         if x0.shape != (self.point,) or not np.isfinite(x0).all():
             raise ValueError(f"start point must be {self.point} finite numbers; got {x0!r}")
-        self.recent = deque([x0.copy()] * (self.window - 1), maxlen=self.window - 1)
+        x0 = x0 - self.offset
+        self.recent = deque([x0] * (self.window - 1), maxlen=self.window - 1)
 
     def predict(self) -> tuple[np.ndarray, int]:
-        """The next point (D,) of the sequence and the winning unit (eq. 15)."""
+        """The next point (D,) of the sequence, in the plant's frame, and the winning unit
+        (eq. 15)."""
         memory = list(self.recent)
         if self.reverse:
             memory.reverse()  # newest first: they come later in the demonstrated order
@@ -102,11 +114,22 @@ class Reproducer:
                 self._recall_current.complete_one_with_energy(p_current))
             if not energy - energy_current <= self.memory_threshold:
                 z, winner = z_current, winner_current
-        return z[self._free_slice].copy(), winner
+        return z[self._free_slice] + self.offset, winner
 
     def observe(self, x) -> None:
-        """Feed back the measured position (D,) reached after the last prediction."""
-        self.recent.append(np.asarray(x, dtype=float).reshape(self.point))
+        """Feed back the measured position (D,), in the plant's frame, reached after the last
+        prediction."""
+        self.recent.append(np.asarray(x, dtype=float).reshape(self.point) - self.offset)
+
+
+def as_offset(offset, point: int) -> np.ndarray:
+    """``P_d`` (eq. 13) as ``point`` finite numbers (None: no offset); ``ValueError`` if not."""
+    if offset is None:
+        return np.zeros(point)
+    value = np.asarray(offset, dtype=float).reshape(-1)
+    if value.shape != (point,) or not np.isfinite(value).all():
+        raise ValueError(f"offset P_d must be {point} finite numbers; got {offset!r}")
+    return value
 
 
 def next_point(model: NGPCA, x, reverse: bool = False) -> np.ndarray:
@@ -151,7 +174,7 @@ class Rollout:
 
 
 def rollout(model: NGPCA, x0, n_steps: int, reverse: bool = False, plant: Plant | None = None,
-            noise: float = 0.0, rng=None) -> Rollout:
+            noise: float = 0.0, rng=None, offset=None) -> Rollout:
     """Reproduce the learned sequence in a closed loop (Fig. 2).
 
     At every step the model predicts the next point (eq. 15), the ``plant`` moves there and
@@ -169,6 +192,9 @@ def rollout(model: NGPCA, x0, n_steps: int, reverse: bool = False, plant: Plant 
     noise : float
         Feedback noise amplitude ``e`` of eq. 18, in [0, 1].
     rng : numpy Generator or int, optional
+    offset : array-like, shape (D,), optional
+        ``P_d`` of eq. 13: reproduce the motion moved by this translation; ``x0``, the plant
+        and the returned points are in the moved frame.
 
     Returns
     -------
@@ -179,12 +205,12 @@ def rollout(model: NGPCA, x0, n_steps: int, reverse: bool = False, plant: Plant 
         raise ValueError(f"noise e must lie in [0, 1] (eq. 18); got {noise!r}")
     rng = np.random.default_rng(rng)
     plant = plant or identity_plant
-    reproducer = Reproducer(model, x0, reverse)
+    reproducer = Reproducer(model, x0, reverse, offset=offset)
     D = reproducer.point
     positions = np.empty((n_steps + 1, D))
     targets = np.empty((n_steps, D))
     winners = np.empty(n_steps, dtype=int)
-    positions[0] = reproducer.recent[-1]
+    positions[0] = reproducer.recent[-1] + reproducer.offset
     for i in range(n_steps):
         targets[i], winners[i] = reproducer.predict()
         positions[i + 1] = plant(targets[i], noise, rng)

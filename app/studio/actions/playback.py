@@ -42,13 +42,13 @@ class Playback:
     def reference_path(self) -> np.ndarray:
         """The learned path start points are measured from.
 
-        The active demonstration's learned path if the model learned it, else the first
-        learned path, else the units' centres (a model loaded without its demonstration).
+        The active demonstration's learned path if the model learned it, else the model's
+        first path, else the units' centres (a model loaded without any path).
         """
         with self.ctx.lock:
             state = self.ctx.state
             learned, active = state.learned, state.active_demo
-            by_key = dict(zip(learned.trained_on, learned.paths, strict=True))
+            by_key = dict(zip(learned.trained_on, learned.paths, strict=False))
             if active is not None and active.key in by_key:
                 return by_key[active.key]
             if learned.paths:

@@ -25,7 +25,8 @@ class Recording:
     demos : Demonstrations
         Where a finished recording is kept.
     playback : Playback
-        Paused when the user takes the arm by hand.
+        Its reproduction is dropped when the user takes the arm by hand or records: its
+        trail, marker and readout no longer describe where the arm is.
     """
 
     def __init__(self, ctx: StudioContext, demos: Demonstrations, playback: Playback):
@@ -43,8 +44,8 @@ class Recording:
 
     def gizmo_moved(self, event: viser.TransformControlsEvent) -> None:
         """The gizmo was dragged: follow it with IK, warm-started for smooth motion."""
-        if self.playback.running:
-            self.playback.pause()
+        if self.playback.running or self.playback.player is not None:
+            self.playback.discard()
         ctx = self.ctx
         with ctx.lock:
             target = np.asarray(ctx.scene.gizmo.position, dtype=float)
@@ -64,6 +65,7 @@ class Recording:
                 self.ctx.notify(client, "Already recording", "Press Stop to keep the recording.")
                 return
             self._points, self._dt = [], dt
+            self.playback.discard()
             self._worker.start(lambda stop: repeat(stop, lambda: dt, self._sample))
         self.ctx.view.show_recording(0)
 

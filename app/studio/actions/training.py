@@ -19,7 +19,9 @@ from app.studio.texts import model_summary, plural
 from ngpca import NGPCA
 from ngpca.sequence import (
     SEQUENCE_DEFAULTS,
+    SequenceMetadata,
     SequenceSettings,
+    carried_paths,
     fit_demonstrations,
     learned_paths,
 )
@@ -55,7 +57,7 @@ class Training:
     demos : Demonstrations
         Redrawn and saved with what the new model was trained on.
     playback : Playback
-        Paused for training; its reproduction is dropped when the model changes.
+        Its reproduction is dropped when training starts and when the model changes.
     """
 
     def __init__(self, ctx: StudioContext, demos: Demonstrations, playback: Playback):
@@ -71,7 +73,7 @@ class Training:
 
     def start(self, setup: TrainingSetup, client: viser.ClientHandle | None = None) -> None:
         """Train in the background on the active (or every kept) demonstration."""
-        self.playback.pause()
+        self.playback.discard()
         ctx = self.ctx
         with ctx.lock:
             state = ctx.state
@@ -91,15 +93,26 @@ class Training:
         self._worker.stop()
 
     def adopt(self, model: NGPCA, trained_on: list[str]) -> None:
-        """Make ``model`` the learned one, its paths from the demonstrations it names (or the
-        active one), and save it."""
+        """Make ``model`` the learned one and save it.
+
+        Its paths are those it carries (:func:`~ngpca.sequence.carried_paths`); a model
+        saved without them gets them prepared again from the demonstrations it names (or
+        the active one).
+        """
         self.playback.discard()
         with self.ctx.lock:
-            by_key = {d.key: d for d in self.ctx.state.demos}
-            sources = [by_key[k] for k in trained_on if k in by_key]
-            if not sources and self.ctx.state.active_demo is not None:
-                sources = [self.ctx.state.active_demo]
-            self._set_learned(model, sources)
+            carried = carried_paths(model)
+            if carried:
+                names = list(SequenceMetadata.from_dict(model.metadata_).demonstrations)
+                keys = names if len(names) == len(carried) else []
+                self._set_learned(model, carried, keys)
+            else:
+                by_key = {d.key: d for d in self.ctx.state.demos}
+                sources = [by_key[k] for k in trained_on if k in by_key]
+                if not sources and self.ctx.state.active_demo is not None:
+                    sources = [self.ctx.state.active_demo]
+                self._set_learned(model, learned_paths(model, [d.X for d in sources]),
+                                  [d.key for d in sources])
         history = model.history_ if len(model.history_) else np.zeros((0, 2))
         self.ctx.view.show_progress(1.0, model_summary(model), history)
 
@@ -129,15 +142,16 @@ class Training:
         seconds = time.perf_counter() - started
         self.playback.discard()
         with ctx.lock:
-            self._set_learned(model, demos)
+            self._set_learned(model, carried_paths(model), [d.key for d in demos])
         verb = "Stopped" if model.n_iter_ < n_iter else "Trained"
         ctx.view.show_progress(1.0, f"{verb} after {plural(model.n_iter_, 'step')} in "
                                     f"{seconds:.1f} s · {model_summary(model)}", model.history_)
 
     @holding_lock
-    def _set_learned(self, model: NGPCA, sources: list[Demonstration]) -> None:
-        paths = learned_paths(model, [d.X for d in sources])
-        self.ctx.state.set_learned(Learned(model, paths, [d.key for d in sources]))
+    def _set_learned(self, model: NGPCA, paths: list[np.ndarray], keys: list[str]) -> None:
+        """Make ``model`` the learned one with its ``paths`` (named by ``keys``, or unnamed
+        when empty) and save it."""
+        self.ctx.state.set_learned(Learned(model, paths, keys))
         self.ctx.saving(self.ctx.session.save_model, model)
         self.demos.changed()
         self.ctx.scene.show_units(unit_geometry(model))
