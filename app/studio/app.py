@@ -21,6 +21,7 @@ from app.studio.actions import (
     Demonstrations,
     Experiments,
     Files,
+    Placement,
     Playback,
     Recording,
     StudioActions,
@@ -49,7 +50,7 @@ class Studio:
 
     Attributes
     ----------
-    demos, recording, training, playback, files, experiments
+    demos, recording, training, playback, placement, files, experiments
         The controller parts (:class:`~app.studio.actions.StudioActions`).
     problems : list of str
         What could not be restored from the data directory (told to every new tab).
@@ -67,17 +68,19 @@ class Studio:
         self.ctx = StudioContext(server, arm, self.plant, self.state, session, self.scene,
                                  self.panel)
         self.playback = Playback(self.ctx)
+        self.placement = Placement(self.ctx, self.playback)
         self.demos = Demonstrations(self.ctx, self.playback)
         self.recording = Recording(self.ctx, self.demos, self.playback)
-        self.training = Training(self.ctx, self.demos, self.playback)
+        self.training = Training(self.ctx, self.demos, self.playback, self.placement)
         self.files = Files(self.ctx, self.demos, self.training, self.playback)
         self.experiments = Experiments(self.ctx, self.playback)
         self.actions = StudioActions(self.demos, self.recording, self.training, self.playback,
-                                     self.files, self.experiments)
+                                     self.placement, self.files, self.experiments)
         self.panel.connect(self.actions)
         self.problems: list[str] = []
         self._restore(demo)
         self.scene.gizmo.on_update(self.recording.gizmo_moved)
+        self.scene.place_handle.on_update(self.placement.handle_moved)
         server.on_client_connect(self._client_connected)
 
     @property

@@ -224,6 +224,9 @@ class StudioPanel:
                                     hint=f"{1.0 / SAMPLE_PERIOD:g} steps/s is the "
                                          f"demonstration's {SAMPLE_PERIOD} s.")
         self.play_status = gui.add_markdown("")
+        self.place_status = gui.add_markdown("")
+        self.reset_place = gui.add_button("Play in its own place", icon=viser.Icon.ARROW_BACK_UP,
+                                          hint="Undo the move of the purple handle (P_d = 0).")
 
     def _connect_reproduce(self, actions: StudioActions) -> None:
         playback = actions.playback
@@ -234,6 +237,7 @@ class StudioPanel:
             "Reset": lambda e: playback.reset(e.client),
         }
         self.playback.on_click(lambda e: buttons[e.target.value](e))
+        self.reset_place.on_click(lambda e: actions.placement.move_to(np.zeros(3)))
 
         @self.noise.on_update
         def _(event: viser.GuiEvent) -> None:
@@ -277,6 +281,10 @@ class StudioPanel:
     def show_playback(self, status: str) -> None:
         """The live reproduction readout."""
         self.play_status.content = status
+
+    def show_placement(self, status: str) -> None:
+        """Where the motion is played (P_d, eq. 13) and whether the arm reaches it there."""
+        self.place_status.content = status
 
     # -- Experiments --------------------------------------------------------------------
     def _build_experiments(self, gui: viser.GuiApi) -> None:

@@ -70,6 +70,9 @@ class Player:
     noise : float
         Feedback error amplitude ``e`` of eq. 18 (may be changed between steps).
     rng : numpy Generator or int, optional
+    offset : array-like, shape (3,), optional
+        ``P_d`` of eq. 13: the motion is reproduced moved by this translation (``paths`` and
+        ``start`` are then the moved ones).
 
     Attributes
     ----------
@@ -86,7 +89,7 @@ class Player:
     """
 
     def __init__(self, model: NGPCA, paths: Sequence[np.ndarray], plant: ReachAwarePlant,
-                 start, reverse: bool = False, noise: float = 0.0, rng=None):
+                 start, reverse: bool = False, noise: float = 0.0, rng=None, offset=None):
         self.model = model
         self.paths = list(paths)
         self.plant = plant
@@ -94,7 +97,7 @@ class Player:
         self.noise = noise
         self.rng = np.random.default_rng(rng)
         start = np.asarray(start, dtype=float)
-        self._reproducer = Reproducer(model, start, self.reverse)
+        self._reproducer = Reproducer(model, start, self.reverse, offset=offset)
         self.positions: deque[np.ndarray] = deque([start.copy()], maxlen=KEEP)
         self.steps = 0
         arm = plant.arm_plant

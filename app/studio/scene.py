@@ -24,6 +24,8 @@ TRAIL_COLOR = (0, 150, 60)
 MARKER_COLOR = (255, 140, 0)
 ARROW_COLOR = (60, 60, 60)
 WINNER_COLOR = np.array([255, 215, 0], dtype=np.uint8)
+GHOST_COLOR = (150, 70, 210)  # the learned path moved by P_d (eq. 13)
+UNREACHABLE_COLOR = (230, 20, 20)
 UNIT_OPACITY, WINNER_OPACITY = 0.4, 0.9
 WINNER_GROWTH = 1.6  # the winner's shell is drawn larger than its unit, to show round the tip
 TRAIL_MAX = 1500  # points of the reproduction trail kept on screen
@@ -80,6 +82,15 @@ class StudioScene:
         self._trail = scene.add_line_segments("/play/trail", points=np.zeros((1, 2, 3)),
                                               colors=TRAIL_COLOR, thickness=LINE_PX + 3,
                                               thickness_units="screen", visible=False)
+        self.place_handle = scene.add_transform_controls(
+            "/place/handle", scale=0.05, line_width=2.5, disable_rotations=True,
+            depth_test=False, visible=False)
+        self._ghost = scene.add_line_segments("/place/ghost", points=np.zeros((1, 2, 3)),
+                                              colors=GHOST_COLOR, thickness=LINE_PX,
+                                              thickness_units="screen", visible=False)
+        self._unreachable = scene.add_line_segments(
+            "/place/unreachable", points=np.zeros((1, 2, 3)), colors=UNREACHABLE_COLOR,
+            thickness=LINE_PX + 3, thickness_units="screen", visible=False)
         self._marker = scene.add_icosphere("/play/target", radius=0.012, color=MARKER_COLOR,
                                            cast_shadow=False, visible=False)
         self._units: viser.BatchedMeshHandle | None = None
@@ -135,6 +146,43 @@ class StudioScene:
         with self.server.atomic():
             handle.points = polyline(points)
             handle.visible = True
+
+    def show_place(self, anchor: np.ndarray | None) -> None:
+        """Put the placement handle at ``anchor`` (3,) (None hides it)."""
+        if anchor is None:
+            self.place_handle.visible = False
+            return
+        with self.server.atomic():
+            self.place_handle.position = tuple(np.asarray(anchor, dtype=float))
+            self.place_handle.visible = True
+
+    def show_ghost(self, paths: Sequence[np.ndarray], reachable: Sequence[np.ndarray] = ()
+                   ) -> None:
+        """Draw the moved copies of the learned paths (empty hides them), and in red every
+        segment whose ends the arm cannot both reach (``reachable``: one mask per path)."""
+        segments = [polyline(X) for X in paths if len(X) >= 2]
+        if not segments:
+            self._ghost.visible = self._unreachable.visible = False
+            return
+        out = [polyline(X)[~(ok[:-1] & ok[1:])] for X, ok in zip(paths, reachable, strict=False)
+               if len(X) >= 2]
+        out = [seg for seg in out if len(seg)]
+        with self.server.atomic():
+            self._ghost.points = np.concatenate(segments)
+            self._ghost.visible = True
+            if out:
+                self._unreachable.points = np.concatenate(out)
+            self._unreachable.visible = bool(out)
+
+    @property
+    def ghost_shown(self) -> bool:
+        """Whether a moved copy of the learned path is drawn."""
+        return bool(self._ghost.visible)
+
+    @property
+    def unreachable_shown(self) -> int:
+        """How many segments of the moved path are marked out of reach (0: none)."""
+        return len(self._unreachable.points) if self._unreachable.visible else 0
 
     def show_marker(self, point: np.ndarray | None) -> None:
         """Mark a pattern-space point outside the arm's reach (None hides the marker)."""

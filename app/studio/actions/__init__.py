@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from app.studio.actions.demos import Demonstrations
 from app.studio.actions.experiments import Experiments
 from app.studio.actions.files import Files
+from app.studio.actions.placement import Placement
 from app.studio.actions.playback import Playback
 from app.studio.actions.recording import Recording
 from app.studio.actions.training import Training
@@ -24,5 +25,6 @@ class StudioActions:
     recording: Recording
     training: Training
     playback: Playback
+    placement: Placement
     files: Files
     experiments: Experiments

@@ -31,6 +31,7 @@ class Playback:
         self.direction = DEFAULT_DIRECTION.copy()
         self.reverse = False
         self.speed = 1.0 / SAMPLE_PERIOD
+        self.offset = np.zeros(3)
         self._worker = Worker("playback", ctx.background_error)
 
     @property
@@ -40,11 +41,21 @@ class Playback:
 
     # -- the start point --------------------------------------------------------------
     def reference_path(self) -> np.ndarray:
-        """The learned path start points are measured from.
+        """The learned path start points are measured from, moved by the offset ``P_d``.
 
         The active demonstration's learned path if the model learned it, else the model's
         first path, else the units' centres (a model loaded without any path).
         """
+        with self.ctx.lock:
+            return self._learned_reference() + self.offset
+
+    def moved_paths(self) -> list[np.ndarray]:
+        """The learned paths where the motion is reproduced (moved by ``P_d``, eq. 13)."""
+        with self.ctx.lock:
+            learned = self.ctx.state.learned
+            return [] if learned is None else [path + self.offset for path in learned.paths]
+
+    def _learned_reference(self) -> np.ndarray:
         with self.ctx.lock:
             state = self.ctx.state
             learned, active = state.learned, state.active_demo
@@ -63,6 +74,12 @@ class Playback:
             direction = DEFAULT_DIRECTION.copy()
         with self.ctx.lock:
             self.ddr, self.direction, self.reverse = float(ddr), direction, bool(reverse)
+
+    def set_offset(self, offset) -> None:
+        """Reproduce the motion moved by ``offset`` (3,), ``P_d`` of eq. 13; applies at once."""
+        with self.ctx.lock:
+            self.offset = np.asarray(offset, dtype=float).reshape(3).copy()
+            self.restart()
 
     def set_speed(self, steps_per_second: float) -> None:
         """Playback rate, steps per second."""
@@ -136,8 +153,8 @@ class Playback:
         if learned is None:
             return None
         start = start_at_ddr(self.reference_path(), self.ddr, self.direction)
-        return Player(learned.model, learned.paths, self.ctx.plant, start, self.reverse,
-                      self.noise)
+        return Player(learned.model, self.moved_paths(), self.ctx.plant, start, self.reverse,
+                      self.noise, offset=self.offset)
 
     @holding_lock
     def _ensure_player(self, client: viser.ClientHandle | None) -> Player | None:
@@ -168,4 +185,5 @@ class Playback:
     @holding_lock
     def _show_status(self) -> None:
         self.ctx.view.show_playback(playback_status(self.player, self.running, self.ddr,
-                                                    self.ctx.state.learned is not None))
+                                                    self.ctx.state.learned is not None,
+                                                    self.offset))

@@ -10,6 +10,7 @@ import numpy as np
 import viser
 
 from app.studio.actions.demos import Demonstrations
+from app.studio.actions.placement import Placement
 from app.studio.actions.playback import Playback
 from app.studio.context import StudioContext
 from app.studio.document import Demonstration, Learned, holding_lock
@@ -58,12 +59,16 @@ class Training:
         Redrawn and saved with what the new model was trained on.
     playback : Playback
         Its reproduction is dropped when training starts and when the model changes.
+    placement : Placement
+        Puts the motion back in its own place when the model changes.
     """
 
-    def __init__(self, ctx: StudioContext, demos: Demonstrations, playback: Playback):
+    def __init__(self, ctx: StudioContext, demos: Demonstrations, playback: Playback,
+                 placement: Placement):
         self.ctx = ctx
         self.demos = demos
         self.playback = playback
+        self.placement = placement
         self._worker = Worker("training", ctx.background_error)
 
     @property
@@ -152,6 +157,7 @@ class Training:
         """Make ``model`` the learned one with its ``paths`` (named by ``keys``, or unnamed
         when empty) and save it."""
         self.ctx.state.set_learned(Learned(model, paths, keys))
+        self.placement.model_changed()
         self.ctx.saving(self.ctx.session.save_model, model)
         self.demos.changed()
         self.ctx.scene.show_units(unit_geometry(model))
