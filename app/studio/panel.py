@@ -226,7 +226,7 @@ class StudioPanel:
         self.play_status = gui.add_markdown("")
         self.place_status = gui.add_markdown("")
         self.reset_place = gui.add_button("Play in its own place", icon=viser.Icon.ARROW_BACK_UP,
-                                          hint="Undo the move of the purple handle (P_d = 0).")
+                                          hint="Undo the move of the placement handle (P_d = 0).")
 
     def _connect_reproduce(self, actions: StudioActions) -> None:
         playback = actions.playback

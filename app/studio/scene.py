@@ -83,7 +83,7 @@ class StudioScene:
                                               colors=TRAIL_COLOR, thickness=LINE_PX + 3,
                                               thickness_units="screen", visible=False)
         self.place_handle = scene.add_transform_controls(
-            "/place/handle", scale=0.05, line_width=2.5, disable_rotations=True,
+            "/place/handle", scale=0.04, line_width=2.0, disable_rotations=True,
             depth_test=False, visible=False)
         self._ghost = scene.add_line_segments("/place/ghost", points=np.zeros((1, 2, 3)),
                                               colors=GHOST_COLOR, thickness=LINE_PX,
@@ -255,9 +255,20 @@ class StudioScene:
         return 0 if units is None or not units.visible else len(self._colors)
 
     @property
+    def winner_shown(self) -> bool:
+        """Whether the winner's highlight is on screen."""
+        shell = self._winner_shell
+        return shell is not None and bool(shell.visible) and self.units_shown > 0
+
+    @property
     def winner(self) -> int | None:
         """The highlighted unit, if any."""
         return self._winner
+
+    @property
+    def trail_shown(self) -> bool:
+        """Whether a reproduction trail is on screen."""
+        return bool(self._trail.visible)
 
     @property
     def marker_shown(self) -> bool:

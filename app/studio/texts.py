@@ -35,7 +35,7 @@ def offset_text(offset) -> str:
 def placement_status(offset, out_of_reach: float) -> str:
     """The moved path's readout: where it is and how much of it the arm cannot reach."""
     if not np.any(offset):
-        return "Drag the purple handle at the path's centre to play the motion elsewhere."
+        return "Drag the small handle on top of the learned path to play the motion elsewhere."
     line = f"Moved by P_d = {offset_text(offset)} (eq. 13)."
     if out_of_reach > 0:
         return (f"{line} **{out_of_reach:.0%} of the moved path is out of the arm's reach** "

@@ -10,11 +10,11 @@ from app.arm.reach import reach_mask
 from app.studio.actions.playback import Playback
 from app.studio.context import StudioContext
 from app.studio.texts import placement_status
-from ngpca.sequence import path_center
 
 
 class Placement:
-    """The placement handle at the learned path's centre, and the offset it sets.
+    """The placement handle on the learned path (its highest point, away from the arm's
+    gizmo at the path's centre), and the offset it sets.
 
     Dragging the handle moves a ghost copy of the learned paths; on release the parts of the
     moved paths the arm cannot reach are marked and the reproduction is moved there
@@ -33,13 +33,16 @@ class Placement:
         self._anchor: np.ndarray | None = None
 
     def model_changed(self) -> None:
-        """A new model (or none): the motion goes back to its own place, the handle to the
-        centre of the path start points are measured from."""
+        """A new model (or none): the motion goes back to its own place, the handle onto the
+        path start points are measured from."""
         with self.ctx.lock:
             learned = self.ctx.state.learned
             self.playback.set_offset(np.zeros(3))
-            self._anchor = None if learned is None else \
-                path_center(self.playback.reference_path())
+            if learned is None:
+                self._anchor = None
+            else:
+                path = self.playback.reference_path()
+                self._anchor = path[np.argmax(path[:, 2])].copy()
             self.ctx.scene.show_place(self._anchor)
             self.ctx.scene.show_ghost([])
         self.ctx.view.show_placement(placement_status(np.zeros(3), 0.0))
