@@ -116,12 +116,18 @@ def test_bad_uploads_keep_the_demonstration_and_the_model(studio):
 
 def test_uploads_that_are_fine_are_used(studio, tmp_path):
     train_quickly(studio)
+    square = studio.state.active_demo
     model_bytes = studio.state.learned.model.to_bytes()
+    own_path = studio.state.learned.paths[0]
     X = studio.state.active_demo.X[:300] + np.array([0.0, 0.02, 0.0])
     studio.files.upload_demo("mine.csv", demo_to_csv(np.arange(300) * 0.08, X).encode())
     assert studio.state.active_demo.name == "mine.csv"
     studio.files.upload_model("model.npz", model_bytes)
-    assert studio.state.learned.trained_on == [studio.state.active_demo.key]
+    # the model keeps its own path, not the selected demonstration's
+    learned = studio.state.learned
+    assert learned.trained_on == [square.key]
+    np.testing.assert_allclose(learned.paths[0], own_path)
+    np.testing.assert_allclose(studio.playback.reference_path(), own_path)
 
 
 def test_concurrent_clicks_keep_the_state_consistent(studio):

@@ -24,6 +24,7 @@ from app.studio.actions import (
     Placement,
     Playback,
     Recording,
+    Replay,
     StudioActions,
     Training,
 )
@@ -50,7 +51,7 @@ class Studio:
 
     Attributes
     ----------
-    demos, recording, training, playback, placement, files, experiments
+    demos, recording, training, playback, placement, replay, files, experiments
         The controller parts (:class:`~app.studio.actions.StudioActions`).
     problems : list of str
         What could not be restored from the data directory (told to every new tab).
@@ -69,13 +70,15 @@ class Studio:
                                  self.panel)
         self.playback = Playback(self.ctx)
         self.placement = Placement(self.ctx, self.playback)
+        self.replay = Replay(self.ctx, self.playback)
         self.demos = Demonstrations(self.ctx, self.playback)
         self.recording = Recording(self.ctx, self.demos, self.playback)
-        self.training = Training(self.ctx, self.demos, self.playback, self.placement)
+        self.training = Training(self.ctx, self.demos, self.playback, self.placement,
+                                 self.replay)
         self.files = Files(self.ctx, self.demos, self.training, self.playback)
         self.experiments = Experiments(self.ctx, self.playback)
         self.actions = StudioActions(self.demos, self.recording, self.training, self.playback,
-                                     self.placement, self.files, self.experiments)
+                                     self.placement, self.replay, self.files, self.experiments)
         self.panel.connect(self.actions)
         self.problems: list[str] = []
         self._restore(demo)
@@ -91,6 +94,7 @@ class Studio:
     def stop(self) -> None:
         """Stop playback and training, then the server."""
         self.playback.pause()
+        self.replay.stop()
         self.training.stop()
         self.server.stop()
 

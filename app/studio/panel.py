@@ -34,6 +34,7 @@ PLAY_ACTIONS = ("Play", "Pause", "Step", "Reset")
 # viser 1.1.1's client never draws a plot that was created with no points, even after its
 # data is set: start with one missing value instead
 EMPTY_PLOT = (np.array([0.0]), np.array([np.nan]))
+PLOT_PADDING = (18, 34, 0, 6)  # top, right, bottom, left px: room for the top tick, last label
 
 
 def ddr_from_slider(v: float) -> float:
@@ -139,12 +140,24 @@ class StudioPanel:
         self.progress = gui.add_progress_bar(0.0, animated=False)
         self.train_status = gui.add_markdown("Not trained yet.")
         self.error_plot = gui.add_uplot(
-            data=EMPTY_PLOT,
+            data=(*EMPTY_PLOT, np.array([np.nan])),
             series=(uplot.Series(label="step"),
-                    uplot.Series(label="RMS residual (mm)", stroke="#1e6ee6", width=2)),
+                    uplot.Series(label="RMS residual (mm)", stroke="#1e6ee6", width=2),
+                    uplot.Series(label="replay", stroke="#e6501e", width=0,
+                                 points=uplot.Series_Points(show=True, size=11,
+                                                            fill="#e6501e"))),
             title="Training error (winner's RMS residual, mm)",
             scales={"x": {"time": False}, "y": {"distr": 3}}, legend={"show": False},
-            aspect=2.4, visible=False)
+            aspect=2.4, padding=PLOT_PADDING, visible=False)
+        self._history = np.zeros((0, 2))
+        self._mark_step: int | None = None
+        self.replay_slider = gui.add_slider("Replay", 0, 1, 1, 0, disabled=True,
+                                            hint="The units at each snapshot kept during "
+                                                 "training: drag to watch them spread, "
+                                                 "orient and settle.")
+        self.replay = gui.add_button("Replay training", icon=viser.Icon.PLAYER_PLAY,
+                                     disabled=True)
+        self.replay_status = gui.add_markdown("")
         defaults, settings = {**NGPCA().get_params(), **SEQUENCE_DEFAULTS}, SequenceSettings()
         prep = settings.preprocessing or Preprocessing()
         with gui.add_folder("Parameters", expand_by_default=False):
@@ -173,6 +186,14 @@ class StudioPanel:
         training = actions.training
         self.train.on_click(lambda e: training.start(self.training_setup(), e.client))
         self.stop_train.on_click(lambda e: training.stop())
+        replay = actions.replay
+        self.replay.on_click(lambda e: replay.play(e.client))
+
+        @self.replay_slider.on_update
+        def _(event: viser.GuiEvent) -> None:
+            if event.client is not None:
+                replay.stop()
+                replay.show(int(self.replay_slider.value))
 
     def training_setup(self) -> TrainingSetup:
         """The Train folder's values."""
@@ -201,9 +222,29 @@ class StudioPanel:
         with self.server.atomic():
             self.progress.value = float(np.clip(100.0 * fraction, 0.0, 100.0))
             self.train_status.content = status
-            if len(history):
-                self.error_plot.data = (history[:, 0], 1000.0 * np.sqrt(history[:, 1]))
-                self.error_plot.visible = True
+            self._history = np.asarray(history, float).reshape(-1, 2)
+            self._plot_error(self._mark_step)
+
+    def _plot_error(self, mark_step: int | None) -> None:
+        """The error curve, with a dot at training step ``mark_step`` (None: no dot)."""
+        history = self._history
+        if not len(history):
+            return
+        rms = 1000.0 * np.sqrt(history[:, 1])
+        mark = np.where(history[:, 0] == mark_step, rms, np.nan)
+        self.error_plot.data = (history[:, 0], rms, mark)
+        self.error_plot.visible = True
+
+    def show_replay(self, index: int, count: int, step: int | None) -> None:
+        """The replay slider at snapshot ``index`` of ``count`` (training step ``step``)."""
+        self._mark_step = step if count >= 2 else None
+        with self.server.atomic():
+            self.replay_slider.max = max(count - 1, 1)
+            self.replay_slider.value = index
+            self.replay_slider.disabled = self.replay.disabled = count < 2
+            self.replay_status.content = "" if count < 2 else \
+                f"Snapshot {index + 1} of {count} · step {step:,} (dot on the error plot)"
+            self._plot_error(self._mark_step)
 
     # -- Reproduce ----------------------------------------------------------------------
     def _build_reproduce(self, gui: viser.GuiApi) -> None:
@@ -231,7 +272,7 @@ class StudioPanel:
     def _connect_reproduce(self, actions: StudioActions) -> None:
         playback = actions.playback
         buttons = {
-            "Play": lambda e: playback.play(e.client),
+            "Play": lambda e: (actions.replay.show_trained(), playback.play(e.client)),
             "Pause": lambda e: playback.pause(),
             "Step": lambda e: playback.step(e.client),
             "Reset": lambda e: playback.reset(e.client),

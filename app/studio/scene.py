@@ -255,6 +255,11 @@ class StudioScene:
         return 0 if units is None or not units.visible else len(self._colors)
 
     @property
+    def unit_centers(self) -> np.ndarray | None:
+        """Centres of the ellipsoids last drawn, shape (m, 3) (None before any)."""
+        return None if self._geometry is None else self._geometry.centers.copy()
+
+    @property
     def winner_shown(self) -> bool:
         """Whether the winner's highlight is on screen."""
         shell = self._winner_shell

@@ -66,14 +66,14 @@ def test_the_ddr_box_shows_and_takes_the_ddr(page, studio):
     click(page, "Step")
     page.get_by_text("start DDR 10 ·").wait_for()
     # the log slider moves the box: End is DDR 1000, shown as such
-    page.get_by_role("slider").nth(1).focus()
+    page.get_by_role("slider").nth(2).focus()  # after the replay and noise sliders
     page.keyboard.press("End")
     wait_until(lambda: box.input_value() == "1000", what="the box to show DDR 1000")
     assert studio.playback.ddr == pytest.approx(1000.0)
     page.get_by_text("start DDR 1000 ·").wait_for()
     # the distance of a start 1000 path sizes away reads in metres
-    page.get_by_text(" m**").or_(page.get_by_text(" m", exact=False)).first.wait_for()
-    assert " m**" in studio.panel.play_status.content
+    click(page, "Reset")
+    wait_until(lambda: " m**" in studio.panel.play_status.content, what="metres")
 
 
 def test_dragging_the_arm_and_retraining_clear_the_old_reproduction(page, studio):
@@ -166,3 +166,29 @@ def test_the_motion_moved_by_its_handle_is_played_there_through_the_arm(page, st
     tip = studio.arm.fk(studio.q)
     assert distance_to_path(tip[None], moved)[0] < 1e-3  # the arm's tip on the moved path
     assert distance_to_path(np.array(player.positions)[-30:], moved).max() < 1e-3
+
+
+def test_the_training_replay_scrubs_through_the_snapshots(page, studio):
+    train_in_browser(page, studio)
+    snapshots = studio.replay.snapshots()
+    assert 50 <= len(snapshots) <= 100
+    wait_until(lambda: studio.replay.index == len(snapshots) - 1, what="the replay at the end")
+    slider = page.get_by_role("slider").nth(0)
+    slider.focus()
+    page.keyboard.press("Home")
+    wait_until(lambda: studio.replay.index == 0, what="the first snapshot")
+    first = studio.scene.unit_centers
+    np.testing.assert_allclose(first, snapshots.centers[0][:, :3], atol=1e-9)
+    page.get_by_text(f"Snapshot 1 of {len(snapshots)}").wait_for()
+    # the error plot has its dot at the snapshot's step
+    rms_mark = studio.panel.error_plot.data[2]
+    marked = studio.panel.error_plot.data[0][np.isfinite(rms_mark)]
+    assert list(marked) == [snapshots.step[0]]
+    click(page, "Replay training")
+    wait_until(lambda: studio.replay.index > len(snapshots) // 2, what="the replay to run")
+    wait_until(lambda: not studio.replay.running, timeout=20, what="the replay to end")
+    assert studio.replay.index == len(snapshots) - 1
+    # the units spread: from the first snapshot to the trained model they moved
+    last = studio.scene.unit_centers
+    np.testing.assert_allclose(last, studio.state.learned.model.centers_[:, :3], atol=1e-5)
+    assert np.abs(last - first).max() > 0.01

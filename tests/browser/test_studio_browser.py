@@ -121,7 +121,7 @@ def test_play_forward_then_reverse(page, studio):
 
 def test_noise_and_ddr_sliders(page, studio):
     train_in_browser(page, studio)
-    noise, ddr = page.get_by_role("slider").nth(0), page.get_by_role("slider").nth(1)
+    noise, ddr = page.get_by_role("slider").nth(1), page.get_by_role("slider").nth(2)
     noise.focus()
     for _ in range(5):
         page.keyboard.press("ArrowRight")

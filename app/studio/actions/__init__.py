@@ -14,6 +14,7 @@ from app.studio.actions.files import Files
 from app.studio.actions.placement import Placement
 from app.studio.actions.playback import Playback
 from app.studio.actions.recording import Recording
+from app.studio.actions.replay import Replay
 from app.studio.actions.training import Training
 
 
@@ -26,5 +27,6 @@ class StudioActions:
     training: Training
     playback: Playback
     placement: Placement
+    replay: Replay
     files: Files
     experiments: Experiments

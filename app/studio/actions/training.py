@@ -12,6 +12,7 @@ import viser
 from app.studio.actions.demos import Demonstrations
 from app.studio.actions.placement import Placement
 from app.studio.actions.playback import Playback
+from app.studio.actions.replay import Replay
 from app.studio.context import StudioContext
 from app.studio.document import Demonstration, Learned, holding_lock
 from app.studio.geometry import unit_geometry
@@ -61,14 +62,17 @@ class Training:
         Its reproduction is dropped when training starts and when the model changes.
     placement : Placement
         Puts the motion back in its own place when the model changes.
+    replay : Replay
+        Scrubs the new model's training snapshots.
     """
 
     def __init__(self, ctx: StudioContext, demos: Demonstrations, playback: Playback,
-                 placement: Placement):
+                 placement: Placement, replay: Replay):
         self.ctx = ctx
         self.demos = demos
         self.playback = playback
         self.placement = placement
+        self.replay = replay
         self._worker = Worker("training", ctx.background_error)
 
     @property
@@ -79,6 +83,7 @@ class Training:
     def start(self, setup: TrainingSetup, client: viser.ClientHandle | None = None) -> None:
         """Train in the background on the active (or every kept) demonstration."""
         self.playback.discard()
+        self.replay.stop()
         ctx = self.ctx
         with ctx.lock:
             state = ctx.state
@@ -88,6 +93,8 @@ class Training:
                 ctx.notify(client, "Nothing to train on", "Load a sample, record or upload "
                            "a demonstration first.", error=True)
                 return
+            if not self.running:
+                ctx.view.show_replay(0, 0, None)  # no replay while training
             if not self._worker.start(lambda stop: self._train(demos, setup, stop, client)):
                 ctx.notify(client, "Already training", "Wait for it or press Stop training.")
                 return
@@ -158,6 +165,7 @@ class Training:
         when empty) and save it."""
         self.ctx.state.set_learned(Learned(model, paths, keys))
         self.placement.model_changed()
+        self.replay.model_changed()
         self.ctx.saving(self.ctx.session.save_model, model)
         self.demos.changed()
         self.ctx.scene.show_units(unit_geometry(model))
