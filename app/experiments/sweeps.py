@@ -267,8 +267,18 @@ def _steps_cell(row: dict) -> str:
     return text if row["reached"] == 1 else f"{text} ({100 * row['reached']:.0f} %)"
 
 
-def noise_table(rows: list[dict]) -> str:
-    """Fig. 7 as markdown: distances in mm and coverage per noise level and direction."""
+def noise_table(rows: list[dict], compact: bool = False) -> str:
+    """Fig. 7 as markdown: distances in mm and coverage per noise level and direction.
+
+    ``compact`` keeps only where the arm went (not the noisy feedback), with one-word
+    headers and the unit in a caption, for a narrow panel.
+    """
+    if compact:
+        lines = ["Distances of the arm to the path, mm:", "",
+                 "| e | sense | mean | max | coverage |", "|:---:|:---:|---:|---:|---:|"]
+        lines += [f"| {r['noise']:g} | {r['direction'][:3]}. | {1e3 * r['mean_dist_m']:.2f} | "
+                  f"{1e3 * r['max_dist_m']:.2f} | {r['coverage']:.0%} |" for r in rows]
+        return "\n".join(lines)
     lines = ["| e | direction | arm mean (mm) | arm max (mm) | measured mean (mm) | "
              "measured max (mm) | coverage |", "|:---:|:---|---:|---:|---:|---:|---:|"]
     for r in rows:

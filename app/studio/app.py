@@ -32,7 +32,7 @@ from app.studio.context import StudioContext
 from app.studio.data_dir import Session
 from app.studio.document import Demonstration, StudioState
 from app.studio.panel import StudioPanel
-from app.studio.scene import StudioScene
+from app.studio.scene import StudioScene, keep_camera_above_floor
 
 
 class Studio:
@@ -118,6 +118,7 @@ class Studio:
                                    f"in `{self.session.data_dir}`.")
 
     def _client_connected(self, client: viser.ClientHandle) -> None:
+        keep_camera_above_floor(client)
         for problem in self.problems:
             client.add_notification("Could not restore everything", problem, color="yellow",
                                     auto_close_seconds=15.0)

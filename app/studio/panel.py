@@ -43,8 +43,8 @@ def ddr_from_slider(v: float) -> float:
 
 
 def slider_from_ddr(ddr: float) -> float:
-    """Inverse of :func:`ddr_from_slider`, clipped to the slider's range."""
-    return float(np.clip(math.log10(max(ddr, 1e-12)), *DDR_LOG_RANGE))
+    """Inverse of :func:`ddr_from_slider`, clipped to the slider's range (2 decimals)."""
+    return round(float(np.clip(math.log10(max(ddr, 1e-12)), *DDR_LOG_RANGE)), 2)
 
 
 class StudioPanel:
@@ -93,6 +93,9 @@ class StudioPanel:
                                      hint="The kept demonstrations; the selected one is "
                                           "drawn in blue and sets the start point.")
         self.demo_info = gui.add_markdown("")
+        self.show_all_demos = gui.add_checkbox("Show all kept", False,
+                                               hint="Draw every kept demonstration in grey, "
+                                                    "not only the selected one.")
         self.dt = gui.add_number("dt (s)", SAMPLE_PERIOD, min=0.01, max=1.0, step=0.01,
                                  hint=f"Sampling period of a recording (the paper: "
                                       f"{SAMPLE_PERIOD} s).")
@@ -111,6 +114,11 @@ class StudioPanel:
             "Clear": lambda e: demos.clear(e.client),
         }
         self.recording.on_click(lambda e: buttons[e.target.value](e))
+
+        @self.show_all_demos.on_update
+        def _(event: viser.GuiEvent) -> None:
+            if event.client is not None:
+                demos.set_show_all(self.show_all_demos.value)
 
         @self.demo.on_update
         def _(event: viser.GuiEvent) -> None:
@@ -151,7 +159,7 @@ class StudioPanel:
             aspect=2.4, padding=PLOT_PADDING, visible=False)
         self._history = np.zeros((0, 2))
         self._mark_step: int | None = None
-        self.replay_slider = gui.add_slider("Replay", 0, 1, 1, 0, disabled=True,
+        self.replay_slider = gui.add_slider("Replay", 1, 2, 1, 1, disabled=True,
                                             hint="The units at each snapshot kept during "
                                                  "training: drag to watch them spread, "
                                                  "orient and settle.")
@@ -193,7 +201,7 @@ class StudioPanel:
         def _(event: viser.GuiEvent) -> None:
             if event.client is not None:
                 replay.stop()
-                replay.show(int(self.replay_slider.value))
+                replay.show(int(self.replay_slider.value) - 1)
 
     def training_setup(self) -> TrainingSetup:
         """The Train folder's values."""
@@ -239,8 +247,8 @@ class StudioPanel:
         """The replay slider at snapshot ``index`` of ``count`` (training step ``step``)."""
         self._mark_step = step if count >= 2 else None
         with self.server.atomic():
-            self.replay_slider.max = max(count - 1, 1)
-            self.replay_slider.value = index
+            self.replay_slider.max = max(count, 2)
+            self.replay_slider.value = index + 1
             self.replay_slider.disabled = self.replay.disabled = count < 2
             self.replay_status.content = "" if count < 2 else \
                 f"Snapshot {index + 1} of {count} · step {step:,} (dot on the error plot)"

@@ -30,6 +30,7 @@ UNIT_OPACITY, WINNER_OPACITY = 0.4, 0.9
 WINNER_GROWTH = 1.6  # the winner's shell is drawn larger than its unit, to show round the tip
 TRAIL_MAX = 1500  # points of the reproduction trail kept on screen
 LINE_PX = 3.0
+MIN_CAMERA_HEIGHT = 0.02  # metres above the floor (z = 0) a tab's camera is kept
 
 
 def unit_colors(m: int) -> np.ndarray:
@@ -42,6 +43,19 @@ def polyline(points: np.ndarray) -> np.ndarray:
     """Segments (n - 1, 2, 3) joining consecutive points (n, 3)."""
     points = np.asarray(points, dtype=np.float32)
     return np.stack([points[:-1], points[1:]], axis=1)
+
+
+def keep_camera_above_floor(client: viser.ClientHandle) -> None:
+    """Lift the tab's camera back above the floor whenever orbiting takes it below."""
+
+    @client.camera.on_update
+    def _(camera: viser.CameraHandle) -> None:
+        x, y, z = camera.position
+        if z < MIN_CAMERA_HEIGHT:
+            look_at = camera.look_at
+            with client.atomic():
+                camera.position = (x, y, MIN_CAMERA_HEIGHT)
+                camera.look_at = look_at
 
 
 class StudioScene:
@@ -115,10 +129,12 @@ class StudioScene:
             self.gizmo.position = tuple(self.arm.fk(q))
 
     # -- paths --------------------------------------------------------------------------
-    def show_demos(self, demos: Sequence[np.ndarray], active: int | None) -> None:
-        """Draw the kept demonstrations, the active one stronger."""
+    def show_demos(self, demos: Sequence[np.ndarray | None], active: int | None) -> None:
+        """Draw the kept demonstrations (None: not drawn), the active one stronger."""
         segments, colors = [], []
         for i, X in enumerate(demos):
+            if X is None:
+                continue
             seg = polyline(X)
             segments.append(seg)
             color = DEMO_COLOR if i == active else OTHER_DEMO_COLOR
@@ -269,6 +285,11 @@ class StudioScene:
     def winner(self) -> int | None:
         """The highlighted unit, if any."""
         return self._winner
+
+    @property
+    def demo_segments(self) -> int:
+        """How many segments of demonstrations are drawn (0: none)."""
+        return len(self._demos.points) if self._demos.visible else 0
 
     @property
     def trail_shown(self) -> bool:

@@ -28,6 +28,13 @@ class Demonstrations:
     def __init__(self, ctx: StudioContext, playback: Playback):
         self.ctx = ctx
         self.playback = playback
+        self.show_all = False
+
+    def set_show_all(self, show_all: bool) -> None:
+        """Draw every kept demonstration (True) or only the active one."""
+        with self.ctx.lock:
+            self.show_all = bool(show_all)
+            self.changed()
 
     def keep(self, demo: Demonstration) -> None:
         """Keep ``demo``, select it, draw and save."""
@@ -90,6 +97,8 @@ class Demonstrations:
         active = state.active_demo
         info = active.summary() if active else "No demonstration: load a sample or record."
         ctx.view.show_demos(state.names(), state.active, info)
-        ctx.scene.show_demos([d.X for d in state.demos], state.active)
+        shown = [d.X if self.show_all or i == state.active else None
+                 for i, d in enumerate(state.demos)]
+        ctx.scene.show_demos(shown, state.active)
         trained_on = state.learned.trained_on if state.learned else []
         ctx.saving(ctx.session.save, state.demos, state.active, trained_on)

@@ -87,7 +87,8 @@ class Experiments:
             self.ctx.notify(client, f"{LABELS[kind]} failed", str(exc), error=True)
             return
         self.csv, self.kind = experiments.rows_to_csv(rows), kind
-        table = experiments.ddr_table(rows) if kind == "ddr" else experiments.noise_table(rows)
+        table = experiments.ddr_table(rows) if kind == "ddr" else \
+            experiments.noise_table(rows, compact=True)
         view.show_experiment(False, 1.0, table)
         if kind == "ddr":
             self._plot_ddr(rows)

@@ -80,6 +80,7 @@ class Playback:
         with self.ctx.lock:
             self.offset = np.asarray(offset, dtype=float).reshape(3).copy()
             self.restart()
+            self._show_status()
 
     def set_speed(self, steps_per_second: float) -> None:
         """Playback rate, steps per second."""
