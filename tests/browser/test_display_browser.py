@@ -192,3 +192,27 @@ def test_the_training_replay_scrubs_through_the_snapshots(page, studio):
     last = studio.scene.unit_centers
     np.testing.assert_allclose(last, studio.state.learned.model.centers_[:, :3], atol=1e-5)
     assert np.abs(last - first).max() > 0.01
+
+
+def test_only_the_active_demonstration_is_drawn_and_the_camera_stays_above_the_floor(
+        page, studio):
+    page.get_by_label("Sample", exact=True).click()
+    page.get_by_role("option", name="Circle").click()
+    click(page, "Load sample")
+    wait_until(lambda: len(studio.state.demos) == 2, what="two demonstrations")
+    circle = len(studio.state.active_demo.X) - 1
+    wait_until(lambda: studio.scene.demo_segments == circle, what="only the circle drawn")
+    page.get_by_label("Show all kept", exact=True).check()
+    both = sum(len(d.X) - 1 for d in studio.state.demos)
+    wait_until(lambda: studio.scene.demo_segments == both, what="both drawn")
+    # orbit hard downwards on an empty part of the view: the camera never goes under
+    camera = settled_camera(studio)
+    box = page.locator("canvas").first.bounding_box()
+    x, y = box["x"] + 120, box["y"] + box["height"] - 120
+    page.mouse.move(x, y)
+    page.mouse.down()
+    page.mouse.move(x, y - 700, steps=12)
+    page.mouse.up()
+    page.wait_for_timeout(800)
+    settled_camera(studio)
+    assert camera.position[2] >= 0.02 - 1e-6
