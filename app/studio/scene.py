@@ -46,12 +46,20 @@ def polyline(points: np.ndarray) -> np.ndarray:
 
 
 def keep_camera_above_floor(client: viser.ClientHandle) -> None:
-    """Lift the tab's camera back above the floor whenever orbiting takes it below."""
+    """Lift the tab's camera back above the floor whenever orbiting takes it below.
+
+    Only once the camera has been above the floor: a tab reports its browser's default
+    camera before the initial one arrives, and that one must not be corrected.
+    """
+    seen_above = False
 
     @client.camera.on_update
     def _(camera: viser.CameraHandle) -> None:
+        nonlocal seen_above
         x, y, z = camera.position
-        if z < MIN_CAMERA_HEIGHT:
+        if z >= MIN_CAMERA_HEIGHT:
+            seen_above = True
+        elif seen_above:
             look_at = camera.look_at
             with client.atomic():
                 camera.position = (x, y, MIN_CAMERA_HEIGHT)
