@@ -4,8 +4,9 @@
 
 - ``train DEMO.csv [DEMO.csv ...] -o MODEL.npz``: learn one or several demonstrations
   into one model (progress on the terminal);
-- ``reproduce MODEL.npz --steps N --start X,Y,Z [--reverse] [--through-arm] -o OUT.csv``: play
-  it back (through the arm: with the joint trajectory);
+- ``reproduce MODEL.npz --steps N --start X,Y,Z [--reverse] [--offset DX,DY,DZ]
+  [--through-arm] -o OUT.csv``: play it back in real time, optionally moved by the offset
+  ``P_d`` (eq. 13), through the arm with the joint trajectory;
 - ``export MODEL.npz -o model.h [--float32]``: the model as a C99 header (microcontrollers);
 - ``experiment ddr|noise|kinematics``: the paper's experiments (Table 2, Fig. 7, kinematics);
 - ``serve``: the browser app with options.
@@ -42,7 +43,7 @@ from ngpca.sequence import (
 )
 
 #: Options whose value is a comma-separated vector, which may start with a minus sign.
-VECTOR_OPTIONS = ("--start", "--home")
+VECTOR_OPTIONS = ("--start", "--home", "--offset")
 
 
 def join_vector_values(argv: list[str]) -> list[str]:
@@ -127,7 +128,7 @@ def cmd_reproduce(args) -> int:
         print(f"wrote {args.output}: {len(t)} points, joints {', '.join(arm.joint_names)}")
         return 0
     result = rollout(model, args.start, args.steps, reverse=args.reverse, noise=args.noise,
-                     rng=args.seed)
+                     rng=args.seed, offset=args.offset)
     save_demo(args.output, result.times, result.positions)
     print(f"wrote {args.output}: {len(result.times)} points, {result.times[-1]:.1f} s")
     return 0
@@ -197,6 +198,9 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce.add_argument("--steps", type=int, required=True)
     reproduce.add_argument("--start", type=_point, required=True, help="X,Y,Z in metres")
     reproduce.add_argument("--reverse", action="store_true")
+    reproduce.add_argument("--offset", type=_point, default=None, metavar="DX,DY,DZ",
+                           help="play the motion moved by this translation, metres (P_d, "
+                                "eq. 13); the start is in the moved frame")
     reproduce.add_argument("--noise", type=float, default=0.0, help="feedback noise e (eq. 18)")
     reproduce.add_argument("--through-arm", action="store_true",
                            help="play through the arm (IK, joint limits, eq. 18 on the joints) "

@@ -11,8 +11,9 @@ from __future__ import annotations
 
 import io
 import math
+import re
 import zipfile
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,8 +31,8 @@ class Member:
     ----------
     kinds : str
         Allowed numpy dtype kinds (``"fiu"``: floats and integers; ``"U"``: text).
-    ndim : int
-        Number of dimensions the array must have.
+    ndim : int or None
+        Number of dimensions the array must have (None: 1 to 4).
     max_bytes : int
         Largest size of its data, checked from the header before reading.
     required : bool
@@ -39,12 +40,13 @@ class Member:
     """
 
     kinds: str
-    ndim: int
+    ndim: int | None
     max_bytes: int
     required: bool = True
 
 
-def read_npz(data: bytes, members: Mapping[str, Member], source: str) -> dict[str, np.ndarray]:
+def read_npz(data: bytes, members: Mapping[str, Member], source: str,
+             families: Sequence[tuple[re.Pattern, Member]] = ()) -> dict[str, np.ndarray]:
     """The arrays of an ``.npz`` archive, after checking it against ``members``.
 
     Parameters
@@ -53,6 +55,8 @@ def read_npz(data: bytes, members: Mapping[str, Member], source: str) -> dict[st
         The archive.
     members : mapping of str to Member
         Every member the archive may hold (names without ``.npy``).
+    families : sequence of (pattern, Member)
+        Optional members by name pattern (``fullmatch``), e.g. ``extra.<name>``.
     source : str
         The file's name, for messages.
 
@@ -81,7 +85,16 @@ def read_npz(data: bytes, members: Mapping[str, Member], source: str) -> dict[st
         raise ValueError(f"{source} is not a readable .npz model file: it is not a zip "
                          "archive") from None
     names = [info.filename for info in infos]
-    unknown = [n for n in names if not n.endswith(".npy") or n[:-4] not in members]
+
+    def spec_of(filename: str) -> Member | None:
+        name = filename[:-4] if filename.endswith(".npy") else None
+        if name is None:
+            return None
+        if name in members:
+            return members[name]
+        return next((spec for pattern, spec in families if pattern.fullmatch(name)), None)
+
+    unknown = [n for n in names if spec_of(n) is None]
     if unknown:
         raise ValueError(f"{source} holds entries an NGPCA model does not have: "
                          f"{', '.join(repr(n) for n in unknown[:5])}")
@@ -98,7 +111,7 @@ def read_npz(data: bytes, members: Mapping[str, Member], source: str) -> dict[st
     out = {}
     for info in infos:
         name = info.filename[:-4]
-        spec = members[name]
+        spec = spec_of(info.filename)
         if info.file_size > spec.max_bytes + _NPY_HEADER_MAX:
             raise ValueError(f"{source}: entry {name!r} is {info.file_size} bytes; at most "
                              f"{spec.max_bytes} are allowed")
@@ -143,9 +156,10 @@ def _check_header(name: str, spec: Member, shape, dtype: np.dtype, source: str) 
     if dtype.hasobject or dtype.kind not in spec.kinds or dtype.fields is not None:
         wanted = "text" if spec.kinds == "U" else "numbers"
         raise _Refused(f"{source}: entry {name!r} holds {dtype} values; it must hold {wanted}")
-    if len(shape) != spec.ndim:
+    if (len(shape) != spec.ndim) if spec.ndim is not None else not 1 <= len(shape) <= 4:
+        wanted = spec.ndim if spec.ndim is not None else "1 to 4"
         raise _Refused(f"{source}: entry {name!r} has {len(shape)} dimensions (shape "
-                         f"{shape}); it must have {spec.ndim}")
+                       f"{shape}); it must have {wanted}")
     nbytes = math.prod(shape) * dtype.itemsize
     if nbytes > spec.max_bytes:
         raise _Refused(f"{source}: entry {name!r} of shape {shape} would take {nbytes} bytes; "

@@ -39,6 +39,13 @@ MODEL_FORMAT = "ngpca-model"
 MODEL_VERSION = 1
 DEMO_COLUMNS = ("t", "x", "y", "z")
 MODEL_ARRAYS = ("centers_", "components_", "eigenvalues_", "sigma2_", "history_")
+#: Optional arrays travel in the container as ``extra.<name>`` entries (version 1 readers
+#: that predate them ignore them); names and total size are bounded.
+EXTRA_PREFIX = "extra."
+EXTRA_NAME = re.compile(r"[a-z][a-z0-9_]{0,39}")
+EXTRA_MAX_BYTES = 8_000_000
+EXTRA_MEMBER_NAME = re.compile(re.escape(EXTRA_PREFIX) + EXTRA_NAME.pattern)
+EXTRA_MEMBER = Member("fiu", None, EXTRA_MAX_BYTES, required=False)
 
 _ARRAY_BYTES = 8 * MAX_ARRAY_ELEMENTS
 #: Every member a model file may hold, with its dtype kinds, number of dimensions and size
@@ -56,16 +63,40 @@ MODEL_MEMBERS: dict[str, Member] = {
 
 
 # -- models ------------------------------------------------------------------------------
-def pack_model(meta: dict, arrays: dict[str, np.ndarray]) -> bytes:
+def pack_model(meta: dict, arrays: dict[str, np.ndarray],
+               extras: dict[str, np.ndarray] | None = None) -> bytes:
     """An ``.npz`` model container: ``meta`` as a JSON entry (with the format name and
-    version added) beside the unit ``arrays``."""
+    version added) beside the unit ``arrays`` and the optional ``extras``."""
     meta = {"format": MODEL_FORMAT, "version": MODEL_VERSION, **meta}
+    extras = {f"{EXTRA_PREFIX}{name}": value for name, value in (extras or {}).items()}
     buffer = io.BytesIO()
-    np.savez(buffer, meta=np.array(json.dumps(meta)), **arrays)
+    np.savez(buffer, meta=np.array(json.dumps(meta)), **arrays, **extras)
     return buffer.getvalue()
 
 
-def unpack_model(data: bytes, source: str = "model file") -> tuple[dict, dict[str, np.ndarray]]:
+def check_extra(name: str, value, kept: dict[str, np.ndarray]) -> np.ndarray:
+    """An optional array to keep beside ``kept`` as float64 (any scale
+    of length a model takes); ``ValueError`` if its name is
+    not :data:`EXTRA_NAME`, it is not finite numbers, or all of them would exceed
+    :data:`EXTRA_MAX_BYTES`."""
+    if not isinstance(name, str) or not EXTRA_NAME.fullmatch(name):
+        raise ValueError(f"extra array name {name!r} must be lower-case letters, digits and "
+                         f"'_', starting with a letter, at most 40 characters")
+    array = np.asarray(value)
+    if array.dtype.kind not in "biuf":
+        raise ValueError(f"extra array {name!r} must hold numbers; got {array.dtype}")
+    array = array.astype(np.float64)
+    if not np.isfinite(array).all():
+        raise ValueError(f"extra array {name!r} holds NaN or inf")
+    total = array.nbytes + sum(v.nbytes for k, v in kept.items() if k != name)
+    if total > EXTRA_MAX_BYTES:
+        raise ValueError(f"extra arrays would take {total:,} bytes; at most "
+                         f"{EXTRA_MAX_BYTES:,} are kept with a model")
+    return array
+
+
+def unpack_model(data: bytes, source: str = "model file"
+                 ) -> tuple[dict, dict[str, np.ndarray], dict[str, np.ndarray]]:
     """Open a model container written by :func:`pack_model`; nothing in it is ever unpickled.
 
     The archive's members are checked against :data:`MODEL_MEMBERS` (names, dtypes, number
@@ -78,7 +109,10 @@ def unpack_model(data: bytes, source: str = "model file") -> tuple[dict, dict[st
         The JSON metadata (format, version, parameters, ...).
     arrays : dict of str to ndarray
         The unit arrays ``centers_``, ``components_``, ``eigenvalues_``, ``sigma2_``,
-        ``history_`` as float64, and any optional member the file holds.
+        ``history_`` as float64.
+    extras : dict of str to ndarray
+        The optional arrays, by name without :data:`EXTRA_PREFIX` (checked when the model
+        keeps them, :func:`check_extra`).
 
     Raises
     ------
@@ -86,9 +120,11 @@ def unpack_model(data: bytes, source: str = "model file") -> tuple[dict, dict[st
         If ``data`` is not an ``.npz``, holds an unknown or oversized member, lacks an array,
         has malformed metadata, or is from another program or format version.
     """
-    files = read_npz(data, MODEL_MEMBERS, source)
+    files = read_npz(data, MODEL_MEMBERS, source, families=[(EXTRA_MEMBER_NAME, EXTRA_MEMBER)])
     meta = check_model_meta(parse_json(str(files.pop("meta")), f"{source} metadata"), source)
-    return meta, {name: value.astype(np.float64) for name, value in files.items()}
+    extras = {name[len(EXTRA_PREFIX):]: files.pop(name) for name in list(files)
+              if name.startswith(EXTRA_PREFIX)}
+    return meta, {name: value.astype(np.float64) for name, value in files.items()}, extras
 
 
 def parse_json(text: str, source: str):

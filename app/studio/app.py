@@ -26,6 +26,8 @@ from app.studio.actions import (
     Files,
     Playback,
     Recording,
+    Relocation,
+    Replay,
     Robots,
     StudioActions,
     Training,
@@ -34,7 +36,7 @@ from app.studio.context import StudioContext
 from app.studio.data_dir import Session
 from app.studio.document import Demonstration, StudioState
 from app.studio.panel import StudioPanel
-from app.studio.scene import StudioScene
+from app.studio.scene import StudioScene, keep_camera_above_floor
 
 
 class Studio:
@@ -58,7 +60,7 @@ class Studio:
 
     Attributes
     ----------
-    demos, recording, training, playback, files, experiments
+    demos, recording, training, playback, relocation, replay, files, experiments, robots
         The controller parts (:class:`~app.studio.actions.StudioActions`).
     placement : Placement
         Where the samples are drawn for this arm.
@@ -81,18 +83,23 @@ class Studio:
         self.ctx = StudioContext(server, arm, self.plant, self.placement, self.state, session,
                                  self.scene, self.panel)
         self.playback = Playback(self.ctx)
+        self.relocation = Relocation(self.ctx, self.playback)
+        self.replay = Replay(self.ctx, self.playback)
         self.demos = Demonstrations(self.ctx, self.playback)
         self.recording = Recording(self.ctx, self.demos, self.playback)
-        self.training = Training(self.ctx, self.demos, self.playback)
+        self.training = Training(self.ctx, self.demos, self.playback, self.relocation,
+                                 self.replay)
         self.files = Files(self.ctx, self.demos, self.training, self.playback)
         self.experiments = Experiments(self.ctx, self.playback)
         self.robots = Robots(self.ctx, robots_in or session.data_dir, switch_arm)
         self.actions = StudioActions(self.demos, self.recording, self.training, self.playback,
-                                     self.files, self.experiments, self.robots)
+                                     self.relocation, self.replay, self.files,
+                                     self.experiments, self.robots)
         self.panel.connect(self.actions)
         self.problems: list[str] = []
         self._restore(demo)
         self.scene.gizmo.on_update(self.recording.gizmo_moved)
+        self.scene.place_handle.on_update(self.relocation.handle_moved)
 
     @property
     def q(self) -> np.ndarray:
@@ -103,6 +110,7 @@ class Studio:
         """Stop playback, recording and training (the model so far is kept)."""
         self.playback.pause()
         self.recording.stop()
+        self.replay.stop()
         self.training.stop()
 
     def stop(self) -> None:
@@ -130,7 +138,8 @@ class Studio:
                                    f"in `{self.session.data_dir}`.")
 
     def client_connected(self, client: viser.ClientHandle) -> None:
-        """Tell a new tab what could not be restored."""
+        """Keep a new tab's camera above the floor; tell it what could not be restored."""
+        keep_camera_above_floor(client)
         for problem in self.problems:
             client.add_notification("Could not restore everything", problem, color="yellow",
                                     auto_close_seconds=15.0)

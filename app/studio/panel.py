@@ -25,7 +25,10 @@ from ngpca.sequence import SAMPLE_PERIOD, SEQUENCE_DEFAULTS, SequenceSettings
 from ngpca.sequence.fitting import POINTS_PER_UNIT
 
 DIRECTIONS = ("forward", "reverse")
-DDR_MARKS = ((0.0, "0"), (1.0, "1"), (2.0, "10"), (3.0, "100"), (4.0, "1000"))
+DDR_LOG_RANGE = (-1.0, 3.0)  # the DDR slider spans DDR 0.1 to 1000 (eq. 20)
+DDR_MARKS = ((-1.0, "0.1"), (0.0, "1"), (1.0, "10"), (2.0, "100"), (3.0, "1000"))
+DEFAULT_DDR = 2.0
+DDR_MAX = 1000.0
 NO_DEMO = "(none)"
 RECORD_ACTIONS = ("Record", "Stop", "Undo", "Clear")
 DEMO_ACTIONS = ("Remove", "Restore")
@@ -33,18 +36,17 @@ PLAY_ACTIONS = ("Play", "Pause", "Step", "Reset")
 # viser 1.1.1's client never draws a plot that was created with no points, even after its
 # data is set: start with one missing value instead
 EMPTY_PLOT = (np.array([0.0]), np.array([np.nan]))
+PLOT_PADDING = (18, 34, 0, 6)  # top, right, bottom, left px: room for the top tick, last label
 
 
 def ddr_from_slider(v: float) -> float:
-    """The DDR slider's position -> DDR: linear 0-1 on [0, 1], then log scale up to 1000."""
-    v = float(np.clip(v, 0.0, 4.0))
-    return v if v <= 1.0 else 10.0 ** (v - 1.0)
+    """The DDR slider's position (log10 of the DDR) -> DDR."""
+    return float(10.0 ** np.clip(v, DDR_LOG_RANGE[0], DDR_LOG_RANGE[1]))
 
 
 def slider_from_ddr(ddr: float) -> float:
-    """Inverse of :func:`ddr_from_slider`."""
-    ddr = float(np.clip(ddr, 0.0, 1000.0))
-    return ddr if ddr <= 1.0 else 1.0 + math.log10(ddr)
+    """Inverse of :func:`ddr_from_slider`, clipped to the slider's range (2 decimals)."""
+    return round(float(np.clip(math.log10(max(ddr, 1e-12)), *DDR_LOG_RANGE)), 2)
 
 
 class StudioPanel:
@@ -96,6 +98,9 @@ class StudioPanel:
                                           "drawn in blue and sets the start point.")
         self.demo_actions = gui.add_button_group("Selected", DEMO_ACTIONS)
         self.demo_info = gui.add_markdown("")
+        self.show_all_demos = gui.add_checkbox("Show all kept", False,
+                                               hint="Draw every kept demonstration in grey, "
+                                                    "not only the selected one.")
         self.dt = gui.add_number("dt (s)", SAMPLE_PERIOD, min=0.01, max=1.0, step=0.01,
                                  hint=f"Sampling period of a recording (the paper: "
                                       f"{SAMPLE_PERIOD} s).")
@@ -117,6 +122,11 @@ class StudioPanel:
         }
         self.recording.on_click(lambda e: buttons[e.target.value](e))
         self.demo_actions.on_click(lambda e: buttons[e.target.value](e))
+
+        @self.show_all_demos.on_update
+        def _(event: viser.GuiEvent) -> None:
+            if event.client is not None:
+                demos.set_show_all(self.show_all_demos.value)
 
         @self.demo.on_update
         def _(event: viser.GuiEvent) -> None:
@@ -146,12 +156,24 @@ class StudioPanel:
         self.progress = gui.add_progress_bar(0.0, animated=False)
         self.train_status = gui.add_markdown("Not trained yet.")
         self.error_plot = gui.add_uplot(
-            data=EMPTY_PLOT,
+            data=(*EMPTY_PLOT, np.array([np.nan])),
             series=(uplot.Series(label="step"),
-                    uplot.Series(label="RMS residual (mm)", stroke="#1e6ee6", width=2)),
+                    uplot.Series(label="RMS residual (mm)", stroke="#1e6ee6", width=2),
+                    uplot.Series(label="replay", stroke="#e6501e", width=0,
+                                 points=uplot.Series_Points(show=True, size=11,
+                                                            fill="#e6501e"))),
             title="Training error (winner's RMS residual, mm)",
             scales={"x": {"time": False}, "y": {"distr": 3}}, legend={"show": False},
-            aspect=2.4, visible=False)
+            aspect=2.4, padding=PLOT_PADDING, visible=False)
+        self._history = np.zeros((0, 2))
+        self._mark_step: int | None = None
+        self.replay_slider = gui.add_slider("Replay", 1, 2, 1, 1, disabled=True,
+                                            hint="The units at each snapshot kept during "
+                                                 "training: drag to watch them spread, "
+                                                 "orient and settle.")
+        self.replay = gui.add_button("Replay training", icon=viser.Icon.PLAYER_PLAY,
+                                     disabled=True)
+        self.replay_status = gui.add_markdown("")
         defaults, settings = {**NGPCA().get_params(), **SEQUENCE_DEFAULTS}, SequenceSettings()
         prep = settings.preprocessing or Preprocessing()
         with gui.add_folder("Parameters", expand_by_default=False):
@@ -185,6 +207,14 @@ class StudioPanel:
         training = actions.training
         self.train.on_click(lambda e: self.start_training(training, e.client))
         self.stop_train.on_click(lambda e: training.stop())
+        replay = actions.replay
+        self.replay.on_click(lambda e: replay.play(e.client))
+
+        @self.replay_slider.on_update
+        def _(event: viser.GuiEvent) -> None:
+            if event.client is not None:
+                replay.stop()
+                replay.show(int(self.replay_slider.value) - 1)
 
     def start_training(self, training, client: viser.ClientHandle | None = None) -> None:
         """Pass the Train folder's values to ``training``, or have it say which value is
@@ -225,9 +255,29 @@ class StudioPanel:
         with self.server.atomic():
             self.progress.value = float(np.clip(100.0 * fraction, 0.0, 100.0))
             self.train_status.content = status
-            if len(history):
-                self.error_plot.data = (history[:, 0], 1000.0 * np.sqrt(history[:, 1]))
-                self.error_plot.visible = True
+            self._history = np.asarray(history, float).reshape(-1, 2)
+            self._plot_error(self._mark_step)
+
+    def _plot_error(self, mark_step: int | None) -> None:
+        """The error curve, with a dot at training step ``mark_step`` (None: no dot)."""
+        history = self._history
+        if not len(history):
+            return
+        rms = 1000.0 * np.sqrt(history[:, 1])
+        mark = np.where(history[:, 0] == mark_step, rms, np.nan)
+        self.error_plot.data = (history[:, 0], rms, mark)
+        self.error_plot.visible = True
+
+    def show_replay(self, index: int, count: int, step: int | None) -> None:
+        """The replay slider at snapshot ``index`` of ``count`` (training step ``step``)."""
+        self._mark_step = step if count >= 2 else None
+        with self.server.atomic():
+            self.replay_slider.max = max(count, 2)
+            self.replay_slider.value = index + 1
+            self.replay_slider.disabled = self.replay.disabled = count < 2
+            self.replay_status.content = "" if count < 2 else \
+                f"Snapshot {index + 1} of {count} · step {step:,} (dot on the error plot)"
+            self._plot_error(self._mark_step)
 
     # -- Reproduce ----------------------------------------------------------------------
     def _build_reproduce(self, gui: viser.GuiApi) -> None:
@@ -236,27 +286,32 @@ class StudioPanel:
                                           hint="Reverse completes the previous point (eq. 21).")
         self.noise = gui.add_slider("Noise e", 0.0, 0.3, 0.01, 0.0,
                                     hint="Feedback error θ = θ̂ (1 + e (rand − ½)), eq. 18.")
-        self.ddr = gui.add_slider("Start DDR (log)", 0.0, 4.0, 0.05, 1.3,
-                                  marks=DDR_MARKS,
+        self.ddr = gui.add_number("Start DDR", DEFAULT_DDR, min=0.0, max=DDR_MAX, step=0.1,
                                   hint="Start distance from the path's centre over its size "
-                                       "(eq. 20). The slider is linear up to 1, then one step "
-                                       "per decade (its box shows the slider position; the "
-                                       "status below shows the DDR).")
+                                       "(eq. 20); type any DDR from 0 to 1000.")
+        self.ddr_slider = gui.add_slider("log₁₀ DDR", *DDR_LOG_RANGE, 0.05,
+                                         slider_from_ddr(DEFAULT_DDR), marks=DDR_MARKS,
+                                         hint="The start DDR on a log scale (moves the box "
+                                              "above).")
         self.start_dir = gui.add_vector3("Start direction", (1.0, 0.0, 1.0), step=0.1)
         self.speed = gui.add_slider("Speed (× real time)", 0.25, 4.0, 0.25, 1.0,
                                     hint="1: each step takes as long as the demonstration "
                                          "took there.")
         self.play_status = gui.add_markdown("")
+        self.place_status = gui.add_markdown("")
+        self.reset_place = gui.add_button("Play in its own place", icon=viser.Icon.ARROW_BACK_UP,
+                                          hint="Undo the move of the placement handle (P_d = 0).")
 
     def _connect_reproduce(self, actions: StudioActions) -> None:
         playback = actions.playback
         buttons = {
-            "Play": lambda e: playback.play(e.client),
+            "Play": lambda e: (actions.replay.show_trained(), playback.play(e.client)),
             "Pause": lambda e: playback.pause(),
             "Step": lambda e: playback.step(e.client),
             "Reset": lambda e: playback.reset(e.client),
         }
         self.playback.on_click(lambda e: buttons[e.target.value](e))
+        self.reset_place.on_click(lambda e: actions.relocation.move_to(np.zeros(3)))
 
         @self.noise.on_update
         def _(event: viser.GuiEvent) -> None:
@@ -272,7 +327,19 @@ class StudioPanel:
                 playback.set_start(*self.start)
                 playback.reset(event.client, keep_playing=True)
 
-        for handle in (self.direction, self.ddr, self.start_dir):
+        @self.ddr_slider.on_update
+        def _(event: viser.GuiEvent) -> None:
+            if event.client is not None:
+                self.ddr.value = round(ddr_from_slider(self.ddr_slider.value), 3)
+                start_changed(event)
+
+        @self.ddr.on_update
+        def _(event: viser.GuiEvent) -> None:
+            if event.client is not None:
+                self.ddr_slider.value = slider_from_ddr(self.start[0])
+                start_changed(event)
+
+        for handle in (self.direction, self.start_dir):
             handle.on_update(start_changed)
         playback.set_start(*self.start)
         playback.set_speed(float(self.speed.value))
@@ -280,12 +347,18 @@ class StudioPanel:
     @property
     def start(self) -> tuple[float, np.ndarray, bool]:
         """The start DDR, start direction (3,) and whether to reproduce in reverse."""
-        return (ddr_from_slider(self.ddr.value), np.asarray(self.start_dir.value, float),
+        ddr = float(self.ddr.value)
+        ddr = DEFAULT_DDR if not math.isfinite(ddr) else float(np.clip(ddr, 0.0, DDR_MAX))
+        return (ddr, np.asarray(self.start_dir.value, float),
                 self.direction.value == "reverse")
 
     def show_playback(self, status: str) -> None:
         """The live reproduction readout."""
         self.play_status.content = status
+
+    def show_placement(self, status: str) -> None:
+        """Where the motion is played (P_d, eq. 13) and whether the arm reaches it there."""
+        self.place_status.content = status
 
     # -- Experiments --------------------------------------------------------------------
     def _build_experiments(self, gui: viser.GuiApi) -> None:

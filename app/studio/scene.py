@@ -26,9 +26,13 @@ TRAIL_COLOR = (0, 150, 60)
 MARKER_COLOR = (255, 140, 0)
 ARROW_COLOR = (60, 60, 60)
 WINNER_COLOR = np.array([255, 215, 0], dtype=np.uint8)
+GHOST_COLOR = (150, 70, 210)  # the learned path moved by P_d (eq. 13)
+UNREACHABLE_COLOR = (230, 20, 20)
 UNIT_OPACITY, WINNER_OPACITY = 0.4, 0.9
+WINNER_GROWTH = 1.6  # the winner's shell is drawn larger than its unit, to show round the tip
 TRAIL_MAX = 1500  # points of the reproduction trail kept on screen
 LINE_PX = 3.0
+MIN_CAMERA_HEIGHT = 0.02  # metres above the floor (z = 0) a tab's camera is kept
 
 
 def unit_colors(m: int) -> np.ndarray:
@@ -55,6 +59,27 @@ def _display_order(arm: Arm, urdf, names: Sequence[str]) -> tuple[np.ndarray, np
         if limit is not None and limit.lower is not None and limit.upper is not None:
             others[i] = min(max(0.0, limit.lower), limit.upper)
     return index, others
+
+
+def keep_camera_above_floor(client: viser.ClientHandle) -> None:
+    """Lift the tab's camera back above the floor whenever orbiting takes it below.
+
+    Only once the camera has been above the floor: a tab reports its browser's default
+    camera before the initial one arrives, and that one must not be corrected.
+    """
+    seen_above = False
+
+    @client.camera.on_update
+    def _(camera: viser.CameraHandle) -> None:
+        nonlocal seen_above
+        x, y, z = camera.position
+        if z >= MIN_CAMERA_HEIGHT:
+            seen_above = True
+        elif seen_above:
+            look_at = camera.look_at
+            with client.atomic():
+                camera.position = (x, y, MIN_CAMERA_HEIGHT)
+                camera.look_at = look_at
 
 
 class StudioScene:
@@ -100,11 +125,22 @@ class StudioScene:
         self._trail = scene.add_line_segments("/play/trail", points=np.zeros((1, 2, 3)),
                                               colors=TRAIL_COLOR, thickness=LINE_PX + 3,
                                               thickness_units="screen", visible=False)
+        self.place_handle = scene.add_transform_controls(
+            "/place/handle", scale=0.04, line_width=2.0, disable_rotations=True,
+            depth_test=False, visible=False)
+        self._ghost = scene.add_line_segments("/place/ghost", points=np.zeros((1, 2, 3)),
+                                              colors=GHOST_COLOR, thickness=LINE_PX,
+                                              thickness_units="screen", visible=False)
+        self._unreachable = scene.add_line_segments(
+            "/place/unreachable", points=np.zeros((1, 2, 3)), colors=UNREACHABLE_COLOR,
+            thickness=LINE_PX + 3, thickness_units="screen", visible=False)
         self._marker = scene.add_icosphere("/play/target", radius=0.012, color=MARKER_COLOR,
                                            cast_shadow=False, visible=False)
         self._units: viser.BatchedMeshHandle | None = None
         self._heads: viser.BatchedMeshHandle | None = None
         self._arrows: viser.LineSegmentsHandle | None = None
+        self._winner_shell: viser.BatchedMeshHandle | None = None
+        self._geometry: UnitGeometry | None = None
         self._colors = np.zeros((0, 3), dtype=np.uint8)
         self._winner: int | None = None
         self.show_arm(arm.home)
@@ -130,10 +166,12 @@ class StudioScene:
             self.gizmo.position = tuple(self.arm.fk(q))
 
     # -- paths --------------------------------------------------------------------------
-    def show_demos(self, demos: Sequence[np.ndarray], active: int | None) -> None:
-        """Draw the kept demonstrations, the active one stronger."""
+    def show_demos(self, demos: Sequence[np.ndarray | None], active: int | None) -> None:
+        """Draw the kept demonstrations (None: not drawn), the active one stronger."""
         segments, colors = [], []
         for i, X in enumerate(demos):
+            if X is None:
+                continue
             seg = polyline(X)
             segments.append(seg)
             color = DEMO_COLOR if i == active else OTHER_DEMO_COLOR
@@ -162,6 +200,43 @@ class StudioScene:
             handle.points = polyline(points)
             handle.visible = True
 
+    def show_place(self, anchor: np.ndarray | None) -> None:
+        """Put the placement handle at ``anchor`` (3,) (None hides it)."""
+        if anchor is None:
+            self.place_handle.visible = False
+            return
+        with self.server.atomic():
+            self.place_handle.position = tuple(np.asarray(anchor, dtype=float))
+            self.place_handle.visible = True
+
+    def show_ghost(self, paths: Sequence[np.ndarray], reachable: Sequence[np.ndarray] = ()
+                   ) -> None:
+        """Draw the moved copies of the learned paths (empty hides them), and in red every
+        segment whose ends the arm cannot both reach (``reachable``: one mask per path)."""
+        segments = [polyline(X) for X in paths if len(X) >= 2]
+        if not segments:
+            self._ghost.visible = self._unreachable.visible = False
+            return
+        out = [polyline(X)[~(ok[:-1] & ok[1:])] for X, ok in zip(paths, reachable, strict=False)
+               if len(X) >= 2]
+        out = [seg for seg in out if len(seg)]
+        with self.server.atomic():
+            self._ghost.points = np.concatenate(segments)
+            self._ghost.visible = True
+            if out:
+                self._unreachable.points = np.concatenate(out)
+            self._unreachable.visible = bool(out)
+
+    @property
+    def ghost_shown(self) -> bool:
+        """Whether a moved copy of the learned path is drawn."""
+        return bool(self._ghost.visible)
+
+    @property
+    def unreachable_shown(self) -> int:
+        """How many segments of the moved path are marked out of reach (0: none)."""
+        return len(self._unreachable.points) if self._unreachable.visible else 0
+
     def show_marker(self, point: np.ndarray | None) -> None:
         """Mark a pattern-space point outside the arm's reach (None hides the marker)."""
         if point is None:
@@ -175,12 +250,14 @@ class StudioScene:
     def show_units(self, geometry: UnitGeometry | None) -> None:
         """Draw one ellipsoid and arrow per unit in batched meshes (None hides them)."""
         if geometry is None:
+            self.highlight(None)
             for handle in (self._units, self._heads, self._arrows):
                 if handle is not None:
                     handle.visible = False
             return
         m = len(geometry.centers)
         heads = arrow_heads(geometry)
+        self._geometry = geometry
         with self.server.atomic():
             if self._units is None or len(self._colors) != m:
                 self._create_units(geometry, heads)
@@ -193,9 +270,11 @@ class StudioScene:
                 self._arrows.points = geometry.arrows.astype(np.float32)
             for handle in (self._units, self._heads, self._arrows):
                 handle.visible = True
+            if self._winner is not None:
+                self._place_winner(self._winner)
 
     def _create_units(self, geometry: UnitGeometry, heads: tuple[np.ndarray, ...]) -> None:
-        for handle in (self._units, self._heads, self._arrows):
+        for handle in (self._units, self._heads, self._arrows, self._winner_shell):
             if handle is not None:
                 handle.remove()
         m = len(geometry.centers)
@@ -203,6 +282,11 @@ class StudioScene:
         self._winner = None
         vertices, faces = ellipsoid_mesh()
         scene = self.server.scene
+        self._winner_shell = scene.add_batched_meshes_simple(
+            "/model/winner", vertices, faces, batched_wxyzs=geometry.wxyzs[:1],
+            batched_positions=geometry.centers[:1], batched_scales=geometry.scales[:1],
+            batched_colors=WINNER_COLOR, batched_opacities=np.array([WINNER_OPACITY]),
+            lod="off", cast_shadow=False, receive_shadow=False, visible=False)
         self._units = scene.add_batched_meshes_simple(
             "/model/units", vertices, faces, batched_wxyzs=geometry.wxyzs,
             batched_positions=geometry.centers, batched_scales=geometry.scales,
@@ -224,9 +308,30 @@ class StudioScene:
         return 0 if units is None or not units.visible else len(self._colors)
 
     @property
+    def unit_centers(self) -> np.ndarray | None:
+        """Centres of the ellipsoids last drawn, shape (m, 3) (None before any)."""
+        return None if self._geometry is None else self._geometry.centers.copy()
+
+    @property
+    def winner_shown(self) -> bool:
+        """Whether the winner's highlight is on screen."""
+        shell = self._winner_shell
+        return shell is not None and bool(shell.visible) and self.units_shown > 0
+
+    @property
     def winner(self) -> int | None:
         """The highlighted unit, if any."""
         return self._winner
+
+    @property
+    def demo_segments(self) -> int:
+        """How many segments of demonstrations are drawn (0: none)."""
+        return len(self._demos.points) if self._demos.visible else 0
+
+    @property
+    def trail_shown(self) -> bool:
+        """Whether a reproduction trail is on screen."""
+        return bool(self._trail.visible)
 
     @property
     def marker_shown(self) -> bool:
@@ -234,15 +339,24 @@ class StudioScene:
         return bool(self._marker.visible)
 
     def highlight(self, winner: int | None) -> None:
-        """Colour the winning unit of the last reproduction step (None: no highlight)."""
-        if self._units is None or winner == self._winner:
+        """Mark the winning unit of the last reproduction step (None: no highlight).
+
+        The winner is a separate one-instance shell moved onto the unit: the units' own
+        colours and opacities never change while playing, since changing them makes the
+        browser rebuild the whole batched mesh, which at playback rates never gets drawn.
+        """
+        if self._winner_shell is None or winner == self._winner:
             return
-        colors = self._colors.copy()
-        opacities = np.full(len(colors), UNIT_OPACITY)
-        if winner is not None:
-            colors[winner] = WINNER_COLOR
-            opacities[winner] = WINNER_OPACITY
-        with self.server.atomic():
-            self._units.batched_colors = colors
-            self._units.batched_opacities = opacities
+        if winner is None:
+            self._winner_shell.visible = False
+        else:
+            self._place_winner(winner)
         self._winner = winner
+
+    def _place_winner(self, winner: int) -> None:
+        geometry, shell = self._geometry, self._winner_shell
+        with self.server.atomic():
+            shell.batched_positions = geometry.centers[winner:winner + 1]
+            shell.batched_wxyzs = geometry.wxyzs[winner:winner + 1]
+            shell.batched_scales = WINNER_GROWTH * geometry.scales[winner:winner + 1]
+            shell.visible = True

@@ -7,9 +7,11 @@ forward or reversed from the same model (paper sections 3 and 5).
 * :mod:`~ngpca.sequence.metrics`: the paper's measures (eq. 19, 20);
 * :mod:`~ngpca.sequence.metadata`: what a sequence model records about its training;
 * :mod:`~ngpca.sequence.loops`: where a demonstration closes its first loop;
-* :mod:`~ngpca.sequence.verify`: training that checks itself against its demonstrations.
+* :mod:`~ngpca.sequence.verify`: training that checks itself against its demonstrations;
+* :mod:`~ngpca.sequence.carried`: the paths and training snapshots a model carries.
 """
 
+from .carried import Snapshots, carried_paths, carried_snapshots
 from .fitting import (
     SEQUENCE_DEFAULTS,
     SequenceSettings,
@@ -46,10 +48,10 @@ from .verify import VerificationReport, fit_verified, verify
 __all__ = [
     "E_TH", "SAMPLE_PERIOD", "SEQUENCE_DEFAULTS", "Plant", "Reproducer", "Rollout",
     "SequenceMetadata",
-    "SequenceSettings", "VerificationReport", "capacity", "coverage", "ddr",
-    "distance_to_path", "fit_demonstrations", "fit_sequence", "fit_verified",
-    "identity_plant", "learned_paths", "next_point", "pairs", "path_center", "point_dim",
-    "prepared_paths", "rollout", "sequence_point_dim", "start_at_ddr", "step_constraint",
-    "steps_to_reach",
-    "timed_paths", "training_patterns", "verify", "window_of", "windows",
+    "SequenceSettings", "Snapshots", "VerificationReport", "capacity", "carried_paths",
+    "carried_snapshots", "coverage", "ddr", "distance_to_path", "fit_demonstrations",
+    "fit_sequence", "fit_verified", "identity_plant", "learned_paths", "next_point", "pairs",
+    "path_center", "point_dim", "prepared_paths", "rollout", "sequence_point_dim",
+    "start_at_ddr", "step_constraint", "steps_to_reach", "timed_paths", "training_patterns",
+    "verify", "window_of", "windows",
 ]

@@ -16,12 +16,17 @@ import numpy as np
 from .._validation import as_patterns, non_negative_float, positive_int
 from ..model import NGPCA
 from ..preprocess import Preprocessing, prepare, prepare_timed
+from .carried import SnapshotRecorder, carry
 from .loops import arc_length, first_loop
 from .metadata import SequenceMetadata
 from .patterns import SAMPLE_PERIOD, windows
 
 #: NGPCA parameters of :func:`fit_sequence` unless overridden; chosen by measurement on noisy
 #: 10 cm squares, circles and figure eights (see the README's "Choosing the defaults").
+#: Training callbacks of an online fit unless ``callback_every`` is given: the progress a
+#: caller sees and the snapshots a model carries (:mod:`ngpca.sequence.carried`).
+CALLBACKS = 100
+
 SEQUENCE_DEFAULTS = {"n_units": 30, "n_components": 2, "n_iter": 20_000}
 
 #: Prepared points per unit that :func:`capacity` keeps (the defaults' ratio on a square).
@@ -223,7 +228,8 @@ def fit_demonstrations(demos: Sequence, settings: SequenceSettings = SequenceSet
     -------
     NGPCA
         Fitted; ``metadata_`` is a :class:`SequenceMetadata`'s dict, with the seconds per
-        step of each unit.
+        step of each unit, and the model carries its prepared paths and snapshots of its
+        training (:mod:`ngpca.sequence.carried`).
     """
     if isinstance(names, str) or not isinstance(names, Sequence) or not all(
             isinstance(name, str) for name in names):
@@ -244,16 +250,26 @@ def fit_prepared(paths: Sequence[np.ndarray], path_times: Sequence[np.ndarray], 
     auto = capacity(paths, spacing, settings.window)
     if "n_units" in params:
         auto["n_iter"] = SEQUENCE_DEFAULTS["n_iter"]
-    model = NGPCA(**{**SEQUENCE_DEFAULTS, **auto, **params})
+    settled = {**SEQUENCE_DEFAULTS, **auto, **params}
+    if settled.get("solver", "online") == "online":  # ~100 callbacks: progress and replay
+        settled.setdefault("callback_every", max(1, int(settled["n_iter"]) // CALLBACKS))
+    model = NGPCA(**settled)
     meta = SequenceMetadata(
         point_dim=paths[0].shape[1], window=settings.window, spacing=spacing,
         sigma_floor=settings.sigma_floor,
         preprocessing=None if preprocessing is None else preprocessing.to_dict(),
         n_demonstrations=len(paths), demonstrations=tuple(names))
     model.metadata_ = meta.to_dict()
-    model.fit(training_patterns(paths, settings.window), callback=callback)
+    recorder = SnapshotRecorder()
+
+    def recording(step: int, fitted: NGPCA):
+        recorder.record(step, fitted)
+        return None if callback is None else callback(step, fitted)
+
+    model.fit(training_patterns(paths, settings.window), callback=recording)
     durations = step_durations(model, paths, path_times, settings.window)
     model.metadata_ = replace(meta, step_durations=tuple(map(float, durations))).to_dict()
+    carry(model, paths, recorder.snapshots())
     return model
 
 

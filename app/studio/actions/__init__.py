@@ -13,6 +13,8 @@ from app.studio.actions.experiments import Experiments
 from app.studio.actions.files import Files
 from app.studio.actions.playback import Playback
 from app.studio.actions.recording import Recording
+from app.studio.actions.relocation import Relocation
+from app.studio.actions.replay import Replay
 from app.studio.actions.robot import Robots
 from app.studio.actions.training import Training
 
@@ -25,6 +27,8 @@ class StudioActions:
     recording: Recording
     training: Training
     playback: Playback
+    relocation: Relocation
+    replay: Replay
     files: Files
     experiments: Experiments
     robots: Robots

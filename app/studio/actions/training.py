@@ -11,15 +11,21 @@ import viser
 
 from app.studio.actions.demos import Demonstrations
 from app.studio.actions.playback import Playback
+from app.studio.actions.relocation import Relocation
+from app.studio.actions.replay import Replay
 from app.studio.context import StudioContext
 from app.studio.document import Demonstration, Learned, holding_lock
 from app.studio.geometry import unit_geometry
 from app.studio.jobs import Worker
 from app.studio.texts import model_summary, plural, verification_status
 from ngpca import NGPCA
-from ngpca.sequence import SequenceSettings, fit_verified, learned_paths
-
-PROGRESS_FRAMES = 100  # training callbacks (scene and plot updates) per run
+from ngpca.sequence import (
+    SequenceMetadata,
+    SequenceSettings,
+    carried_paths,
+    fit_verified,
+    learned_paths,
+)
 
 
 @dataclass(frozen=True)
@@ -50,13 +56,20 @@ class Training:
     demos : Demonstrations
         Redrawn and saved with what the new model was trained on.
     playback : Playback
-        Paused for training; its reproduction is dropped when the model changes.
+        Its reproduction is dropped when training starts and when the model changes.
+    relocation : Relocation
+        Puts the motion back in its own place when the model changes.
+    replay : Replay
+        Scrubs the new model's training snapshots.
     """
 
-    def __init__(self, ctx: StudioContext, demos: Demonstrations, playback: Playback):
+    def __init__(self, ctx: StudioContext, demos: Demonstrations, playback: Playback,
+                 relocation: Relocation, replay: Replay):
         self.ctx = ctx
         self.demos = demos
         self.playback = playback
+        self.relocation = relocation
+        self.replay = replay
         self._worker = Worker("training", ctx.background_error)
 
     @property
@@ -66,7 +79,8 @@ class Training:
 
     def start(self, setup: TrainingSetup, client: viser.ClientHandle | None = None) -> None:
         """Train in the background on the active (or every kept) demonstration."""
-        self.playback.pause()
+        self.playback.discard()
+        self.replay.stop()
         ctx = self.ctx
         with ctx.lock:
             state = ctx.state
@@ -76,6 +90,8 @@ class Training:
                 ctx.notify(client, "Nothing to train on", "Load a sample, record or upload "
                            "a demonstration first.", error=True)
                 return
+            if not self.running:
+                ctx.view.show_replay(0, 0, None)  # no replay while training
             if not self._worker.start(lambda stop: self._train(demos, setup, stop, client)):
                 ctx.notify(client, "Already training", "Wait for it or press Stop training.")
                 return
@@ -90,15 +106,26 @@ class Training:
         self._worker.stop()
 
     def adopt(self, model: NGPCA, trained_on: list[str]) -> None:
-        """Make ``model`` the learned one, its paths from the demonstrations it names (or the
-        active one), and save it."""
+        """Make ``model`` the learned one and save it.
+
+        Its paths are those it carries (:func:`~ngpca.sequence.carried_paths`); a model
+        saved without them gets them prepared again from the demonstrations it names (or
+        the active one).
+        """
         self.playback.discard()
         with self.ctx.lock:
-            by_key = {d.key: d for d in self.ctx.state.demos}
-            sources = [by_key[k] for k in trained_on if k in by_key]
-            if not sources and self.ctx.state.active_demo is not None:
-                sources = [self.ctx.state.active_demo]
-            self._set_learned(model, sources)
+            carried = carried_paths(model)
+            if carried:
+                names = list(SequenceMetadata.from_dict(model.metadata_).demonstrations)
+                keys = names if len(names) == len(carried) else []
+                self._set_learned(model, carried, keys)
+            else:
+                by_key = {d.key: d for d in self.ctx.state.demos}
+                sources = [by_key[k] for k in trained_on if k in by_key]
+                if not sources and self.ctx.state.active_demo is not None:
+                    sources = [self.ctx.state.active_demo]
+                self._set_learned(model, learned_paths(model, [d.X for d in sources]),
+                                  [d.key for d in sources])
         history = model.history_ if len(model.history_) else np.zeros((0, 2))
         self.ctx.view.show_progress(1.0, f"{model_summary(model)}  \n"
                                          f"{verification_status(model)}", history)
@@ -115,12 +142,10 @@ class Training:
                                    f"of {model.n_iter:,}", model.history_)
             return stop.is_set()
 
-        n_iter = setup.params.get("n_iter")
-        every = {"callback_every": max(1, int(n_iter) // PROGRESS_FRAMES)} if n_iter else {}
         try:
             model, _ = fit_verified([d.X for d in demos], setup.settings, callback=progress,
                                     names=[d.key for d in demos], times=[d.t for d in demos],
-                                    **every, **setup.params)
+                                    **setup.params)
         except ValueError as exc:
             ctx.notify(client, "Training failed", str(exc), error=True)
             ctx.view.show_progress(0.0, f"Training failed: {exc}", np.zeros((0, 2)))
@@ -130,16 +155,19 @@ class Training:
         seconds = time.perf_counter() - started
         self.playback.discard()
         with ctx.lock:
-            self._set_learned(model, demos)
+            self._set_learned(model, carried_paths(model), [d.key for d in demos])
         verb = "Stopped" if model.n_iter_ < model.n_iter else "Trained"
         ctx.view.show_progress(1.0, f"{verb} after {plural(model.n_iter_, 'step')} in "
                                     f"{seconds:.1f} s · {model_summary(model)}  \n"
                                     f"{verification_status(model)}", model.history_)
 
     @holding_lock
-    def _set_learned(self, model: NGPCA, sources: list[Demonstration]) -> None:
-        paths = learned_paths(model, [d.X for d in sources])
-        self.ctx.state.set_learned(Learned(model, paths, [d.key for d in sources]))
+    def _set_learned(self, model: NGPCA, paths: list[np.ndarray], keys: list[str]) -> None:
+        """Make ``model`` the learned one with its ``paths`` (named by ``keys``, or unnamed
+        when empty) and save it."""
+        self.ctx.state.set_learned(Learned(model, paths, keys))
+        self.relocation.model_changed()
+        self.replay.model_changed()
         self.ctx.saving(self.ctx.session.save_model, model)
         self.demos.changed()
         self.ctx.scene.show_units(unit_geometry(model))
