@@ -20,7 +20,7 @@ import numpy as np
 import sklearn
 from sklearn.mixture import GaussianMixture
 
-from ngpca import NGPCA, _kernel, online
+from ngpca import NGPCA, _online_kernel, online
 from ngpca.datasets import make_demonstration
 from ngpca.sequence import fit_sequence, pairs, rollout
 
@@ -100,7 +100,7 @@ def main_table(P: np.ndarray) -> list[str]:
     """This project's figures on the 999 square pairs, and the peer's as ratios."""
     n_pairs = len(P)
     rate_numpy = online_rate(P, M_UNITS, 2_000, online.online_steps)
-    rate_kernel = online_rate(P, M_UNITS, 200_000, _kernel.online_steps)
+    rate_kernel = online_rate(P, M_UNITS, 200_000, _online_kernel.online_steps)
     t_batch = batch_time(P, M_UNITS)
     t_online_fit = best_time(lambda: NGPCA(n_units=M_UNITS, n_components=Q).fit(P))
 
@@ -173,7 +173,7 @@ def scaling_table() -> list[str]:
     for n_pairs, m in [(1_000, 20), (10_000, 20), (100_000, 20), (1_000, 10), (1_000, 40),
                        (1_000, 160)]:
         P = square_pairs(n_pairs)
-        rate = online_rate(P, m, 50_000, _kernel.online_steps, repeats=3)
+        rate = online_rate(P, m, 50_000, _online_kernel.online_steps, repeats=3)
         lines.append(f"| {n_pairs:,} | {m} | {rate:,.0f} | {batch_time(P, m, 3):.3f} s |")
     return lines
 

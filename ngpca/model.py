@@ -329,7 +329,7 @@ def _fit_online(model: NGPCA, P, state, rng, callback):
     eps_t = online.Schedule(*model.eps, n_iter)(t)
     rho_t = online.Schedule(*model.rho, n_iter)(t)
     if model.backend == "numba":
-        from ._kernel import online_steps
+        from ._online_kernel import online_steps
     else:
         online_steps = online.online_steps
     history = []

@@ -17,7 +17,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose, assert_array_equal
 
-from ngpca import _kernel, online
+from ngpca import _online_kernel, online
 from ngpca.recall import ConstrainedRecall, mask_constraint
 
 RTOL = 1e-9
@@ -49,7 +49,7 @@ def run_both(P, state, order, eps_t, rho_t, chunks, floor, ranking):
     for start, stop in zip(bounds[:-1], bounds[1:], strict=True):
         args = (P, order[start:stop], eps_t[start:stop], rho_t[start:stop])
         error_ref = online.online_steps(*args, *reference, floor, ranking)
-        error = _kernel.online_steps(*args, *compiled, floor, ranking)
+        error = _online_kernel.online_steps(*args, *compiled, floor, ranking)
         assert error == pytest.approx(error_ref, rel=RTOL, abs=1e-300)
         for got, want in zip(compiled, reference, strict=True):
             assert_close(got, want)
@@ -118,15 +118,15 @@ def test_kernel_rejects_an_unknown_ranking():
     P = anisotropic_patterns(rng, 10, 3)
     state = online.initial_units(P, 3, 1, rng)
     with pytest.raises(ValueError, match="ranking"):
-        _kernel.online_steps(P, np.array([0]), np.array([0.1]), np.array([1.0]), *state,
+        _online_kernel.online_steps(P, np.array([0]), np.array([0.1]), np.array([1.0]), *state,
                              1e-9, "euclidean")
 
 
 def test_importing_ngpca_compiles_nothing():
     code = (
-        "import ngpca, ngpca.recall, ngpca._kernel as k\n"
+        "import ngpca, ngpca.recall, ngpca._kernel as k, ngpca._online_kernel as o\n"
         "from numba.core.registry import CPUDispatcher\n"
-        "jitted = [f for f in vars(k).values() if isinstance(f, CPUDispatcher)]\n"
+        "jitted = [f for m in (k, o) for f in vars(m).values() if isinstance(f, CPUDispatcher)]\n"
         "assert jitted and not any(f.signatures for f in jitted), jitted\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True)

@@ -1,0 +1,587 @@
+"""The compiled (numba) online training of NGPCA, eq. 1-7 with RRLSA (eq. 5), and its cut-off.
+
+:func:`online_steps` runs the steps of the numpy reference :func:`ngpca.online.online_steps`
+with each unit's arithmetic in the same order, so the two agree to rounding. The loops run
+over the units, which numba vectorises. Everything is ``@njit(cache=True)`` in float64 and
+compiles lazily on the first call (importing this module compiles nothing).
+
+The cut-off
+-----------
+Late in training the neighbourhood range ``rho`` is small and the learning rate
+``alpha_r = eps exp(-r / rho)`` of eq. 1 falls below 1e-40 from rank 1 on. For unit ``j``
+there is a level ``B_j`` (:func:`_deviations`) below which no ``alpha``-term of eq. 1, 4 and
+5 can change a double of that unit: ``alpha |xi_i| < ulp(c_i) / 2`` for the centre,
+``alpha |r - v| < ulp(v) / 2`` for the residual variance, and in eq. 5
+``(1 - alpha) = 1`` and ``alpha y_l x_i < ulp(lambda_l w_li) / 2``. The step then
+ranks only the ``K`` units whose rank weight lies above ``min_j B_j`` (a partial selection
+instead of a full sort) and updates only them. The others are left as they are; the full
+update would leave their centres and ``v_res`` unchanged too and only re-normalise their
+eigenvectors, a change of an ulp or so (``tests/test_kernel.py`` bounds the difference).
+``cutoff=False`` runs every unit as the reference does.
+
+Layout: the state is copied into unit-last arrays, ``C`` (d, m), ``Wt`` (q, d, m), ``L``
+(q, m). The units a step updates are gathered into the first ``n`` columns of block arrays
+of the same layout, updated there (vectorised over the block) and scattered back. Shapes:
+``m`` units, ``d`` dimensions, ``q`` principal components.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .online import RANKINGS
+
+_VOLUME = RANKINGS.index("volume")  # the int code of ``ranking`` seen by the compiled loop
+_ALPHA_FLUSH = 1e-250  # smaller learning rates are set to 0 (see _rank_weights)
+_PARTIAL = 24  # up to this many ranks, partial selection; beyond, a full stable sort
+_RUN = 16  # the merge sort sorts runs of this many units by insertion, then merges them
+_SCALAR = 8  # fewer updated units go one by one (scalar loops), more as a block (vectorised)
+
+
+def online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor: float, ranking: str,
+                 cutoff: bool = True):
+    """Compiled :func:`ngpca.online.online_steps`: the same signature, semantics and result.
+
+    Parameters
+    ----------
+    P : ndarray, shape (N, d)
+        Training patterns.
+    order : ndarray of int, shape (n,)
+        Indices into ``P`` of the patterns to present, in order.
+    eps_t, rho_t : ndarray, shape (n,)
+        Learning rate and neighbourhood range of eq. 1 at each step.
+    centers : ndarray, shape (m, d), updated in place
+    W : ndarray, shape (m, d, q), updated in place
+    lam : ndarray, shape (m, q), updated in place
+    v_res : ndarray, shape (m,), updated in place
+    floor : float
+        Smallest eigenvalue and ``sigma^2`` allowed.
+    ranking : {"volume", "potential"}
+        Rank units by eq. 6 or by eq. 2.
+    cutoff : bool, default=True
+        Skip the units whose rank weight cannot change them (see the module docstring).
+
+    Returns
+    -------
+    float
+        Mean winner reconstruction error over these steps.
+    """
+    if ranking not in RANKINGS:
+        raise ValueError(f"ranking must be one of {list(RANKINGS)}; got {ranking!r}")
+    for name, arr in (("centers", centers), ("W", W), ("lam", lam), ("v_res", v_res)):
+        if arr.dtype != np.float64 or not arr.flags.c_contiguous:
+            raise ValueError(f"{name} must be a C-contiguous float64 array (updated in place)")
+    return _online_steps(
+        np.ascontiguousarray(P, dtype=np.float64),
+        np.ascontiguousarray(order, dtype=np.int64),
+        np.ascontiguousarray(eps_t, dtype=np.float64),
+        np.ascontiguousarray(rho_t, dtype=np.float64),
+        centers, W, lam, v_res, float(floor), RANKINGS.index(ranking), bool(cutoff),
+    )
+
+
+@njit(cache=True)
+def _online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking, cutoff):
+    """The loop of :func:`online_steps`; ``ranking`` is the index of its name in RANKINGS.
+
+    Besides the state, each unit keeps what its ranking distance needs and what changes
+    only when the unit is updated (:func:`_refresh`). A step that updates every unit does
+    so in place; one that updates the ``n < m`` leading ranks gathers them into blocks,
+    updates the blocks with the same code and scatters them back.
+    """
+    m, d, q = W.shape
+    C, Wt, L = _to_unit_last(centers, W, lam)
+    v = v_res.copy()
+    v_floor = floor * (d - q)
+    cache = np.empty((5 + q, m))
+    _refresh(C, Wt, L, v, v_floor, cache, m)
+    xi = np.empty((d, m))
+    y = np.empty((q, m))
+    residual = np.empty(m)
+    dist = np.empty(m)
+    top = np.empty(m, np.int64)
+    buffer = np.empty(m, np.int64)
+    alpha = np.empty(m)
+    unit_alpha = np.empty(m)
+    scratch = np.empty((3 * d + 2, m))
+    W_new = np.empty((q, d, m))
+    block = (np.empty((d, m)), np.empty((q, d, m)), np.empty((q, m)), np.empty(m),
+             np.empty((d, m)), np.empty((q, m)), np.empty(m), np.empty((5 + q, m)))
+    bC, bW, bL, bv, bxi, by, bres, bcache = block
+    volume = ranking == _VOLUME
+    total = 0.0
+    for k in range(order.shape[0]):
+        level = _deviations(P[order[k]], C, Wt, v, cache, volume, cutoff, xi, y, residual,
+                            dist, scratch)
+        n = _rank_weights(eps_t[k], rho_t[k], level, alpha)
+        _select(dist, n, top, buffer)
+        total += residual[top[0]]
+        if n == m:
+            for r in range(m):
+                unit_alpha[top[r]] = alpha[r]
+            _update(C, Wt, L, v, xi, y, residual, unit_alpha, m, floor, v_floor, W_new,
+                    scratch)
+            _refresh(C, Wt, L, v, v_floor, cache, m)
+        elif n < _SCALAR:
+            for r in range(n):
+                _update_unit(top[r], C, Wt, L, v, xi, y, residual, alpha[r], floor, v_floor,
+                             W_new, scratch)
+                _refresh_unit(top[r], C, Wt, L, v, v_floor, cache)
+        else:
+            _gather(top, n, C, Wt, L, v, xi, y, residual, bC, bW, bL, bv, bxi, by, bres)
+            _update(bC, bW, bL, bv, bxi, by, bres, alpha, n, floor, v_floor, W_new, scratch)
+            _refresh(bC, bW, bL, bv, v_floor, bcache, n)
+            _scatter(top, n, bC, bW, bL, bv, bcache, C, Wt, L, v, cache)
+    _from_unit_last(C, Wt, L, centers, W, lam)
+    v_res[:] = v
+    return total / max(order.shape[0], 1)
+
+
+@njit(cache=True)
+def _to_unit_last(centers, W, lam):
+    """Copies of the state with the unit index last: C (d, m), Wt (q, d, m), L (q, m)."""
+    m, d, q = W.shape
+    C = np.empty((d, m))
+    Wt = np.empty((q, d, m))
+    L = np.empty((q, m))
+    for j in range(m):
+        for i in range(d):
+            C[i, j] = centers[j, i]
+            for l in range(q):
+                Wt[l, i, j] = W[j, i, l]
+        for l in range(q):
+            L[l, j] = lam[j, l]
+    return C, Wt, L
+
+
+@njit(cache=True)
+def _from_unit_last(C, Wt, L, centers, W, lam):
+    """Write the unit-last copies back into ``centers`` (m, d), ``W`` (m, d, q), ``lam``."""
+    m, d, q = W.shape
+    for j in range(m):
+        for i in range(d):
+            centers[j, i] = C[i, j]
+            for l in range(q):
+                W[j, i, l] = Wt[l, i, j]
+        for l in range(q):
+            lam[j, l] = L[l, j]
+
+
+@njit(cache=True)
+def _refresh(C, Wt, L, v_res, v_floor, cache, n):
+    """Recompute the cached terms of the first ``n`` units from their state.
+
+    Rows of ``cache`` (5 + q, m): ``ln det Lambda + (d - q) ln sigma^2`` (eq. 2), ``V^(2/d)``
+    (eq. 7), ``sigma^2`` (eq. 3), ``min_i c_i^2`` (0 while ``v_res`` lies below its floor,
+    which the next update raises it to), ``min_{l,i} lambda_l |w_li|``, then
+    ``1 / lambda_l``. The log volume is the log of the product where that product is a
+    normal number (one logarithm instead of ``q + 1``), else the sum of the logs.
+    """
+    q, d, m = Wt.shape
+    for j in range(n):
+        cache[2, j] = v_res[j] / (d - q)
+        cache[3, j] = np.inf
+        cache[4, j] = np.inf
+    for l in range(q):
+        for j in range(n):
+            cache[5 + l, j] = 1.0 / L[l, j]
+    for i in range(d):
+        for j in range(n):
+            cache[3, j] = min(cache[3, j], C[i, j] * C[i, j])
+    for l in range(q):
+        for i in range(d):
+            for j in range(n):
+                cache[4, j] = min(cache[4, j], L[l, j] * abs(Wt[l, i, j]))
+    for j in range(n):
+        sigma2 = cache[2, j]
+        product = 1.0
+        for l in range(q):
+            product *= L[l, j]
+        for _ in range(d - q):
+            product *= sigma2
+        if 1e-300 < product < 1e300:
+            log_volume = np.log(product)
+        else:
+            log_volume = 0.0
+            for l in range(q):
+                log_volume += np.log(L[l, j])
+            log_volume += (d - q) * np.log(sigma2)
+        cache[0, j] = log_volume
+        cache[1, j] = np.exp(log_volume / d)
+        if not v_res[j] >= v_floor:
+            cache[3, j] = 0.0
+
+
+@njit(cache=True)
+def _refresh_unit(j, C, Wt, L, v_res, v_floor, cache):
+    """:func:`_refresh` of unit ``j`` alone, in scalar loops (the same arithmetic)."""
+    q, d, m = Wt.shape
+    sigma2 = v_res[j] / (d - q)
+    cache[2, j] = sigma2
+    smallest = np.inf
+    for i in range(d):
+        smallest = min(smallest, C[i, j] * C[i, j])
+    cache[3, j] = smallest if v_res[j] >= v_floor else 0.0
+    smallest = np.inf
+    product = 1.0
+    for l in range(q):
+        cache[5 + l, j] = 1.0 / L[l, j]
+        for i in range(d):
+            smallest = min(smallest, L[l, j] * abs(Wt[l, i, j]))
+        product *= L[l, j]
+    cache[4, j] = smallest
+    for _ in range(d - q):
+        product *= sigma2
+    if 1e-300 < product < 1e300:
+        log_volume = np.log(product)
+    else:
+        log_volume = 0.0
+        for l in range(q):
+            log_volume += np.log(L[l, j])
+        log_volume += (d - q) * np.log(sigma2)
+    cache[0, j] = log_volume
+    cache[1, j] = np.exp(log_volume / d)
+
+
+@njit(cache=True)
+def _deviations(x, C, Wt, v_res, cache, volume, cutoff, xi, y, residual, dist, scratch):
+    """Per unit: ``xi = x - c``, ``y = W^T xi``, reconstruction error and ranking distance.
+
+    ``x`` (d,); writes ``xi`` (d, m), ``y`` (q, m), ``residual`` (m,)
+    ``max(xi^T xi - y^T y, 0)`` and ``dist`` (m,): eq. 6 if ``volume`` else eq. 2, with
+    ``sigma^2 = v_res / (d - q)`` (eq. 3). Uses three rows of ``scratch``.
+
+    Returns
+    -------
+    float
+        With ``cutoff``, the cut-off level ``min_j B_j``: a rank weight ``alpha <= B_j``
+        leaves every double of unit ``j`` unchanged in eq. 1, 4 and 5 (bar the
+        re-normalisation of its eigenvectors). With ``|x_i^(l)| <= q |xi|``,
+        ``|y_l| <= |xi|`` and ``|r - v| <= max(|xi|^2, v)``: ``B_j = min(2^-54,
+        2^-55 min|c| / |xi|, 2^-56 min(1, v / |xi|^2), 2^-57 min lambda |w| / (q |xi|^2))``.
+        Without, -1.
+    """
+    q, d, m = Wt.shape
+    xx, yy, mahalanobis = scratch[0], scratch[1], scratch[2]
+    xx[:] = 0.0
+    yy[:] = 0.0
+    mahalanobis[:] = 0.0
+    for i in range(d):
+        for j in range(m):
+            xi[i, j] = x[i] - C[i, j]
+            xx[j] += xi[i, j] * xi[i, j]
+    for l in range(q):
+        y[l, :] = 0.0
+        for i in range(d):
+            for j in range(m):
+                y[l, j] += xi[i, j] * Wt[l, i, j]
+        for j in range(m):
+            yy[j] += y[l, j] * y[l, j]
+            mahalanobis[j] += y[l, j] * y[l, j] * cache[5 + l, j]
+    for j in range(m):
+        residual[j] = max(xx[j] - yy[j], 0.0)
+        quadratic = mahalanobis[j] + residual[j] / cache[2, j]
+        if volume:
+            dist[j] = quadratic * cache[1, j]  # eq. 6-7
+        else:
+            dist[j] = quadratic + cache[0, j]  # eq. 2
+    if not cutoff:
+        return -1.0
+    # per unit, with s = 1 / |xi|^2 and |r - v| <= max(|xi|^2, v): the three terms of B_j
+    centre, eigen, variance = np.inf, np.inf, np.inf
+    for j in range(m):
+        s = 1.0 / max(xx[j], 1e-300)
+        centre = min(centre, cache[3, j] * s)
+        eigen = min(eigen, cache[4, j] * s)
+        variance = min(variance, v_res[j] * s)
+    return min(2.0**-54, 2.0**-55 * np.sqrt(centre), 2.0**-57 / q * eigen,
+               2.0**-56 * min(variance, 1.0))
+
+
+@njit(cache=True)
+def _rank_weights(eps, rho, level, alpha):
+    """``alpha_r = eps exp(-r / rho)`` of eq. 1 for the ranks above the cut-off ``level``.
+
+    ``exp(-r / rho)`` is the running product of ``g = exp(-1 / rho)`` (one exponential a
+    step; within ``r`` ulps of the exponential of each rank). Writes ``alpha[r]`` for
+    ``r < n`` and returns ``n``: the first rank (at least 1) whose weight is ``<= level``,
+    or ``m`` if there is none. An ``alpha`` below ``_ALPHA_FLUSH`` is set to 0: what it
+    adds is far below the rounding of any state entry, but its products are subnormal
+    numbers, which cost the CPU about a hundred times a normal operation.
+    """
+    m = alpha.shape[0]
+    g = np.exp(-1.0 / rho)
+    power = 1.0
+    for r in range(m):
+        a = eps * power
+        if a < _ALPHA_FLUSH:
+            a = 0.0
+        if r > 0 and a <= level:
+            return r
+        alpha[r] = a
+        power = power * g if a > 0.0 else 0.0
+    return m
+
+
+@njit(cache=True)
+def _select(dist, n, top, buffer):
+    """The ``n`` units of smallest ``dist`` (m,) in increasing order into ``top[:n]``.
+
+    Ties are broken by unit index (a stable order), as in :func:`ngpca.online.ranks`. Up
+    to ``_PARTIAL`` ranks by insertion into a sorted list of ``n``, more by a merge sort
+    (``buffer`` (m,) is its workspace).
+    """
+    m = dist.shape[0]
+    if n <= _PARTIAL and n < m:
+        count = 0
+        for j in range(m):
+            if count == n and not dist[j] < dist[top[n - 1]]:
+                continue
+            k = min(count, n - 1)
+            while k > 0 and dist[top[k - 1]] > dist[j]:
+                top[k] = top[k - 1]
+                k -= 1
+            top[k] = j
+            count = min(count + 1, n)
+        return
+    for start in range(0, m, _RUN):
+        for j in range(start, min(start + _RUN, m)):
+            k = j
+            while k > start and dist[top[k - 1]] > dist[j]:
+                top[k] = top[k - 1]
+                k -= 1
+            top[k] = j
+    source, target = top, buffer
+    in_buffer = False
+    width = _RUN
+    while width < m:
+        for start in range(0, m, 2 * width):
+            middle, stop = min(start + width, m), min(start + 2 * width, m)
+            a, b = start, middle
+            for out in range(start, stop):
+                if b >= stop or (a < middle and not dist[source[b]] < dist[source[a]]):
+                    target[out] = source[a]
+                    a += 1
+                else:
+                    target[out] = source[b]
+                    b += 1
+        source, target = target, source
+        in_buffer = not in_buffer
+        width *= 2
+    if in_buffer:
+        top[:] = buffer
+@njit(cache=True)
+def _gather(top, n, C, Wt, L, v_res, xi, y, residual, bC, bW, bL, bv, bxi, by, bres):
+    """Copy the state and deviations of units ``top[:n]`` into the first ``n`` block
+    columns (the arrays prefixed ``b``, of the same shapes)."""
+    q, d, m = Wt.shape
+    for b in range(n):
+        j = top[b]
+        bv[b] = v_res[j]
+        bres[b] = residual[j]
+        for i in range(d):
+            bC[i, b] = C[i, j]
+            bxi[i, b] = xi[i, j]
+        for l in range(q):
+            bL[l, b] = L[l, j]
+            by[l, b] = y[l, j]
+            for i in range(d):
+                bW[l, i, b] = Wt[l, i, j]
+
+
+@njit(cache=True)
+def _scatter(top, n, bC, bW, bL, bv, bcache, C, Wt, L, v_res, cache):
+    """Write the first ``n`` block columns of the state and cache back to units
+    ``top[:n]``."""
+    q, d, m = Wt.shape
+    for b in range(n):
+        j = top[b]
+        v_res[j] = bv[b]
+        for i in range(d):
+            C[i, j] = bC[i, b]
+        for l in range(q):
+            L[l, j] = bL[l, b]
+            for i in range(d):
+                Wt[l, i, j] = bW[l, i, b]
+        for r in range(cache.shape[0]):
+            cache[r, j] = bcache[r, b]
+
+
+@njit(cache=True)
+def _update(C, Wt, L, v_res, xi, y, residual, alpha, n, floor, v_floor, W_new, scratch):
+    """Eq. 1, 5 and 4 on the first ``n`` units, in place, from the same ``xi = x - c``."""
+    d = C.shape[0]
+    for i in range(d):
+        for j in range(n):
+            C[i, j] += alpha[j] * xi[i, j]  # eq. 1
+    _rrlsa(Wt, L, xi, y, alpha, n, floor, W_new, scratch)
+    for j in range(n):
+        v_res[j] += alpha[j] * (residual[j] - v_res[j])  # eq. 4
+        v_res[j] = max(v_res[j], v_floor)
+
+
+@njit(cache=True)
+def _update_unit(j, C, Wt, L, v_res, xi, y, residual, alpha, floor, v_floor, W_new, scratch):
+    """:func:`_update` of unit ``j`` alone with learning rate ``alpha``, in scalar loops.
+
+    The arithmetic of :func:`_rrlsa` in the same order; ``W_new`` and ``scratch`` are used
+    in column ``j`` only.
+    """
+    q, d, m = Wt.shape
+    x = scratch[:d]
+    w = scratch[d : 2 * d]
+    column = scratch[2 * d : 3 * d]
+    for i in range(d):
+        C[i, j] += alpha * xi[i, j]  # eq. 1
+        x[i, j] = xi[i, j]
+    for l in range(q):  # eq. 5
+        s = 0.0
+        for i in range(d):
+            w[i, j] = (1.0 - alpha) * L[l, j] * Wt[l, i, j] + alpha * y[l, j] * x[i, j]
+            s += w[i, j] * w[i, j]
+        norm = np.sqrt(s)
+        L[l, j] = max(norm, floor)
+        for i in range(d):
+            x[i, j] = x[i, j] - y[l, j] * Wt[l, i, j]
+        if l > 0:
+            for k in range(l):
+                dot = 0.0
+                for i in range(d):
+                    dot += W_new[k, i, j] * w[i, j]
+                for i in range(d):
+                    w[i, j] = w[i, j] - dot * W_new[k, i, j]
+            s = 0.0
+            for i in range(d):
+                s += w[i, j] * w[i, j]
+            norm = np.sqrt(s)
+        if norm < 1e-12 * max(L[l, j], 1e-300):
+            norm = _keep_old_direction(Wt, W_new, l, j, w)
+        for i in range(d):
+            W_new[l, i, j] = w[i, j] / norm
+    _sort_eigenpairs(L, W_new, j, column)
+    for l in range(q):
+        for i in range(d):
+            Wt[l, i, j] = W_new[l, i, j]
+    v_res[j] += alpha * (residual[j] - v_res[j])  # eq. 4
+    v_res[j] = max(v_res[j], v_floor)
+
+
+@njit(cache=True)
+def _rrlsa(Wt, L, xi, y, alpha, n, floor, W_new, scratch):
+    """One RRLSA step (eq. 5) with interlocked Gram-Schmidt on the first ``n`` units.
+
+    The arithmetic of :func:`ngpca.online.rrlsa_step` in unit-last layout: ``Wt``
+    (q, d, m), ``L`` (q, m), ``xi`` (d, m) the deviations from the old centres, ``y`` (q, m)
+    ``= W^T xi``, ``alpha`` (m,). ``W_new`` (q, d, m) and ``scratch`` (3d + 2, m) are
+    workspace: the deflated patterns ``x^(l)``, the candidates ``w~_l`` and their norms.
+    """
+    q, d, m = Wt.shape
+    x = scratch[:d]
+    w = scratch[d : 2 * d]
+    column = scratch[2 * d : 3 * d]
+    norm = scratch[3 * d]
+    dot = scratch[3 * d + 1]
+    for i in range(d):
+        for j in range(n):
+            x[i, j] = xi[i, j]
+    for l in range(q):
+        for i in range(d):
+            for j in range(n):
+                w[i, j] = (1.0 - alpha[j]) * L[l, j] * Wt[l, i, j] + alpha[j] * y[l, j] * x[i, j]
+        _column_norms(w, n, norm)
+        for j in range(n):
+            L[l, j] = max(norm[j], floor)
+        for i in range(d):
+            for j in range(n):
+                x[i, j] = x[i, j] - y[l, j] * Wt[l, i, j]
+        if l > 0:
+            _orthogonalise(w, n, W_new, l, dot)
+            _column_norms(w, n, norm)
+        for j in range(n):
+            if norm[j] < 1e-12 * max(L[l, j], 1e-300):
+                norm[j] = _keep_old_direction(Wt, W_new, l, j, w)
+        for i in range(d):
+            for j in range(n):
+                W_new[l, i, j] = w[i, j] / norm[j]
+    for j in range(n):
+        _sort_eigenpairs(L, W_new, j, column)
+    for l in range(q):
+        for i in range(d):
+            for j in range(n):
+                Wt[l, i, j] = W_new[l, i, j]
+
+
+@njit(cache=True)
+def _column_norms(w, n, norm):
+    """Euclidean norm of each of the first ``n`` columns of ``w`` (d, m) into ``norm``."""
+    d = w.shape[0]
+    for j in range(n):
+        norm[j] = 0.0
+    for i in range(d):
+        for j in range(n):
+            norm[j] += w[i, j] * w[i, j]
+    for j in range(n):
+        norm[j] = np.sqrt(norm[j])
+
+
+@njit(cache=True)
+def _orthogonalise(w, n, W_new, l, dot):
+    """Gram-Schmidt: remove from each of the first ``n`` columns of ``w`` (d, m) its parts
+    along ``W_new[:l]`` (l, d, m), one vector after the other; ``dot`` (m,) is scratch."""
+    d = w.shape[0]
+    for k in range(l):
+        for j in range(n):
+            dot[j] = 0.0
+        for i in range(d):
+            for j in range(n):
+                dot[j] += W_new[k, i, j] * w[i, j]
+        for i in range(d):
+            for j in range(n):
+                w[i, j] = w[i, j] - dot[j] * W_new[k, i, j]
+
+
+@njit(cache=True)
+def _keep_old_direction(Wt, W_new, l, j, w):
+    """Unit ``j``'s candidate vanished: use its old ``w_l`` orthogonalised instead.
+
+    Overwrites column ``j`` of ``w`` (d, m) and returns its norm.
+    """
+    d = w.shape[0]
+    for i in range(d):
+        w[i, j] = Wt[l, i, j]
+    for k in range(l):
+        s = 0.0
+        for i in range(d):
+            s += W_new[k, i, j] * w[i, j]
+        for i in range(d):
+            w[i, j] = w[i, j] - s * W_new[k, i, j]
+    s = 0.0
+    for i in range(d):
+        s += w[i, j] * w[i, j]
+    return np.sqrt(s)
+
+
+@njit(cache=True)
+def _sort_eigenpairs(L, W, j, column):
+    """Stable insertion sort of unit ``j``'s eigenpairs by decreasing ``L[:, j]``.
+
+    ``L`` (q, m); the vectors ``W[:, :, j]`` (q, d, m) move with their eigenvalues;
+    ``column`` (d, m) is scratch (its column ``j`` is used).
+    """
+    q, d, m = W.shape
+    for l in range(1, q):
+        key = L[l, j]
+        if not L[l - 1, j] < key:
+            continue
+        for i in range(d):
+            column[i, j] = W[l, i, j]
+        k = l
+        while k > 0 and L[k - 1, j] < key:
+            L[k, j] = L[k - 1, j]
+            for i in range(d):
+                W[k, i, j] = W[k - 1, i, j]
+            k -= 1
+        L[k, j] = key
+        for i in range(d):
+            W[k, i, j] = column[i, j]
