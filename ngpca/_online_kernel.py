@@ -16,7 +16,8 @@ there is a level ``B_j`` (:func:`_deviations`) below which no ``alpha``-term of 
 ranks only the ``K`` units whose rank weight lies above ``min_j B_j`` (a partial selection
 instead of a full sort) and updates only them. The others are left as they are; the full
 update would leave their centres and ``v_res`` unchanged too and only re-normalise their
-eigenvectors, a change of an ulp or so (``tests/test_kernel.py`` bounds the difference).
+eigenvectors, a change of a few ulps (``tests/test_cutoff.py`` bounds the difference).
+Where the cut-off would skip fewer than half the units, the step runs untruncated.
 ``cutoff=False`` runs every unit as the reference does.
 
 Layout: the state is copied into unit-last arrays, ``C`` (d, m), ``Wt`` (q, d, m), ``L``
@@ -34,9 +35,9 @@ from .online import RANKINGS
 
 _VOLUME = RANKINGS.index("volume")  # the int code of ``ranking`` seen by the compiled loop
 _ALPHA_FLUSH = 1e-250  # smaller learning rates are set to 0 (see _rank_weights)
-_PARTIAL = 24  # up to this many ranks, partial selection; beyond, a full stable sort
+_PARTIAL = 32  # up to this many leading ranks by partial selection, more by a full sort
 _RUN = 16  # the merge sort sorts runs of this many units by insertion, then merges them
-_SCALAR = 8  # fewer updated units go one by one (scalar loops), more as a block (vectorised)
+_SCALAR = 4  # fewer updated units go one by one (scalar loops), more as a block (vectorised)
 
 
 def online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor: float, ranking: str,
@@ -115,6 +116,8 @@ def _online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking
         level = _deviations(P[order[k]], C, Wt, v, cache, volume, cutoff, xi, y, residual,
                             dist, scratch)
         n = _rank_weights(eps_t[k], rho_t[k], level, alpha)
+        if 2 * n > m:  # skipping fewer than half the units saves less than it costs
+            n = _rank_weights(eps_t[k], rho_t[k], -1.0, alpha)
         _select(dist, n, top, buffer)
         total += residual[top[0]]
         if n == m:
@@ -329,8 +332,8 @@ def _select(dist, n, top, buffer):
     """The ``n`` units of smallest ``dist`` (m,) in increasing order into ``top[:n]``.
 
     Ties are broken by unit index (a stable order), as in :func:`ngpca.online.ranks`. Up
-    to ``_PARTIAL`` ranks by insertion into a sorted list of ``n``, more by a merge sort
-    (``buffer`` (m,) is its workspace).
+    to ``_PARTIAL`` ranks by insertion into a sorted list of ``n`` (``O(m)`` compares and
+    a few insertions), more by a merge sort (``buffer`` (m,) is its workspace).
     """
     m = dist.shape[0]
     if n <= _PARTIAL and n < m:
@@ -426,40 +429,53 @@ def _update_unit(j, C, Wt, L, v_res, xi, y, residual, alpha, floor, v_floor, W_n
     """:func:`_update` of unit ``j`` alone with learning rate ``alpha``, in scalar loops.
 
     The arithmetic of :func:`_rrlsa` in the same order; ``W_new`` and ``scratch`` are used
-    in column ``j`` only.
+    in column ``j`` only (rows ``0..d-1`` hold ``x^(l)``, ``d..2d-1`` the candidate ``w~``).
+    Indexing instead of slicing keeps the loop free of array views.
     """
     q, d, m = Wt.shape
-    x = scratch[:d]
-    w = scratch[d : 2 * d]
-    column = scratch[2 * d : 3 * d]
     for i in range(d):
         C[i, j] += alpha * xi[i, j]  # eq. 1
-        x[i, j] = xi[i, j]
+        scratch[i, j] = xi[i, j]
     for l in range(q):  # eq. 5
         s = 0.0
         for i in range(d):
-            w[i, j] = (1.0 - alpha) * L[l, j] * Wt[l, i, j] + alpha * y[l, j] * x[i, j]
-            s += w[i, j] * w[i, j]
+            w = (1.0 - alpha) * L[l, j] * Wt[l, i, j] + alpha * y[l, j] * scratch[i, j]
+            scratch[d + i, j] = w
+            s += w * w
         norm = np.sqrt(s)
         L[l, j] = max(norm, floor)
         for i in range(d):
-            x[i, j] = x[i, j] - y[l, j] * Wt[l, i, j]
+            scratch[i, j] = scratch[i, j] - y[l, j] * Wt[l, i, j]
         if l > 0:
             for k in range(l):
                 dot = 0.0
                 for i in range(d):
-                    dot += W_new[k, i, j] * w[i, j]
+                    dot += W_new[k, i, j] * scratch[d + i, j]
                 for i in range(d):
-                    w[i, j] = w[i, j] - dot * W_new[k, i, j]
+                    scratch[d + i, j] = scratch[d + i, j] - dot * W_new[k, i, j]
             s = 0.0
             for i in range(d):
-                s += w[i, j] * w[i, j]
+                s += scratch[d + i, j] * scratch[d + i, j]
             norm = np.sqrt(s)
         if norm < 1e-12 * max(L[l, j], 1e-300):
-            norm = _keep_old_direction(Wt, W_new, l, j, w)
+            norm = _keep_old_direction(Wt, W_new, l, j, scratch[d : 2 * d])
         for i in range(d):
-            W_new[l, i, j] = w[i, j] / norm
-    _sort_eigenpairs(L, W_new, j, column)
+            W_new[l, i, j] = scratch[d + i, j] / norm
+    for l in range(1, q):  # eigenpairs by decreasing eigenvalue (stable insertion sort)
+        key = L[l, j]
+        if not L[l - 1, j] < key:
+            continue
+        for i in range(d):
+            scratch[i, j] = W_new[l, i, j]
+        k = l
+        while k > 0 and L[k - 1, j] < key:
+            L[k, j] = L[k - 1, j]
+            for i in range(d):
+                W_new[k, i, j] = W_new[k - 1, i, j]
+            k -= 1
+        L[k, j] = key
+        for i in range(d):
+            W_new[k, i, j] = scratch[i, j]
     for l in range(q):
         for i in range(d):
             Wt[l, i, j] = W_new[l, i, j]
@@ -486,15 +502,16 @@ def _rrlsa(Wt, L, xi, y, alpha, n, floor, W_new, scratch):
         for j in range(n):
             x[i, j] = xi[i, j]
     for l in range(q):
+        for j in range(n):
+            norm[j] = 0.0
         for i in range(d):
             for j in range(n):
                 w[i, j] = (1.0 - alpha[j]) * L[l, j] * Wt[l, i, j] + alpha[j] * y[l, j] * x[i, j]
-        _column_norms(w, n, norm)
-        for j in range(n):
-            L[l, j] = max(norm[j], floor)
-        for i in range(d):
-            for j in range(n):
+                norm[j] += w[i, j] * w[i, j]
                 x[i, j] = x[i, j] - y[l, j] * Wt[l, i, j]
+        for j in range(n):
+            norm[j] = np.sqrt(norm[j])
+            L[l, j] = max(norm[j], floor)
         if l > 0:
             _orthogonalise(w, n, W_new, l, dot)
             _column_norms(w, n, norm)
@@ -512,7 +529,7 @@ def _rrlsa(Wt, L, xi, y, alpha, n, floor, W_new, scratch):
                 Wt[l, i, j] = W_new[l, i, j]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _column_norms(w, n, norm):
     """Euclidean norm of each of the first ``n`` columns of ``w`` (d, m) into ``norm``."""
     d = w.shape[0]
@@ -525,7 +542,7 @@ def _column_norms(w, n, norm):
         norm[j] = np.sqrt(norm[j])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _orthogonalise(w, n, W_new, l, dot):
     """Gram-Schmidt: remove from each of the first ``n`` columns of ``w`` (d, m) its parts
     along ``W_new[:l]`` (l, d, m), one vector after the other; ``dot`` (m,) is scratch."""
@@ -562,7 +579,7 @@ def _keep_old_direction(Wt, W_new, l, j, w):
     return np.sqrt(s)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _sort_eigenpairs(L, W, j, column):
     """Stable insertion sort of unit ``j``'s eigenpairs by decreasing ``L[:, j]``.
 
