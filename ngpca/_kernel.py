@@ -41,72 +41,162 @@ def _winner(p, centers, G, log_terms, pi):
     return best, best_energy
 
 
+def pack(centers, A, G, log_terms, M) -> np.ndarray:
+    """One contiguous buffer of a recall's arrays, the layout :func:`unpack` reads.
+
+    A compiled call's cost is mostly checking its arguments' types (about 0.2 us an array),
+    so the per-step kernels take this one buffer instead of five arrays.
+    """
+    return np.concatenate([a.ravel() for a in (centers, A, G, log_terms, M)])
+
+
 @njit(cache=True)
-def complete_one(p, centers, A, G, log_terms, M):
+def unpack(packed, m, d, s):
+    """Views ``centers`` (m, d), ``A`` (m, s, d), ``G`` (m, d, d), ``log_terms`` (m,) and
+    ``M`` (d, s) of a buffer made by :func:`pack`."""
+    sizes = np.array([m * d, m * s * d, m * d * d, m, d * s])
+    ends = np.cumsum(sizes)
+    return (packed[: ends[0]].reshape((m, d)),
+            packed[ends[0] : ends[1]].reshape((m, s, d)),
+            packed[ends[1] : ends[2]].reshape((m, d, d)),
+            packed[ends[2] : ends[3]],
+            packed[ends[3] : ends[4]].reshape((d, s)))
+
+
+@njit(cache=True)
+def complete_one(p, packed, m, s):
     """Completed pattern and winner for one offset (``ConstrainedRecall.complete_reference``).
 
     Parameters
     ----------
     p : ndarray, shape (d,)
         Offset of eq. 9.
-    centers : ndarray, shape (m, d)
-    A : ndarray, shape (m, s, d)
-        ``A_j`` of eq. 11.
-    G : ndarray, shape (m, d, d)
-        Quadratic part of eq. 8 at each unit's minimiser.
-    log_terms : ndarray, shape (m,)
-        ``ln det Lambda_j + (d - q) ln sigma_j^2``.
-    M : ndarray, shape (d, s)
+    packed : ndarray
+        The recall's ``centers`` (m, d), ``A_j`` of eq. 11 (m, s, d), ``G`` (m, d, d) the
+        quadratic part of eq. 8 at each unit's minimiser, ``log_terms`` (m,)
+        ``ln det Lambda_j + (d - q) ln sigma_j^2`` and ``M`` (d, s), as :func:`pack`.
+    m, s : int
+        Units and free parameters.
 
     Returns
     -------
     z : ndarray, shape (d,)
         ``z* = M eta_j* + p`` (eq. 15).
     winner : int
+        -1 if ``p`` is not finite (then ``z`` is undefined).
     energy : float
         The winner's potential (eq. 8 at its minimiser).
     """
-    Z = np.empty((1, p.shape[0]))
+    d = p.shape[0]
+    Z = np.empty((1, d))
+    for i in range(d):
+        if not np.isfinite(p[i]):
+            return Z[0], -1, np.nan
+    centers, A, G, log_terms, M = unpack(packed, m, d, s)
     winner, energy = _winner(p, centers, G, log_terms, Z[0])
-    _complete_row(p.reshape(1, p.shape[0]), 0, centers, A, M, winner, Z)
+    _complete_row(p.reshape(1, d), 0, centers, A, M, winner, Z)
     return Z[0], winner, energy
 
 
-def complete_batch(P, centers, A, G, log_terms, M):
-    """:func:`complete_one` for every row of ``P`` (n, d), in the known subspace.
+@njit(cache=True)
+def complete_gated(p, packed, s, packed_current, s_current, start, stop, threshold):
+    """Two completions of eq. 9-11, 15 in one pass over the units, and a test between them.
+
+    The completion of ``p`` with the recall ``packed``, and the completion of
+    ``p_current``, ``p`` with every entry outside ``start:stop`` set to 0, with the recall
+    ``packed_current`` (both as :func:`pack`, ``m`` units each). Where the winners'
+    potentials differ by more than ``threshold`` (``not E - E_current <= threshold``) the
+    second is returned, else the first: :meth:`ngpca.sequence.Reproducer.predict`'s memory
+    test. Each completion's arithmetic is that of :func:`complete_one`.
+
+    Returns
+    -------
+    z : ndarray, shape (d,)
+    winner : int
+        -1 if ``p`` is not finite (then ``z`` is undefined).
+    """
+    d = p.shape[0]
+    Z = np.empty((1, d))
+    for i in range(d):
+        if not np.isfinite(p[i]):
+            return Z[0], -1
+    m = (packed.shape[0] - d * s) // (d + s * d + d * d + 1)
+    centers, A, G, log_terms, M = unpack(packed, m, d, s)
+    _, A_current, G_current, log_current, M_current = unpack(packed_current, m, d, s_current)
+    p_current = np.zeros((1, d))
+    p_current[0, start:stop] = p[start:stop]
+    pi = np.empty(d)
+    pi_current = np.empty(d)
+    best, best_current = 0, 0
+    best_energy, best_energy_current = np.inf, np.inf
+    for j in range(m):
+        for i in range(d):
+            pi[i] = p[i] - centers[j, i]
+            pi_current[i] = p_current[0, i] - centers[j, i]
+        energy, energy_current = 0.0, 0.0
+        for i in range(d):
+            row, row_current = 0.0, 0.0
+            for k in range(d):
+                row += G[j, i, k] * pi[k]
+                row_current += G_current[j, i, k] * pi_current[k]
+            energy += pi[i] * row
+            energy_current += pi_current[i] * row_current
+        energy += log_terms[j]
+        energy_current += log_current[j]
+        if energy < best_energy or j == 0:
+            best, best_energy = j, energy
+        if energy_current < best_energy_current or j == 0:
+            best_current, best_energy_current = j, energy_current
+    if not best_energy - best_energy_current <= threshold:
+        _complete_row(p_current, 0, centers, A_current, M_current, best_current, Z)
+        return Z[0], best_current
+    _complete_row(p.reshape(1, d), 0, centers, A, M, best, Z)
+    return Z[0], best
+
+
+def known_subspace(M, G, centers):
+    """What :func:`complete_batch` needs besides the recall's arrays, made once per ``M``.
 
     ``G_j M = 0`` (the potential at the minimiser does not change when ``p`` moves along
     the free directions), so with an orthonormal basis ``N`` (d, r), ``r = d - s``, of the
     directions orthogonal to ``M``: ``pi^T G_j pi = v^T H_j v`` with ``v = N^T pi`` and
-    ``H_j = N^T G_j N``. The energies then cost ``r (r + 1) / 2`` products per unit and
-    pattern, evaluated for blocks of patterns at once.
-
-    Parameters
-    ----------
-    P : ndarray, shape (n, d)
-        Offsets of eq. 9.
-    centers, A, G, log_terms, M
-        As :func:`complete_one`.
+    ``H_j = N^T G_j N``.
 
     Returns
     -------
-    Z : ndarray, shape (n, d)
-    winner : ndarray of int64, shape (n,)
+    N : ndarray, shape (d, r)
+    H : ndarray, shape (m, r, r)
+    Uc : ndarray, shape (m, r)
+        ``N^T c_j``.
     """
     N = np.ascontiguousarray(np.linalg.svd(M)[0][:, M.shape[1] :])  # (d, r)
-    H = np.ascontiguousarray(N.T @ G @ N)
-    return _complete_rows(P, centers, A, log_terms, M, N, H, centers @ N)
+    return N, np.ascontiguousarray(N.T @ G @ N), np.ascontiguousarray(centers @ N)
 
 
 _BLOCK = 64  # patterns whose energies are evaluated together (the vectorised loop)
 
 
 @njit(cache=True)
-def _complete_rows(P, centers, A, log_terms, M, N, H, Uc):
-    """The loop of :func:`complete_batch`.
+def complete_batch(P, centers, A, log_terms, M, N, H, Uc):
+    """:func:`complete_one` for every row of ``P`` (n, d), in the known subspace.
 
-    ``N`` (d, r) spans the known directions, ``H`` (m, r, r) holds ``N^T G_j N``, ``Uc``
-    (m, r) is ``N^T c_j``.
+    The energies cost ``r (r + 1) / 2`` products per unit and pattern in the known subspace
+    of :func:`known_subspace`, evaluated for blocks of ``_BLOCK`` patterns at once.
+
+    Parameters
+    ----------
+    P : ndarray, shape (n, d)
+        Offsets of eq. 9.
+    centers, A, log_terms, M
+        As :func:`complete_one`.
+    N, H, Uc
+        From :func:`known_subspace`: ``N`` (d, r) spans the known directions, ``H``
+        (m, r, r) holds ``N^T G_j N``, ``Uc`` (m, r) is ``N^T c_j``.
+
+    Returns
+    -------
+    Z : ndarray, shape (n, d)
+    winner : ndarray of int64, shape (n,)
     """
     n, d = P.shape
     m, r = Uc.shape

@@ -212,6 +212,7 @@ class NGPCA:
         self.n_iter_ = step
         self.history_ = np.array(history, dtype=float).reshape(-1, 2)
         self._recall_cache = OrderedDict()
+        self._mask_cache = OrderedDict()
 
     # -- recall -------------------------------------------------------------------------
     def _check_fitted(self) -> None:
@@ -249,19 +250,34 @@ class NGPCA:
         return _potential(X, *self.recall_parameters())
 
     def recall(self, M) -> ConstrainedRecall:
-        """The precomputed recall of eq. 10-11 for constraint matrix ``M`` (cached)."""
+        """The precomputed recall of eq. 10-11 for constraint matrix ``M``.
+
+        The last ``_RECALL_CACHE_SIZE`` (8) recalls are kept, keyed by the bytes of ``M``
+        (least recently used dropped first), so calling with the same ``M`` at every step
+        precomputes once.
+        """
         self._check_fitted()
         M = np.asarray(M, dtype=float)
         key = (M.shape, M.tobytes())
         cache = self.__dict__.setdefault("_recall_cache", OrderedDict())
-        if key in cache:
-            cache.move_to_end(key)
-            return cache[key]
-        solver = ConstrainedRecall(*self.recall_parameters(), M)
-        cache[key] = solver
-        if len(cache) > _RECALL_CACHE_SIZE:
-            cache.popitem(last=False)
+        solver = cache.get(key)
+        if solver is None:
+            solver = ConstrainedRecall(*self.recall_parameters(), M)
+        _remember(cache, key, solver)
         return solver
+
+    def _masked_recall(self, known, x: np.ndarray):
+        """The recall for a boolean mask and the mask as 1.0 (known) / 0.0, cached by the
+        mask's bytes."""
+        known = np.asarray(known)
+        key = (known.dtype.str, known.shape, known.tobytes())
+        cache = self.__dict__.setdefault("_mask_cache", OrderedDict())
+        entry = cache.get(key)
+        if entry is None:
+            M, _ = mask_constraint(known, x[:1])
+            entry = (self.recall(M), known.astype(float))
+        _remember(cache, key, entry)
+        return entry
 
     def complete(self, p, M):
         """Complete patterns in the constrained space ``z = M eta + p`` (eq. 9-11, 15).
@@ -281,9 +297,11 @@ class NGPCA:
             The unit(s) ``j*`` with the smallest potential.
         """
         self._check_fitted()
-        p, single = as_points(p, self.n_features_in_, "p")
-        z, winner = self.recall(M).complete(p)
-        return (z[0], int(winner[0])) if single else (z, winner)
+        single = np.asarray(p, dtype=np.float64)
+        if single.shape == (self.n_features_in_,):  # one pattern: the compiled call checks it
+            return self.recall(M).complete_one(single, "p")
+        p, _ = as_points(p, self.n_features_in_, "p")
+        return self.recall(M).complete(p)
 
     def complete_masked(self, x, known):
         """Complete the unknown dimensions of ``x`` given a boolean mask of known ones.
@@ -300,10 +318,13 @@ class NGPCA:
             As :meth:`complete`; the known entries of ``z`` equal those of ``x``.
         """
         self._check_fitted()
-        x, single = as_points(x, self.n_features_in_, "x")
-        M, p = mask_constraint(np.asarray(known), x)
-        z, winner = self.recall(M).complete(p)
-        return (z[0], int(winner[0])) if single else (z, winner)
+        single = np.asarray(x, dtype=np.float64)
+        if single.shape == (self.n_features_in_,):  # non-finite x stays so times 0 or 1
+            solver, keep = self._masked_recall(known, single[None])
+            return solver.complete_one(single * keep, "x")  # eq. 16, 21: unknown entries 0
+        x, _ = as_points(x, self.n_features_in_, "x")
+        solver, keep = self._masked_recall(known, x)
+        return solver.complete(x * keep)
 
     # -- files --------------------------------------------------------------------------
     def save(self, path) -> None:
@@ -318,6 +339,14 @@ class NGPCA:
         from .io import load_model
 
         return load_model(path)
+
+
+def _remember(cache: OrderedDict, key, value) -> None:
+    """Put ``value`` at ``key`` as the most recently used; keep ``_RECALL_CACHE_SIZE``."""
+    cache[key] = value
+    cache.move_to_end(key)
+    if len(cache) > _RECALL_CACHE_SIZE:
+        cache.popitem(last=False)
 
 
 def _fit_online(model: NGPCA, P, state, rng, callback):

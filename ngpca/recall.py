@@ -32,8 +32,8 @@ def precision_matrices(W: np.ndarray, lam: np.ndarray, sigma2: np.ndarray) -> np
     ndarray, shape (m, d, d)
     """
     d = W.shape[1]
-    inside = np.einsum("mdq,mq,meq->mde", W, 1.0 / lam, W)
-    projector = np.eye(d)[None] - np.einsum("mdq,meq->mde", W, W)
+    inside = (W / lam[:, None, :]) @ W.transpose(0, 2, 1)
+    projector = np.eye(d)[None] - W @ W.transpose(0, 2, 1)
     return inside + projector / sigma2[:, None, None]
 
 
@@ -53,6 +53,10 @@ class ConstrainedRecall:
 
     Attributes
     ----------
+    packed : ndarray
+        The arrays below in one buffer (:func:`ngpca._kernel.pack`); they are views of it.
+    centers : ndarray, shape (m, d)
+    M : ndarray, shape (d, s)
     A : ndarray, shape (m, s, d)
         ``A_j`` of eq. 11.
     G : ndarray, shape (m, d, d)
@@ -70,41 +74,48 @@ class ConstrainedRecall:
         if not np.isfinite(M).all() or np.linalg.matrix_rank(M) < M.shape[1]:
             raise ValueError("M must be finite and have full column rank")
         D = precision_matrices(W, lam, sigma2)
-        MtD = np.einsum("ds,mde->mse", M, D)
-        MtDM = np.einsum("mse,et->mst", MtD, M)
-        self.A = -np.linalg.solve(MtDM, MtD)  # eq. 11
-        B = np.eye(d)[None] + np.einsum("ds,mse->mde", M, self.A)
-        G = np.einsum("mdi,mde,mej->mij", B, D, B)
-        self.G = np.ascontiguousarray(0.5 * (G + G.transpose(0, 2, 1)))
-        self.A = np.ascontiguousarray(self.A)
-        self.log_terms = np.ascontiguousarray(log_volume_terms(lam, sigma2, d))
-        self.centers = np.ascontiguousarray(centers, dtype=float)
-        self.M = np.ascontiguousarray(M)
+        MtD = M.T @ D  # (m, s, d); explicit products: a three-operand einsum is O(d^4)
+        MtDM = MtD @ M
+        A = -np.linalg.solve(MtDM, MtD)  # eq. 11
+        B = np.eye(d)[None] + M @ A
+        G = B.transpose(0, 2, 1) @ D @ B
         from . import _kernel  # compiled on first use; importing ngpca stays light
 
+        m, s = centers.shape[0], M.shape[1]
+        self.packed = _kernel.pack(centers, A, 0.5 * (G + G.transpose(0, 2, 1)),
+                                   log_volume_terms(lam, sigma2, d), M)
+        self.centers, self.A, self.G, self.log_terms, self.M = _kernel.unpack(
+            self.packed, m, d, s)
+        self._sizes = (m, s)
         self._complete_one = _kernel.complete_one
         self._complete_batch = _kernel.complete_batch
+        self._kernel_subspace = _kernel.known_subspace
+        self._known_subspace = None  # for complete(): made on its first call
 
     def unit_potentials(self, p: np.ndarray) -> np.ndarray:
         """Eq. 8 at every unit's own minimiser, shape (n, m), for offsets ``p`` (n, d)."""
         pi = p[:, None, :] - self.centers[None]
-        return np.einsum("nmi,mij,nmj->nm", pi, self.G, pi) + self.log_terms
+        return np.einsum("nmi,mij,nmj->nm", pi, self.G, pi, optimize=True) + self.log_terms
 
-    def complete_one(self, p: np.ndarray):
+    def complete_one(self, p: np.ndarray, name: str = "p"):
         """Completed pattern ``z*`` (d,) and winning unit (int) for one offset ``p`` (d,).
 
         The compiled :func:`ngpca._kernel.complete_one`, the same result as
-        :meth:`complete_reference` on ``p[None, :]``.
+        :meth:`complete_reference` on ``p[None, :]``. ``name`` names ``p`` in the error
+        raised when it is not finite.
         """
-        z, winner, _ = self.complete_one_with_energy(p)
+        z, winner, _ = self.complete_one_with_energy(p, name)
         return z, winner
 
-    def complete_one_with_energy(self, p: np.ndarray):
+    def complete_one_with_energy(self, p: np.ndarray, name: str = "p"):
         """As :meth:`complete_one`, also returning the winner's potential (eq. 8), a float."""
         p = np.ascontiguousarray(p, dtype=np.float64)
         if p.shape != self.centers.shape[1:]:
-            raise ValueError(f"p must have shape {self.centers.shape[1:]}; got {p.shape}")
-        return self._complete_one(p, self.centers, self.A, self.G, self.log_terms, self.M)
+            raise ValueError(f"{name} must have shape {self.centers.shape[1:]}; got {p.shape}")
+        z, winner, energy = self._complete_one(p, self.packed, *self._sizes)
+        if winner < 0:
+            raise ValueError(f"{name} must be finite; it holds NaN or inf")
+        return z, winner, energy
 
     def complete(self, p: np.ndarray):
         """Completed patterns ``z*`` (n, d) and winning units (n,) for offsets ``p`` (n, d).
@@ -115,7 +126,10 @@ class ConstrainedRecall:
         p = np.ascontiguousarray(p, dtype=np.float64)
         if p.ndim != 2 or p.shape[1] != self.centers.shape[1]:
             raise ValueError(f"p must have shape (n, {self.centers.shape[1]}); got {p.shape}")
-        return self._complete_batch(p, self.centers, self.A, self.G, self.log_terms, self.M)
+        if self._known_subspace is None:
+            self._known_subspace = self._kernel_subspace(self.M, self.G, self.centers)
+        return self._complete_batch(p, self.centers, self.A, self.log_terms, self.M,
+                                    *self._known_subspace)
 
     def complete_reference(self, p: np.ndarray):
         """The numpy reference of :meth:`complete`: eq. 8 for every unit, argmin, eq. 10, 15."""

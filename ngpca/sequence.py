@@ -144,6 +144,9 @@ class Reproducer:
 
                 memory_threshold = float(chi2.ppf(0.999, (self.window - 2) * D))
         self.memory_threshold = memory_threshold
+        from . import _kernel  # compiled on first use
+
+        self._complete_gated = _kernel.complete_gated
         self.reset(x0)
 
     def reset(self, x0) -> None:
@@ -152,17 +155,37 @@ class Reproducer:
         if x0.shape != (self.point,) or not np.isfinite(x0).all():
             raise ValueError(f"start point must be {self.point} finite numbers; got {x0!r}")
         self.recent = deque([x0.copy()] * (self.window - 1), maxlen=self.window - 1)
+        self._p[:] = 0.0
+        self._p[self._known_slice] = np.tile(x0, self.window - 1)
 
     def predict(self) -> tuple[np.ndarray, int]:
-        """The next point (D,) of the sequence and the winning unit (eq. 15)."""
+        """The next point (D,) of the sequence and the winning unit (eq. 15).
+
+        One compiled pass over the units computes both completions of the memory test
+        (:func:`ngpca._kernel.complete_gated`); the result is :meth:`predict_reference`'s.
+        """
+        if self.window > 2:
+            z, winner = self._complete_gated(
+                self._p, self._recall.packed, self.point, self._recall_current.packed,
+                self._p.shape[0] - self.point, self._current_slice.start,
+                self._current_slice.stop, self.memory_threshold)
+            if winner < 0:
+                raise ValueError("the observed positions must be finite")
+        else:
+            z, winner = self._recall.complete_one(self._p)
+        return z[self._free_slice].copy(), winner
+
+    def predict_reference(self) -> tuple[np.ndarray, int]:
+        """:meth:`predict` with two separate recalls, the memory test in Python."""
         memory = list(self.recent)
         if self.reverse:
             memory.reverse()  # newest first: they come later in the demonstrated order
-        self._p[self._known_slice] = np.concatenate(memory)
-        z, winner, energy = self._recall.complete_one_with_energy(self._p)
+        p = np.zeros_like(self._p)
+        p[self._known_slice] = np.concatenate(memory)
+        z, winner, energy = self._recall.complete_one_with_energy(p)
         if self.window > 2:
-            p_current = np.zeros_like(self._p)
-            p_current[self._current_slice] = self._p[self._current_slice]
+            p_current = np.zeros_like(p)
+            p_current[self._current_slice] = p[self._current_slice]
             z_current, winner_current, energy_current = (
                 self._recall_current.complete_one_with_energy(p_current))
             if not energy - energy_current <= self.memory_threshold:
@@ -171,7 +194,15 @@ class Reproducer:
 
     def observe(self, x) -> None:
         """Feed back the measured position (D,) reached after the last prediction."""
-        self.recent.append(np.asarray(x, dtype=float).reshape(self.point))
+        x = np.asarray(x, dtype=float).reshape(self.point)
+        self.recent.append(x)
+        D, known = self.point, self._known_slice
+        if self.reverse:  # newest first: shift the memory towards the end
+            self._p[known.start + D : known.stop] = self._p[known.start : known.stop - D]
+            self._p[known.start : known.start + D] = x
+        else:
+            self._p[known.start : known.stop - D] = self._p[known.start + D : known.stop]
+            self._p[known.stop - D : known.stop] = x
 
 
 def next_point(model: NGPCA, x, reverse: bool = False) -> np.ndarray:

@@ -1,0 +1,127 @@
+"""The fused reproduction step (one compiled pass for both completions of the memory test)
+against Reproducer.predict_reference (two recalls, the test in Python), and the cached
+public recalls against the uncached ones."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from numpy.testing import assert_array_equal
+
+from ngpca import NGPCA
+from ngpca.datasets import make_demonstration
+from ngpca.recall import ConstrainedRecall, mask_constraint
+from ngpca.sequence import Reproducer, SequenceSettings, fit_sequence, identity_plant
+
+from .helpers import random_model
+
+
+@pytest.fixture(scope="module")
+def models():
+    _, X, _ = make_demonstration("figure_eight", seed=3)
+    return {window: fit_sequence(X, SequenceSettings(window=window), n_iter=4000)
+            for window in (2, 3, 4)}, X
+
+
+@pytest.mark.parametrize("window", [2, 3, 4])
+@pytest.mark.parametrize("reverse", [False, True])
+@pytest.mark.parametrize("start", [0.0, 0.05, 2.0])
+def test_fused_step_equals_the_two_recall_reference(models, window, reverse, start):
+    fitted, X = models
+    model = fitted[window]
+    rng = np.random.default_rng(window)
+    x0 = X[10] + start * np.array([1.0, -0.5, 0.3])
+    fused, reference = Reproducer(model, x0, reverse), Reproducer(model, x0, reverse)
+    gate_used = set()
+    for _ in range(150):
+        z, winner = fused.predict()
+        z_ref, winner_ref = reference.predict_reference()
+        assert_array_equal(z, z_ref)
+        assert winner == winner_ref
+        assert_array_equal(fused._p, reference._p)
+        x = identity_plant(z, 0.1, rng)
+        fused.observe(x)
+        reference.observe(x)
+        if window > 2:
+            gate_used.add(_memory_failed(reference))
+    if window > 2 and start == 2.0:
+        assert gate_used == {True, False}  # both branches of the memory test were taken
+
+
+def _memory_failed(reproducer: Reproducer) -> bool:
+    """Whether the reference's memory test rejects the memory at the current state."""
+    p = np.zeros_like(reproducer._p)
+    memory = list(reproducer.recent)[::-1] if reproducer.reverse else list(reproducer.recent)
+    p[reproducer._known_slice] = np.concatenate(memory)
+    energy = reproducer._recall.complete_one_with_energy(p)[2]
+    current = np.zeros_like(p)
+    current[reproducer._current_slice] = p[reproducer._current_slice]
+    energy_current = reproducer._recall_current.complete_one_with_energy(current)[2]
+    return not energy - energy_current <= reproducer.memory_threshold
+
+
+def test_fused_step_rejects_a_non_finite_observation(models):
+    model = models[0][4]
+    reproducer = Reproducer(model, models[1][0])
+    reproducer.observe([np.nan, 0.0, 0.0])
+    with pytest.raises(ValueError, match="finite"):
+        reproducer.predict()
+
+
+def test_cached_public_recalls_equal_fresh_recalls():
+    rng = np.random.default_rng(4)
+    model = random_model(7, 6, 2, rng)
+    known = np.array([True, False, True, True, False, True])
+    M, _ = mask_constraint(known, np.zeros((1, 6)))
+    fresh = ConstrainedRecall(*model.recall_parameters(), M)
+    for x in rng.normal(size=(20, 6)):
+        for _ in range(2):  # the second call is served from the cache
+            z, winner = model.complete_masked(x, known)
+            z_fresh, winner_fresh = fresh.complete_reference(np.where(known, x, 0.0)[None])
+            assert winner == winner_fresh[0]
+            np.testing.assert_allclose(z, z_fresh[0], rtol=1e-12, atol=1e-12)
+            assert_array_equal(z[known], x[known])
+            z2, winner2 = model.complete(np.where(known, x, 0.0), M)
+            assert_array_equal(z2, z)
+            assert winner2 == winner
+
+
+def test_recall_cache_stays_bounded():
+    rng = np.random.default_rng(5)
+    model = random_model(3, 5, 1, rng)
+    for k in range(40):
+        model.complete(rng.normal(size=5), rng.normal(size=(5, 2)))
+        known = np.array([(k >> b) & 1 == 1 for b in range(5)])
+        if known.any() and not known.all():
+            model.complete_masked(rng.normal(size=5), known)
+    assert len(model._recall_cache) <= 8 and len(model._mask_cache) <= 8
+
+
+@pytest.mark.parametrize("d", [200])
+def test_first_recall_at_high_dimension_is_the_gaussian_conditional(d):
+    """The matrices of eq. 10-11 at d = 200 (explicit products, no d^4 einsum): one unit's
+    completion is the conditional mean of its Gaussian."""
+    rng = np.random.default_rng(6)
+    model = random_model(1, d, 3, rng)
+    known = np.zeros(d, dtype=bool)
+    known[rng.choice(d, d // 2, replace=False)] = True
+    x = rng.normal(size=d)
+    z, _ = model.complete_masked(x, known)
+    c, W, lam, sigma2 = (a[0] for a in model.recall_parameters())
+    C = (W * lam) @ W.T + sigma2[()] * (np.eye(d) - W @ W.T)
+    i, o = known, ~known
+    expected = c[o] + C[np.ix_(o, i)] @ np.linalg.solve(C[np.ix_(i, i)], x[i] - c[i])
+    np.testing.assert_allclose(z[o], expected, rtol=1e-8, atol=1e-10)
+    assert_array_equal(z[i], x[i])
+
+
+def test_single_and_batch_public_completion_agree():
+    rng = np.random.default_rng(8)
+    model = NGPCA(n_units=5, n_components=1, n_iter=2000).fit(rng.normal(size=(300, 3)))
+    M = np.eye(3)[:, 2:]
+    P = np.c_[rng.normal(size=(30, 2)), np.zeros(30)]
+    Z, winners = model.complete(P, M)
+    for p, z, w in zip(P, Z, winners, strict=True):
+        z1, w1 = model.complete(p, M)
+        assert w1 == w
+        np.testing.assert_allclose(z1, z, rtol=1e-12, atol=1e-15)
