@@ -5,7 +5,14 @@
 ``@njit(cache=True)`` in float64 and compile lazily on their first call (importing this
 module compiles nothing); the compiled code is cached on disk beside this file.
 
-Shapes: ``m`` units, ``d`` dimensions, ``q`` principal components, ``s`` free parameters.
+``G_j M = 0`` (the potential at the minimiser does not change when ``p`` moves along the
+free directions), so with an orthonormal basis ``N`` (d, r), ``r = d - s``, of the
+directions orthogonal to ``M``: ``pi^T G_j pi = v^T H_j v`` with ``v = N^T p - N^T c_j`` and
+``H_j = N^T G_j N``. Every kernel evaluates the energies so, in ``r (r + 1) / 2`` products
+per unit, with the same arithmetic for one offset and for many.
+
+Shapes: ``m`` units, ``d`` dimensions, ``q`` principal components, ``s`` free parameters,
+``r = d - s`` known directions.
 """
 
 from __future__ import annotations
@@ -14,57 +21,115 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True)
-def _winner(p, centers, G, log_terms, pi):
-    """Unit with the smallest eq. 8 at its own minimiser, ``pi^T G_j pi + log_terms_j``, and
-    that smallest potential.
-
-    ``pi = p - c_j`` goes through the scratch ``pi`` (d,); the first unit wins ties, as
-    :func:`numpy.argmin`.
-    """
-    m, d = centers.shape
-    best = 0
-    best_energy = np.inf
-    for j in range(m):
-        for i in range(d):
-            pi[i] = p[i] - centers[j, i]
-        energy = 0.0
-        for i in range(d):
-            row = 0.0
-            for k in range(d):
-                row += G[j, i, k] * pi[k]
-            energy += pi[i] * row
-        energy += log_terms[j]
-        if energy < best_energy or j == 0:
-            best = j
-            best_energy = energy
-    return best, best_energy
-
-
-def pack(centers, A, G, log_terms, M) -> np.ndarray:
+def pack(centers, A, log_terms, M, G) -> np.ndarray:
     """One contiguous buffer of a recall's arrays, the layout :func:`unpack` reads.
 
-    A compiled call's cost is mostly checking its arguments' types (about 0.2 us an array),
-    so the per-step kernels take this one buffer instead of five arrays.
+    Besides ``centers`` (m, d), ``A`` (m, s, d), ``log_terms`` (m,) and ``M`` (d, s) it holds
+    the known subspace made from ``G`` (m, d, d): ``N`` (d, r), ``H = N^T G_j N`` (r, r, m)
+    and ``Uc = N^T c_j`` (r, m), unit index last. A compiled call's cost is mostly checking
+    its arguments' types, so the per-step kernels take this one buffer, not seven arrays.
     """
-    return np.concatenate([a.ravel() for a in (centers, A, G, log_terms, M)])
+    N = np.linalg.svd(M)[0][:, M.shape[1] :]
+    H = (N.T @ G @ N).transpose(1, 2, 0)  # unit-last: the energy loops run over the units
+    return np.concatenate([np.ascontiguousarray(a).ravel()
+                           for a in (centers, A, log_terms, M, N, H, (centers @ N).T)])
 
 
 @njit(cache=True)
 def unpack(packed, m, d, s):
-    """Views ``centers`` (m, d), ``A`` (m, s, d), ``G`` (m, d, d), ``log_terms`` (m,) and
-    ``M`` (d, s) of a buffer made by :func:`pack`."""
-    sizes = np.array([m * d, m * s * d, m * d * d, m, d * s])
-    ends = np.cumsum(sizes)
-    return (packed[: ends[0]].reshape((m, d)),
-            packed[ends[0] : ends[1]].reshape((m, s, d)),
-            packed[ends[1] : ends[2]].reshape((m, d, d)),
-            packed[ends[2] : ends[3]],
-            packed[ends[3] : ends[4]].reshape((d, s)))
+    """Views ``centers``, ``A``, ``log_terms``, ``M``, ``N``, ``H``, ``Uc`` of a buffer made
+    by :func:`pack`."""
+    r = d - s
+    _, e0, e1, e2, e3, e4, e5 = _offsets(m, d, s)
+    return (packed[:e0].reshape((m, d)), packed[e0:e1].reshape((m, s, d)), packed[e1:e2],
+            packed[e2:e3].reshape((d, s)), packed[e3:e4].reshape((d, r)),
+            packed[e4:e5].reshape((r, r, m)), packed[e5 : e5 + m * r].reshape((r, m)))
 
 
 @njit(cache=True)
-def complete_one(p, packed, m, s):
+def _units(packed, d, s):
+    """The number of units of a buffer made by :func:`pack`."""
+    r = d - s
+    return (packed.shape[0] - d * s - d * r) // (d + s * d + 1 + r * r + r)
+
+
+@njit(cache=True)
+def _offsets(m, d, s):
+    """Where ``centers``, ``A``, ``log_terms``, ``M``, ``N``, ``H``, ``Uc`` start in a
+    buffer made by :func:`pack` (the layout of :func:`unpack`)."""
+    r = d - s
+    e0 = m * d
+    e1 = e0 + m * s * d
+    e2 = e1 + m
+    e3 = e2 + d * s
+    e4 = e3 + d * r
+    return 0, e0, e1, e2, e3, e4, e4 + m * r * r
+
+
+@njit(cache=True)
+def _winner(p, packed, d, s):
+    """Unit with the smallest eq. 8 at its own minimiser and that smallest potential.
+
+    ``v^T H_j v + log_terms_j`` with ``v = N^T p - Uc_j`` (the module docstring), each
+    unit's sum in the order of :func:`complete_batch`, the loops over the units innermost
+    (vectorised); the first unit wins ties, as :func:`numpy.argmin`.
+    """
+    m = _units(packed, d, s)
+    _, _, o_log, _, o_N, o_H, o_Uc = _offsets(m, d, s)
+    r = d - s
+    energy = np.empty(m)
+    V = np.empty((r, m))
+    for j in range(m):
+        energy[j] = packed[o_log + j]
+    for a in range(r):
+        u = 0.0
+        for i in range(d):
+            u += packed[o_N + i * r + a] * p[i]
+        for j in range(m):
+            V[a, j] = u - packed[o_Uc + a * m + j]
+    for a in range(r):
+        for c in range(a, r):
+            h0, h1 = o_H + (a * r + c) * m, o_H + (c * r + a) * m
+            if c == a:
+                for j in range(m):
+                    energy[j] += packed[h0 + j] * V[a, j] * V[c, j]
+            else:
+                for j in range(m):
+                    energy[j] += (packed[h0 + j] + packed[h1 + j]) * V[a, j] * V[c, j]
+    best = 0
+    for j in range(1, m):
+        if energy[j] < energy[best]:
+            best = j
+    return best, energy[best]
+
+
+@njit(cache=True)
+def _complete_packed(p, packed, d, s, winner, z):
+    """``z = M A_j (p - c_j) + p`` (eq. 10, 15) for unit ``j = winner`` of ``packed``; the
+    arithmetic of :func:`_complete_row`."""
+    _, o_A, _, o_M, _, _, _ = _offsets(_units(packed, d, s), d, s)
+    for i in range(d):
+        z[i] = p[i]
+    for a in range(s):
+        eta = 0.0
+        row = o_A + (winner * s + a) * d
+        for i in range(d):
+            eta += packed[row + i] * (p[i] - packed[winner * d + i])
+        for i in range(d):
+            z[i] += packed[o_M + i * s + a] * eta
+
+
+@njit(cache=True)
+def _finite(p):
+    """Whether every entry of ``p`` (d,) is finite."""
+    for i in range(p.shape[0]):  # noqa: SIM110 (a generator would not compile)
+        if not np.isfinite(p[i]):
+            return False
+    return True
+
+
+@njit(cache=True)
+def complete_one(p, packed, s):
     """Completed pattern and winner for one offset (``ConstrainedRecall.complete_reference``).
 
     Parameters
@@ -72,11 +137,10 @@ def complete_one(p, packed, m, s):
     p : ndarray, shape (d,)
         Offset of eq. 9.
     packed : ndarray
-        The recall's ``centers`` (m, d), ``A_j`` of eq. 11 (m, s, d), ``G`` (m, d, d) the
-        quadratic part of eq. 8 at each unit's minimiser, ``log_terms`` (m,)
-        ``ln det Lambda_j + (d - q) ln sigma_j^2`` and ``M`` (d, s), as :func:`pack`.
-    m, s : int
-        Units and free parameters.
+        The recall's arrays (:func:`pack`): ``centers``, ``A_j`` of eq. 11, ``log_terms``
+        ``ln det Lambda_j + (d - q) ln sigma_j^2``, ``M`` and the known subspace.
+    s : int
+        Free parameters (columns of ``M``).
 
     Returns
     -------
@@ -89,25 +153,23 @@ def complete_one(p, packed, m, s):
     """
     d = p.shape[0]
     Z = np.empty((1, d))
-    for i in range(d):
-        if not np.isfinite(p[i]):
-            return Z[0], -1, np.nan
-    centers, A, G, log_terms, M = unpack(packed, m, d, s)
-    winner, energy = _winner(p, centers, G, log_terms, Z[0])
-    _complete_row(p.reshape(1, d), 0, centers, A, M, winner, Z)
+    if not _finite(p):
+        return Z[0], -1, np.nan
+    winner, energy = _winner(p, packed, d, s)
+    _complete_packed(p, packed, d, s, winner, Z[0])
     return Z[0], winner, energy
 
 
 @njit(cache=True)
 def complete_gated(p, packed, s, packed_current, s_current, start, stop, threshold):
-    """Two completions of eq. 9-11, 15 in one pass over the units, and a test between them.
+    """Two completions of eq. 9-11, 15 in one compiled call, and a test between them.
 
     The completion of ``p`` with the recall ``packed``, and the completion of
     ``p_current``, ``p`` with every entry outside ``start:stop`` set to 0, with the recall
-    ``packed_current`` (both as :func:`pack`, ``m`` units each). Where the winners'
+    ``packed_current`` (both as :func:`pack`, of the same units). Where the winners'
     potentials differ by more than ``threshold`` (``not E - E_current <= threshold``) the
     second is returned, else the first: :meth:`ngpca.sequence.Reproducer.predict`'s memory
-    test. Each completion's arithmetic is that of :func:`complete_one`.
+    test. Each completion is :func:`complete_one`'s.
 
     Returns
     -------
@@ -117,81 +179,26 @@ def complete_gated(p, packed, s, packed_current, s_current, start, stop, thresho
     """
     d = p.shape[0]
     Z = np.empty((1, d))
-    for i in range(d):
-        if not np.isfinite(p[i]):
-            return Z[0], -1
-    m = (packed.shape[0] - d * s) // (d + s * d + d * d + 1)
-    centers, A, G, log_terms, M = unpack(packed, m, d, s)
-    _, A_current, G_current, log_current, M_current = unpack(packed_current, m, d, s_current)
-    p_current = np.zeros((1, d))
-    p_current[0, start:stop] = p[start:stop]
-    pi = np.empty(d)
-    pi_current = np.empty(d)
-    best, best_current = 0, 0
-    best_energy, best_energy_current = np.inf, np.inf
-    for j in range(m):
-        for i in range(d):
-            pi[i] = p[i] - centers[j, i]
-            pi_current[i] = p_current[0, i] - centers[j, i]
-        energy, energy_current = 0.0, 0.0
-        for i in range(d):
-            row, row_current = 0.0, 0.0
-            for k in range(d):
-                row += G[j, i, k] * pi[k]
-                row_current += G_current[j, i, k] * pi_current[k]
-            energy += pi[i] * row
-            energy_current += pi_current[i] * row_current
-        energy += log_terms[j]
-        energy_current += log_current[j]
-        if energy < best_energy or j == 0:
-            best, best_energy = j, energy
-        if energy_current < best_energy_current or j == 0:
-            best_current, best_energy_current = j, energy_current
-    if not best_energy - best_energy_current <= threshold:
-        _complete_row(p_current, 0, centers, A_current, M_current, best_current, Z)
-        return Z[0], best_current
-    _complete_row(p.reshape(1, d), 0, centers, A, M, best, Z)
-    return Z[0], best
-
-
-def known_subspace(M, G, centers):
-    """What :func:`complete_batch` needs besides the recall's arrays, made once per ``M``.
-
-    ``G_j M = 0`` (the potential at the minimiser does not change when ``p`` moves along
-    the free directions), so with an orthonormal basis ``N`` (d, r), ``r = d - s``, of the
-    directions orthogonal to ``M``: ``pi^T G_j pi = v^T H_j v`` with ``v = N^T pi`` and
-    ``H_j = N^T G_j N``.
-
-    Returns
-    -------
-    N : ndarray, shape (d, r)
-    H : ndarray, shape (m, r, r)
-    Uc : ndarray, shape (m, r)
-        ``N^T c_j``.
-    """
-    N = np.ascontiguousarray(np.linalg.svd(M)[0][:, M.shape[1] :])  # (d, r)
-    return N, np.ascontiguousarray(N.T @ G @ N), np.ascontiguousarray(centers @ N)
+    if not _finite(p):
+        return Z[0], -1
+    p_current = np.zeros(d)
+    p_current[start:stop] = p[start:stop]
+    winner, energy = _winner(p, packed, d, s)
+    winner_current, energy_current = _winner(p_current, packed_current, d, s_current)
+    if not energy - energy_current <= threshold:
+        _complete_packed(p_current, packed_current, d, s_current, winner_current, Z[0])
+        return Z[0], winner_current
+    _complete_packed(p, packed, d, s, winner, Z[0])
+    return Z[0], winner
 
 
 _BLOCK = 64  # patterns whose energies are evaluated together (the vectorised loop)
 
 
 @njit(cache=True)
-def complete_batch(P, centers, A, log_terms, M, N, H, Uc):
-    """:func:`complete_one` for every row of ``P`` (n, d), in the known subspace.
-
-    The energies cost ``r (r + 1) / 2`` products per unit and pattern in the known subspace
-    of :func:`known_subspace`, evaluated for blocks of ``_BLOCK`` patterns at once.
-
-    Parameters
-    ----------
-    P : ndarray, shape (n, d)
-        Offsets of eq. 9.
-    centers, A, log_terms, M
-        As :func:`complete_one`.
-    N, H, Uc
-        From :func:`known_subspace`: ``N`` (d, r) spans the known directions, ``H``
-        (m, r, r) holds ``N^T G_j N``, ``Uc`` (m, r) is ``N^T c_j``.
+def complete_batch(P, packed, s):
+    """:func:`complete_one` for every row of ``P`` (n, d), the same arithmetic, with the
+    energies of ``_BLOCK`` patterns evaluated together (vectorised).
 
     Returns
     -------
@@ -199,7 +206,9 @@ def complete_batch(P, centers, A, log_terms, M, N, H, Uc):
     winner : ndarray of int64, shape (n,)
     """
     n, d = P.shape
-    m, r = Uc.shape
+    m = _units(packed, d, s)
+    centers, A, log_terms, M, N, H, Uc = unpack(packed, m, d, s)
+    r = d - s
     U = np.empty((r, _BLOCK))
     V = np.empty((r, _BLOCK))
     energy = np.empty(_BLOCK)
@@ -220,11 +229,11 @@ def complete_batch(P, centers, A, log_terms, M, N, H, Uc):
         for j in range(m):
             for a in range(r):
                 for b in range(nb):
-                    V[a, b] = U[a, b] - Uc[j, a]
+                    V[a, b] = U[a, b] - Uc[a, j]
             energy[:] = log_terms[j]
             for a in range(r):
                 for c in range(a, r):
-                    h = H[j, a, c] if c == a else H[j, a, c] + H[j, c, a]
+                    h = H[a, c, j] if c == a else H[a, c, j] + H[c, a, j]
                     for b in range(nb):
                         energy[b] += h * V[a, b] * V[c, b]
             for b in range(nb):

@@ -54,7 +54,8 @@ class ConstrainedRecall:
     Attributes
     ----------
     packed : ndarray
-        The arrays below in one buffer (:func:`ngpca._kernel.pack`); they are views of it.
+        ``centers``, ``A``, ``log_terms``, ``M`` and the known subspace of ``G`` in one buffer
+        (:func:`ngpca._kernel.pack`); the first four attributes below are views of it.
     centers : ndarray, shape (m, d)
     M : ndarray, shape (d, s)
     A : ndarray, shape (m, s, d)
@@ -82,15 +83,11 @@ class ConstrainedRecall:
         from . import _kernel  # compiled on first use; importing ngpca stays light
 
         m, s = centers.shape[0], M.shape[1]
-        self.packed = _kernel.pack(centers, A, 0.5 * (G + G.transpose(0, 2, 1)),
-                                   log_volume_terms(lam, sigma2, d), M)
-        self.centers, self.A, self.G, self.log_terms, self.M = _kernel.unpack(
-            self.packed, m, d, s)
-        self._sizes = (m, s)
+        self.G = np.ascontiguousarray(0.5 * (G + G.transpose(0, 2, 1)))
+        self.packed = _kernel.pack(centers, A, log_volume_terms(lam, sigma2, d), M, self.G)
+        self.centers, self.A, self.log_terms, self.M = _kernel.unpack(self.packed, m, d, s)[:4]
         self._complete_one = _kernel.complete_one
         self._complete_batch = _kernel.complete_batch
-        self._kernel_subspace = _kernel.known_subspace
-        self._known_subspace = None  # for complete(): made on its first call
 
     def unit_potentials(self, p: np.ndarray) -> np.ndarray:
         """Eq. 8 at every unit's own minimiser, shape (n, m), for offsets ``p`` (n, d)."""
@@ -112,7 +109,7 @@ class ConstrainedRecall:
         p = np.ascontiguousarray(p, dtype=np.float64)
         if p.shape != self.centers.shape[1:]:
             raise ValueError(f"{name} must have shape {self.centers.shape[1:]}; got {p.shape}")
-        z, winner, energy = self._complete_one(p, self.packed, *self._sizes)
+        z, winner, energy = self._complete_one(p, self.packed, self.M.shape[1])
         if winner < 0:
             raise ValueError(f"{name} must be finite; it holds NaN or inf")
         return z, winner, energy
@@ -126,10 +123,7 @@ class ConstrainedRecall:
         p = np.ascontiguousarray(p, dtype=np.float64)
         if p.ndim != 2 or p.shape[1] != self.centers.shape[1]:
             raise ValueError(f"p must have shape (n, {self.centers.shape[1]}); got {p.shape}")
-        if self._known_subspace is None:
-            self._known_subspace = self._kernel_subspace(self.M, self.G, self.centers)
-        return self._complete_batch(p, self.centers, self.A, self.log_terms, self.M,
-                                    *self._known_subspace)
+        return self._complete_batch(p, self.packed, self.M.shape[1])
 
     def complete_reference(self, p: np.ndarray):
         """The numpy reference of :meth:`complete`: eq. 8 for every unit, argmin, eq. 10, 15."""
