@@ -23,7 +23,6 @@ from .potentials import log_volume_terms, sigma2_from_residual
 if TYPE_CHECKING:
     from .model import NGPCA
 
-_CHUNK_ELEMENTS = 1 << 20  # bound on the per-chunk temporaries (rows x m (q + 1), rows x d^2)
 
 
 def fit_batch(model: NGPCA, P: np.ndarray, state, rng: np.random.Generator, callback):
@@ -55,12 +54,10 @@ def fit_batch(model: NGPCA, P: np.ndarray, state, rng: np.random.Generator, call
     offset = P.mean(axis=0)
     X = P - offset  # centred: the moment sums below lose less to cancellation
     history = []
+    products = second_moment_products(X)
     for epoch, rho in enumerate(np.geomspace(*model.rho, model.n_epochs), start=1):
-        dist, residual = ranking_distances(X, centers - offset, W, lam, v_res, model.ranking)
-        winner = np.argmin(dist, axis=1)  # rank 0
-        error = float(residual[np.arange(len(X)), winner].mean())
-        h = np.exp(-ranks(dist) / rho)
-        _update_units(X, h, offset, state, model.variance_floor_)
+        h, error = rank_weights(X, centers - offset, W, lam, v_res, model.ranking, rho)
+        _update_units(X, h, products, offset, state, model.variance_floor_)
         history.append((epoch, error))
         model._publish(state, epoch, history)
         if callback is not None and callback(epoch, model) is True:
@@ -68,8 +65,12 @@ def fit_batch(model: NGPCA, P: np.ndarray, state, rng: np.random.Generator, call
     return history
 
 
-def ranking_distances(X, centers, W, lam, v_res, ranking: str):
-    """The online trainer's ranking distance of every pattern to every unit.
+def rank_weights(X, centers, W, lam, v_res, ranking: str, rho: float):
+    """Rank weights ``h_ij = exp(-r_ij / rho)`` of every pattern for every unit.
+
+    The rank ``r_ij`` orders the units by the online trainer's distance, eq. 6 or eq. 2,
+    0 for the closest, ties broken by unit index (compiled:
+    :func:`ngpca._batch_kernel.rank_weights`).
 
     Parameters
     ----------
@@ -80,58 +81,28 @@ def ranking_distances(X, centers, W, lam, v_res, ranking: str):
     lam : ndarray, shape (m, q)
     v_res : ndarray, shape (m,)
     ranking : {"volume", "potential"}
-        Eq. 6 (the quadratic terms of eq. 2 times ``V^(2/d)``, eq. 7) or eq. 2.
+    rho : float
 
     Returns
     -------
-    dist : ndarray, shape (N, m)
-    residual : ndarray, shape (N, m)
-        Reconstruction errors ``max(xi^T xi - y^T y, 0)``, ``xi = x - c_j``, ``y = W^T xi``.
+    h : ndarray, shape (N, m)
+    error : float
+        Mean winner (rank 0) reconstruction error ``max(xi^T xi - y^T y, 0)``.
     """
+    from ._batch_kernel import rank_weights as compiled  # compiled on first use
+
     m, d, q = W.shape
     sigma2 = sigma2_from_residual(v_res, d, q)
     log_volume = log_volume_terms(lam, sigma2, d)
-    # one product gives W^T x for every unit and component (columns l m + j) and c^T x
-    project = np.hstack([W.transpose(1, 2, 0).reshape(d, q * m), centers.T])
-    cW = np.einsum("md,mdq->qm", centers, W)
-    cc = np.einsum("md,md->m", centers, centers)
-    inverse_lam = 1.0 / lam.T
-    dist = np.empty((len(X), m))
-    residual = np.empty((len(X), m))
-    rows = max(1, _CHUNK_ELEMENTS // (m * (q + 1)))
-    for start in range(0, len(X), rows):
-        x = X[start : start + rows]
-        products = x @ project
-        y2 = np.square(products[:, : q * m].reshape(len(x), q, m) - cW)  # (W^T (x - c))^2
-        xx = np.einsum("nd,nd->n", x, x)[:, None] - 2.0 * products[:, q * m :] + cc
-        res = np.maximum(xx - y2.sum(axis=1), 0.0)
-        quadratic = np.einsum("nqm,qm->nm", y2, inverse_lam) + res / sigma2
-        if ranking == "volume":
-            dist[start : start + rows] = quadratic * np.exp(log_volume / d)  # eq. 6-7
-        else:
-            dist[start : start + rows] = quadratic + log_volume  # eq. 2
-        residual[start : start + rows] = res
-    return dist, residual
+    if ranking == "volume":  # eq. 6-7: the quadratic terms times V^(2/d)
+        factor, shift = np.exp(log_volume / d), np.zeros(m)
+    else:  # eq. 2
+        factor, shift = np.ones(m), log_volume
+    return compiled(np.ascontiguousarray(X, dtype=float), np.ascontiguousarray(centers), W,
+                    1.0 / lam, sigma2, factor, shift, np.exp(-np.arange(m) / rho))
 
 
-def ranks(dist: np.ndarray) -> np.ndarray:
-    """Rank of every unit for every pattern, 0 for the closest (ties broken by index).
-
-    Parameters
-    ----------
-    dist : ndarray, shape (N, m)
-
-    Returns
-    -------
-    ndarray of int, shape (N, m)
-    """
-    order = np.argsort(dist, axis=1, kind="stable")
-    r = np.empty_like(order)
-    np.put_along_axis(r, order, np.arange(dist.shape[1])[None, :], axis=1)
-    return r
-
-
-def _update_units(X, h, offset, state, floor: float) -> None:
+def _update_units(X, h, products, offset, state, floor: float) -> None:
     """Weighted means and weighted local PCA of every unit; the state is updated in place.
 
     Parameters
@@ -140,6 +111,8 @@ def _update_units(X, h, offset, state, floor: float) -> None:
         Centred patterns ``P - offset``.
     h : ndarray, shape (N, m)
         Rank weights ``exp(-r_ij / rho)``.
+    products : ndarray, shape (N, d (d + 1) / 2)
+        :func:`second_moment_products` of ``X``.
     offset : ndarray, shape (d,)
     state : (centers, W, lam, v_res)
     floor : float
@@ -151,9 +124,11 @@ def _update_units(X, h, offset, state, floor: float) -> None:
     m, d, q = W.shape
     total = h.sum(axis=0)
     alive = total > np.finfo(float).tiny
-    h, total = h[:, alive], total[alive]
+    if not alive.all():
+        h = h[:, alive]
+    total = total[alive]
     mean = (h.T @ X) / total[:, None]
-    covariance = weighted_second_moments(X, h) / total[:, None, None]
+    covariance = weighted_second_moments(products, h, d) / total[:, None, None]
     covariance -= np.einsum("md,me->mde", mean, mean)
     values, vectors = np.linalg.eigh(covariance)  # ascending
     centers[alive] = mean + offset
@@ -163,22 +138,28 @@ def _update_units(X, h, offset, state, floor: float) -> None:
     v_res[alive] = sigma2 * (d - q)
 
 
-def weighted_second_moments(X: np.ndarray, h: np.ndarray) -> np.ndarray:
-    """``sum_i h_ij x_i x_i^T`` for every unit ``j``, in chunks of patterns.
+def second_moment_products(X: np.ndarray) -> np.ndarray:
+    """``x_a x_b`` for ``a <= b`` of every pattern, shape (N, d (d + 1) / 2), made once per fit
+    (the patterns do not change between epochs)."""
+    upper = np.triu_indices(X.shape[1])
+    return X[:, upper[0]] * X[:, upper[1]]
+
+
+def weighted_second_moments(products: np.ndarray, h: np.ndarray, d: int) -> np.ndarray:
+    """``sum_i h_ij x_i x_i^T`` for every unit ``j`` from :func:`second_moment_products`.
 
     Parameters
     ----------
-    X : ndarray, shape (N, d)
+    products : ndarray, shape (N, d (d + 1) / 2)
     h : ndarray, shape (N, m)
+    d : int
 
     Returns
     -------
     ndarray, shape (m, d, d)
     """
-    d = X.shape[1]
-    moments = np.zeros((h.shape[1], d * d))
-    rows = max(1, _CHUNK_ELEMENTS // (d * d))
-    for start in range(0, len(X), rows):
-        x = X[start : start + rows]
-        moments += h[start : start + rows].T @ (x[:, :, None] * x[:, None, :]).reshape(len(x), -1)
-    return moments.reshape(-1, d, d)
+    upper = np.triu_indices(d)
+    moments = np.empty((h.shape[1], d, d))
+    moments[:, upper[0], upper[1]] = h.T @ products
+    moments[:, upper[1], upper[0]] = moments[:, upper[0], upper[1]]
+    return moments

@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from numpy.testing import assert_allclose, assert_array_equal
 
 from ngpca import NGPCA, online
-from ngpca.batch import fit_batch, ranking_distances, ranks
+from ngpca.batch import fit_batch, rank_weights
 from ngpca.potentials import potential, volume_normalised_distance
 
 D = 4
@@ -98,8 +98,8 @@ def test_a_unit_without_weight_keeps_its_state():
 
 @settings(max_examples=40, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), m=st.integers(1, 12), d=st.integers(2, 7),
-       q=st.integers(1, 4), n=st.integers(1, 60))
-def test_ranking_distances_are_the_online_trainers(seed, m, d, q, n):
+       q=st.integers(1, 4), n=st.integers(1, 300), rho=st.floats(0.05, 5.0))
+def test_rank_weights_follow_the_online_trainers_ranking(seed, m, d, q, n, rho):
     q = min(q, d - 1)
     rng = np.random.default_rng(seed)
     X = rng.standard_normal((n, d))
@@ -111,15 +111,20 @@ def test_ranking_distances_are_the_online_trainers(seed, m, d, q, n):
     xi = X[:, None, :] - centers[None]
     y = np.einsum("nmd,mdq->nmq", xi, W)
     residual = np.maximum((xi * xi).sum(2) - (y * y).sum(2), 0.0)
+    for ranking, dist in (("volume", volume_normalised_distance(xi, W, lam, sigma2)),
+                          ("potential", potential(X, centers, W, lam, sigma2))):
+        h, error = rank_weights(X, centers, W, lam, v_res, ranking, rho)
+        expected = np.exp(-np.array([online.ranks(row) for row in dist]) / rho)
+        assert_allclose(h, expected, rtol=1e-12)
+        winner = dist.argmin(axis=1)
+        assert error == pytest.approx(residual[np.arange(n), winner].mean(), rel=1e-8,
+                                      abs=1e-12)
 
-    dist, res = ranking_distances(X, centers, W, lam, v_res, "volume")
-    assert_allclose(dist, volume_normalised_distance(xi, W, lam, sigma2), rtol=1e-8)
-    assert_allclose(res, residual, rtol=1e-8, atol=1e-12)
-    dist, _ = ranking_distances(X, centers, W, lam, v_res, "potential")
-    assert_allclose(dist, potential(X, centers, W, lam, sigma2), rtol=1e-8, atol=1e-12)
 
-
-def test_ranks_break_ties_by_unit_index():
-    dist = np.array([[2.0, 1.0, 1.0, 0.5], [3.0, 3.0, 3.0, 3.0]])
-    assert_array_equal(ranks(dist), [[3, 1, 2, 0], [0, 1, 2, 3]])
-    assert_array_equal(ranks(dist)[0], online.ranks(dist[0]))
+def test_rank_weights_break_ties_by_unit_index():
+    X = np.zeros((3, 2))
+    centers = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, 2.0]])  # 0, 1, 2 tie
+    W = np.broadcast_to(np.array([[1.0], [0.0]]), (4, 2, 1)).copy()
+    lam, v_res = np.ones((4, 1)), np.ones(4)
+    h, _ = rank_weights(X, centers, W, lam, v_res, "potential", 1.0)
+    assert_allclose(h, np.exp(-np.array([[0, 1, 2, 3]] * 3)))
