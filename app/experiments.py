@@ -206,7 +206,7 @@ def noise_sweep(model: NGPCA, path, levels: Sequence[float] = (0.0, 0.05, 0.1, 0
 
 
 def kinematics_sweep(arm: Arm, unit_counts: Sequence[int] = (10, 40, 160),
-                     n_samples: int = 20_000, n_test: int = 2000, n_iter: int = 100_000,
+                     n_samples: int = 20_000, n_test: int = 2000, n_iter: int = 300_000,
                      seed: int = 0, progress: Progress | None = None) -> list[dict]:
     """Learned forward and inverse kinematics errors against the number of units.
 

@@ -1,16 +1,20 @@
 """Speed benchmarks of NGPCA Studio against a Gaussian-mixture peer; prints markdown tables.
 
-Run as ``python benchmarks/run.py`` (about a minute). The data is a planted trajectory: a
-noisy 10 cm square (2 mm noise, 1000 samples, :func:`ngpca.datasets.make_demonstration`)
-turned into the paper's pairs ``(x_i, x_{i+1})`` (eq. 12), so d = 6. Every figure is the
-best of a few repeats after a warm-up, so numba's compile time is excluded. The peer is
-scikit-learn's ``GaussianMixture(20, covariance_type="full")`` with Gaussian mixture
-regression (GMR) as its recall, precomputed and in numpy.
+Run as ``python -m benchmarks.run`` from the repository root (a few minutes; ``-m`` so that
+the checkout's packages are measured, not an installed copy). The data is a planted
+trajectory: a noisy 10 cm square (2 mm noise, 1000 samples,
+:func:`ngpca.datasets.make_demonstration`) turned into the paper's pairs
+``(x_i, x_{i+1})`` (eq. 12), so d = 6; the app's default runs on ``static/square.csv``.
+Every figure is the best of a few repeats after a warm-up, so numba's compile time is
+excluded. The peer is scikit-learn's ``GaussianMixture(20, covariance_type="full")`` with
+Gaussian mixture regression (GMR) as its recall, precomputed and in numpy. The machine has
+two cores shared with other work: the load average is printed first.
 """
 
 from __future__ import annotations
 
 import os
+import pathlib
 import platform
 import time
 from collections.abc import Callable
@@ -20,12 +24,16 @@ import numpy as np
 import sklearn
 from sklearn.mixture import GaussianMixture
 
+from app.kinematics import Arm
+from app.learned_kinematics import fit_kinematics, kinematics_errors, kinematics_patterns
 from ngpca import NGPCA, _online_kernel, online
 from ngpca.datasets import make_demonstration
-from ngpca.sequence import fit_sequence, pairs, rollout
+from ngpca.io import load_demo
+from ngpca.sequence import Reproducer, fit_sequence, pairs, rollout
 
 M_UNITS, Q = 20, 2
 POINT = 3  # a pattern is two 3-D points
+SQUARE = pathlib.Path(__file__).resolve().parents[1] / "static" / "square.csv"
 
 
 def best_time(fn: Callable[[], object], repeats: int = 5) -> float:
@@ -96,32 +104,61 @@ def per_call(fn: Callable[[], object], n: int) -> float:
     return best_time(lambda: [fn() for _ in range(n)]) / n
 
 
+# floating-point operations (additions and multiplications; a division, square root,
+# logarithm or exponential counts as one), per unit unless noted, d = 6, q = 2
+RANKING_FLOPS = 55  # xi, xi^T xi, y = W^T xi, y^T y, y^T Lambda^-1 y, eq. 6 (2d + 2qd + ...)
+UPDATE_FLOPS = 205  # eq. 1, RRLSA with Gram-Schmidt (eq. 5), eq. 4, the cached log volume
+PEAK_GFLOPS = 2.1 * 32  # one core: 2.1 GHz (lscpu: BogoMIPS 4200) x 2 AVX-512 FMA x 8 x 2
+
+
+def online_flops(m: int) -> int:
+    """Operations of one untruncated online step at d = 6, q = 2 (every unit updated)."""
+    return m * (RANKING_FLOPS + UPDATE_FLOPS)
+
+
+def recall_flops(m: int, d: int, s: int) -> int:
+    """Operations of one completion: ``N^T p`` (2 r d), per unit ``v`` and ``v^T H v``
+    (r + 3 r (r + 1) / 2), the completed row (3 s d); r = d - s."""
+    r = d - s
+    return 2 * r * d + m * (r + 3 * r * (r + 1) // 2) + 3 * s * d
+
+
 def main_table(P: np.ndarray) -> list[str]:
     """This project's figures on the 999 square pairs, and the peer's as ratios."""
     n_pairs = len(P)
     rate_numpy = online_rate(P, M_UNITS, 2_000, online.online_steps)
     rate_kernel = online_rate(P, M_UNITS, 200_000, _online_kernel.online_steps)
+    rate_untruncated = online_rate(
+        P, M_UNITS, 200_000,
+        lambda *a: _online_kernel.online_steps(*a, cutoff=False), repeats=3)
     t_batch = batch_time(P, M_UNITS)
     t_online_fit = best_time(lambda: NGPCA(n_units=M_UNITS, n_components=Q).fit(P))
+    P_big = square_pairs(100_000)
+    t_batch_big = batch_time(P_big, M_UNITS, repeats=2)
 
     model = NGPCA(n_units=M_UNITS, n_components=Q).fit(P)
     M = np.eye(2 * POINT)[:, POINT:]
+    known = np.arange(2 * POINT) < POINT
     recall = model.recall(M)
     p = np.r_[P[0, :POINT], np.zeros(POINT)]
     t_one = per_call(lambda: recall.complete_one(p), 20_000)
+    t_public = per_call(lambda: model.complete(p, M), 20_000)
+    t_masked = per_call(lambda: model.complete_masked(P[0], known), 20_000)
     rng = np.random.default_rng(2)
     many = np.c_[P[rng.integers(0, n_pairs, 100_000), :POINT], np.zeros((100_000, POINT))]
     t_many = best_time(lambda: recall.complete(many))
     t_rollout = best_time(lambda: rollout(model, P[0, :POINT], 1_000))
     model_bytes = sum(a.nbytes for a in (model.centers_, model.components_,
                                          model.eigenvalues_, model.sigma2_))
-    cache_bytes = sum(a.nbytes for r in model._recall_cache.values()
-                      for a in (r.A, r.G, r.log_terms, r.centers, r.M))
+    cache_bytes = sum(r.packed.nbytes + r.G.nbytes for r in model._recall_cache.values())
 
-    _, demo, _ = make_demonstration("square", seed=0)
-    t_default_fit = best_time(lambda: fit_sequence(demo), repeats=3)
+    _, demo = load_demo(SQUARE)
+    t_default_fit = best_time(lambda: fit_sequence(demo), repeats=5)
     default_model = fit_sequence(demo)
     t_default_rollout = best_time(lambda: rollout(default_model, demo[0], 1_000))
+    reproducer = Reproducer(default_model, demo[0])
+    t_predict = per_call(reproducer.predict, 5_000)
+    t_predict_reference = per_call(reproducer.predict_reference, 5_000)
 
     gmm = GaussianMixture(M_UNITS, covariance_type="full", random_state=0)
     t_gmm = best_time(lambda: gmm.fit(P))
@@ -129,36 +166,86 @@ def main_table(P: np.ndarray) -> list[str]:
     x = P[0, :POINT]
     t_gmr = per_call(lambda: gmr.step(x), 20_000)
 
+    flops = online_flops(M_UNITS)
+    recall_ops = recall_flops(M_UNITS, 2 * POINT, POINT)
+    default_d, default_m = default_model.n_features_in_, default_model.n_units
+    gated_ops = recall_flops(default_m, default_d, POINT) + recall_flops(
+        default_m, default_d, default_d - POINT)
     return [
         f"### This project (m = {M_UNITS}, d = 6, q = {Q}, N = {n_pairs} pairs)",
         "",
         "| measure | figure | target |",
         "| --- | ---: | ---: |",
         f"| online training, numpy reference | {rate_numpy:,.0f} patterns/s | |",
-        f"| online training, numba kernel | {rate_kernel:,.0f} patterns/s | >= 200,000 |",
+        f"| online training, numba kernel, untruncated | {rate_untruncated:,.0f} patterns/s | |",
+        f"| online training, numba kernel with the cut-off | {rate_kernel:,.0f} patterns/s "
+        "| >= 1,000,000 |",
         f"| batch training, 30 epochs | {n_pairs * 30 / t_batch:,.0f} patterns/s "
-        f"({t_batch:.3f} s) | < 0.2 s |",
+        f"({t_batch:.3f} s) | |",
+        f"| batch training, N = 100,000, 30 epochs | {t_batch_big:.2f} s | < 1 s |",
         f"| online fit, 30,000 steps (kernel, end to end) | {t_online_fit:.3f} s | |",
-        f"| recall, `complete_one` | {t_one * 1e6:.2f} us/step | < 10 us |",
-        f"| recall, batch `complete` of 100,000 | {1e5 / t_many:,.0f} completions/s "
-        "| > 2,000,000 |",
-        f"| rollout, 1,000 steps (`ngpca.sequence.rollout`) | {t_rollout * 1e3:.1f} ms | |",
+        f"| recall, `complete_one` | {t_one * 1e6:.2f} us/step | |",
+        f"| recall, `model.complete(p, M)` once per step | {t_public * 1e6:.2f} us/step "
+        "| <= 5 us |",
+        f"| recall, `model.complete_masked(x, known)` once per step | {t_masked * 1e6:.2f} "
+        "us/step | <= 5 us |",
+        f"| recall, batch `complete` of 100,000 | {1e5 / t_many:,.0f} completions/s | |",
+        f"| rollout, 1,000 steps, pairs (`ngpca.sequence.rollout`) | {t_rollout * 1e3:.1f} ms "
+        "| |",
         f"| memory, model arrays + recall cache | {model_bytes:,} + {cache_bytes:,} bytes | |",
-        f"| the app's default: `fit_sequence` on the square sample (30 units, windows of 4, "
-        f"d = 12, 20,000 steps, preprocessing included) | {t_default_fit:.3f} s | < 0.5 s |",
-        f"| the app's default: 1,000-step rollout (memory gate: two recalls a step) "
-        f"| {t_default_rollout * 1e3:.1f} ms | |",
+        f"| the app's default: `fit_sequence` on static/square.csv ({default_m} units, windows "
+        f"of 4, d = {default_d}, 20,000 steps, preprocessing included) | {t_default_fit:.3f} s "
+        "| <= 0.05 s |",
+        f"| the app's default: 1,000-step rollout (fused memory test) "
+        f"| {t_default_rollout * 1e3:.2f} ms | <= 5 ms |",
+        f"| the app's default: one step, fused / two recalls (`predict_reference`) "
+        f"| {t_predict * 1e6:.2f} / {t_predict_reference * 1e6:.2f} us | |",
         "",
         "### Peer: scikit-learn GaussianMixture(20, full) + GMR",
         "",
         "| measure | peer | this project | peer / this project |",
         "| --- | ---: | ---: | ---: |",
         f"| fit on the {n_pairs} pairs vs online NGPCA fit | {t_gmm:.3f} s "
-        f"| {t_online_fit:.3f} s | {t_gmm / t_online_fit:.2f} |",
+        f"| {t_online_fit:.3f} s | {t_gmm / t_online_fit:.2f} (target >= 1.5) |",
         f"| fit on the {n_pairs} pairs vs batch NGPCA fit | {t_gmm:.3f} s "
         f"| {t_batch:.3f} s | {t_gmm / t_batch:.2f} |",
-        f"| one recall step (GMR, precomputed numpy) vs `complete_one` | {t_gmr * 1e6:.2f} us "
-        f"| {t_one * 1e6:.2f} us | {t_gmr / t_one:.2f} |",
+        f"| one recall step (GMR, precomputed numpy) vs `model.complete` | {t_gmr * 1e6:.2f} us "
+        f"| {t_public * 1e6:.2f} us | {t_gmr / t_public:.2f} |",
+        "",
+        "### Floating-point operations",
+        "",
+        "| operation | flops | achieved | GFLOP/s | one core's peak |",
+        "| --- | ---: | ---: | ---: | ---: |",
+        f"| online step, untruncated (m = {M_UNITS}: {RANKING_FLOPS} ranking + {UPDATE_FLOPS} "
+        f"update per unit) | {flops:,} | {rate_untruncated:,.0f} /s "
+        f"| {flops * rate_untruncated / 1e9:.2f} | {PEAK_GFLOPS:.0f} |",
+        f"| online step with the cut-off, counted as untruncated | {flops:,} "
+        f"| {rate_kernel:,.0f} /s | {flops * rate_kernel / 1e9:.2f} (effective) "
+        f"| {PEAK_GFLOPS:.0f} |",
+        f"| one recall (m = {M_UNITS}, d = 6, s = 3) | {recall_ops:,} | {1 / t_one:,.0f} /s "
+        f"| {recall_ops / t_one / 1e9:.2f} | {PEAK_GFLOPS:.0f} |",
+        f"| one fused step of the app's default (m = {default_m}, d = {default_d}, two "
+        f"completions) | {gated_ops:,} | {1 / t_predict:,.0f} /s "
+        f"| {gated_ops / t_predict / 1e9:.2f} | {PEAK_GFLOPS:.0f} |",
+    ]
+
+
+def kinematics_table() -> list[str]:
+    """The 160-unit learned kinematics trained for 300,000 steps: time and errors."""
+    arm = Arm.load()
+    fit_kinematics(arm, n_units=160, n_iter=2_000)  # compile
+    start = time.perf_counter()
+    learned = fit_kinematics(arm, n_units=160, n_iter=300_000, callback_every=15_000)
+    seconds = time.perf_counter() - start
+    q_test = kinematics_patterns(arm, 2000, np.random.default_rng([0, 3]))[:, :arm.n_joints]
+    fk, ik = kinematics_errors(learned, arm, q_test)
+    return [
+        "### Learned kinematics (160 units, q = 7, d = 10, 300,000 steps)",
+        "",
+        "| training | FK mean | IK mean | targets |",
+        "| ---: | ---: | ---: | ---: |",
+        f"| {seconds:.2f} s | {fk.mean() * 1e3:.2f} mm | {ik.mean() * 1e3:.2f} mm "
+        "| <= 2 s, <= 1.45 mm |",
     ]
 
 
@@ -167,14 +254,15 @@ def scaling_table() -> list[str]:
     lines = [
         "### How cost grows",
         "",
-        "| N | m | online kernel, patterns/s | batch, 30 epochs |",
-        "| ---: | ---: | ---: | ---: |",
+        "| N | m | online kernel, patterns/s | us per step / m | batch, 30 epochs |",
+        "| ---: | ---: | ---: | ---: | ---: |",
     ]
     for n_pairs, m in [(1_000, 20), (10_000, 20), (100_000, 20), (1_000, 10), (1_000, 40),
-                       (1_000, 160)]:
+                       (1_000, 80), (1_000, 160)]:
         P = square_pairs(n_pairs)
         rate = online_rate(P, m, 50_000, _online_kernel.online_steps, repeats=3)
-        lines.append(f"| {n_pairs:,} | {m} | {rate:,.0f} | {batch_time(P, m, 3):.3f} s |")
+        lines.append(f"| {n_pairs:,} | {m} | {rate:,.0f} | {1e6 / rate / m:.3f} "
+                     f"| {batch_time(P, m, 2):.3f} s |")
     return lines
 
 
@@ -184,6 +272,9 @@ def warm_up(P: np.ndarray) -> None:
     recall = model.recall(np.eye(2 * POINT)[:, POINT:])
     recall.complete_one(P[0])
     recall.complete(P[:10])
+    NGPCA(n_units=4, n_components=Q, n_epochs=2, solver="batch").fit(P[:50])
+    window = fit_sequence(P[:200, :POINT], n_iter=100, n_units=4)
+    Reproducer(window, P[0, :POINT]).predict()
 
 
 def main() -> None:
@@ -197,9 +288,13 @@ def main() -> None:
           f"python {platform.python_version()}, numpy {np.__version__}, "
           f"numba {numba.__version__}, scikit-learn {sklearn.__version__}")
     print()
+    print(f"load average at the start: {load_before:.2f}")
+    print()
     print("\n".join(main_table(P)))
     print()
     print("\n".join(scaling_table()))
+    print()
+    print("\n".join(kinematics_table()))
     print()
     print(f"(whole run: {time.perf_counter() - start:.0f} s; load average before and after: "
           f"{load_before:.2f}, {os.getloadavg()[0]:.2f})")
