@@ -15,12 +15,13 @@ _BLOCK = 128  # patterns per block
 
 
 @njit(cache=True)
-def rank_weights(X, centers, W, inverse_lam, sigma2, factor, offset, table):
+def rank_weights(XT, centers, W, inverse_lam, sigma2, factor, offset, table):
     """Rank weights ``h_ij = table[r_ij]`` and the mean winner reconstruction error.
 
     Parameters
     ----------
-    X : ndarray, shape (N, d)
+    XT : ndarray, shape (d, N)
+        The patterns, transposed (so that a block's coordinates are contiguous).
     centers : ndarray, shape (m, d)
     W : ndarray, shape (m, d, q)
     inverse_lam : ndarray, shape (m, q)
@@ -39,7 +40,7 @@ def rank_weights(X, centers, W, inverse_lam, sigma2, factor, offset, table):
         Mean over patterns of the winner's ``max(xi^T xi - y^T y, 0)``; ranks are stable
         (ties to the lower unit index), as :func:`ngpca.batch.ranks`.
     """
-    n, d = X.shape
+    d, n = XT.shape
     m, _, q = W.shape
     h = np.empty((n, m))
     dist = np.empty((m, _BLOCK))
@@ -59,7 +60,7 @@ def rank_weights(X, centers, W, inverse_lam, sigma2, factor, offset, table):
             quadratic[:nb] = 0.0
             for i in range(d):
                 for b in range(nb):
-                    xi[i, b] = X[start + b, i] - centers[j, i]
+                    xi[i, b] = XT[i, start + b] - centers[j, i]
                     xx[b] += xi[i, b] * xi[i, b]
             for l in range(q):
                 y[:nb] = 0.0

@@ -55,8 +55,9 @@ def fit_batch(model: NGPCA, P: np.ndarray, state, rng: np.random.Generator, call
     X = P - offset  # centred: the moment sums below lose less to cancellation
     history = []
     products = second_moment_products(X)
+    XT = np.ascontiguousarray(X.T)
     for epoch, rho in enumerate(np.geomspace(*model.rho, model.n_epochs), start=1):
-        h, error = rank_weights(X, centers - offset, W, lam, v_res, model.ranking, rho)
+        h, error = rank_weights(X, centers - offset, W, lam, v_res, model.ranking, rho, XT)
         _update_units(X, h, products, offset, state, model.variance_floor_)
         history.append((epoch, error))
         model._publish(state, epoch, history)
@@ -65,7 +66,7 @@ def fit_batch(model: NGPCA, P: np.ndarray, state, rng: np.random.Generator, call
     return history
 
 
-def rank_weights(X, centers, W, lam, v_res, ranking: str, rho: float):
+def rank_weights(X, centers, W, lam, v_res, ranking: str, rho: float, XT=None):
     """Rank weights ``h_ij = exp(-r_ij / rho)`` of every pattern for every unit.
 
     The rank ``r_ij`` orders the units by the online trainer's distance, eq. 6 or eq. 2,
@@ -82,6 +83,8 @@ def rank_weights(X, centers, W, lam, v_res, ranking: str, rho: float):
     v_res : ndarray, shape (m,)
     ranking : {"volume", "potential"}
     rho : float
+    XT : ndarray, shape (d, N), optional
+        ``X.T`` C-contiguous, if already made.
 
     Returns
     -------
@@ -98,7 +101,9 @@ def rank_weights(X, centers, W, lam, v_res, ranking: str, rho: float):
         factor, shift = np.exp(log_volume / d), np.zeros(m)
     else:  # eq. 2
         factor, shift = np.ones(m), log_volume
-    return compiled(np.ascontiguousarray(X, dtype=float), np.ascontiguousarray(centers), W,
+    if XT is None:
+        XT = np.ascontiguousarray(np.asarray(X, dtype=float).T)
+    return compiled(XT, np.ascontiguousarray(centers), W,
                     1.0 / lam, sigma2, factor, shift, np.exp(-np.arange(m) / rho))
 
 
