@@ -3,7 +3,8 @@
 This is the plain numpy reference: one training pattern at a time, every unit updated by
 eq. 1 (centres), eq. 5 (one RRLSA step with interlocked Gram-Schmidt, Moeller 2002) and
 eq. 4 (residual variance), ranked by eq. 6 (or eq. 2). The compiled kernel in
-:mod:`ngpca._kernel` runs the same steps and is tested against this module step by step.
+:mod:`ngpca._online_kernel` runs the same steps and is tested against this module step by
+step.
 
 The unit state is four arrays, updated in place:
 
