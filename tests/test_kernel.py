@@ -1,9 +1,9 @@
-"""The compiled kernels of ngpca._kernel against the numpy references they replace.
+"""The compiled kernels (ngpca._online_kernel, ngpca._kernel) against the numpy references.
 
-Training: ``_kernel.online_steps`` and ``online.online_steps`` run the same random pattern
-sequence in chunks and must agree on all four state arrays after every chunk. Recall: the
-compiled ``complete_one`` and ``complete`` of ``ConstrainedRecall`` against
-``complete_reference`` on random models.
+Training: ``_online_kernel.online_steps`` (with and without the cut-off) and
+``online.online_steps`` run the same random pattern sequence in chunks and must agree on
+all four state arrays after every chunk. Recall: the compiled ``complete_one`` and
+``complete`` of ``ConstrainedRecall`` against ``complete_reference`` on random models.
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ def schedules(n_steps: int, eps=(0.5, 0.001), rho=(2.0, 0.01)):
     return online.Schedule(*eps, n_steps)(t), online.Schedule(*rho, n_steps)(t)
 
 
-def run_both(P, state, order, eps_t, rho_t, chunks, floor, ranking):
+def run_both(P, state, order, eps_t, rho_t, chunks, floor, ranking, cutoff=True):
     """Run reference and kernel on copies of ``state`` chunk by chunk, comparing as they go."""
     reference = [a.copy() for a in state]
     compiled = [a.copy() for a in state]
@@ -49,7 +49,7 @@ def run_both(P, state, order, eps_t, rho_t, chunks, floor, ranking):
     for start, stop in zip(bounds[:-1], bounds[1:], strict=True):
         args = (P, order[start:stop], eps_t[start:stop], rho_t[start:stop])
         error_ref = online.online_steps(*args, *reference, floor, ranking)
-        error = _online_kernel.online_steps(*args, *compiled, floor, ranking)
+        error = _online_kernel.online_steps(*args, *compiled, floor, ranking, cutoff=cutoff)
         assert error == pytest.approx(error_ref, rel=RTOL, abs=1e-300)
         for got, want in zip(compiled, reference, strict=True):
             assert_close(got, want)
@@ -76,15 +76,16 @@ def test_kernel_equals_reference_chunk_by_chunk(seed, m, d, q, ranking, chunks):
     run_both(P, state, order, eps_t, rho_t, chunks, 1e-9, ranking)
 
 
+@pytest.mark.parametrize("cutoff", [True, False])
 @pytest.mark.parametrize("ranking", online.RANKINGS)
 @pytest.mark.parametrize("q", [1, 2, 3])
-def test_kernel_equals_reference_over_a_full_schedule(ranking, q):
+def test_kernel_equals_reference_over_a_full_schedule(ranking, q, cutoff):
     rng = np.random.default_rng(q)
     P = anisotropic_patterns(rng, 500, 6)
     state = online.initial_units(P, 20, q, rng)
     order = rng.integers(0, len(P), 3000)
     eps_t, rho_t = schedules(3000)
-    run_both(P, state, order, eps_t, rho_t, [1, 7, 92, 900, 2000], 1e-9, ranking)
+    run_both(P, state, order, eps_t, rho_t, [1, 7, 92, 900, 2000], 1e-9, ranking, cutoff)
 
 
 def test_equal_distances_are_ranked_by_unit_index():
