@@ -30,7 +30,8 @@ Number of units (q = 7, 100 000 steps; :func:`app.experiments.kinematics_sweep`)
 10.9, 3.4, 2.1, 1.7 mm and IK mean 10.2, 3.0, 1.8, 1.4 mm for 1, 10, 40 and 160 units. Each
 unit is a local linear model, so the error goes like the squared unit size, ``m^(-2/7)``
 (about 1.5 times less per 4 times the units); 160 units need more steps to converge
-(300 000 steps: FK 1.45, IK 1.1 mm).
+(300 000 steps, what the sweep now trains: FK 3.3, 2.1, 1.44 and IK 2.9, 1.8, 1.07 mm for
+10, 40 and 160 units).
 """
 
 from __future__ import annotations
