@@ -1,9 +1,9 @@
-"""The compiled kernels of ngpca._kernel against the numpy references they replace.
+"""The compiled kernels (ngpca._online_kernel, ngpca._kernel) against the numpy references.
 
-Training: ``_kernel.online_steps`` and ``online.online_steps`` run the same random pattern
-sequence in chunks and must agree on all four state arrays after every chunk. Recall: the
-compiled ``complete_one`` and ``complete`` of ``ConstrainedRecall`` against
-``complete_reference`` on random models.
+Training: ``_online_kernel.online_steps`` (with and without the cut-off) and
+``online.online_steps`` run the same random pattern sequence in chunks and must agree on
+all four state arrays after every chunk. Recall: the compiled ``complete_one`` and
+``complete`` of ``ConstrainedRecall`` against ``complete_reference`` on random models.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose, assert_array_equal
 
-from ngpca import _kernel, online
+from ngpca import _online_kernel, online
 from ngpca.recall import ConstrainedRecall, mask_constraint
 
 RTOL = 1e-9
@@ -41,7 +41,7 @@ def schedules(n_steps: int, eps=(0.5, 0.001), rho=(2.0, 0.01)):
     return online.Schedule(*eps, n_steps)(t), online.Schedule(*rho, n_steps)(t)
 
 
-def run_both(P, state, order, eps_t, rho_t, chunks, floor, ranking):
+def run_both(P, state, order, eps_t, rho_t, chunks, floor, ranking, cutoff=True):
     """Run reference and kernel on copies of ``state`` chunk by chunk, comparing as they go."""
     reference = [a.copy() for a in state]
     compiled = [a.copy() for a in state]
@@ -49,7 +49,7 @@ def run_both(P, state, order, eps_t, rho_t, chunks, floor, ranking):
     for start, stop in zip(bounds[:-1], bounds[1:], strict=True):
         args = (P, order[start:stop], eps_t[start:stop], rho_t[start:stop])
         error_ref = online.online_steps(*args, *reference, floor, ranking)
-        error = _kernel.online_steps(*args, *compiled, floor, ranking)
+        error = _online_kernel.online_steps(*args, *compiled, floor, ranking, cutoff=cutoff)
         assert error == pytest.approx(error_ref, rel=RTOL, abs=1e-300)
         for got, want in zip(compiled, reference, strict=True):
             assert_close(got, want)
@@ -76,15 +76,16 @@ def test_kernel_equals_reference_chunk_by_chunk(seed, m, d, q, ranking, chunks):
     run_both(P, state, order, eps_t, rho_t, chunks, 1e-9, ranking)
 
 
+@pytest.mark.parametrize("cutoff", [True, False])
 @pytest.mark.parametrize("ranking", online.RANKINGS)
 @pytest.mark.parametrize("q", [1, 2, 3])
-def test_kernel_equals_reference_over_a_full_schedule(ranking, q):
+def test_kernel_equals_reference_over_a_full_schedule(ranking, q, cutoff):
     rng = np.random.default_rng(q)
     P = anisotropic_patterns(rng, 500, 6)
     state = online.initial_units(P, 20, q, rng)
     order = rng.integers(0, len(P), 3000)
     eps_t, rho_t = schedules(3000)
-    run_both(P, state, order, eps_t, rho_t, [1, 7, 92, 900, 2000], 1e-9, ranking)
+    run_both(P, state, order, eps_t, rho_t, [1, 7, 92, 900, 2000], 1e-9, ranking, cutoff)
 
 
 def test_equal_distances_are_ranked_by_unit_index():
@@ -118,15 +119,15 @@ def test_kernel_rejects_an_unknown_ranking():
     P = anisotropic_patterns(rng, 10, 3)
     state = online.initial_units(P, 3, 1, rng)
     with pytest.raises(ValueError, match="ranking"):
-        _kernel.online_steps(P, np.array([0]), np.array([0.1]), np.array([1.0]), *state,
+        _online_kernel.online_steps(P, np.array([0]), np.array([0.1]), np.array([1.0]), *state,
                              1e-9, "euclidean")
 
 
 def test_importing_ngpca_compiles_nothing():
     code = (
-        "import ngpca, ngpca.recall, ngpca._kernel as k\n"
+        "import ngpca, ngpca.recall, ngpca._kernel as k, ngpca._online_kernel as o\n"
         "from numba.core.registry import CPUDispatcher\n"
-        "jitted = [f for f in vars(k).values() if isinstance(f, CPUDispatcher)]\n"
+        "jitted = [f for m in (k, o) for f in vars(m).values() if isinstance(f, CPUDispatcher)]\n"
         "assert jitted and not any(f.signatures for f in jitted), jitted\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True)

@@ -99,24 +99,48 @@ class Reproducer:
                              f"seconds per unit ({len(model.centers_)}); got "
                              f"{len(durations)} values")
         self._durations = durations if len(durations) else None
+        from .. import _kernel  # compiled on first use: importing ngpca stays light
+
+        self._complete_gated = _kernel.complete_gated
         self.reset(x0)
 
     def reset(self, x0) -> None:
         """Start again from ``x0`` (D,), forgetting the memory."""
         x0 = as_points(x0, self.point, "start point")[0][0] - self.offset
         self.recent = deque([x0.copy()] * (self.window - 1), maxlen=self.window - 1)
+        self._p[:] = 0.0
+        self._p[self._known_slice] = np.tile(x0, self.window - 1)
 
     def predict(self) -> tuple[np.ndarray, int]:
         """The next point (D,) of the sequence, in the plant's frame, and the winning unit
-        (eq. 15)."""
+        (eq. 15).
+
+        One compiled pass over the units computes both completions of the memory test
+        (:func:`ngpca._kernel.complete_gated`); the result is :meth:`predict_reference`'s.
+        """
+        if self.window > 2:
+            z, winner = self._complete_gated(
+                self._p, self._recall.packed, self.point, self._recall_current.packed,
+                self._p.shape[0] - self.point, self._current_slice.start,
+                self._current_slice.stop, self.memory_threshold)
+            if winner < 0:
+                raise ValueError("the observed positions must be finite")
+        else:
+            z, winner = self._recall.complete_one(self._p)
+        return z[self._free_slice] + self.offset, winner
+
+    def predict_reference(self) -> tuple[np.ndarray, int]:
+        """:meth:`predict` with two separate recalls and the memory test in Python (the
+        reference the compiled step is tested against)."""
         memory = list(self.recent)
         if self.reverse:
             memory.reverse()  # newest first: they come later in the demonstrated order
-        self._p[self._known_slice] = np.concatenate(memory)
-        z, winner, energy = self._recall.complete_one_with_energy(self._p)
+        p = np.zeros_like(self._p)
+        p[self._known_slice] = np.concatenate(memory)
+        z, winner, energy = self._recall.complete_one_with_energy(p)
         if self.window > 2:
-            p_current = np.zeros_like(self._p)
-            p_current[self._current_slice] = self._p[self._current_slice]
+            p_current = np.zeros_like(p)
+            p_current[self._current_slice] = p[self._current_slice]
             z_current, winner_current, energy_current = (
                 self._recall_current.complete_one_with_energy(p_current))
             if not energy - energy_current <= self.memory_threshold:
@@ -131,7 +155,15 @@ class Reproducer:
     def observe(self, x) -> None:
         """Feed back the measured position (D,), in the plant's frame, reached after the last
         prediction."""
-        self.recent.append(np.asarray(x, dtype=float).reshape(self.point) - self.offset)
+        x = np.asarray(x, dtype=float).reshape(self.point) - self.offset
+        self.recent.append(x)
+        D, known = self.point, self._known_slice
+        if self.reverse:  # newest first: shift the memory towards the end
+            self._p[known.start + D : known.stop] = self._p[known.start : known.stop - D]
+            self._p[known.start : known.start + D] = x
+        else:
+            self._p[known.start : known.stop - D] = self._p[known.start + D : known.stop]
+            self._p[known.stop - D : known.stop] = x
 
 
 def as_offset(offset, point: int) -> np.ndarray:
