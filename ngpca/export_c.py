@@ -99,13 +99,16 @@ def _tables(model: NGPCA) -> dict:
     m, d, q = W.shape
     basis = W * np.sqrt(lam - sigma2[:, None])[:, None, :]  # U_j, (m, d, q)
     log_terms = np.log(lam).sum(axis=1) + (d - q) * np.log(sigma2)  # as ConstrainedRecall
-    arrays = {"center": centers, "basis": basis, "sigma2": sigma2, "log_terms": log_terms}
+    timing = Reproducer(model, centers[0, :D])
+    seconds = np.array([timing.duration(j) for j in range(m)])  # eq. 13's loop in real time
+    arrays = {"center": centers, "basis": basis, "sigma2": sigma2, "log_terms": log_terms,
+              "step_seconds": seconds}
     for name, known in _constraints(d, D, k).items():
         U = basis[:, known, :]
         S = sigma2[:, None, None] * np.eye(q) + np.einsum("mkq,mkr->mqr", U, U)
         arrays[f"known_{name}"] = known.astype(np.uint8)
         arrays[f"sinv_{name}"] = np.linalg.inv(S)
-    threshold = Reproducer(model, centers[0, :D]).memory_threshold if k > 2 else None
+    threshold = timing.memory_threshold if k > 2 else None
     return {"units": m, "dim": d, "point": D, "window": k, "components": q,
             "threshold": threshold, "arrays": arrays}
 
@@ -153,7 +156,7 @@ def _size(name: str) -> str:
         return "NGPCA_UNITS * NGPCA_COMPONENTS * NGPCA_COMPONENTS"
     return {"center": "NGPCA_UNITS * NGPCA_DIM", "sigma2": "NGPCA_UNITS",
             "basis": "NGPCA_UNITS * NGPCA_DIM * NGPCA_COMPONENTS",
-            "log_terms": "NGPCA_UNITS"}[name]
+            "log_terms": "NGPCA_UNITS", "step_seconds": "NGPCA_UNITS"}[name]
 
 
 def _render(t: dict, float32: bool) -> str:
@@ -207,7 +210,9 @@ _TEMPLATE = """\
    Use, with the identity plant or a real one:
        ngpca_reproducer r;  ngpca_real next[NGPCA_POINT];
        ngpca_reproducer_init(&r, x0, 0);              (1: reversed, eq. 21)
-       for (;;) {{ ngpca_reproducer_predict(&r, next);  move there;
+       ngpca_reproducer_set_offset(&r, p_d);          (optional: the motion moved, eq. 13)
+       for (;;) {{ int j = ngpca_reproducer_predict(&r, next);
+                  move there in ngpca_step_seconds(j) seconds (the demonstrated speed);
                   ngpca_reproducer_observe(&r, measured position); }}
 
    Precision: {precision}. */
@@ -341,10 +346,11 @@ static inline int ngpca_complete(const ngpca_real p[NGPCA_DIM],
 }}
 
 /* The reproduction loop of ngpca.sequence: the last NGPCA_WINDOW - 1 points, oldest
-   first, and the direction. */
+   first, in the model's frame; the direction; the offset P_d of eq. 13. */
 typedef struct {{
     ngpca_real recent[NGPCA_WINDOW - 1][NGPCA_POINT];
     int reverse;
+    ngpca_real offset[NGPCA_POINT];
 }} ngpca_reproducer;
 
 /* Start from x0 with the memory filled with it; reverse != 0 reproduces backwards. */
@@ -353,7 +359,27 @@ static inline void ngpca_reproducer_init(ngpca_reproducer *r, const ngpca_real x
 {{
     int s;
     for (s = 0; s < NGPCA_WINDOW - 1; ++s) memcpy(r->recent[s], x0, sizeof r->recent[s]);
+    for (s = 0; s < NGPCA_POINT; ++s) r->offset[s] = ZERO;
     r->reverse = reverse != 0;
+}}
+
+/* Reproduce the motion moved by offset (P_d of eq. 13, a translation): the model recalls in
+   its own frame, x0, predict and observe are in the moved one. Call after init (the memory
+   keeps its place in the moved frame). */
+static inline void ngpca_reproducer_set_offset(ngpca_reproducer *r,
+                                               const ngpca_real offset[NGPCA_POINT])
+{{
+    int s, i;
+    for (s = 0; s < NGPCA_WINDOW - 1; ++s)
+        for (i = 0; i < NGPCA_POINT; ++i) r->recent[s][i] += r->offset[i] - offset[i];
+    memcpy(r->offset, offset, sizeof r->offset);
+}}
+
+/* Seconds the step predicted with unit winner takes, as demonstrated there (the motion in
+   real time; ngpca.sequence.Reproducer.duration). */
+static inline ngpca_real ngpca_step_seconds(int winner)
+{{
+    return ngpca__step_seconds[winner];
 }}
 
 /* The next point of the sequence (the previous one reversed, eq. 21); returns the winner. */
@@ -368,15 +394,16 @@ static inline int ngpca_reproducer_predict(ngpca_reproducer *r, ngpca_real next[
     }}
     winner = ngpca__recall(p, r->reverse ? ngpca__known_reverse : ngpca__known_forward,
                            r->reverse ? ngpca__sinv_reverse : ngpca__sinv_forward, z, &e);
-{memory}    memcpy(next, z + (r->reverse ? 0 : (NGPCA_WINDOW - 1) * NGPCA_POINT),
-           NGPCA_POINT * sizeof(ngpca_real));
+{memory}    for (s = 0; s < NGPCA_POINT; ++s)
+        next[s] = z[(r->reverse ? 0 : (NGPCA_WINDOW - 1) * NGPCA_POINT) + s] + r->offset[s];
     return winner;
 }}
 
 /* Feed back the measured position reached after the last prediction. */
 static inline void ngpca_reproducer_observe(ngpca_reproducer *r, const ngpca_real x[NGPCA_POINT])
 {{
-{shift}    memcpy(r->recent[NGPCA_WINDOW - 2], x, sizeof r->recent[0]);
+    int i;
+{shift}    for (i = 0; i < NGPCA_POINT; ++i) r->recent[NGPCA_WINDOW - 2][i] = x[i] - r->offset[i];
 }}
 
 #endif /* NGPCA_MODEL_H */

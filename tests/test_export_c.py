@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from app.cli import main
+from app.resources import sample_path
 from ngpca.export_c import MAX_COMPONENTS, MAX_DIM, export_header, write_header
 from ngpca.io import load_demo
 from ngpca.sequence import Reproducer, SequenceSettings, fit_sequence, rollout, start_at_ddr
@@ -37,12 +38,15 @@ def compile_harness(header: str, folder: Path) -> Path:
     return exe
 
 
-def c_rollout(exe: Path, x0, n_steps: int, reverse: bool) -> tuple[np.ndarray, np.ndarray]:
-    """Positions (n + 1, 3) and winners (n,) of the C identity-plant rollout."""
-    args = [str(exe), "rollout", str(n_steps), str(int(reverse)), *(repr(float(v)) for v in x0)]
+def c_rollout(exe: Path, x0, n_steps: int, reverse: bool, offset=()
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Positions (n + 1, 3), winners (n,) and step seconds (n,) of the C identity-plant
+    rollout, moved by ``offset`` (P_d) if given."""
+    args = [str(exe), "rollout", str(n_steps), str(int(reverse)),
+            *(repr(float(v)) for v in [*x0, *offset])]
     rows = np.loadtxt(subprocess.run(args, check=True, capture_output=True,
                                      text=True).stdout.splitlines())
-    return rows[:, :-1], rows[1:, -1].astype(int)
+    return rows[:, :-2], rows[1:, -2].astype(int), rows[1:, -1]
 
 
 MODELS = {  # the shipped samples with fit_sequence's defaults (window 4), and windows of 2
@@ -59,7 +63,7 @@ def trained():
     """name -> (model, demonstration) for every entry of MODELS."""
     out = {}
     for name, (sample, settings) in MODELS.items():
-        _, X = load_demo(ROOT / "static" / f"{sample}.csv")
+        _, X = load_demo(sample_path(sample))
         out[name] = (fit_sequence(X, settings), X)
     return out
 
@@ -78,12 +82,28 @@ def harnesses(trained, tmp_path_factory):
 def test_c_rollout_equals_python(trained, harnesses, name, reverse, float32):
     model, X = trained[name]
     for x0 in (X[0], start_at_ddr(X, 10.0, [1.0, 0.5, 0.3])):  # on the path and far from it
-        positions, winners = c_rollout(harnesses[name, float32], x0, N_STEPS, reverse)
+        positions, winners, seconds = c_rollout(harnesses[name, float32], x0, N_STEPS, reverse)
         expected = rollout(model, x0, N_STEPS, reverse=reverse)
         assert positions.shape == expected.positions.shape
         assert np.abs(positions - expected.positions).max() < TOLERANCE[float32]
         if not float32:
             np.testing.assert_array_equal(winners, expected.winners)
+            # the motion in real time: each step as long as the Python reproduction's
+            np.testing.assert_allclose(seconds, np.diff(expected.times), rtol=1e-12)
+
+
+@pytest.mark.parametrize("reverse", [False, True], ids=["forward", "reverse"])
+def test_c_rollout_moved_by_an_offset_equals_python(trained, harnesses, reverse):
+    model, X = trained["figure_eight"]
+    offset = np.array([-0.07, 0.04, -0.02])  # P_d of eq. 13, negative parts included
+    x0 = X[0] + offset
+    positions, winners, _ = c_rollout(harnesses["figure_eight", False], x0, N_STEPS, reverse,
+                                      offset)
+    expected = rollout(model, x0, N_STEPS, reverse=reverse, offset=offset)
+    assert np.abs(positions - expected.positions).max() < TOLERANCE[False]
+    np.testing.assert_array_equal(winners, expected.winners)
+    unmoved, _, _ = c_rollout(harnesses["figure_eight", False], X[0], N_STEPS, reverse)
+    assert np.abs(positions - (unmoved + offset)).max() < 1e-9
 
 
 def test_the_far_start_exercises_the_memory_test(trained):
@@ -223,7 +243,7 @@ def test_cli_export_matches_cli_reproduce(trained, tmp_path, capsys):
     assert main(["export", str(tmp_path / "circle.npz"), "-o", str(tmp_path / "c" / "model.h")
                  ]) == 0
     exe = compile_harness((tmp_path / "c" / "model.h").read_text(), tmp_path / "c")
-    positions, _ = c_rollout(exe, X[0], N_STEPS, reverse=True)
+    positions, _, _ = c_rollout(exe, X[0], N_STEPS, reverse=True)
     _, expected = load_demo(tmp_path / "out.csv")
     assert np.abs(positions - expected).max() < 1e-9  # the CSV keeps 9 significant digits
 
