@@ -461,21 +461,7 @@ def _update_unit(j, C, Wt, L, v_res, xi, y, residual, alpha, floor, v_floor, W_n
             norm = _keep_old_direction(Wt, W_new, l, j, scratch[d : 2 * d])
         for i in range(d):
             W_new[l, i, j] = scratch[d + i, j] / norm
-    for l in range(1, q):  # eigenpairs by decreasing eigenvalue (stable insertion sort)
-        key = L[l, j]
-        if not L[l - 1, j] < key:
-            continue
-        for i in range(d):
-            scratch[i, j] = W_new[l, i, j]
-        k = l
-        while k > 0 and L[k - 1, j] < key:
-            L[k, j] = L[k - 1, j]
-            for i in range(d):
-                W_new[k, i, j] = W_new[k - 1, i, j]
-            k -= 1
-        L[k, j] = key
-        for i in range(d):
-            W_new[k, i, j] = scratch[i, j]
+    _sort_eigenpairs(L, W_new, j, scratch[:d])  # by decreasing eigenvalue, stably
     for l in range(q):
         for i in range(d):
             Wt[l, i, j] = W_new[l, i, j]
