@@ -22,7 +22,7 @@ CHROMIUM = "/usr/bin/chromium"
 LAUNCH_ARGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-quic",
                "--no-first-run", "--disable-background-networking",
                "--disable-component-update", "--disable-sync"]
-CAMERA = {"position": (0.56, -0.06, 0.29), "look_at": (0.22, 0.035, 0.19)}
+CAMERA = {"position": (0.645, -0.085, 0.315), "look_at": (0.22, 0.035, 0.19)}
 PLAY_SECONDS = 4.0
 SIDE_EDGE = 0.04  # metres: the square sample's right-hand edge (seen from here) at y = 0.05
 
