@@ -1,17 +1,17 @@
 #!/usr/bin/env bash
-# Install what the tests need (Chromium and gcc from Debian, the Python test extras) and run them.
+# Install what the tests need (from Debian: Chromium for the browser tests, gcc and the
+# Cortex-M4 cross compiler for the C header tests; the Python test extras) and run them.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-if ! command -v chromium >/dev/null 2>&1; then
+missing=()
+command -v chromium >/dev/null 2>&1 || missing+=(chromium)
+command -v cc >/dev/null 2>&1 || missing+=(gcc)
+command -v arm-none-eabi-gcc >/dev/null 2>&1 || missing+=(gcc-arm-none-eabi)
+if [ ${#missing[@]} -gt 0 ]; then
     if [ "$(id -u)" = 0 ]; then apt_get="apt-get"; else apt_get="sudo apt-get"; fi
     $apt_get update -qq
-    DEBIAN_FRONTEND=noninteractive $apt_get install -y -qq chromium >/dev/null
-fi
-if ! command -v cc >/dev/null 2>&1; then  # the C header tests compile with the system cc
-    if [ "$(id -u)" = 0 ]; then apt_get="apt-get"; else apt_get="sudo apt-get"; fi
-    $apt_get update -qq
-    DEBIAN_FRONTEND=noninteractive $apt_get install -y -qq gcc >/dev/null
+    DEBIAN_FRONTEND=noninteractive $apt_get install -y -qq "${missing[@]}" >/dev/null
 fi
 python3 -m pip install -q -e '.[test]'
-python3 -m ruff check ngpca app tests benchmarks
+python3 -m ruff check ngpca app tests benchmarks scripts
 python3 -m pytest -q "$@"

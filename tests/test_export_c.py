@@ -25,7 +25,16 @@ N_STEPS = 1000
 TOLERANCE = {False: 1e-9, True: 1e-4}  # metres per coordinate, double and --float32
 
 CC = shutil.which("cc")
-pytestmark = pytest.mark.skipif(CC is None, reason="no C compiler (scripts/test.sh installs gcc)")
+
+
+@pytest.fixture(autouse=True, scope="module")
+def compilers():
+    """The system C compiler and Debian's Cortex-M4 cross compiler, which
+    ``scripts/test.sh`` installs."""
+    missing = [tool for tool in ("cc", "arm-none-eabi-gcc") if shutil.which(tool) is None]
+    if missing:
+        pytest.fail(f"the C header tests need {' and '.join(missing)}: run "
+                    f"`bash scripts/test.sh`, which installs them")
 
 
 def compile_harness(header: str, folder: Path) -> Path:
@@ -183,7 +192,6 @@ def test_header_is_self_contained_and_compiles_unused(trained, tmp_path):
         assert ("typedef float ngpca_real;" in header) is float32
 
 
-@pytest.mark.skipif(shutil.which("arm-none-eabi-gcc") is None, reason="no arm-none-eabi-gcc")
 def test_float32_header_compiles_for_a_cortex_m4_without_double_arithmetic(trained, tmp_path):
     """-Os for the Cortex-M4 (single-precision FPU) with -Werror -Wdouble-promotion: no
     warning, and no soft-float double routine (__aeabi_d*) is needed."""
