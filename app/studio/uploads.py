@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from app.arm.kinematics import Arm
+from app.arm.reach import REACH_TOL, chained_ik
 from ngpca import NGPCA
 from ngpca.io import demo_from_bytes, points_phrase
 from ngpca.preprocess import extent
@@ -17,7 +18,6 @@ from ngpca.sequence import SAMPLE_PERIOD, sequence_point_dim
 MIN_POINTS = 10
 MIN_EXTENT = 0.005  # metres
 REACH_CHECKS = 200  # at most this many points of a path go through the IK check
-REACH_TOL = 1e-3  # metres
 
 
 def demonstration_from_bytes(content: bytes, source: str,
@@ -64,15 +64,12 @@ def check_path(X: np.ndarray, source: str, arm: Arm) -> None:
     if size < MIN_EXTENT:
         raise ValueError(f"{source} spans only {size * 1000:.1f} mm; a demonstration must "
                          f"move at least {MIN_EXTENT * 1000:.0f} mm")
-    q = arm.home
-    for i in np.unique(np.linspace(0, len(X) - 1, min(len(X), REACH_CHECKS)).astype(int)):
-        result = arm.ik(X[i], q, tol=REACH_TOL)
+    for i, result in chained_ik(arm, X, REACH_TOL, REACH_CHECKS):
         if not result.reached:
             x, y, z = X[i]
             raise ValueError(f"{source} leaves the arm's reach: point {i + 1} ({x:.3f}, "
                              f"{y:.3f}, {z:.3f}) m is {result.error * 100:.1f} cm beyond what "
                              "the arm can reach (metres in the arm's base frame, +z up)")
-        q = result.q
 
 
 def model_from_upload(content: bytes, source: str) -> NGPCA:
