@@ -197,23 +197,29 @@ def _refresh(C, Wt, L, v_res, v_floor, cache, n):
             for j in range(n):
                 cache[4, j] = min(cache[4, j], L[l, j] * abs(Wt[l, i, j]))
     for j in range(n):
-        sigma2 = cache[2, j]
-        product = 1.0
-        for l in range(q):
-            product *= L[l, j]
-        for _ in range(d - q):
-            product *= sigma2
-        if 1e-300 < product < 1e300:
-            log_volume = np.log(product)
-        else:
-            log_volume = 0.0
-            for l in range(q):
-                log_volume += np.log(L[l, j])
-            log_volume += (d - q) * np.log(sigma2)
+        log_volume = _log_volume(L, j, cache[2, j], d)
         cache[0, j] = log_volume
         cache[1, j] = np.exp(log_volume / d)
         if not v_res[j] >= v_floor:
             cache[3, j] = 0.0
+
+
+@njit(cache=True, inline="always")
+def _log_volume(L, j, sigma2, d):
+    """``ln det`` of unit ``j``'s covariance, ``sum ln lambda + (d - q) ln sigma^2`` (eq. 2),
+    as one logarithm of the product where that cannot overflow or underflow."""
+    q = L.shape[0]
+    product = 1.0
+    for l in range(q):
+        product *= L[l, j]
+    for _ in range(d - q):
+        product *= sigma2
+    if 1e-300 < product < 1e300:
+        return np.log(product)
+    log_volume = 0.0
+    for l in range(q):
+        log_volume += np.log(L[l, j])
+    return log_volume + (d - q) * np.log(sigma2)
 
 
 @njit(cache=True)
@@ -227,22 +233,12 @@ def _refresh_unit(j, C, Wt, L, v_res, v_floor, cache):
         smallest = min(smallest, C[i, j] * C[i, j])
     cache[3, j] = smallest if v_res[j] >= v_floor else 0.0
     smallest = np.inf
-    product = 1.0
     for l in range(q):
         cache[5 + l, j] = 1.0 / L[l, j]
         for i in range(d):
             smallest = min(smallest, L[l, j] * abs(Wt[l, i, j]))
-        product *= L[l, j]
     cache[4, j] = smallest
-    for _ in range(d - q):
-        product *= sigma2
-    if 1e-300 < product < 1e300:
-        log_volume = np.log(product)
-    else:
-        log_volume = 0.0
-        for l in range(q):
-            log_volume += np.log(L[l, j])
-        log_volume += (d - q) * np.log(sigma2)
+    log_volume = _log_volume(L, j, sigma2, d)
     cache[0, j] = log_volume
     cache[1, j] = np.exp(log_volume / d)
 
