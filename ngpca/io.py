@@ -218,9 +218,9 @@ def save_demo(path, t, X) -> None:
     atomic_write_bytes(path, demo_to_csv(t, X).encode())
 
 
-def points_phrase(n: int) -> str:
-    """``"1 point"``, ``"5 points"``: a count of points for messages."""
-    return f"{n} point" if n == 1 else f"{n} points"
+def plural(n: int, word: str) -> str:
+    """A count for messages: ``1 point``, ``1,000 points``."""
+    return f"{n:,} {word}{'' if n == 1 else 's'}"
 
 
 _DECIMAL = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
@@ -274,7 +274,7 @@ def demo_from_csv(text: str, source: str = "demonstration", min_points: int = 3)
         row = int(np.argwhere(~np.isfinite(data))[0][0]) + 2
         raise ValueError(f"{source}, line {row}: a value is too large for a 64-bit float")
     if len(data) < min_points:
-        raise ValueError(f"{source} has {points_phrase(len(data))}; at least {min_points} are "
+        raise ValueError(f"{source} has {plural(len(data), 'point')}; at least {min_points} are "
                          "needed")
     if np.any(np.diff(data[:, 0]) <= 0):
         row = int(np.argmax(np.diff(data[:, 0]) <= 0)) + 3

@@ -28,6 +28,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from app.arm.kinematics import Arm
+from app.arm.reach import REACH_TOL
 from app.resources import load_sample
 
 N_SAMPLES = 20_000  # random configurations of the workspace cloud
@@ -37,7 +38,6 @@ DISTANCES = (0.30, 0.40, 0.50, 0.60, 0.70)  # centre in front of the base, fract
 HEIGHTS = (-0.30, -0.15, 0.0, 0.15, 0.30)  # centre above the first joint, fractions of reach
 IK_ATTEMPTS = 3  # best-ranked squares of each size checked with the IK
 MARGIN = 1.1  # the IK checks a square this much larger (a demonstration's noise)
-REACH_TOL = 1e-3  # metres, the IK tolerance of the check
 
 
 @dataclass(frozen=True)

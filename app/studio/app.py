@@ -18,8 +18,7 @@ import viser
 from app.arm.kinematics import Arm
 from app.arm.plant import ReachAwarePlant
 from app.arm.spec import ArmSpec
-from app.arm.workspace import placed_sample, sample_placement
-from app.resources import LABELS
+from app.arm.workspace import sample_placement
 from app.studio.actions import (
     Demonstrations,
     Experiments,
@@ -34,7 +33,7 @@ from app.studio.actions import (
 )
 from app.studio.context import StudioContext
 from app.studio.data_dir import Session
-from app.studio.document import Demonstration, StudioState
+from app.studio.document import StudioState
 from app.studio.panel import StudioPanel
 from app.studio.scene import StudioScene, keep_camera_above_floor
 
@@ -128,8 +127,7 @@ class Studio:
             if demo is not None:
                 self.demos.open_file(Path(demo))
             elif not self.state.demos:
-                t, X = placed_sample("square", self.placement)
-                self.state.add(Demonstration(name=LABELS["square"], t=t, X=X, kind="sample"))
+                self.demos.load_sample("square")
             if restored.model is not None:
                 self.training.adopt(restored.model, restored.trained_on)
             self.demos.changed()

@@ -8,12 +8,8 @@ import numpy as np
 
 from app.studio.player import Player
 from ngpca import NGPCA
+from ngpca.io import plural
 from ngpca.sequence import E_TH, SequenceMetadata
-
-
-def plural(n: int, word: str) -> str:
-    """``1 step``, ``2 steps``."""
-    return f"{n:,} {word}{'' if n == 1 else 's'}"
 
 
 def length(metres: float) -> str:

@@ -11,7 +11,7 @@ import numpy as np
 from app.arm.kinematics import Arm
 from app.arm.reach import REACH_TOL, chained_ik
 from ngpca import NGPCA
-from ngpca.io import demo_from_bytes, points_phrase
+from ngpca.io import demo_from_bytes, plural
 from ngpca.preprocess import extent
 from ngpca.sequence import SAMPLE_PERIOD, sequence_point_dim
 
@@ -58,8 +58,8 @@ def check_path(X: np.ndarray, source: str, arm: Arm) -> None:
     arm : Arm
     """
     if len(X) < MIN_POINTS:
-        raise ValueError(f"{source} has {points_phrase(len(X))}; at least {MIN_POINTS} are needed "
-                         f"(record for {MIN_POINTS * SAMPLE_PERIOD:.1f} s or more)")
+        raise ValueError(f"{source} has {plural(len(X), 'point')}; at least {MIN_POINTS} are "
+                         f"needed (record for {MIN_POINTS * SAMPLE_PERIOD:.1f} s or more)")
     size = extent(X)
     if size < MIN_EXTENT:
         raise ValueError(f"{source} spans only {size * 1000:.1f} mm; a demonstration must "
