@@ -36,6 +36,7 @@ from .online import RANKINGS
 _VOLUME = RANKINGS.index("volume")  # the int code of ``ranking`` seen by the compiled loop
 _ALPHA_FLUSH = 1e-250  # smaller learning rates are set to 0 (see _rank_weights)
 _PARTIAL = 32  # up to this many leading ranks by partial selection, more by a full sort
+_COUNTED = 256  # up to this many units, a full ranking counts ranks instead of sorting
 _RUN = 16  # the merge sort sorts runs of this many units by insertion, then merges them
 _SCALAR = 4  # fewer updated units go one by one (scalar loops), more as a block (vectorised)
 
@@ -103,6 +104,7 @@ def _online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking
     dist = np.empty(m)
     top = np.empty(m, np.int64)
     buffer = np.empty(m, np.int64)
+    keys = np.empty(2 * m)
     alpha = np.empty(m)
     unit_alpha = np.empty(m)
     scratch = np.empty((3 * d + 2, m))
@@ -118,7 +120,7 @@ def _online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking
         n = _rank_weights(eps_t[k], rho_t[k], level, alpha)
         if 2 * n > m:  # skipping fewer than half the units saves less than it costs
             n = _rank_weights(eps_t[k], rho_t[k], -1.0, alpha)
-        _select(dist, n, top, buffer)
+        _select(dist, n, top, buffer, keys)
         total += residual[top[0]]
         if n == m:
             for r in range(m):
@@ -324,26 +326,101 @@ def _rank_weights(eps, rho, level, alpha):
 
 
 @njit(cache=True)
-def _select(dist, n, top, buffer):
+def _select(dist, n, top, buffer, keys):
     """The ``n`` units of smallest ``dist`` (m,) in increasing order into ``top[:n]``.
 
-    Ties are broken by unit index (a stable order), as in :func:`ngpca.online.ranks`. Up
-    to ``_PARTIAL`` ranks by insertion into a sorted list of ``n`` (``O(m)`` compares and
-    a few insertions), more by a merge sort (``buffer`` (m,) is its workspace).
+    Ties are broken by unit index (a stable order), as in :func:`ngpca.online.ranks`:
+
+    * up to ``_PARTIAL`` ranks, by insertion into a sorted list of ``n`` (``O(m n)``
+      compares and a few insertions);
+    * more ranks but not all, by a selection: the ``n``-th smallest distance (numpy's
+      introselect), the units up to it gathered into ``buffer`` (m,) and their distances
+      into ``keys`` (m,), then ranked by counting among those ``n``;
+    * every rank, by counting for up to ``_COUNTED`` units, else by a merge sort.
+
+    Counting needs ``O(n^2)`` compares but no branch, so the CPU vectorises it. A NaN
+    distance (which cannot be counted) sends the step to the merge sort.
     """
     m = dist.shape[0]
-    if n <= _PARTIAL and n < m:
-        count = 0
+    if n < m and n <= _PARTIAL:
+        _insert_leading(dist, n, top)
+    elif n < m:
+        if not _select_by_threshold(dist, n, top, buffer, keys):
+            _merge_sort(dist, top, buffer)
+    elif m > _COUNTED or not _count_ranks(dist, m, keys):
+        _merge_sort(dist, top, buffer)
+    else:
         for j in range(m):
-            if count == n and not dist[j] < dist[top[n - 1]]:
-                continue
-            k = min(count, n - 1)
-            while k > 0 and dist[top[k - 1]] > dist[j]:
-                top[k] = top[k - 1]
-                k -= 1
-            top[k] = j
-            count = min(count + 1, n)
-        return
+            top[int(keys[j])] = j
+
+
+@njit(cache=True)
+def _select_by_threshold(dist, n, top, buffer, keys):
+    """The ``n < m`` leading ranks into ``top[:n]`` from the ``n``-th smallest distance.
+
+    ``buffer`` (m,) receives the units below that distance and, in index order, as many of
+    those equal to it as make ``n``. Returns False if that distance is NaN.
+    """
+    m = dist.shape[0]
+    threshold = np.partition(dist, n - 1)[n - 1]
+    if threshold != threshold:
+        return False
+    below = 0
+    for j in range(m):
+        below += dist[j] < threshold
+    count, ties = 0, n - below
+    for j in range(m):
+        if dist[j] < threshold or (dist[j] == threshold and ties > 0):
+            ties -= not dist[j] < threshold
+            buffer[count] = j
+            keys[count] = dist[j]
+            count += 1
+    _count_ranks(keys, n, keys[n:])
+    for b in range(n):
+        top[int(keys[n + b])] = buffer[b]
+    return True
+
+
+@njit(cache=True)
+def _insert_leading(dist, n, top):
+    """The ``n`` leading ranks of ``dist`` into ``top[:n]`` by insertion, ties by index."""
+    m = dist.shape[0]
+    count = 0
+    for j in range(m):
+        if count == n and not dist[j] < dist[top[n - 1]]:
+            continue
+        k = min(count, n - 1)
+        while k > 0 and dist[top[k - 1]] > dist[j]:
+            top[k] = top[k - 1]
+            k -= 1
+        top[k] = j
+        count = min(count + 1, n)
+
+
+@njit(cache=True)
+def _count_ranks(values, n, ranks):
+    """The stable rank of each of ``values[:n]`` into ``ranks[:n]`` (as floats), by
+    counting the values before it: ``values[k]`` comes before ``values[j]`` if it is
+    smaller, or equal with ``k < j``. Returns False, with ``ranks`` invalid, on a NaN.
+    """
+    for j in range(n):
+        key = values[j]
+        if key != key:
+            return False
+        rank = 0
+        for k in range(j):
+            rank += values[k] <= key
+        for k in range(j + 1, n):
+            rank += values[k] < key
+        ranks[j] = rank
+    return True
+
+
+@njit(cache=True)
+def _merge_sort(dist, top, buffer):
+    """All units into ``top`` (m,) by increasing ``dist``, stably: insertion-sorted runs of
+    ``_RUN``, then merged (``buffer`` (m,) is the workspace)."""
+    m = dist.shape[0]
     for start in range(0, m, _RUN):
         for j in range(start, min(start + _RUN, m)):
             k = j
@@ -370,6 +447,8 @@ def _select(dist, n, top, buffer):
         width *= 2
     if in_buffer:
         top[:] = buffer
+
+
 @njit(cache=True)
 def _gather(top, n, C, Wt, L, v_res, xi, y, residual, bC, bW, bL, bv, bxi, by, bres):
     """Copy the state and deviations of units ``top[:n]`` into the first ``n`` block

@@ -76,14 +76,15 @@ def test_cutoff_step_equals_the_untruncated_step(seed, m, d, q, ranking):
 
 
 @settings(max_examples=200, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), m=st.integers(1, 200), ties=st.booleans(),
+@given(seed=st.integers(0, 2**32 - 1), m=st.integers(1, 300), ties=st.booleans(),
        fraction=st.floats(0.0, 1.0))
 def test_select_gives_the_leading_ranks_of_a_stable_sort(seed, m, ties, fraction):
+    """Every path of the selection: insertion, threshold and counting, merge sort (m > 256)."""
     rng = np.random.default_rng(seed)
     dist = rng.integers(0, 4, m).astype(float) if ties else rng.random(m)
     n = max(1, round(fraction * m))
     top, buffer = np.empty(m, np.int64), np.empty(m, np.int64)
-    _online_kernel._select(dist, n, top, buffer)
+    _online_kernel._select(dist, n, top, buffer, np.empty(2 * m))
     assert_array_equal(top[:n], np.argsort(dist, kind="stable")[:n])
 
 
