@@ -230,20 +230,29 @@ class NGPCA:
         self.n_features_in_ = d
         state = online.initial_units(P, self.n_units, self.n_components, rng)
 
-        def publish(state, n_iter: int, history) -> None:
+        def publish(state, n_iter: int, history, validate: bool = False) -> None:
             """The training state, in the normalised units, as the fitted state scaled back
-            exactly (by a power of two) to the data's units."""
+            exactly (by a power of two) to the data's units. The trainers publish after
+            every chunk for the callback; those snapshots of a state they produced skip
+            :func:`check_units`, which the final state always passes."""
             centers, W, lam, sigma2 = online.fitted_arrays(state, floor)
             errors = np.asarray(history, dtype=float).reshape(-1, 2) * [1.0, unit**2]
             self.set_fitted(centers * unit, W, lam * unit**2, sigma2 * unit**2,
-                            variance_floor=self.variance_floor_, n_iter=n_iter, history=errors)
+                            variance_floor=self.variance_floor_, n_iter=n_iter, history=errors,
+                            validate=validate)
+
+        def unobserved(state, n_iter: int, history) -> None:
+            """Without a callback nobody sees the state between chunks: nothing to publish."""
 
         runner = fit_batch if self.solver == "batch" else _fit_online
-        runner(self, P, state, rng, callback, floor, publish)
+        history = runner(self, P, state, rng, callback, floor,
+                         unobserved if callback is None else publish)
+        publish(state, history[-1][0] if history else 0, history, validate=True)
         return self
 
     def set_fitted(self, centers, components, eigenvalues, sigma2, *, variance_floor: float,
-                   n_iter: int = 0, history=None, metadata: dict | None = None) -> NGPCA:
+                   n_iter: int = 0, history=None, metadata: dict | None = None,
+                   validate: bool = True) -> NGPCA:
         """Set the fitted state: the one way the trainers, the file loader and tests do it.
 
         Parameters
@@ -264,6 +273,9 @@ class NGPCA:
             ``(step, error)`` rows.
         metadata : dict, optional
             Replaces ``metadata_`` when given (e.g. a sequence model's window).
+        validate : bool, default=True
+            Refuse degenerate units (:func:`check_units`). Only the trainers pass False,
+            for their snapshots during training; shapes and finiteness are always checked.
 
         Returns
         -------
@@ -291,7 +303,8 @@ class NGPCA:
                 raise ValueError(f"{name} must have shape {shape}; got {arrays[name].shape}")
             if not np.isfinite(arrays[name]).all():
                 raise ValueError(f"{name} holds NaN or inf")
-        check_units(**arrays)
+        if validate:
+            check_units(**arrays)
         history = _float_array([] if history is None else history, "history_")
         if history.size and (history.ndim != 2 or history.shape[1] != 2):
             raise ValueError(f"history_ must have shape (k, 2); got {history.shape}")
