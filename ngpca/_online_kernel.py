@@ -127,6 +127,7 @@ def _online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking
                 unit_alpha[top[r]] = alpha[r]
             _update(C, Wt, L, v, xi, y, residual, unit_alpha, m, floor, v_floor, W_new,
                     scratch)
+            Wt, W_new = W_new, Wt
             _refresh(C, Wt, L, v, v_floor, cache, m)
         elif n < _SCALAR:
             for r in range(n):
@@ -136,8 +137,8 @@ def _online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking
         else:
             _gather(top, n, C, Wt, L, v, xi, y, residual, bC, bW, bL, bv, bxi, by, bres)
             _update(bC, bW, bL, bv, bxi, by, bres, alpha, n, floor, v_floor, W_new, scratch)
-            _refresh(bC, bW, bL, bv, v_floor, bcache, n)
-            _scatter(top, n, bC, bW, bL, bv, bcache, C, Wt, L, v, cache)
+            _refresh(bC, W_new, bL, bv, v_floor, bcache, n)
+            _scatter(top, n, bC, W_new, bL, bv, bcache, C, Wt, L, v, cache)
     _from_unit_last(C, Wt, L, centers, W, lam)
     v_res[:] = v
     return total / max(order.shape[0], 1)
@@ -488,7 +489,11 @@ def _scatter(top, n, bC, bW, bL, bv, bcache, C, Wt, L, v_res, cache):
 
 @njit(cache=True)
 def _update(C, Wt, L, v_res, xi, y, residual, alpha, n, floor, v_floor, W_new, scratch):
-    """Eq. 1, 5 and 4 on the first ``n`` units, in place, from the same ``xi = x - c``."""
+    """Eq. 1, 5 and 4 on the first ``n`` units from the same ``xi = x - c``.
+
+    Centres, eigenvalues and ``v_res`` are updated in place; the new eigenvectors go to
+    ``W_new`` (``Wt`` is only read), and ``xi`` is overwritten (see :func:`_rrlsa`).
+    """
     d = C.shape[0]
     for i in range(d):
         for j in range(n):
@@ -549,33 +554,30 @@ def _rrlsa(Wt, L, xi, y, alpha, n, floor, W_new, scratch):
     """One RRLSA step (eq. 5) with interlocked Gram-Schmidt on the first ``n`` units.
 
     The arithmetic of :func:`ngpca.online.rrlsa_step` in unit-last layout: ``Wt``
-    (q, d, m), ``L`` (q, m), ``xi`` (d, m) the deviations from the old centres, ``y`` (q, m)
-    ``= W^T xi``, ``alpha`` (m,). ``W_new`` (q, d, m) and ``scratch`` (3d + 2, m) are
-    workspace: the deflated patterns ``x^(l)``, the candidates ``w~_l`` and their norms.
+    (q, d, m) the old eigenvectors, ``L`` (q, m) the eigenvalues (updated in place), ``xi``
+    (d, m) the deviations from the old centres, deflated in place into the patterns
+    ``x^(l)``, ``y`` (q, m) ``= W^T xi``, ``alpha`` (m,). The new eigenvectors, sorted by
+    decreasing eigenvalue, go to ``W_new`` (q, d, m). ``scratch`` (3d + 2, m) is workspace
+    for the candidates ``w~_l`` and their norms.
     """
     q, d, m = Wt.shape
-    x = scratch[:d]
-    w = scratch[d : 2 * d]
-    column = scratch[2 * d : 3 * d]
+    w = scratch[:d]
+    column = scratch[d : 2 * d]
     norm = scratch[3 * d]
     dot = scratch[3 * d + 1]
-    for i in range(d):
-        for j in range(n):
-            x[i, j] = xi[i, j]
     for l in range(q):
         for j in range(n):
             norm[j] = 0.0
         for i in range(d):
             for j in range(n):
-                w[i, j] = (1.0 - alpha[j]) * L[l, j] * Wt[l, i, j] + alpha[j] * y[l, j] * x[i, j]
+                w[i, j] = (1.0 - alpha[j]) * L[l, j] * Wt[l, i, j] + alpha[j] * y[l, j] * xi[i, j]
                 norm[j] += w[i, j] * w[i, j]
-                x[i, j] = x[i, j] - y[l, j] * Wt[l, i, j]
+                xi[i, j] = xi[i, j] - y[l, j] * Wt[l, i, j]
         for j in range(n):
             norm[j] = np.sqrt(norm[j])
             L[l, j] = max(norm[j], floor)
         if l > 0:
-            _orthogonalise(w, n, W_new, l, dot)
-            _column_norms(w, n, norm)
+            _orthogonalise(w, n, W_new, l, dot, norm)
         for j in range(n):
             if norm[j] < 1e-12 * max(L[l, j], 1e-300):
                 norm[j] = _keep_old_direction(Wt, W_new, l, j, w)
@@ -584,29 +586,13 @@ def _rrlsa(Wt, L, xi, y, alpha, n, floor, W_new, scratch):
                 W_new[l, i, j] = w[i, j] / norm[j]
     for j in range(n):
         _sort_eigenpairs(L, W_new, j, column)
-    for l in range(q):
-        for i in range(d):
-            for j in range(n):
-                Wt[l, i, j] = W_new[l, i, j]
 
 
 @njit(cache=True, inline="always")
-def _column_norms(w, n, norm):
-    """Euclidean norm of each of the first ``n`` columns of ``w`` (d, m) into ``norm``."""
-    d = w.shape[0]
-    for j in range(n):
-        norm[j] = 0.0
-    for i in range(d):
-        for j in range(n):
-            norm[j] += w[i, j] * w[i, j]
-    for j in range(n):
-        norm[j] = np.sqrt(norm[j])
-
-
-@njit(cache=True, inline="always")
-def _orthogonalise(w, n, W_new, l, dot):
+def _orthogonalise(w, n, W_new, l, dot, norm):
     """Gram-Schmidt: remove from each of the first ``n`` columns of ``w`` (d, m) its parts
-    along ``W_new[:l]`` (l, d, m), one vector after the other; ``dot`` (m,) is scratch."""
+    along ``W_new[:l]`` (l, d, m), one vector after the other, and put the Euclidean norm of
+    each result into ``norm`` (m,), summed over ``i`` in order. ``dot`` (m,) is scratch."""
     d = w.shape[0]
     for k in range(l):
         for j in range(n):
@@ -614,9 +600,19 @@ def _orthogonalise(w, n, W_new, l, dot):
         for i in range(d):
             for j in range(n):
                 dot[j] += W_new[k, i, j] * w[i, j]
-        for i in range(d):
+        if k < l - 1:
+            for i in range(d):
+                for j in range(n):
+                    w[i, j] = w[i, j] - dot[j] * W_new[k, i, j]
+        else:  # the last vector: the norms in the same pass
             for j in range(n):
-                w[i, j] = w[i, j] - dot[j] * W_new[k, i, j]
+                norm[j] = 0.0
+            for i in range(d):
+                for j in range(n):
+                    w[i, j] = w[i, j] - dot[j] * W_new[k, i, j]
+                    norm[j] += w[i, j] * w[i, j]
+    for j in range(n):
+        norm[j] = np.sqrt(norm[j])
 
 
 @njit(cache=True)

@@ -106,8 +106,9 @@ def test_unit_update_equals_the_block_update_bit_for_bit(seed, m, d, q, vanishin
     floor, v_floor = 1e-3, 1e-3 * (d - q)
     block = [a.copy() for a in (C, Wt, L, v_res)]
     scratch, W_new = np.empty((3 * d + 2, m)), np.empty((q, d, m))
-    _online_kernel._update(*block[:2], block[2], block[3], xi, y, residual, alpha, m, floor,
-                           v_floor, W_new, scratch)
+    _online_kernel._update(*block, xi.copy(), y, residual, alpha, m, floor, v_floor, W_new,
+                           scratch)
+    block[1] = W_new  # the block update writes the new eigenvectors there
     units = [a.copy() for a in (C, Wt, L, v_res)]
     for j in range(m):
         _online_kernel._update_unit(j, *units, xi, y, residual, alpha[j], floor, v_floor,
