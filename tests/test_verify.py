@@ -8,7 +8,7 @@ import numpy as np
 from ngpca import NGPCA
 from ngpca.datasets import make_demonstration, plane_embedding, shape_curve
 from ngpca.sequence import SequenceMetadata, SequenceSettings, fit_sequence, fit_verified, verify
-from ngpca.sequence.verify import LADDER
+from ngpca.sequence.verify import APPROACH_STEPS, LADDER
 
 _, EIGHT, _ = make_demonstration("figure_eight", seed=31)
 
@@ -20,8 +20,9 @@ def open_arc(seed=3, n=300):
 
 
 def test_a_good_model_passes_both_ways_with_its_far_starts():
-    report = verify(fit_sequence(EIGHT), [EIGHT])
+    report = verify(fit_sequence(EIGHT, SequenceSettings(sigma_floor=0.75)), [EIGHT])
     assert report.passed, report.lines()
+    assert report.approach_steps <= APPROACH_STEPS
     assert {c.reverse for c in report.checks} == {False, True}
     assert all(c.travelled >= 1.0 and c.wrong_way == 0 for c in report.checks)
     assert report.far_returned == report.far_total == 8
@@ -58,6 +59,34 @@ def test_a_planted_wrong_branch_is_caught():
                for c in report.checks)
 
 
+def test_distant_starts_that_crawl_back_are_caught():
+    # 20 long units at the default floor: the starts at DDR 2 and 10 all come back, but
+    # from DDR 1000 each step contracts so little that they need far more than Table 2's 36
+    # (slow is not wrong: the model still verifies, with a note)
+    report = verify(fit_sequence(EIGHT, n_units=20), [EIGHT])
+    assert report.passed and report.far_returned == report.far_total
+    assert report.approach_steps > APPROACH_STEPS and report.approach_slow
+    assert report.summary().startswith(
+        f"Verified: follows the demonstration forward and reversed; 8/8 far starts return; "
+        f"starts at DDR 1000 take a median of {report.approach_steps:g} steps to come back "
+        f"(the paper's Table 2: 36).")
+
+
+def test_the_ladder_raises_the_floor_for_distant_starts_that_crawl_back():
+    model, report = fit_verified([EIGHT], n_units=20)
+    assert report.passed, report.lines()
+    assert report.attempt.startswith("a sigma floor of 0.75 spacings")
+    assert report.approach_steps <= APPROACH_STEPS and not report.approach_slow
+    assert SequenceMetadata.from_dict(model.metadata_).sigma_floor >= 0.75
+
+
+def test_a_floor_rung_never_lowers_the_floor():
+    _, floor_rung = LADDER[1]
+    settings, params = floor_rung(SequenceSettings(sigma_floor=1.2), {"min_variance": 1e-6,
+                                                                      "n_units": 9}, {})
+    assert settings.sigma_floor == 1.2 and params == {"n_units": 9}
+
+
 def test_open_paths_stop_at_their_end_and_start():
     arc = open_arc()
     report = verify(fit_sequence(arc), [arc])
@@ -79,11 +108,12 @@ def test_the_ladder_retries_until_a_rung_verifies():
     assert not first.passed
     model, report = fit_verified([EIGHT], n_units=8, n_iter=6000)
     assert report.passed
-    assert report.attempt == ", ".join(name for name, _ in LADDER[1:])
+    assert report.attempt == ", ".join(name for name, _ in LADDER[1:3])
     assert (model.n_units, model.n_iter) == (16, 12000)
     meta = SequenceMetadata.from_dict(model.metadata_)
-    assert (meta.window, meta.sigma_floor) == (6, 0.9)
-    assert meta.verified is True and "Trained with twice the units" in meta.verification
+    assert (meta.window, meta.sigma_floor) == (4, 0.75)
+    assert meta.verified is True and (
+        "Trained with a sigma floor of 0.75 spacings, twice the units" in meta.verification)
 
 
 def test_a_stopped_training_is_verified_as_it_is():

@@ -44,6 +44,12 @@ FAR_DIRECTIONS = np.array([[1.0, 0.0, 1.0], [-1.0, 1.0, 0.0], [0.0, -1.0, -1.0],
                            [1.0, 1.0, -1.0]])
 #: Steps a far start may take to reach the path, and steps it must then follow it.
 FAR_STEPS, FAR_FOLLOW = 120, 80
+#: The approach check: starts at this DDR (eq. 20) in the ``FAR_DIRECTIONS`` must reach the
+#: path (eq. 19) and follow it in a median of at most ``APPROACH_STEPS`` steps, the paper's
+#: Table 2 (36 at DDR 1000). Far from the path the winner's affine map contracts by about
+#: ``(lambda - sigma^2) / (lambda + (k - 1) sigma^2)`` per step along its principal
+#: direction, so a few long thin units make every distant start crawl back.
+APPROACH_RATIO, APPROACH_STEPS = 1000.0, 36
 
 
 @dataclass(frozen=True)
@@ -94,6 +100,9 @@ class VerificationReport:
         Forward and reversed, for every demonstration.
     far_returned, far_total : int
         Far starts that reached a path within ``E_th`` (eq. 19) and then followed it.
+    approach_steps : float or None
+        Median steps the starts at ``APPROACH_RATIO`` took to reach a path and follow it
+        (inf when most did not); None when not measured.
     attempt : str
         The rungs of :data:`LADDER` climbed above the settings as given to train this model
         (:func:`fit_verified`), empty if none.
@@ -102,7 +111,13 @@ class VerificationReport:
     checks: tuple[DirectionCheck, ...]
     far_returned: int
     far_total: int
+    approach_steps: float | None = None
     attempt: str = ""
+
+    @property
+    def approach_slow(self) -> bool:
+        """The starts at ``APPROACH_RATIO`` took more than ``APPROACH_STEPS`` (median)."""
+        return self.approach_steps is not None and not self.approach_steps <= APPROACH_STEPS
 
     @property
     def passed(self) -> bool:
@@ -118,6 +133,15 @@ class VerificationReport:
                             f"far starts did not come back to the path")
         return problems
 
+    @property
+    def approach_note(self) -> str:
+        """When the approach is slow: how slow, in one plain sentence (else empty). Slow is
+        not wrong: :func:`fit_verified` climbs on for it, but keeps a model that passed."""
+        if not self.approach_slow:
+            return ""
+        return (f"starts at DDR {APPROACH_RATIO:g} take a median of {self.approach_steps:g} "
+                f"steps to come back (the paper's Table 2: {APPROACH_STEPS})")
+
     def summary(self) -> str:
         """One line: verified or not, why, and the timing."""
         if self.passed:
@@ -125,6 +149,8 @@ class VerificationReport:
                     f"{self.far_returned}/{self.far_total} far starts return")
         else:
             text = "Not verified: " + "; ".join(self.problems)
+        if self.approach_note:
+            text += f"; {self.approach_note}"
         timed = [c for c in self.checks if not c.reverse and np.isfinite(c.seconds)]
         if timed:
             c = timed[0]
@@ -149,6 +175,9 @@ class VerificationReport:
                          + (f" - {c.problem}" if c.problem else ""))
         lines.append(f"  far starts (DDR {', '.join(f'{r:g}' for r in FAR_RATIOS)}): "
                      f"{self.far_returned}/{self.far_total} came back and followed")
+        if self.approach_steps is not None:
+            lines.append(f"  starts at DDR {APPROACH_RATIO:g}: back in a median of "
+                         f"{self.approach_steps:g} steps (at most {APPROACH_STEPS})")
         return lines
 
 
@@ -299,10 +328,15 @@ def verify_prepared(model: NGPCA, paths: Sequence[np.ndarray], path_times: Seque
         checks += [check_direction(model, tracks[-1], spacing, reverse, tolerance, k, seconds)
                    for reverse in (False, True)]
     reference = np.vstack(paths)
+    directions = FAR_DIRECTIONS[:, :reference.shape[1]]
     returned = sum(far_start_returns(model, start_at_ddr(reference, ratio, direction), tracks,
                                      spacing, tolerance) is not None
-                   for ratio in FAR_RATIOS for direction in FAR_DIRECTIONS[:, :reference.shape[1]])
-    return VerificationReport(tuple(checks), int(returned), len(FAR_RATIOS) * len(FAR_DIRECTIONS))
+                   for ratio in FAR_RATIOS for direction in directions)
+    approach = [far_start_returns(model, start_at_ddr(reference, APPROACH_RATIO, direction),
+                                  tracks, spacing, tolerance) for direction in directions]
+    approach_steps = float(np.median([np.inf if n is None else n for n in approach]))
+    return VerificationReport(tuple(checks), int(returned), len(FAR_RATIOS) * len(directions),
+                              approach_steps)
 
 
 def verify(model: NGPCA, demos: Sequence, times: Sequence = ()) -> VerificationReport:
@@ -313,7 +347,8 @@ def verify(model: NGPCA, demos: Sequence, times: Sequence = ()) -> VerificationR
     ``ON_PATH`` spacings of it at the tracked place, go the demonstrated way (at most
     ``MAX_WRONG_WAY`` of the steps back), get round a full loop (or to the end of an open
     path and stop there). Far starts (``FAR_RATIOS`` x ``FAR_DIRECTIONS``, eq. 20) must
-    reach a path within ``E_th`` (eq. 19) in ``FAR_STEPS`` steps and then follow it.
+    reach a path within ``E_th`` (eq. 19) in ``FAR_STEPS`` steps and then follow it, and the
+    starts at ``APPROACH_RATIO`` must do so in a median of at most ``APPROACH_STEPS``.
 
     Parameters
     ----------
@@ -337,30 +372,41 @@ def _more_units(settings: SequenceSettings, params: dict, auto: dict):
     return settings, {**params, "n_units": units, "n_iter": steps}
 
 
+def _floor(sigma_floor: float) -> Callable:
+    """A rung that sets the sigma floor (spacings), replacing any explicit ``min_variance``."""
+    def rung(settings: SequenceSettings, params: dict, auto: dict):
+        return (replace(settings, sigma_floor=max(settings.sigma_floor, sigma_floor)),
+                {k: v for k, v in params.items() if k != "min_variance"})
+    return rung
+
+
 #: What :func:`fit_verified` tries, in order, until the model verifies, each rung on top of
-#: the one before: the settings as given, twice the units and steps (a long or complicated
-#: path), windows two points longer (a longer memory for crossings), a floor on sigma of 0.9
-#: spacings (far starts that do not come back).
+#: the one before: the settings as given, a sigma floor of 0.75 spacings (far starts that
+#: crawl back or do not come back: the contraction per step far away falls as sigma grows
+#: against the longest units' lambda), twice the units and steps (a long or complicated
+#: path), windows two points longer (a longer memory for crossings), a floor of 0.9
+#: spacings. A floor never goes down from the settings as given.
 LADDER: tuple[tuple[str, Callable], ...] = (
     ("the settings as given", lambda settings, params, auto: (settings, params)),
+    ("a sigma floor of 0.75 spacings", _floor(0.75)),
     ("twice the units", _more_units),
     ("windows two points longer",
      lambda settings, params, auto: (replace(settings, window=settings.window + 2), params)),
-    ("a sigma floor of 0.9 spacings",
-     lambda settings, params, auto: (replace(settings, sigma_floor=0.9),
-                                     {k: v for k, v in params.items() if k != "min_variance"})),
+    ("a sigma floor of 0.9 spacings", _floor(0.9)),
 )
 
 
 def fit_verified(demos: Sequence, settings: SequenceSettings | None = None,
                  callback=None, names: Sequence[str] = (), times: Sequence = (),
                  **params) -> tuple[NGPCA, VerificationReport]:
-    """Train, verify, and climb :data:`LADDER` until the model verifies.
+    """Train, verify, and climb :data:`LADDER` until the model verifies and its distant
+    starts come back within ``APPROACH_STEPS``.
 
     Parameters are those of :func:`~ngpca.sequence.fitting.fit_demonstrations` (``settings``
     None: :class:`SequenceSettings`'s defaults). A training
-    stopped by ``callback`` is verified as it is, without retries. When no rung verifies,
-    the first rung's model is returned (the settings the user chose), marked unverified.
+    stopped by ``callback`` is verified as it is, without retries. When no rung is both
+    verified and quick to come back, the first verified rung's model is returned; when no
+    rung verifies, the first rung's model (the settings the user chose), marked unverified.
 
     Returns
     -------
@@ -372,7 +418,7 @@ def fit_verified(demos: Sequence, settings: SequenceSettings | None = None,
     paths, path_times, spacing = timed_paths(demos, settings.preprocessing, times)
     auto = {**capacity(paths, spacing, settings.window),
             "most_units": max(1, sum(len(Y) - settings.window + 1 for Y in paths) // 2)}
-    first = None
+    first = first_verified = None
     rung_settings, rung_params = settings, dict(params)
     climbed: list[str] = []
     for name, rung in LADDER:
@@ -392,10 +438,12 @@ def fit_verified(demos: Sequence, settings: SequenceSettings | None = None,
         report = replace(report, attempt=", ".join(climbed[1:]))
         if first is None:
             first = (model, report)
-        if report.passed or stopped:
+        if report.passed and first_verified is None:
+            first_verified = (model, report)
+        if (report.passed and not report.approach_slow) or stopped:
             break
     else:
-        model, report = first
+        model, report = first_verified or first
     meta = SequenceMetadata.from_dict(model.metadata_)
     model.metadata_ = replace(meta, verified=report.passed,
                               verification=report.summary()).to_dict()
