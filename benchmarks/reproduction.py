@@ -1,17 +1,20 @@
 """Reproduction quality on held-out demonstrations of every class of motion.
 
-``python benchmarks/reproduction.py [--quick]``: for each class (closed with corners, smooth
-closed, self-crossing at a wide and a sharp angle and three times, a 3-D knot whose branches
-pass 1.5 cm apart in depth, out and back along nearly one line, open paths, a speed varying
-4x along the path) at 2 mm and 4 mm of hand noise, on seeds 41-43 (never used to choose a
-default), the model is trained as the CLI and the studio train it (:func:`fit_verified`)
-and then judged against the planted, noiseless path:
+``python -m benchmarks.reproduction [--quick] [--classes SHAPE ...] [--seeds N ...]``: for
+each class (closed with corners, smooth closed, self-crossing at a wide and a sharp angle
+and three times, a 3-D knot whose branches pass 1.5 cm apart in depth, out and back along
+nearly one line, open paths, a speed varying 4x along the path) at 2 mm and 4 mm of hand
+noise, on seeds 41-43 (never used to choose a default), the model is trained as the CLI and
+the studio train it (:func:`fit_verified`) and then judged against the planted, noiseless path:
 
 * right way: forward and reversed from the path's start (reversed from an open path's end),
   tracked along the path's arc length (:class:`~ngpca.sequence.verify.PathTrack`): within
   4 mm, at most 2 % of the steps backwards, a full loop, or to the end and stopped there;
 * far starts at DDR 2, 10, 100, 1000 (eq. 20) in 8 directions: within E_th = 1 mm (eq. 19)
-  in 200 steps, then following the path for 100 steps the right way within 4 mm;
+  in 200 steps, then following the path for 100 steps the right way within 4 mm; on an open
+  path a start may also run along it to its end and come to rest there (within 4 mm of the
+  path, the right way), counted at the step it is within E_th of where it rests
+  (:func:`rests_at_end`);
 * timing: the correlation between the demonstrated and the reproduced speed at the same
   place (40 stretches of the path), and the reproduced over the demonstrated mean speed.
 
@@ -40,7 +43,14 @@ from ngpca.sequence import (
     steps_to_reach,
 )
 from ngpca.sequence.loops import arc_length
-from ngpca.sequence.verify import PathTrack, check_direction, far_start_returns
+from ngpca.sequence.verify import (
+    BACKWARD_STEP,
+    MAX_WRONG_WAY,
+    REACHED,
+    PathTrack,
+    check_direction,
+    far_start_returns,
+)
 
 CASES = (
     ("closed, corners", "square", 1.0),
@@ -92,6 +102,45 @@ def evaluate(model, path, directions) -> dict:
     return result
 
 
+def rests_at_end(model, start, track: PathTrack, spacing: float, n_steps: int = 200,
+                 follow: int = 100) -> int | None:
+    """An open path's far start that comes to rest at the path's end: the steps until it is
+    within E_th (eq. 19) of where it rests, if it gets there within ``n_steps``, keeps
+    within ``TOLERANCE`` of the path the right way from its first arrival on, and rests
+    within 2 spacings of the end; else None.
+
+    A path shown once ends where the noisy hand stopped: its learned end lies 1-4 mm off the
+    planted curve at 4 mm of hand noise, so a start drawn straight to the end can rest there
+    correctly without ever coming within E_th of the planted curve. The end the model rests
+    at is then the sequence it reached (the paper measures E_th to the learned sequence).
+    """
+    positions = rollout(model, start, n_steps + follow).positions
+    rest = positions[-1]
+    at_rest = np.linalg.norm(positions[-10:] - rest, axis=1).max() <= REACHED * spacing
+    near = np.flatnonzero(distance_to_path(positions, track.path) <= TOLERANCE)
+    if not at_rest or len(near) == 0:
+        return None
+    after = positions[near[0] :]
+    s, distance = track.follow(after, track.nearest(after[0]))
+    backwards = np.mean(np.diff(s) < -BACKWARD_STEP * spacing)
+    arrived = int(np.flatnonzero(np.linalg.norm(positions - rest, axis=1)
+                                 < REACHED * spacing)[0])
+    followed = (distance.max() <= TOLERANCE and abs(s[-1] - track.length) <= 2 * spacing
+                and backwards <= MAX_WRONG_WAY)
+    return arrived if followed and arrived <= n_steps else None
+
+
+def far_start_steps(model, start, track: PathTrack, spacing: float) -> int | None:
+    """Steps a far start takes to reach the planted path and follow it (None if it does not):
+    :func:`~ngpca.sequence.verify.far_start_returns`, or on an open path
+    :func:`rests_at_end`."""
+    steps = far_start_returns(model, start, [track], spacing, TOLERANCE, n_steps=200,
+                              follow=100)
+    if steps is None and not track.closed:
+        return rests_at_end(model, start, track, spacing)
+    return steps
+
+
 def speed_match(clean, t, result, path, bins: int = 40) -> tuple[float, float]:
     """Correlation of demonstrated and reproduced speed over ``bins`` stretches of ``path``,
     and the reproduced over the demonstrated mean speed."""
@@ -126,9 +175,9 @@ def judge(shape: str, speed_ratio: float, noise: float, seed: int, directions) -
     checks = [check_direction(model, track, spacing, reverse, TOLERANCE)
               for reverse in (False, True)]
     steps = {ratio: [start_steps for direction in directions
-                     if (start_steps := far_start_returns(
-                         model, start_at_ddr(path, ratio, direction), [track], spacing,
-                         TOLERANCE, n_steps=200, follow=100)) is not None]
+                     if (start_steps := far_start_steps(
+                         model, start_at_ddr(path, ratio, direction), track, spacing))
+                     is not None]
              for ratio in RATIOS}
     timing = (speed_match(clean, t, rollout(model, clean[0], 500), path)
               if speed_ratio > 1 else (np.nan, np.nan))
@@ -137,8 +186,9 @@ def judge(shape: str, speed_ratio: float, noise: float, seed: int, directions) -
             "timing": timing}
 
 
-def classes_table(seeds) -> None:
-    """The table of the README: one row per class and noise level."""
+def classes_table(seeds, shapes=()) -> None:
+    """The table of the README: one row per class and noise level (only ``shapes`` if
+    given)."""
     directions = np.random.default_rng(0).normal(size=(8, 3))
     started = time.perf_counter()
     print("| class | shape | noise | right way fwd / rev | far starts back | median steps "
@@ -146,6 +196,8 @@ def classes_table(seeds) -> None:
     print("| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
     totals = {"right": 0, "cases": 0, "far": 0, "far_total": 0, "steps_1000": []}
     for label, shape, speed_ratio in CASES:
+        if shapes and shape not in shapes:
+            continue
         for noise in NOISES:
             runs = [judge(shape, speed_ratio, noise, seed, directions) for seed in seeds]
             fwd = sum(r["right_way"][0] for r in runs)
@@ -212,13 +264,17 @@ def settings_table() -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="one seed instead of three")
+    parser.add_argument("--classes", nargs="+", default=(), metavar="SHAPE",
+                        help="only the rows of these shapes (e.g. circle arc)")
+    parser.add_argument("--seeds", nargs="+", type=int, default=HELD_OUT,
+                        help=f"held-out seeds (default {' '.join(map(str, HELD_OUT))})")
     parser.add_argument("--settings", action="store_true",
                         help="the older comparison of settings instead")
     args = parser.parse_args()
     if args.settings:
         settings_table()
     else:
-        classes_table(HELD_OUT[:1] if args.quick else HELD_OUT)
+        classes_table(args.seeds[:1] if args.quick else args.seeds, args.classes)
 
 
 if __name__ == "__main__":
