@@ -48,8 +48,10 @@ def click(page, name: str) -> None:
 def train_in_browser(page, studio) -> None:
     click(page, "Train")
     bar = page.get_by_role("progressbar").first
+    # the progress bar fills once per rung of the verification ladder: wait for the last
     wait_until(lambda: bar.get_attribute("aria-valuenow") == "100" and
-               studio.state.learned is not None, timeout=60, what="training to finish")
+               studio.state.learned is not None and not studio.training.running,
+               timeout=90, what="training to finish")
 
 
 def test_recording_a_short_demonstration(page, studio):
