@@ -8,7 +8,14 @@ import numpy as np
 from ngpca import NGPCA
 from ngpca.datasets import make_demonstration, plane_embedding, shape_curve
 from ngpca.sequence import SequenceMetadata, SequenceSettings, fit_sequence, fit_verified, verify
-from ngpca.sequence.verify import APPROACH_STEPS, LADDER
+from ngpca.sequence.verify import (
+    APPROACH_STEPS,
+    LADDER,
+    DirectionCheck,
+    PathTrack,
+    VerificationReport,
+    speed_correlation,
+)
 
 _, EIGHT, _ = make_demonstration("figure_eight", seed=31)
 
@@ -73,11 +80,65 @@ def test_distant_starts_that_crawl_back_are_caught():
 
 
 def test_the_ladder_raises_the_floor_for_distant_starts_that_crawl_back():
-    model, report = fit_verified([EIGHT], n_units=20)
+    # a steady square (no speed profile to lose) on 20 long units: 52 steps from DDR 1000
+    _, square, _ = make_demonstration("square", seed=31, noise=0.004)
+    model, report = fit_verified([square], n_units=20)
     assert report.passed, report.lines()
     assert report.attempt.startswith("a sigma floor of 0.75 spacings")
     assert report.approach_steps <= APPROACH_STEPS and not report.approach_slow
     assert SequenceMetadata.from_dict(model.metadata_).sigma_floor >= 0.75
+
+
+def circle_track(n=400, radius=0.05):
+    a = np.linspace(0, 2 * np.pi, n + 1)
+    return PathTrack(np.c_[radius * np.cos(a), radius * np.sin(a), 0 * a], True, 0.003)
+
+
+def times_for(track, speed):
+    """Times at the track's points for a speed ``speed(s)`` at arc length ``s``."""
+    return np.r_[0.0, np.cumsum(np.diff(track.S) / speed(track.S[:-1]))]
+
+
+def test_a_reproduction_timed_like_the_demonstration_follows_its_speed_profile():
+    track = circle_track()
+    wave = lambda s: 1.0 + 0.75 * np.sin(2 * np.pi * s / track.length)  # noqa: E731
+    shown = times_for(track, wave)
+    s = np.arange(0.0, 1.3 * track.length, 0.003)  # one and a bit loops, one step each
+    same = np.r_[0.0, np.cumsum(0.003 / wave(s[:-1] % track.length))]
+    assert speed_correlation(track, shown, s % track.length, same) > 0.99
+    opposite = np.r_[0.0, np.cumsum(0.003 / (2.0 - wave(s[:-1] % track.length)))]
+    assert speed_correlation(track, shown, s % track.length, opposite) < -0.99
+
+
+def test_a_steady_demonstration_has_no_speed_profile_to_follow():
+    track = circle_track()
+    shown = times_for(track, lambda s: np.ones_like(s))
+    s = np.arange(0.0, track.length, 0.003)
+    times = np.r_[0.0, np.cumsum(np.random.default_rng(0).uniform(0.5, 2.0, len(s) - 1))]
+    assert np.isnan(speed_correlation(track, shown, s, times))
+
+
+def report_with_speed(correlation):
+    check = DirectionCheck(0, False, True, 1.0, 0.0, 0.001, 8.0, 8.0, "", correlation)
+    return VerificationReport((check,), 8, 8, 20.0)
+
+
+def test_the_timing_guard_refuses_a_model_that_loses_the_speed_profile():
+    first = report_with_speed(0.85)
+    assert report_with_speed(0.84).timing_kept(first)
+    assert not report_with_speed(0.80).timing_kept(first)
+    assert report_with_speed(float("nan")).timing_kept(first)  # a steady speed: no profile
+
+
+def test_the_ladder_keeps_the_demonstrated_speed_profile_over_a_faster_approach():
+    # speed varying 4x with the slowest at the corners: the floor rungs bring distant starts
+    # back sooner but blur the corners' slowing down, so the first verified model is kept
+    t, X, _ = make_demonstration("square", noise=0.004, seed=41, speed_ratio=4.0,
+                                 speed_cycles=4)
+    model, report = fit_verified([X], times=[t])
+    assert report.passed and report.attempt == ""
+    assert report.approach_slow  # the price, reported
+    assert SequenceMetadata.from_dict(model.metadata_).sigma_floor == SequenceSettings().sigma_floor
 
 
 def test_a_floor_rung_never_lowers_the_floor():

@@ -50,6 +50,15 @@ FAR_STEPS, FAR_FOLLOW = 120, 80
 #: ``(lambda - sigma^2) / (lambda + (k - 1) sigma^2)`` per step along its principal
 #: direction, so a few long thin units make every distant start crawl back.
 APPROACH_RATIO, APPROACH_STEPS = 1000.0, 36
+#: The speed profile is compared over this many stretches of equal length along the path ...
+SPEED_STRETCHES = 40
+#: ... where the demonstrated speed varies (its coefficient of variation over the stretches
+#: at least this; a steady speed has no profile to follow).
+SPEED_VARIES = 0.2
+#: :func:`fit_verified` climbs on for a faster approach only to a model whose speed profile
+#: correlates with the demonstration's at most this much less than the first verified
+#: model's does: the timing the person showed comes before the approach from afar.
+SPEED_MARGIN = 0.02
 
 
 @dataclass(frozen=True)
@@ -77,6 +86,10 @@ class DirectionCheck:
         Time the demonstration took for it.
     problem : str
         Empty when the check passed, else what went wrong, in plain language.
+    speed_correlation : float
+        Correlation of the reproduced and the demonstrated speed at the same place, over
+        ``SPEED_STRETCHES`` stretches; nan where the demonstrated speed hardly varies
+        (``SPEED_VARIES``) or it cannot be measured.
     """
 
     demonstration: int
@@ -88,6 +101,7 @@ class DirectionCheck:
     seconds: float
     demonstrated_seconds: float
     problem: str
+    speed_correlation: float = float("nan")
 
 
 @dataclass(frozen=True)
@@ -134,6 +148,20 @@ class VerificationReport:
         return problems
 
     @property
+    def speed_correlation(self) -> float:
+        """The lowest ``speed_correlation`` of the checks (nan if none was measured)."""
+        measured = [c.speed_correlation for c in self.checks
+                    if np.isfinite(c.speed_correlation)]
+        return min(measured) if measured else float("nan")
+
+    def timing_kept(self, other: VerificationReport) -> bool:
+        """Whether this model's speed profile follows the demonstration's at most
+        ``SPEED_MARGIN`` (in correlation) worse than ``other``'s does (or either has none)."""
+        mine, theirs = self.speed_correlation, other.speed_correlation
+        return not (np.isfinite(mine) and np.isfinite(theirs)) or \
+            mine >= theirs - SPEED_MARGIN
+
+    @property
     def approach_note(self) -> str:
         """When the approach is slow: how slow, in one plain sentence (else empty). Slow is
         not wrong: :func:`fit_verified` climbs on for it, but keeps a model that passed."""
@@ -172,6 +200,8 @@ class VerificationReport:
                          f"{c.max_distance * 1000:.1f} mm"
                          + (f", {c.seconds:.1f} s (shown {c.demonstrated_seconds:.1f} s)"
                             if np.isfinite(c.seconds) else "")
+                         + (f", speed correlation {c.speed_correlation:.2f}"
+                            if np.isfinite(c.speed_correlation) else "")
                          + (f" - {c.problem}" if c.problem else ""))
         lines.append(f"  far starts (DDR {', '.join(f'{r:g}' for r in FAR_RATIOS)}): "
                      f"{self.far_returned}/{self.far_total} came back and followed")
@@ -236,7 +266,8 @@ class PathTrack:
 
 def check_direction(model: NGPCA, track: PathTrack, spacing: float, reverse: bool,
                     tolerance: float, demonstration: int = 0,
-                    loop_seconds: float = float("nan")) -> DirectionCheck:
+                    loop_seconds: float = float("nan"),
+                    loop_times: np.ndarray | None = None) -> DirectionCheck:
     """Reproduce from a path's start (forward; reversed from its end if open) and judge the
     order: within ``tolerance`` of the tracked place, the right way, a full loop or to the
     end and stopped there.
@@ -255,6 +286,8 @@ def check_direction(model: NGPCA, track: PathTrack, spacing: float, reverse: boo
         Index reported in the check.
     loop_seconds : float
         How long the demonstration took for the path.
+    loop_times : ndarray, shape (len(track.path),), optional
+        When the demonstration passed each point of the track; gives the speed profile.
 
     Returns
     -------
@@ -283,8 +316,46 @@ def check_direction(model: NGPCA, track: PathTrack, spacing: float, reverse: boo
         problem = f"{name} does not get round the loop ({travelled:.2f} loops)"
     elif not closed and np.abs(s[-10:] - (0.0 if reverse else L)).max() > 2 * spacing:
         problem = f"{name} does not stop at the path's {'start' if reverse else 'end'}"
+    speed = (speed_correlation(track, loop_times, s, result.times)
+             if loop_times is not None else float("nan"))
     return DirectionCheck(demonstration, reverse, closed, travelled, wrong_way, max_distance,
-                          seconds, loop_seconds, problem)
+                          seconds, loop_seconds, problem, speed)
+
+
+def speed_correlation(track: PathTrack, loop_times: np.ndarray, s: np.ndarray,
+                      times: np.ndarray, stretches: int = SPEED_STRETCHES) -> float:
+    """Correlation of the demonstrated and the reproduced speed over ``stretches`` equal
+    stretches of the path.
+
+    The demonstrated speed in a stretch is its arc length over the time ``loop_times`` (at
+    the track's points) spent in it; the reproduced speed the tracked progress ``s`` over
+    the ``times`` of the steps whose middle lies in it. Stretches the reproduction did not
+    pass are left out. nan if the demonstrated speed hardly varies (``SPEED_VARIES``) or
+    fewer than three stretches are left.
+    """
+    S, length = track.S, track.length
+    shown_bin = np.minimum(((S[:-1] + S[1:]) / 2 / length * stretches).astype(int),
+                           stretches - 1)
+    shown = _per_bin(np.diff(S), np.diff(np.asarray(loop_times, dtype=float)), shown_bin,
+                     stretches)
+    step = track.wrap(np.diff(s))
+    middle = (s[:-1] + step / 2) % length if track.closed else s[:-1] + step / 2
+    moved_bin = np.clip((middle / length * stretches).astype(int), 0, stretches - 1)
+    reproduced = _per_bin(np.abs(step), np.diff(times), moved_bin, stretches)
+    ok = np.isfinite(shown) & np.isfinite(reproduced)
+    if ok.sum() < 3 or not np.std(shown[ok]) >= SPEED_VARIES * np.mean(shown[ok]) \
+            or np.std(reproduced[ok]) == 0:
+        return float("nan")
+    return float(np.corrcoef(shown[ok], reproduced[ok])[0, 1])
+
+
+def _per_bin(distance: np.ndarray, seconds: np.ndarray, where: np.ndarray, bins: int
+             ) -> np.ndarray:
+    """Speed per bin: the distances over the seconds of the entries in it (nan if none)."""
+    travelled = np.bincount(where, weights=distance, minlength=bins)
+    spent = np.bincount(where, weights=seconds, minlength=bins)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(spent > 0, travelled / spent, np.nan)
 
 
 def far_start_returns(model: NGPCA, start, tracks: Sequence[PathTrack], spacing: float,
@@ -323,9 +394,11 @@ def verify_prepared(model: NGPCA, paths: Sequence[np.ndarray], path_times: Seque
     for k, (Y, t) in enumerate(zip(paths, path_times, strict=True)):
         loop, closed = first_loop(np.asarray(Y), spacing)
         offset = START_OFFSET if closed else 0
-        seconds = float(t[offset + len(loop) - 1] - t[offset])
+        loop_times = np.asarray(t[offset : offset + len(loop)], dtype=float)
+        seconds = float(loop_times[-1] - loop_times[0])
         tracks.append(PathTrack(loop, closed, spacing))
-        checks += [check_direction(model, tracks[-1], spacing, reverse, tolerance, k, seconds)
+        checks += [check_direction(model, tracks[-1], spacing, reverse, tolerance, k, seconds,
+                                   loop_times)
                    for reverse in (False, True)]
     reference = np.vstack(paths)
     directions = FAR_DIRECTIONS[:, :reference.shape[1]]
@@ -400,12 +473,14 @@ def fit_verified(demos: Sequence, settings: SequenceSettings | None = None,
                  callback=None, names: Sequence[str] = (), times: Sequence = (),
                  **params) -> tuple[NGPCA, VerificationReport]:
     """Train, verify, and climb :data:`LADDER` until the model verifies and its distant
-    starts come back within ``APPROACH_STEPS``.
+    starts come back within ``APPROACH_STEPS``, with its speed profile kept (its correlation
+    with the demonstration's within ``SPEED_MARGIN`` of the first verified model's).
 
     Parameters are those of :func:`~ngpca.sequence.fitting.fit_demonstrations` (``settings``
     None: :class:`SequenceSettings`'s defaults). A training
-    stopped by ``callback`` is verified as it is, without retries. When no rung is both
-    verified and quick to come back, the first verified rung's model is returned; when no
+    stopped by ``callback`` is verified as it is, without retries. When no rung is
+    verified, quick to come back and timed as well, the first verified rung's model is
+    returned; when no
     rung verifies, the first rung's model (the settings the user chose), marked unverified.
 
     Returns
@@ -440,7 +515,8 @@ def fit_verified(demos: Sequence, settings: SequenceSettings | None = None,
             first = (model, report)
         if report.passed and first_verified is None:
             first_verified = (model, report)
-        if (report.passed and not report.approach_slow) or stopped:
+        if stopped or (report.passed and not report.approach_slow
+                       and report.timing_kept(first_verified[1])):
             break
     else:
         model, report = first_verified or first
