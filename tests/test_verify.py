@@ -187,3 +187,22 @@ def test_a_stopped_training_is_verified_as_it_is():
     model, report = fit_verified([EIGHT], SequenceSettings.paper(), callback=stop,
                                  n_units=20, callback_every=100)
     assert model.n_iter_ <= 100 and not report.passed and len(calls) == 1
+
+
+def test_demonstrations_that_run_together_are_named_in_the_report():
+    # the same circle shown twice, 1 mm apart, the same way round: no model can tell them
+    # apart, and the report says so in the user's words
+    _, first, _ = make_demonstration("circle", n_samples=300, laps=1.5, seed=5)
+    second = first + [0.0, 0.001, 0.0]
+    model, report = fit_verified([first, second], labels=["Left", "Right"], n_iter=3000)
+    assert len(report.shared) == 1
+    assert report.shared[0].startswith("Left and Right run together the same way")
+    if not report.passed:
+        assert report.shared[0] in report.summary()
+        assert report.shared[0] in SequenceMetadata.from_dict(model.metadata_).verification
+
+
+def test_demonstrations_apart_have_nothing_shared():
+    _, first, _ = make_demonstration("circle", n_samples=300, laps=1.5, seed=5)
+    _, report = fit_verified([first, first + [0.0, 0.15, 0.0]], n_iter=3000)
+    assert report.shared == ()

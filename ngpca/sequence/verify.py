@@ -24,6 +24,7 @@ from .fitting import SequenceSettings, capacity, fit_prepared, preprocessing_of,
 from .loops import START_OFFSET, arc_length, first_loop
 from .metadata import SequenceMetadata
 from .metrics import distance_to_path, start_at_ddr, steps_to_reach
+from .overlap import shared_stretches
 from .reproduce import rollout
 
 #: A reproduced point counts as on the path within this many spacings of it.
@@ -120,6 +121,9 @@ class VerificationReport:
     attempt : str
         The rungs of :data:`LADDER` climbed above the settings as given to train this model
         (:func:`fit_verified`), empty if none.
+    shared : tuple of str
+        Demonstrations that run together the same way (:mod:`~ngpca.sequence.overlap`), one
+        plain sentence each: the likely reason when several do not verify together.
     """
 
     checks: tuple[DirectionCheck, ...]
@@ -127,6 +131,7 @@ class VerificationReport:
     far_total: int
     approach_steps: float | None = None
     attempt: str = ""
+    shared: tuple[str, ...] = ()
 
     @property
     def approach_slow(self) -> bool:
@@ -177,6 +182,8 @@ class VerificationReport:
                     f"{self.far_returned}/{self.far_total} far starts return")
         else:
             text = "Not verified: " + "; ".join(self.problems)
+            if self.shared:
+                text += ". " + " ".join(self.shared)
         if self.approach_note:
             text += f"; {self.approach_note}"
         timed = [c for c in self.checks if not c.reverse and np.isfinite(c.seconds)]
@@ -471,13 +478,15 @@ LADDER: tuple[tuple[str, Callable], ...] = (
 
 def fit_verified(demos: Sequence, settings: SequenceSettings | None = None,
                  callback=None, names: Sequence[str] = (), times: Sequence = (),
-                 **params) -> tuple[NGPCA, VerificationReport]:
+                 labels: Sequence[str] = (), **params) -> tuple[NGPCA, VerificationReport]:
     """Train, verify, and climb :data:`LADDER` until the model verifies and its distant
     starts come back within ``APPROACH_STEPS``, with its speed profile kept (its correlation
     with the demonstration's within ``SPEED_MARGIN`` of the first verified model's).
 
     Parameters are those of :func:`~ngpca.sequence.fitting.fit_demonstrations` (``settings``
-    None: :class:`SequenceSettings`'s defaults). A training
+    None: :class:`SequenceSettings`'s defaults), and ``labels``: how the report names the
+    demonstrations (default ``names``). Demonstrations that run together the same way
+    (:func:`~ngpca.sequence.overlap.shared_stretches`) are named in the report. A training
     stopped by ``callback`` is verified as it is, without retries. When no rung is
     verified, quick to come back and timed as well, the first verified rung's model is
     returned; when no
@@ -493,6 +502,8 @@ def fit_verified(demos: Sequence, settings: SequenceSettings | None = None,
     paths, path_times, spacing = timed_paths(demos, settings.preprocessing, times)
     auto = {**capacity(paths, spacing, settings.window),
             "most_units": max(1, sum(len(Y) - settings.window + 1 for Y in paths) // 2)}
+    shared = tuple(stretch.describe(labels or names) for stretch in
+                   shared_stretches(paths, spacing, settings.window))
     first = first_verified = None
     rung_settings, rung_params = settings, dict(params)
     climbed: list[str] = []
@@ -510,7 +521,7 @@ def fit_verified(demos: Sequence, settings: SequenceSettings | None = None,
                              **rung_params)
         report = verify_prepared(model, paths, path_times, spacing)
         climbed.append(name)
-        report = replace(report, attempt=", ".join(climbed[1:]))
+        report = replace(report, attempt=", ".join(climbed[1:]), shared=shared)
         if first is None:
             first = (model, report)
         if report.passed and first_verified is None:

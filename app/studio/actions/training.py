@@ -146,7 +146,7 @@ class Training:
         try:
             model, _ = fit_verified([d.X for d in demos], setup.settings, callback=progress,
                                     names=[d.key for d in demos], times=[d.t for d in demos],
-                                    **setup.params)
+                                    labels=[d.name for d in demos], **setup.params)
         except ValueError as exc:
             ctx.notify(client, "Training failed", str(exc), error=True)
             ctx.view.show_progress(0.0, f"Training failed: {exc}", np.zeros((0, 2)))
