@@ -99,10 +99,10 @@ def _tables(model: NGPCA) -> dict:
     m, d, q = W.shape
     basis = W * np.sqrt(lam - sigma2[:, None])[:, None, :]  # U_j, (m, d, q)
     log_terms = np.log(lam).sum(axis=1) + (d - q) * np.log(sigma2)  # as ConstrainedRecall
-    timing = Reproducer(model, centers[0, :D])
-    seconds = np.array([timing.duration(j) for j in range(m)])  # eq. 13's loop in real time
-    arrays = {"center": centers, "basis": basis, "sigma2": sigma2, "log_terms": log_terms,
-              "step_seconds": seconds}
+    arrays = {"center": centers, "basis": basis, "sigma2": sigma2, "log_terms": log_terms}
+    for name, reverse in (("step_seconds", False), ("step_seconds_reverse", True)):
+        timing = Reproducer(model, centers[0, :D], reverse=reverse)  # the loop in real time
+        arrays[name] = np.array([timing.duration(j) for j in range(m)])
     for name, known in _constraints(d, D, k).items():
         U = basis[:, known, :]
         S = sigma2[:, None, None] * np.eye(q) + np.einsum("mkq,mkr->mqr", U, U)
@@ -156,7 +156,8 @@ def _size(name: str) -> str:
         return "NGPCA_UNITS * NGPCA_COMPONENTS * NGPCA_COMPONENTS"
     return {"center": "NGPCA_UNITS * NGPCA_DIM", "sigma2": "NGPCA_UNITS",
             "basis": "NGPCA_UNITS * NGPCA_DIM * NGPCA_COMPONENTS",
-            "log_terms": "NGPCA_UNITS", "step_seconds": "NGPCA_UNITS"}[name]
+            "log_terms": "NGPCA_UNITS", "step_seconds": "NGPCA_UNITS",
+            "step_seconds_reverse": "NGPCA_UNITS"}[name]
 
 
 def _render(t: dict, float32: bool) -> str:
@@ -212,7 +213,7 @@ _TEMPLATE = """\
        ngpca_reproducer_init(&r, x0, 0);              (1: reversed, eq. 21)
        ngpca_reproducer_set_offset(&r, p_d);          (optional: the motion moved, eq. 13)
        for (;;) {{ int j = ngpca_reproducer_predict(&r, next);
-                  move there in ngpca_step_seconds(j) seconds (the demonstrated speed);
+                  move there in ngpca_step_seconds(&r, j) seconds (demonstrated speed);
                   ngpca_reproducer_observe(&r, measured position); }}
 
    Precision: {precision}. */
@@ -375,11 +376,11 @@ static inline void ngpca_reproducer_set_offset(ngpca_reproducer *r,
     memcpy(r->offset, offset, sizeof r->offset);
 }}
 
-/* Seconds the step predicted with unit winner takes, as demonstrated there (the motion in
-   real time; ngpca.sequence.Reproducer.duration). */
-static inline ngpca_real ngpca_step_seconds(int winner)
+/* Seconds the step r predicted with unit winner takes, as demonstrated there, forward or
+   reversed (the motion in real time; ngpca.sequence.Reproducer.duration). */
+static inline ngpca_real ngpca_step_seconds(const ngpca_reproducer *r, int winner)
 {{
-    return ngpca__step_seconds[winner];
+    return (r->reverse ? ngpca__step_seconds_reverse : ngpca__step_seconds)[winner];
 }}
 
 /* The next point of the sequence (the previous one reversed, eq. 21); returns the winner. */

@@ -18,6 +18,7 @@ from ngpca.sequence import (
     rollout,
     timed_paths,
 )
+from ngpca.sequence.fitting import step_durations
 from ngpca.sequence.loops import arc_length, first_loop, loop_end
 
 T, CIRCLE, CLEAN = make_demonstration("circle", seed=21, speed_ratio=4.0)
@@ -79,8 +80,35 @@ def test_timing_survives_save_and_load():
 
 def test_a_model_without_timing_takes_the_sample_period():
     model = fit_demonstrations([CIRCLE], n_units=20, n_iter=4000)
-    model.metadata_ = {**model.metadata_, "step_durations": []}
-    np.testing.assert_allclose(np.diff(rollout(model, CLEAN[0], 10).times), SAMPLE_PERIOD)
+    model.metadata_ = {**model.metadata_, "step_durations": [], "reverse_step_durations": []}
+    for reverse in (False, True):
+        np.testing.assert_allclose(np.diff(rollout(model, CLEAN[0], 10, reverse=reverse).times),
+                                   SAMPLE_PERIOD)
+
+
+def test_each_direction_times_the_step_it_predicts():
+    # one unit wins every window: its forward duration is the mean step into a window's last
+    # point, its reversed duration the mean step out of its first point
+    dt = np.linspace(0.05, 0.25, 59)  # the hand slows down all the way
+    t = np.r_[0.0, np.cumsum(dt)]
+    path = np.c_[np.linspace(0.0, 0.1, 60), np.zeros((60, 2))]
+    one = NGPCA(n_units=1, n_components=2, n_iter=50).fit(np.c_[path[:-3], path[1:-2],
+                                                                 path[2:-1], path[3:]])
+    forward, reverse = step_durations(one, [path], [t], window=4)
+    assert forward[0] == pytest.approx(dt[2:].mean())
+    assert reverse[0] == pytest.approx(dt[:-2].mean())
+    assert forward[0] > reverse[0]
+
+
+def test_a_planted_varying_speed_is_reproduced_reversed():
+    model = fit_demonstrations([CIRCLE], times=[T])
+    path = true_path("circle")
+    shown = place_speeds(CLEAN, np.diff(T), path)
+    result = rollout(model, CLEAN[0], 500, reverse=True)
+    reproduced = place_speeds(result.positions[50:], np.diff(result.times[50:]), path)
+    ok = np.isfinite(reproduced)
+    assert ok.mean() > 0.9
+    assert np.corrcoef(shown[ok], reproduced[ok])[0, 1] > 0.9
 
 
 def test_bad_step_durations_are_named():

@@ -177,28 +177,37 @@ def capacity(paths: Sequence[np.ndarray], spacing: float, window: int = 4) -> di
 
 
 def step_durations(model: NGPCA, paths: Sequence[np.ndarray], path_times: Sequence[np.ndarray],
-                   window: int) -> np.ndarray:
-    """How long one step takes in each unit: the mean over the training windows it wins
-    (eq. 8) of the demonstrated seconds per step across the window.
+                   window: int) -> tuple[np.ndarray, np.ndarray]:
+    """How long one step takes in each unit, forward and reversed, as demonstrated.
 
-    A unit that wins no window gets the mean over all windows. The reproduction reports the
-    winner's duration for each step (:meth:`~ngpca.sequence.reproduce.Reproducer.duration`),
-    so it keeps the demonstrated speed profile: a step is about one spacing long everywhere,
-    and it lasts as long as the demonstration took for it there.
+    A forward step completes a window's last point from the others (eq. 16-17), a reversed
+    step its first (eq. 21). Each unit's duration is the mean, over the training windows it
+    wins (eq. 8), of the demonstrated seconds of that step: from the window's last but one
+    point to its last (forward), from its second point to its first (reversed). The step
+    predicted is the one timed, so a change of speed shows where the hand made it, not
+    smeared over the window. A unit that wins no window gets the mean over all windows.
+    The reproduction reports the winner's duration for each step
+    (:meth:`~ngpca.sequence.reproduce.Reproducer.duration`): a step is about one spacing
+    long everywhere and lasts as long as the demonstration took for it there.
 
     Returns
     -------
-    ndarray, shape (n_units,)
+    forward, reverse : ndarray, shape (n_units,)
         Seconds per step.
     """
     P = training_patterns(paths, window)
-    per_window = np.concatenate([(t[window - 1 :] - t[: len(t) - window + 1]) / (window - 1)
-                                 for t in path_times])
+    last = np.concatenate([t[window - 1 :] - t[window - 2 : len(t) - 1] for t in path_times])
+    first = np.concatenate([t[1 : len(t) - window + 2] - t[: len(t) - window + 1]
+                            for t in path_times])
     winners = model.potential(P).argmin(axis=1)
     m = len(model.centers_)
     counts = np.bincount(winners, minlength=m)
-    sums = np.bincount(winners, weights=per_window, minlength=m)
-    return np.where(counts > 0, sums / np.maximum(counts, 1), per_window.mean())
+
+    def per_unit(seconds: np.ndarray) -> np.ndarray:
+        sums = np.bincount(winners, weights=seconds, minlength=m)
+        return np.where(counts > 0, sums / np.maximum(counts, 1), seconds.mean())
+
+    return per_unit(last), per_unit(first)
 
 
 def fit_demonstrations(demos: Sequence, settings: SequenceSettings = SequenceSettings(),
@@ -267,8 +276,9 @@ def fit_prepared(paths: Sequence[np.ndarray], path_times: Sequence[np.ndarray], 
         return None if callback is None else callback(step, fitted)
 
     model.fit(training_patterns(paths, settings.window), callback=recording)
-    durations = step_durations(model, paths, path_times, settings.window)
-    model.metadata_ = replace(meta, step_durations=tuple(map(float, durations))).to_dict()
+    forward, reverse = step_durations(model, paths, path_times, settings.window)
+    model.metadata_ = replace(meta, step_durations=tuple(map(float, forward)),
+                              reverse_step_durations=tuple(map(float, reverse))).to_dict()
     carry(model, paths, recorder.snapshots())
     return model
 

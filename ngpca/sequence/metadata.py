@@ -34,9 +34,12 @@ class SequenceMetadata:
     demonstrations : tuple of str
         Their names (file names in the CLI, the studio's keys), when known.
     step_durations : tuple of float
-        Seconds one reproduction step takes in each unit (one per unit, in unit order), as
-        demonstrated; empty for models trained before timing was kept (a step then takes
-        ``SAMPLE_PERIOD``).
+        Seconds one forward reproduction step takes in each unit (one per unit, in unit
+        order), as demonstrated; empty for models trained before timing was kept (a step
+        then takes ``SAMPLE_PERIOD``).
+    reverse_step_durations : tuple of float
+        The same for a reversed reproduction (the demonstration's step into a window's
+        first point, not its last); empty: as ``step_durations``.
     verified : bool or None
         Whether the model passed :func:`~ngpca.sequence.verify.verify` on its own
         demonstrations (None: not checked).
@@ -52,6 +55,7 @@ class SequenceMetadata:
     n_demonstrations: int = 1
     demonstrations: tuple[str, ...] = ()
     step_durations: tuple[float, ...] = ()
+    reverse_step_durations: tuple[float, ...] = ()
     verified: bool | None = None
     verification: str = ""
 
@@ -60,6 +64,7 @@ class SequenceMetadata:
         meta = asdict(self)
         meta["demonstrations"] = list(self.demonstrations)
         meta["step_durations"] = list(self.step_durations)
+        meta["reverse_step_durations"] = list(self.reverse_step_durations)
         return meta
 
     @classmethod
@@ -130,6 +135,7 @@ _CHECKS = {
     "n_demonstrations": positive_int,
     "demonstrations": _names,
     "step_durations": _durations,
+    "reverse_step_durations": _durations,
     "verified": _optional(_flag),
     "verification": _text,
 }

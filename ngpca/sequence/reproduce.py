@@ -91,11 +91,13 @@ class Reproducer:
 
                 memory_threshold = float(chi2.ppf(0.999, (self.window - 2) * D))
         self.memory_threshold = memory_threshold
-        durations = np.asarray(SequenceMetadata.from_dict(model.metadata_).step_durations,
-                               dtype=float)
+        meta = SequenceMetadata.from_dict(model.metadata_)
+        timed = "reverse_step_durations" if reverse and meta.reverse_step_durations else \
+            "step_durations"
+        durations = np.asarray(getattr(meta, timed), dtype=float)
         if len(durations) and (durations.shape != (len(model.centers_),)
                                or not np.all(np.isfinite(durations) & (durations > 0))):
-            raise ValueError(f"the model's step_durations must be one positive number of "
+            raise ValueError(f"the model's {timed} must be one positive number of "
                              f"seconds per unit ({len(model.centers_)}); got "
                              f"{len(durations)} values")
         self._durations = durations if len(durations) else None

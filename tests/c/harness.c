@@ -35,7 +35,7 @@ static int rollout(long n, int reverse, char **argv, int moved)
         int winner = step ? ngpca_reproducer_predict(&r, x) : -1;
         if (step) ngpca_reproducer_observe(&r, x);
         for (i = 0; i < NGPCA_POINT; ++i) printf("%.17g ", (double)x[i]);
-        printf("%d %.17g\n", winner, step ? (double)ngpca_step_seconds(winner) : 0.0);
+        printf("%d %.17g\n", winner, step ? (double)ngpca_step_seconds(&r, winner) : 0.0);
     }
     return 0;
 }
