@@ -192,6 +192,9 @@ class VerificationReport:
             what = "a loop" if c.closed else "the path"
             text += (f". Timing: {what} takes {c.seconds:.1f} s "
                      f"(demonstrated {c.demonstrated_seconds:.1f} s)")
+            if np.isfinite(self.speed_correlation):
+                text += (f", the speed along it correlating {self.speed_correlation:.2f} with "
+                         f"the demonstrated speed")
         if self.attempt:
             text += f". Trained with {self.attempt}"
         return text + "."
