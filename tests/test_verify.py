@@ -142,7 +142,7 @@ def test_the_ladder_keeps_the_demonstrated_speed_profile_over_a_faster_approach(
 
 
 def test_a_floor_rung_never_lowers_the_floor():
-    _, floor_rung = LADDER[1]
+    _, floor_rung, _ = LADDER[1]
     settings, params = floor_rung(SequenceSettings(sigma_floor=1.2), {"min_variance": 1e-6,
                                                                       "n_units": 9}, {})
     assert settings.sigma_floor == 1.2 and params == {"n_units": 9}
@@ -169,7 +169,7 @@ def test_the_ladder_retries_until_a_rung_verifies():
     assert not first.passed
     model, report = fit_verified([EIGHT], n_units=8, n_iter=6000)
     assert report.passed
-    assert report.attempt == ", ".join(name for name, _ in LADDER[1:3])
+    assert report.attempt == ", ".join(name for name, _, _ in LADDER[1:3])
     assert (model.n_units, model.n_iter) == (16, 12000)
     meta = SequenceMetadata.from_dict(model.metadata_)
     assert (meta.window, meta.sigma_floor) == (4, 0.75)

@@ -468,14 +468,18 @@ def _floor(sigma_floor: float) -> Callable:
 #: crawl back or do not come back: the contraction per step far away falls as sigma grows
 #: against the longest units' lambda), twice the units and steps (a long or complicated
 #: path), windows two points longer (a longer memory for crossings), a floor of 0.9
-#: spacings. A floor never goes down from the settings as given.
-LADDER: tuple[tuple[str, Callable], ...] = (
-    ("the settings as given", lambda settings, params, auto: (settings, params)),
-    ("a sigma floor of 0.75 spacings", _floor(0.75)),
-    ("twice the units", _more_units),
+#: spacings. A floor never goes down from the settings as given. The third entry says
+#: whether a rung is for a slow approach too: once a model has verified, only those are
+#: climbed (more units or longer windows do not bring distant starts back sooner, and can
+#: merge branches a verified model kept apart).
+LADDER: tuple[tuple[str, Callable, bool], ...] = (
+    ("the settings as given", lambda settings, params, auto: (settings, params), True),
+    ("a sigma floor of 0.75 spacings", _floor(0.75), True),
+    ("twice the units", _more_units, False),
     ("windows two points longer",
-     lambda settings, params, auto: (replace(settings, window=settings.window + 2), params)),
-    ("a sigma floor of 0.9 spacings", _floor(0.9)),
+     lambda settings, params, auto: (replace(settings, window=settings.window + 2), params),
+     False),
+    ("a sigma floor of 0.9 spacings", _floor(0.9), True),
 )
 
 
@@ -510,7 +514,9 @@ def fit_verified(demos: Sequence, settings: SequenceSettings | None = None,
     first = first_verified = None
     rung_settings, rung_params = settings, dict(params)
     climbed: list[str] = []
-    for name, rung in LADDER:
+    for name, rung, for_approach in LADDER:
+        if first_verified is not None and not for_approach:
+            continue
         stopped = []
 
         def watch(step, model, _stopped=stopped):
