@@ -470,8 +470,9 @@ def _floor(sigma_floor: float) -> Callable:
 #: path), windows two points longer (a longer memory for crossings), a floor of 0.9
 #: spacings. A floor never goes down from the settings as given. The third entry says
 #: whether a rung is for a slow approach too: once a model has verified, only those are
-#: climbed (more units or longer windows do not bring distant starts back sooner, and can
-#: merge branches a verified model kept apart).
+#: climbed. More units or longer windows change what the model learns of the path itself,
+#: and a model that verified against its noisy demonstration could then merge branches the
+#: first kept apart (at 4 mm of noise, twice the units merged an out-and-back's two legs).
 LADDER: tuple[tuple[str, Callable, bool], ...] = (
     ("the settings as given", lambda settings, params, auto: (settings, params), True),
     ("a sigma floor of 0.75 spacings", _floor(0.75), True),
