@@ -14,6 +14,9 @@ Shapes: ``N`` patterns, ``m`` units, ``d`` dimensions, ``q`` principal component
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
+
+import numba
 import numpy as np
 
 from .potentials import log_volume_terms, sigma2_from_residual
@@ -51,21 +54,21 @@ def fit_batch(model, P: np.ndarray, state, rng: np.random.Generator, callback, f
     """
     centers, W, lam, v_res = state
     offset = P.mean(axis=0)
-    X = P - offset  # centred: the moment sums below lose less to cancellation
+    XT = np.ascontiguousarray((P - offset).T)  # centred: the sums lose less to cancellation
     history = []
-    products = second_moment_products(X)
-    XT = np.ascontiguousarray(X.T)
-    for epoch, rho in enumerate(np.geomspace(*model.rho, model.n_epochs), start=1):
-        h, error = rank_weights(X, centers - offset, W, lam, v_res, model.ranking, rho, XT)
-        _update_units(X, h, products, offset, state, floor)
-        history.append((epoch, error))
-        publish(state, epoch, history)
-        if callback is not None and callback(epoch, model) is True:
-            break
+    with ThreadPoolExecutor(numba.config.NUMBA_NUM_THREADS) as pool:
+        for epoch, rho in enumerate(np.geomspace(*model.rho, model.n_epochs), start=1):
+            moments, error = epoch_moments(XT, centers - offset, W, lam, v_res, model.ranking,
+                                           rho, pool.map)
+            _update_units(moments, offset, state, floor)
+            history.append((epoch, error))
+            publish(state, epoch, history)
+            if callback is not None and callback(epoch, model) is True:
+                break
     return history
 
 
-def rank_weights(X, centers, W, lam, v_res, ranking: str, rho: float, XT=None):
+def rank_weights(X, centers, W, lam, v_res, ranking: str, rho: float):
     """Rank weights ``h_ij = exp(-r_ij / rho)`` of every pattern for every unit.
 
     The rank ``r_ij`` orders the units by the online trainer's distance, eq. 6 or eq. 2,
@@ -82,8 +85,6 @@ def rank_weights(X, centers, W, lam, v_res, ranking: str, rho: float, XT=None):
     v_res : ndarray, shape (m,)
     ranking : {"volume", "potential"}
     rho : float
-    XT : ndarray, shape (d, N), optional
-        ``X.T`` C-contiguous, if already made.
 
     Returns
     -------
@@ -93,6 +94,85 @@ def rank_weights(X, centers, W, lam, v_res, ranking: str, rho: float, XT=None):
     """
     from ._batch_kernel import rank_weights as compiled  # compiled on first use
 
+    XT = np.ascontiguousarray(np.asarray(X, dtype=float).T)
+    return compiled(XT, *_ranking_arguments(centers, W, lam, v_res, ranking),
+                    np.exp(-np.arange(W.shape[0]) / rho))
+
+
+_NEGLIGIBLE = 2.0**-60  # weights dropped from a unit's sums add at most this much of its total
+_CHUNK = 8192  # patterns per task of epoch_moments; fixed, so the order of its sums is too
+
+
+def epoch_moments(XT, centers, W, lam, v_res, ranking: str, rho: float, map=map):
+    """The weighted sums of one epoch, ``sum_i h_ij (1, x_i, x_i x_i^T)`` for every unit
+    ``j``, without the weights (compiled: :func:`ngpca._batch_kernel.chunk_moments`).
+
+    The result of :func:`rank_weights` followed by :func:`reference_moments`, to rounding.
+    The sums run in another order: over chunks of ``_CHUNK`` patterns, each in order, then
+    the chunks in order, whatever ``map`` runs them on. And weights too small to matter
+    are skipped: a rank ``r`` is dropped when ``N exp(-r / rho)`` is at most ``_NEGLIGIBLE``
+    times the weight of every unit's best rank, so a unit loses at most ``_NEGLIGIBLE`` of
+    its total weight (and of each moment at most that times the total weight times the
+    largest ``|x_a x_b|``). Late in training, when ``rho`` is small, a pattern then adds to
+    one unit or a few instead of all. Where a unit's best rank (a unit that wins no
+    pattern) needs more ranks than were kept, the epoch is summed again with them.
+
+    Parameters
+    ----------
+    XT : ndarray, shape (d, N)
+        The patterns, transposed and C-contiguous.
+    centers, W, lam, v_res, ranking, rho
+        As :func:`rank_weights`.
+    map : callable
+        ``map(function, starts)`` runs the chunks, in order of the result: the builtin, or
+        a thread pool's (the compiled chunk releases the GIL).
+
+    Returns
+    -------
+    moments : ndarray, shape (m, 1 + d + d (d + 1) / 2)
+        Per unit: the total weight, the first moments, and the second moments ``x_a x_b``
+        for ``a <= b`` in :func:`numpy.triu_indices` order.
+    error : float
+        As :func:`rank_weights`.
+    """
+    from ._batch_kernel import chunk_moments  # compiled on first use
+
+    arguments = _ranking_arguments(centers, W, lam, v_res, ranking)
+    table = np.exp(-np.arange(W.shape[0]) / rho)
+    n = XT.shape[1]
+
+    def summed(kept: int):
+        """The chunks' sums in order, with the first ``kept`` ranks of ``table``."""
+        truncated = table * (np.arange(len(table)) < kept)
+        chunks = list(map(lambda start: chunk_moments(XT, start, min(start + _CHUNK, n),
+                                                      *arguments, truncated),
+                          range(0, n, _CHUNK)))
+        moments, best, error = chunks[0]
+        for more, more_best, more_error in chunks[1:]:
+            moments = moments + more
+            best = np.minimum(best, more_best)
+            error += more_error
+        return moments, best, error / n
+
+    kept = _kept_ranks(table, n, table[0])
+    moments, best, error = summed(kept)
+    best_weights = table[best]
+    needed = _kept_ranks(table, n, best_weights[best_weights > 0.0].min(initial=table[0]))
+    if needed > kept:
+        moments, _, error = summed(needed)
+    return moments, error
+
+
+def _kept_ranks(table: np.ndarray, n: int, weight: float) -> int:
+    """The number of leading ranks of ``table`` (``exp(-r / rho)``, decreasing) to keep so
+    that ``n`` times any dropped weight is at most ``_NEGLIGIBLE * weight``."""
+    return int(np.count_nonzero(n * table > _NEGLIGIBLE * weight))
+
+
+def _ranking_arguments(centers, W, lam, v_res, ranking: str):
+    """``centers``, ``W``, ``1 / lambda``, ``sigma^2``, ``factor`` and ``offset`` of the
+    compiled ranking (:func:`ngpca._batch_kernel.rank_weights`): the distance is
+    ``quadratic * factor + offset``, eq. 6-7 or eq. 2."""
     m, d, q = W.shape
     sigma2 = sigma2_from_residual(v_res, d, q)
     log_volume = log_volume_terms(lam, sigma2, d)
@@ -100,24 +180,18 @@ def rank_weights(X, centers, W, lam, v_res, ranking: str, rho: float, XT=None):
         factor, shift = np.exp(log_volume / d), np.zeros(m)
     else:  # eq. 2
         factor, shift = np.ones(m), log_volume
-    if XT is None:
-        XT = np.ascontiguousarray(np.asarray(X, dtype=float).T)
-    return compiled(XT, np.ascontiguousarray(centers), W,
-                    1.0 / lam, sigma2, factor, shift, np.exp(-np.arange(m) / rho))
+    return np.ascontiguousarray(centers), W, 1.0 / lam, sigma2, factor, shift
 
 
-def _update_units(X, h, products, offset, state, floor: float) -> None:
+def _update_units(moments, offset, state, floor: float) -> None:
     """Weighted means and weighted local PCA of every unit; the state is updated in place.
 
     Parameters
     ----------
-    X : ndarray, shape (N, d)
-        Centred patterns ``P - offset``.
-    h : ndarray, shape (N, m)
-        Rank weights ``exp(-r_ij / rho)``.
-    products : ndarray, shape (N, d (d + 1) / 2)
-        :func:`second_moment_products` of ``X``.
+    moments : ndarray, shape (m, 1 + d + d (d + 1) / 2)
+        :func:`epoch_moments` (or :func:`reference_moments`) of the centred patterns.
     offset : ndarray, shape (d,)
+        The centre the patterns were taken from.
     state : (centers, W, lam, v_res)
     floor : float
         Smallest eigenvalue and ``sigma^2``.
@@ -126,13 +200,14 @@ def _update_units(X, h, products, offset, state, floor: float) -> None:
     """
     centers, W, lam, v_res = state
     m, d, q = W.shape
-    total = h.sum(axis=0)
-    alive = total > np.finfo(float).tiny
-    if not alive.all():
-        h = h[:, alive]
-    total = total[alive]
-    mean = (h.T @ X) / total[:, None]
-    covariance = weighted_second_moments(products, h, d) / total[:, None, None]
+    alive = moments[:, 0] > np.finfo(float).tiny
+    total = moments[alive, 0]
+    mean = moments[alive, 1 : 1 + d] / total[:, None]
+    upper = np.triu_indices(d)
+    covariance = np.empty((len(total), d, d))
+    covariance[:, upper[0], upper[1]] = moments[alive, 1 + d :]
+    covariance[:, upper[1], upper[0]] = covariance[:, upper[0], upper[1]]
+    covariance /= total[:, None, None]
     covariance -= np.einsum("md,me->mde", mean, mean)
     values, vectors = np.linalg.eigh(covariance)  # ascending
     centers[alive] = mean + offset
@@ -142,28 +217,18 @@ def _update_units(X, h, products, offset, state, floor: float) -> None:
     v_res[alive] = sigma2 * (d - q)
 
 
-def second_moment_products(X: np.ndarray) -> np.ndarray:
-    """``x_a x_b`` for ``a <= b`` of every pattern, shape (N, d (d + 1) / 2), made once per fit
-    (the patterns do not change between epochs)."""
-    upper = np.triu_indices(X.shape[1])
-    return X[:, upper[0]] * X[:, upper[1]]
-
-
-def weighted_second_moments(products: np.ndarray, h: np.ndarray, d: int) -> np.ndarray:
-    """``sum_i h_ij x_i x_i^T`` for every unit ``j`` from :func:`second_moment_products`.
+def reference_moments(X: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """:func:`epoch_moments` from the weights of :func:`rank_weights`, in numpy (the
+    reference the compiled sums are tested against).
 
     Parameters
     ----------
-    products : ndarray, shape (N, d (d + 1) / 2)
+    X : ndarray, shape (N, d)
     h : ndarray, shape (N, m)
-    d : int
 
     Returns
     -------
-    ndarray, shape (m, d, d)
+    ndarray, shape (m, 1 + d + d (d + 1) / 2)
     """
-    upper = np.triu_indices(d)
-    moments = np.empty((h.shape[1], d, d))
-    moments[:, upper[0], upper[1]] = h.T @ products
-    moments[:, upper[1], upper[0]] = moments[:, upper[0], upper[1]]
-    return moments
+    upper = np.triu_indices(X.shape[1])
+    return np.c_[h.sum(axis=0), h.T @ X, h.T @ (X[:, upper[0]] * X[:, upper[1]])]

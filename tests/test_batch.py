@@ -1,7 +1,10 @@
 """Batch NGPCA (ngpca.batch): planted clusters are found, the ranking is the online one, the
-callback protocol is the online loop's."""
+callback protocol is the online loop's, and the fused compiled sums of an epoch are the
+numpy reference's to rounding."""
 
 from __future__ import annotations
+
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
@@ -9,8 +12,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose, assert_array_equal
 
-from ngpca import NGPCA, online
-from ngpca.batch import fit_batch, rank_weights
+from ngpca import NGPCA, batch, online
+from ngpca.batch import epoch_moments, fit_batch, rank_weights, reference_moments
+from ngpca.model import normalised
 from ngpca.potentials import potential, volume_normalised_distance
 
 D = 4
@@ -128,3 +132,89 @@ def test_rank_weights_break_ties_by_unit_index():
     lam, v_res = np.ones((4, 1)), np.ones(4)
     h, _ = rank_weights(X, centers, W, lam, v_res, "potential", 1.0)
     assert_allclose(h, np.exp(-np.array([[0, 1, 2, 3]] * 3)))
+
+
+def random_units(rng, m: int, d: int, q: int):
+    """Random ``centers``, orthonormal ``W``, ``lam`` and ``v_res`` of ``m`` units."""
+    centers = rng.standard_normal((m, d))
+    W = np.linalg.qr(rng.standard_normal((m, d, q)))[0]
+    lam = rng.uniform(0.2, 3.0, (m, q))
+    v_res = rng.uniform(0.05, 1.0, m) * (d - q)
+    return centers, W, lam, v_res
+
+
+def assert_sums_close(fast, reference, X):
+    """Equal to rounding: every moment within 1e-12 of its unit's total weight times the
+    largest ``|x_a x_b|`` (the dropped weights add at most 2^-60 of that, the sums' order
+    some n eps)."""
+    scale = reference[:, :1] * max(1.0, float(np.max(X * X)))
+    assert (np.abs(fast - reference) <= 1e-12 * scale).all()
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), m=st.integers(1, 12), d=st.integers(2, 7),
+       q=st.integers(1, 4), n=st.integers(1, 400), rho=st.floats(0.005, 5.0),
+       ranking=st.sampled_from(["volume", "potential"]))
+def test_epoch_moments_are_the_reference_sums_to_rounding(seed, m, d, q, n, rho, ranking):
+    q = min(q, d - 1)
+    rng = np.random.default_rng(seed)
+    X = rng.standard_normal((n, d))
+    units = random_units(rng, m, d, q)
+    h, error = rank_weights(X, *units, ranking, rho)
+    moments, fast_error = epoch_moments(np.ascontiguousarray(X.T), *units, ranking, rho)
+    assert_sums_close(moments, reference_moments(X, h), X)
+    assert fast_error == pytest.approx(error, rel=1e-12, abs=1e-300)
+
+
+def test_epoch_moments_do_not_depend_on_the_threads():
+    """Three chunks, summed on two threads or in this one: the same bits."""
+    rng = np.random.default_rng(4)
+    X = rng.standard_normal((2 * batch._CHUNK + 100, 6))
+    units = random_units(rng, 20, 6, 2)
+    XT = np.ascontiguousarray(X.T)
+    serial = epoch_moments(XT, *units, "volume", 0.3)
+    with ThreadPoolExecutor(2) as pool:
+        threaded = epoch_moments(XT, *units, "volume", 0.3, pool.map)
+    assert_array_equal(threaded[0], serial[0])
+    assert threaded[1] == serial[1]
+    h, _ = rank_weights(X, *units, "volume", 0.3)
+    assert_sums_close(serial[0], reference_moments(X, h), X)
+
+
+def test_a_unit_that_wins_nothing_keeps_its_small_weights():
+    """Unit 1 is unit 0's twin: it ranks second for every pattern (ties go to the lower
+    index), so at rho = 0.01 its weights exp(-1 / rho) are all it has, and the ranks kept
+    for the winners alone would drop them: the epoch is summed again."""
+    rng = np.random.default_rng(5)
+    X = rng.standard_normal((500, 4))
+    centers, W, lam, v_res = random_units(rng, 6, 4, 2)
+    for a in (centers, W, lam, v_res):
+        a[1] = a[0]
+    rho = 0.01
+    assert batch._kept_ranks(np.exp(-np.arange(6) / rho), len(X), 1.0) == 1
+    moments, _ = epoch_moments(np.ascontiguousarray(X.T), centers, W, lam, v_res, "volume",
+                               rho)
+    h, _ = rank_weights(X, centers, W, lam, v_res, "volume", rho)
+    reference = reference_moments(X, h)
+    assert reference[1, 0] > 0.0
+    assert_sums_close(moments, reference, X)
+
+
+@pytest.mark.parametrize("ranking", ["volume", "potential"])
+def test_batch_fit_is_the_reference_fit_to_rounding(ranking):
+    """:func:`fit_batch` against the epochs made of the numpy reference's weights and sums."""
+    X, _ = planted_clusters(n=400)
+    model = NGPCA(n_units=8, n_components=2, solver="batch", ranking=ranking, seed=2)
+    fitted = model.fit(X)
+    P, unit = normalised(X)  # as NGPCA.fit: the same start, floor and centring
+    state = online.initial_units(P, 8, 2, np.random.default_rng(2))
+    floor = 1e-9 * float(P.var(axis=0).mean())
+    offset = P.mean(axis=0)
+    for rho in np.geomspace(*model.rho, model.n_epochs):
+        h, _ = rank_weights(P - offset, state[0] - offset, *state[1:], ranking, rho)
+        batch._update_units(reference_moments(P - offset, h), offset, state, floor)
+    centers, W, lam, sigma2 = online.fitted_arrays(state, floor)
+    assert_allclose(fitted.centers_, centers * unit, rtol=0, atol=1e-12 * unit)
+    assert_allclose(fitted.eigenvalues_, lam * unit**2, rtol=1e-9)
+    assert_allclose(fitted.sigma2_, sigma2 * unit**2, rtol=1e-9)
+    assert_allclose(np.abs(np.einsum("mdq,mdq->mq", fitted.components_, W)), 1.0, atol=1e-9)
