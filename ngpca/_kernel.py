@@ -179,17 +179,92 @@ def complete_gated(p, packed, s, packed_current, s_current, start, stop, thresho
     """
     d = p.shape[0]
     Z = np.empty((1, d))
+    winner = _gated(p, packed, s, packed_current, s_current, start, stop, threshold,
+                    np.empty(d), Z[0])
+    return Z[0], winner
+
+
+@njit(cache=True)
+def _gated(p, packed, s, packed_current, s_current, start, stop, threshold, p_current, z):
+    """:func:`complete_gated` into ``z`` (d,), ``p_current`` (d,) its scratch space; returns
+    the winner."""
+    d = p.shape[0]
     if not _finite(p):
-        return Z[0], -1
-    p_current = np.zeros(d)
+        return -1
+    p_current[:] = 0.0
     p_current[start:stop] = p[start:stop]
     winner, energy = _winner(p, packed, d, s)
     winner_current, energy_current = _winner(p_current, packed_current, d, s_current)
     if not energy - energy_current <= threshold:
-        _complete_packed(p_current, packed_current, d, s_current, winner_current, Z[0])
-        return Z[0], winner_current
-    _complete_packed(p, packed, d, s, winner, Z[0])
-    return Z[0], winner
+        _complete_packed(p_current, packed_current, d, s_current, winner_current, z)
+        return winner_current
+    _complete_packed(p, packed, d, s, winner, z)
+    return winner
+
+
+@njit(cache=True)
+def rollout_steps(p, packed, s, packed_current, s_current, start, stop, threshold, known_start,
+                  known_stop, free_start, reverse, offset, factors, positions, targets, winners):
+    """Closed-loop steps of a reproduction (Fig. 2) with the identity plant, all compiled:
+    :meth:`ngpca.sequence.Reproducer.predict`, the plant, then ``observe``, per step.
+
+    Parameters
+    ----------
+    p : ndarray, shape (d,)
+        The reproducer's offset of eq. 9 (the memory in the known slots), updated in place.
+    packed, s, packed_current, s_current, start, stop, threshold
+        As :func:`complete_gated`; ``packed_current`` empty for a window of two points,
+        whose step is :func:`complete_one`.
+    known_start, known_stop, free_start : int
+        Where the memory and the predicted point lie in the pattern.
+    reverse : bool
+        The newest point comes first in the memory (eq. 21), else last.
+    offset : ndarray, shape (D,)
+        ``P_d`` of eq. 13: added to the targets, taken off the measured positions.
+    factors : ndarray, shape (n, D) or (0, D)
+        Per step, the plant's ``1 + e (rand - 0.5)`` of eq. 18; empty for no noise.
+    positions : ndarray, shape (n, D)
+        The plant's measured positions.
+    targets : ndarray, shape (n, D)
+    winners : ndarray of int, shape (n,)
+
+    Returns
+    -------
+    int
+        The steps done: ``n``, or the first step whose ``p`` is not finite.
+    """
+    d = p.shape[0]
+    D = offset.shape[0]
+    gated = packed_current.shape[0] > 0
+    noisy = factors.shape[0] > 0
+    z = np.empty(d)
+    p_current = np.empty(d)
+    for i in range(targets.shape[0]):
+        if gated:
+            winner = _gated(p, packed, s, packed_current, s_current, start, stop, threshold,
+                            p_current, z)
+        elif _finite(p):
+            winner = _winner(p, packed, d, s)[0]
+            _complete_packed(p, packed, d, s, winner, z)
+        else:
+            winner = -1
+        if winner < 0:
+            return i
+        winners[i] = winner
+        for a in range(D):
+            targets[i, a] = z[free_start + a] + offset[a]
+            positions[i, a] = targets[i, a] * factors[i, a] if noisy else targets[i, a]
+        if reverse:  # newest first: shift the memory towards the end
+            for a in range(known_stop - 1, known_start + D - 1, -1):
+                p[a] = p[a - D]
+            for a in range(D):
+                p[known_start + a] = positions[i, a] - offset[a]
+        else:
+            for a in range(known_start, known_stop - D):
+                p[a] = p[a + D]
+            for a in range(D):
+                p[known_stop - D + a] = positions[i, a] - offset[a]
+    return targets.shape[0]
 
 
 _BLOCK = 64  # patterns whose energies are evaluated together (the vectorised loop)

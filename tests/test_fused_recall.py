@@ -1,8 +1,12 @@
 """The fused reproduction step (one compiled pass for both completions of the memory test)
-against Reproducer.predict_reference (two recalls, the test in Python), and the cached
-public recalls against the uncached ones."""
+against Reproducer.predict_reference (two recalls, the test in Python), the compiled
+rollout loop against the Python loop of predict and observe, and the cached public recalls
+against the uncached ones."""
 
 from __future__ import annotations
+
+import copy
+from dataclasses import fields
 
 import numpy as np
 import pytest
@@ -11,7 +15,14 @@ from numpy.testing import assert_array_equal
 from ngpca import NGPCA
 from ngpca.datasets import make_demonstration
 from ngpca.recall import ConstrainedRecall, mask_constraint
-from ngpca.sequence import Reproducer, SequenceSettings, fit_sequence, identity_plant
+from ngpca.sequence import (
+    Reproducer,
+    Rollout,
+    SequenceSettings,
+    fit_sequence,
+    identity_plant,
+    rollout,
+)
 
 from .helpers import random_model
 
@@ -66,6 +77,60 @@ def test_fused_step_rejects_a_non_finite_observation(models):
     reproducer.observe([np.nan, 0.0, 0.0])
     with pytest.raises(ValueError, match="finite"):
         reproducer.predict()
+
+
+def step_by_step(target, noise, rng):
+    """:func:`identity_plant`, but not it: :func:`rollout` keeps its Python loop of
+    ``predict``, the plant and ``observe`` (the reference of the compiled loop)."""
+    return identity_plant(target, noise, rng)
+
+
+@pytest.mark.parametrize("window", [2, 3, 4])
+@pytest.mark.parametrize("reverse", [False, True])
+@pytest.mark.parametrize(("noise", "offset"), [(0.0, None), (0.1, [0.02, -0.01, 0.03])])
+@pytest.mark.parametrize("timed", [True, False])
+def test_compiled_rollout_equals_the_step_by_step_loop(models, window, reverse, noise, offset,
+                                                       timed):
+    """Every field, bit for bit: the eq. 18 noise drawn up front is the loop's draws, and
+    the step durations (or the sample period, untimed) are the winners'."""
+    fitted, X = models
+    model = fitted[window]
+    if not timed:
+        model = copy.deepcopy(model)  # the fixture's model stays timed
+        model.metadata_ = {**model.metadata_, "step_durations": []}
+    x0 = X[10] + 2.0 * np.array([1.0, -0.5, 0.3])  # far off: both branches of the memory test
+    fast = rollout(model, x0, 300, reverse, noise=noise, rng=7, offset=offset)
+    loop = rollout(model, x0, 300, reverse, plant=step_by_step, noise=noise, rng=7,
+                   offset=offset)
+    for field in fields(Rollout):
+        assert_array_equal(getattr(fast, field.name), getattr(loop, field.name))
+        assert getattr(fast, field.name).dtype == getattr(loop, field.name).dtype
+
+
+@pytest.mark.parametrize("window", [2, 4])
+def test_a_compiled_run_leaves_the_reproducer_as_its_steps_do(models, window):
+    fitted, X = models
+    model = fitted[window]
+    run, stepped = Reproducer(model, X[3], offset=[0.1, 0.0, 0.0]), Reproducer(
+        model, X[3], offset=[0.1, 0.0, 0.0])
+    targets, positions, winners = run.run(25)
+    for target, position, winner in zip(targets, positions, winners, strict=True):
+        z, w = stepped.predict()
+        assert_array_equal(z, target)
+        assert w == winner
+        assert_array_equal(position, target)
+        stepped.observe(position)
+    assert_array_equal(run._p, stepped._p)
+    assert_array_equal(np.array(run.recent), np.array(stepped.recent))
+    assert_array_equal(run.predict()[0], stepped.predict()[0])
+
+
+@pytest.mark.parametrize("window", [2, 4])
+def test_a_compiled_run_rejects_a_non_finite_observation(models, window):
+    reproducer = Reproducer(models[0][window], models[1][0])
+    reproducer.observe([np.nan, 0.0, 0.0])
+    with pytest.raises(ValueError, match="finite"):
+        reproducer.run(5)
 
 
 def test_cached_public_recalls_equal_fresh_recalls():

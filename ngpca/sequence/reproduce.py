@@ -102,6 +102,7 @@ class Reproducer:
         from .. import _kernel  # compiled on first use: importing ngpca stays light
 
         self._complete_gated = _kernel.complete_gated
+        self._rollout_steps = _kernel.rollout_steps
         self.reset(x0)
 
     def reset(self, x0) -> None:
@@ -128,6 +129,47 @@ class Reproducer:
         else:
             z, winner = self._recall.complete_one(self._p)
         return z[self._free_slice] + self.offset, winner
+
+    def run(self, n_steps: int, factors: np.ndarray | None = None):
+        """``n_steps`` of :meth:`predict`, the identity plant and :meth:`observe`, in one
+        compiled loop (:func:`ngpca._kernel.rollout_steps`); the result is theirs.
+
+        Parameters
+        ----------
+        n_steps : int
+        factors : ndarray, shape (n_steps, D), optional
+            The plant's eq. 18 noise per step: the measured position is the target times
+            this (:func:`identity_plant`'s ``1 + e (rand - 0.5)``); exactly the target
+            without.
+
+        Returns
+        -------
+        targets : ndarray, shape (n_steps, D)
+        positions : ndarray, shape (n_steps, D)
+            The measured positions, each observed in turn.
+        winners : ndarray of int, shape (n_steps,)
+        """
+        D = self.point
+        targets = np.empty((n_steps, D))
+        positions = np.empty((n_steps, D))
+        winners = np.empty(n_steps, dtype=int)
+        if self.window > 2:
+            current = (self._recall_current.packed, self._p.shape[0] - D,
+                       self._current_slice.start, self._current_slice.stop,
+                       float(self.memory_threshold))
+        else:
+            current = (np.empty(0), 0, 0, 0, 0.0)
+        done = self._rollout_steps(
+            self._p, self._recall.packed, D, *current, self._known_slice.start,
+            self._known_slice.stop, self._free_slice.start, self.reverse, self.offset,
+            np.empty((0, D)) if factors is None else np.ascontiguousarray(factors, dtype=float),
+            positions, targets, winners)
+        for x in positions[max(0, done - (self.window - 1)) : done]:
+            self.recent.append(x - self.offset)
+        if done < n_steps:
+            raise ValueError("the observed positions must be finite" if self.window > 2
+                             else "p must be finite; it holds NaN or inf")
+        return targets, positions, winners
 
     def predict_reference(self) -> tuple[np.ndarray, int]:
         """:meth:`predict` with two separate recalls and the memory test in Python (the
@@ -254,17 +296,20 @@ def rollout(model: NGPCA, x0, n_steps: int, reverse: bool = False, plant: Plant 
     if rng is not None and not isinstance(rng, np.random.Generator):
         positive_int(rng, "rng (a seed)", minimum=0)
     rng = np.random.default_rng(rng)
-    plant = plant or identity_plant
     reproducer = Reproducer(model, x0, reverse, offset=offset)
     D = reproducer.point
     positions = np.empty((n_steps + 1, D))
-    targets = np.empty((n_steps, D))
-    winners = np.empty(n_steps, dtype=int)
-    durations = np.empty(n_steps)
     positions[0] = reproducer.recent[-1] + reproducer.offset
-    for i in range(n_steps):
-        targets[i], winners[i] = reproducer.predict()
-        durations[i] = reproducer.duration(winners[i])
-        positions[i + 1] = plant(targets[i], noise, rng)
-        reproducer.observe(positions[i + 1])
+    if plant is None or plant is identity_plant:  # one compiled loop, the same draws
+        factors = (1.0 + noise * (rng.random((n_steps, D)) - 0.5)) if noise != 0.0 else None
+        targets, positions[1:], winners = reproducer.run(n_steps, factors)
+    else:
+        targets = np.empty((n_steps, D))
+        winners = np.empty(n_steps, dtype=int)
+        for i in range(n_steps):
+            targets[i], winners[i] = reproducer.predict()
+            positions[i + 1] = plant(targets[i], noise, rng)
+            reproducer.observe(positions[i + 1])
+    durations = (np.full(n_steps, SAMPLE_PERIOD) if reproducer._durations is None
+                 else reproducer._durations[winners])  # Reproducer.duration of every step
     return Rollout(positions, targets, winners, np.r_[0.0, np.cumsum(durations)])
