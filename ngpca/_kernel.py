@@ -68,34 +68,47 @@ def _offsets(m, d, s):
 
 @njit(cache=True)
 def _winner(p, packed, d, s):
+    """Unit with the smallest eq. 8 at its own minimiser and that smallest potential
+    (:func:`_winner_into` with its scratch space made here)."""
+    m = _units(packed, d, s)
+    return _winner_into(p, packed, d, s, np.empty(m), np.empty((d - s, m)))
+
+
+@njit(cache=True)
+def _winner_into(p, packed, d, s, energy, V):
     """Unit with the smallest eq. 8 at its own minimiser and that smallest potential.
 
     ``v^T H_j v + log_terms_j`` with ``v = N^T p - Uc_j`` (the module docstring), each
     unit's sum in the order of :func:`complete_batch`, the loops over the units innermost
-    (vectorised); the first unit wins ties, as :func:`numpy.argmin`.
+    (vectorised: contiguous one-dimensional views); the first unit wins ties, as
+    :func:`numpy.argmin`. ``energy`` (m,) and ``V`` (r, m) are scratch space.
     """
     m = _units(packed, d, s)
     _, _, o_log, _, o_N, o_H, o_Uc = _offsets(m, d, s)
     r = d - s
-    energy = np.empty(m)
-    V = np.empty((r, m))
+    H = packed[o_H : o_H + r * r * m]
     for j in range(m):
         energy[j] = packed[o_log + j]
     for a in range(r):
         u = 0.0
         for i in range(d):
             u += packed[o_N + i * r + a] * p[i]
+        V_a = V[a]
+        Uc_a = packed[o_Uc + a * m : o_Uc + (a + 1) * m]
         for j in range(m):
-            V[a, j] = u - packed[o_Uc + a * m + j]
+            V_a[j] = u - Uc_a[j]
     for a in range(r):
+        V_a = V[a]
         for c in range(a, r):
-            h0, h1 = o_H + (a * r + c) * m, o_H + (c * r + a) * m
+            V_c = V[c]
+            H_ac = H[(a * r + c) * m : (a * r + c + 1) * m]
             if c == a:
                 for j in range(m):
-                    energy[j] += packed[h0 + j] * V[a, j] * V[c, j]
+                    energy[j] += H_ac[j] * V_a[j] * V_c[j]
             else:
+                H_ca = H[(c * r + a) * m : (c * r + a + 1) * m]
                 for j in range(m):
-                    energy[j] += (packed[h0 + j] + packed[h1 + j]) * V[a, j] * V[c, j]
+                    energy[j] += (H_ac[j] + H_ca[j]) * V_a[j] * V_c[j]
     best = 0
     for j in range(1, m):
         if energy[j] < energy[best]:
@@ -178,24 +191,27 @@ def complete_gated(p, packed, s, packed_current, s_current, start, stop, thresho
         -1 if ``p`` is not finite (then ``z`` is undefined).
     """
     d = p.shape[0]
+    m = _units(packed, d, s)
     Z = np.empty((1, d))
     winner = _gated(p, packed, s, packed_current, s_current, start, stop, threshold,
-                    np.empty(d), Z[0])
+                    np.empty(d), Z[0], np.empty(m), np.empty((d - min(s, s_current), m)))
     return Z[0], winner
 
 
 @njit(cache=True)
-def _gated(p, packed, s, packed_current, s_current, start, stop, threshold, p_current, z):
-    """:func:`complete_gated` into ``z`` (d,), ``p_current`` (d,) its scratch space; returns
-    the winner."""
+def _gated(p, packed, s, packed_current, s_current, start, stop, threshold, p_current, z,
+           energy, V):
+    """:func:`complete_gated` into ``z`` (d,); returns the winner. ``p_current`` (d,),
+    ``energy`` (m,) and ``V`` (d - min(s, s_current), m) are scratch space."""
     d = p.shape[0]
     if not _finite(p):
         return -1
     p_current[:] = 0.0
     p_current[start:stop] = p[start:stop]
-    winner, energy = _winner(p, packed, d, s)
-    winner_current, energy_current = _winner(p_current, packed_current, d, s_current)
-    if not energy - energy_current <= threshold:
+    winner, energy_memory = _winner_into(p, packed, d, s, energy, V)
+    winner_current, energy_current = _winner_into(p_current, packed_current, d, s_current,
+                                                  energy, V)
+    if not energy_memory - energy_current <= threshold:
         _complete_packed(p_current, packed_current, d, s_current, winner_current, z)
         return winner_current
     _complete_packed(p, packed, d, s, winner, z)
@@ -237,14 +253,17 @@ def rollout_steps(p, packed, s, packed_current, s_current, start, stop, threshol
     D = offset.shape[0]
     gated = packed_current.shape[0] > 0
     noisy = factors.shape[0] > 0
+    m = _units(packed, d, s)
     z = np.empty(d)
     p_current = np.empty(d)
+    energy = np.empty(m)
+    V = np.empty((d - min(s, s_current) if gated else d - s, m))
     for i in range(targets.shape[0]):
         if gated:
             winner = _gated(p, packed, s, packed_current, s_current, start, stop, threshold,
-                            p_current, z)
+                            p_current, z, energy, V)
         elif _finite(p):
-            winner = _winner(p, packed, d, s)[0]
+            winner = _winner_into(p, packed, d, s, energy, V)[0]
             _complete_packed(p, packed, d, s, winner, z)
         else:
             winner = -1

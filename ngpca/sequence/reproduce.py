@@ -15,6 +15,7 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -22,7 +23,7 @@ from .._validation import as_points, non_negative_float, positive_int
 from ..limits import MAX_STEPS
 from ..model import NGPCA
 from .metadata import SequenceMetadata
-from .patterns import SAMPLE_PERIOD, point_dim, step_constraint, window_of
+from .patterns import SAMPLE_PERIOD, point_dim, step_constraint
 
 Plant = Callable[[np.ndarray, float, np.random.Generator], np.ndarray]
 
@@ -72,7 +73,8 @@ class Reproducer:
         self.model = model
         self.point = point_dim(model)
         self.offset = as_offset(offset, self.point)
-        self.window = window_of(model)
+        meta = SequenceMetadata.from_dict(model.metadata_)  # read once: it checks every entry
+        self.window = meta.window
         self.reverse = bool(reverse)
         d = model.n_features_in_
         D = self.point
@@ -87,12 +89,9 @@ class Reproducer:
             self._recall_current = model.recall(np.eye(d)[:, np.r_[0:current.start,
                                                                     current.stop:d]])
             if memory_threshold is None:
-                from scipy.stats import chi2
-
-                memory_threshold = float(chi2.ppf(0.999, (self.window - 2) * D))
+                memory_threshold = _memory_quantile((self.window - 2) * D)
         self.memory_threshold = memory_threshold
-        durations = np.asarray(SequenceMetadata.from_dict(model.metadata_).step_durations,
-                               dtype=float)
+        durations = np.asarray(meta.step_durations, dtype=float)
         if len(durations) and (durations.shape != (len(model.centers_),)
                                or not np.all(np.isfinite(durations) & (durations > 0))):
             raise ValueError(f"the model's step_durations must be one positive number of "
@@ -206,6 +205,15 @@ class Reproducer:
         else:
             self._p[known.start : known.stop - D] = self._p[known.start + D : known.stop]
             self._p[known.stop - D : known.stop] = x
+
+
+@lru_cache(maxsize=16)
+def _memory_quantile(dof: int) -> float:
+    """The 99.9 % quantile of chi-square with ``dof`` degrees of freedom: the default
+    ``memory_threshold`` of :class:`Reproducer` (kept: scipy's quantile costs 0.1 ms)."""
+    from scipy.stats import chi2
+
+    return float(chi2.ppf(0.999, dof))
 
 
 def as_offset(offset, point: int) -> np.ndarray:
