@@ -58,7 +58,7 @@ def initial_units(P: np.ndarray, n_units: int, n_components: int, rng: np.random
     v_res : ndarray, shape (m,)
     """
     d = P.shape[1]
-    distinct = np.unique(P, axis=0)
+    distinct = distinct_rows(P)
     if len(distinct) < n_units:
         raise ValueError(
             f"need at least n_units={n_units} distinct training patterns; got {len(distinct)}"
@@ -69,6 +69,23 @@ def initial_units(P: np.ndarray, n_units: int, n_components: int, rng: np.random
     lam = np.full((n_units, n_components), variance)
     v_res = np.full(n_units, variance * (d - n_components))
     return centers, np.ascontiguousarray(W), lam, v_res
+
+
+def distinct_rows(P: np.ndarray) -> np.ndarray:
+    """``np.unique(P, axis=0)``: the distinct rows of ``P`` (N, d), sorted lexicographically.
+
+    Where the first column has no ties its order is the lexicographic one and every row is
+    distinct, so one sort of that column gives numpy's result at a tenth of its cost (it
+    sorts the rows as records); any tie there, or a negative zero anywhere (numpy keeps
+    one of ``0.0`` and ``-0.0`` as it sorts), goes to numpy. ``P`` must be finite.
+    """
+    if len(P) < 2 or (np.signbit(P) & (P == 0.0)).any():
+        return np.unique(P, axis=0)
+    order = np.argsort(P[:, 0], kind="stable")
+    first = P[order, 0]
+    if (first[1:] == first[:-1]).any():
+        return np.unique(P, axis=0)
+    return P[order]
 
 
 def ranks(distances: np.ndarray) -> np.ndarray:

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from numpy.testing import assert_array_equal
 
 from ngpca import NGPCA
-from ngpca.online import initial_units, rrlsa_step
+from ngpca.online import distinct_rows, initial_units, rrlsa_step
 
 RNG = np.random.default_rng(42)
 EIGVALS = np.array([4.0, 1.5, 0.12, 0.10, 0.08])
@@ -104,3 +105,18 @@ def test_callback_sees_progress_and_can_stop_training():
     assert model.n_iter_ == 300
     z, _ = model.complete_masked(X[0], np.array([True, True, False, False]))
     assert np.isfinite(z).all()
+
+
+@pytest.mark.parametrize("kind", ["continuous", "grid", "repeated", "signed zeros", "one"])
+def test_distinct_rows_are_numpys_unique_rows(kind):
+    rng = np.random.default_rng(7)
+    P = {"continuous": rng.normal(size=(500, 4)),
+         "grid": rng.integers(-2, 3, (400, 3)).astype(float),  # ties in every column
+         "repeated": np.repeat(rng.normal(size=(50, 2)), 3, axis=0),
+         "signed zeros": np.array([[0.0, 1.0], [-0.0, 1.0], [0.5, -0.0], [0.5, 0.0]]),
+         "one": np.array([[1.0, -2.0]])}[kind]
+    expected = np.unique(P, axis=0)
+    got = distinct_rows(P)
+    assert got.dtype == expected.dtype
+    assert_array_equal(got, expected)
+    assert_array_equal(np.signbit(got), np.signbit(expected))
