@@ -275,6 +275,7 @@ def warm_up(P: np.ndarray) -> None:
     NGPCA(n_units=4, n_components=Q, n_epochs=2, solver="batch").fit(P[:50])
     window = fit_sequence(P[:200, :POINT], n_iter=100, n_units=4)
     Reproducer(window, P[0, :POINT]).predict()
+    rollout(window, P[0, :POINT], 2)
 
 
 def main() -> None:

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 from concurrent.futures import ThreadPoolExecutor
 
-import numba
 import numpy as np
 
 from .potentials import log_volume_terms, sigma2_from_residual
@@ -28,7 +27,9 @@ def fit_batch(model, P: np.ndarray, state, rng: np.random.Generator, callback, f
 
     ``rho`` decays exponentially from ``model.rho[0]`` to ``model.rho[1]`` over the epochs.
     After each epoch the state is published to the model and ``callback(epoch, model)`` is
-    called; returning ``True`` stops training (the model is then usable).
+    called; returning ``True`` stops training (the model is then usable). Each epoch's sums
+    (:func:`epoch_moments`) run on ``NUMBA_NUM_THREADS`` threads (numba's setting: the
+    cores, unless set) for more than ``_CHUNK`` patterns; the result does not depend on it.
 
     Parameters
     ----------
@@ -52,14 +53,17 @@ def fit_batch(model, P: np.ndarray, state, rng: np.random.Generator, callback, f
         ``(epoch, mean winner reconstruction error)`` for every epoch run; the error is
         measured with the units at the start of the epoch, as the online trainer does.
     """
+    from numba import config  # numba is imported on first use: importing ngpca stays light
+
     centers, W, lam, v_res = state
     offset = P.mean(axis=0)
     XT = np.ascontiguousarray((P - offset).T)  # centred: the sums lose less to cancellation
     history = []
-    with ThreadPoolExecutor(numba.config.NUMBA_NUM_THREADS) as pool:
+    with ThreadPoolExecutor(config.NUMBA_NUM_THREADS) as pool:
+        chunks = pool.map if len(P) > _CHUNK else map
         for epoch, rho in enumerate(np.geomspace(*model.rho, model.n_epochs), start=1):
             moments, error = epoch_moments(XT, centers - offset, W, lam, v_res, model.ranking,
-                                           rho, pool.map)
+                                           rho, chunks)
             _update_units(moments, offset, state, floor)
             history.append((epoch, error))
             publish(state, epoch, history)

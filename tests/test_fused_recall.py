@@ -126,8 +126,10 @@ def test_a_compiled_run_leaves_the_reproducer_as_its_steps_do(models, window):
 
 
 @pytest.mark.parametrize("window", [2, 4])
-def test_a_compiled_run_rejects_a_non_finite_observation(models, window):
+def test_a_compiled_run_rejects_bad_factors_and_a_non_finite_observation(models, window):
     reproducer = Reproducer(models[0][window], models[1][0])
+    with pytest.raises(ValueError, match=r"factors must have shape \(5, 3\)"):
+        reproducer.run(5, np.ones((4, 3)))
     reproducer.observe([np.nan, 0.0, 0.0])
     with pytest.raises(ValueError, match="finite"):
         reproducer.run(5)

@@ -40,7 +40,8 @@ def identity_plant(target: np.ndarray, noise: float = 0.0, rng=None) -> np.ndarr
 
 
 class Reproducer:
-    """Step-by-step reproduction with a sequence model: predict, then observe.
+    """Step-by-step reproduction with a sequence model: predict, then observe (or
+    :meth:`run` many steps with the identity plant in one compiled loop).
 
     With windows longer than a pair, the state holds the last ``k - 1`` points. That
     memory tells the branches of a self-crossing path apart, but far from the path (a start
@@ -148,7 +149,12 @@ class Reproducer:
             The measured positions, each observed in turn.
         winners : ndarray of int, shape (n_steps,)
         """
+        n_steps = positive_int(n_steps, "n_steps", minimum=0, maximum=MAX_STEPS)
         D = self.point
+        factors = np.empty((0, D)) if factors is None else np.ascontiguousarray(factors,
+                                                                                dtype=float)
+        if factors.shape not in ((0, D), (n_steps, D)):
+            raise ValueError(f"factors must have shape ({n_steps}, {D}); got {factors.shape}")
         targets = np.empty((n_steps, D))
         positions = np.empty((n_steps, D))
         winners = np.empty(n_steps, dtype=int)
@@ -160,8 +166,7 @@ class Reproducer:
             current = (np.empty(0), 0, 0, 0, 0.0)
         done = self._rollout_steps(
             self._p, self._recall.packed, D, *current, self._known_slice.start,
-            self._known_slice.stop, self._free_slice.start, self.reverse, self.offset,
-            np.empty((0, D)) if factors is None else np.ascontiguousarray(factors, dtype=float),
+            self._known_slice.stop, self._free_slice.start, self.reverse, self.offset, factors,
             positions, targets, winners)
         for x in positions[max(0, done - (self.window - 1)) : done]:
             self.recent.append(x - self.offset)
@@ -276,7 +281,9 @@ def rollout(model: NGPCA, x0, n_steps: int, reverse: bool = False, plant: Plant 
     """Reproduce the learned sequence in a closed loop (Fig. 2).
 
     At every step the model predicts the next point (eq. 15), the ``plant`` moves there and
-    reports a measured position, which becomes the next input.
+    reports a measured position, which becomes the next input. With the identity plant the
+    whole loop is compiled (:meth:`Reproducer.run`, its eq. 18 noise drawn up front: the
+    same draws), with the same result as the step-by-step loop any other plant runs.
 
     Parameters
     ----------
