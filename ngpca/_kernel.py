@@ -80,35 +80,29 @@ def _winner_into(p, packed, d, s, energy, V):
 
     ``v^T H_j v + log_terms_j`` with ``v = N^T p - Uc_j`` (the module docstring), each
     unit's sum in the order of :func:`complete_batch`, the loops over the units innermost
-    (vectorised: contiguous one-dimensional views); the first unit wins ties, as
-    :func:`numpy.argmin`. ``energy`` (m,) and ``V`` (r, m) are scratch space.
+    (vectorised); the first unit wins ties, as :func:`numpy.argmin`. ``energy`` (m,) and
+    ``V`` (at least r rows, m) are scratch space, so that a loop of steps allocates none.
     """
     m = _units(packed, d, s)
     _, _, o_log, _, o_N, o_H, o_Uc = _offsets(m, d, s)
     r = d - s
-    H = packed[o_H : o_H + r * r * m]
     for j in range(m):
         energy[j] = packed[o_log + j]
     for a in range(r):
         u = 0.0
         for i in range(d):
             u += packed[o_N + i * r + a] * p[i]
-        V_a = V[a]
-        Uc_a = packed[o_Uc + a * m : o_Uc + (a + 1) * m]
         for j in range(m):
-            V_a[j] = u - Uc_a[j]
+            V[a, j] = u - packed[o_Uc + a * m + j]
     for a in range(r):
-        V_a = V[a]
         for c in range(a, r):
-            V_c = V[c]
-            H_ac = H[(a * r + c) * m : (a * r + c + 1) * m]
+            h0, h1 = o_H + (a * r + c) * m, o_H + (c * r + a) * m
             if c == a:
                 for j in range(m):
-                    energy[j] += H_ac[j] * V_a[j] * V_c[j]
+                    energy[j] += packed[h0 + j] * V[a, j] * V[c, j]
             else:
-                H_ca = H[(c * r + a) * m : (c * r + a + 1) * m]
                 for j in range(m):
-                    energy[j] += (H_ac[j] + H_ca[j]) * V_a[j] * V_c[j]
+                    energy[j] += (packed[h0 + j] + packed[h1 + j]) * V[a, j] * V[c, j]
     best = 0
     for j in range(1, m):
         if energy[j] < energy[best]:
