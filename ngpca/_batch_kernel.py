@@ -96,7 +96,7 @@ def rank_weights(XT, centers, W, inverse_lam, sigma2, factor, offset, table):
     h : ndarray, shape (N, m)
     error : float
         Mean over patterns of the winner's ``max(xi^T xi - y^T y, 0)``; ranks are stable
-        (ties to the lower unit index), as :func:`ngpca.batch.ranks`.
+        (ties to the lower unit index), as :func:`ngpca.online.ranks`.
     """
     d, n = XT.shape
     m = W.shape[0]

@@ -113,18 +113,20 @@ def epoch_moments(XT, centers, W, lam, v_res, ranking: str, rho: float, map=map)
 
     The result of :func:`rank_weights` followed by :func:`reference_moments`, to rounding.
     The sums run in another order: over chunks of ``_CHUNK`` patterns, each in order, then
-    the chunks in order, whatever ``map`` runs them on. And weights too small to matter
-    are skipped: a rank ``r`` is dropped when ``N exp(-r / rho)`` is at most ``_NEGLIGIBLE``
-    times the weight of every unit's best rank, so a unit loses at most ``_NEGLIGIBLE`` of
-    its total weight (and of each moment at most that times the total weight times the
-    largest ``|x_a x_b|``). Late in training, when ``rho`` is small, a pattern then adds to
-    one unit or a few instead of all. Where a unit's best rank (a unit that wins no
-    pattern) needs more ranks than were kept, the epoch is summed again with them.
+    the chunks in order, whatever ``map`` runs them on. And weights too small to matter are
+    skipped: rank ``r`` is dropped only where ``N exp(-r / rho)`` is at most ``_NEGLIGIBLE``
+    times ``exp(-b_j / rho)`` for every unit ``j``, ``b_j`` its best rank over the patterns.
+    A unit's total weight is at least ``exp(-b_j / rho)`` and it loses at most ``N`` dropped
+    weights, so it loses at most ``_NEGLIGIBLE`` of its total weight, and each moment at most
+    ``_NEGLIGIBLE`` times the total weight times the largest ``|x_a x_b|``. Late in training,
+    when ``rho`` is small, a pattern then adds to one unit or a few instead of all. The
+    ranks are first cut for ``b_j = 0`` (every unit wins a pattern); where some unit wins
+    none and needs more ranks, the epoch is summed again with them.
 
     Parameters
     ----------
     XT : ndarray, shape (d, N)
-        The patterns, transposed and C-contiguous.
+        The patterns (``N >= 1``), transposed and C-contiguous.
     centers, W, lam, v_res, ranking, rho
         As :func:`rank_weights`.
     map : callable

@@ -146,9 +146,12 @@ def random_units(rng, m: int, d: int, q: int):
 def assert_sums_close(fast, reference, X):
     """Equal to rounding: every moment within 1e-12 of its unit's total weight times the
     largest ``|x_a x_b|`` (the dropped weights add at most 2^-60 of that, the sums' order
-    some n eps)."""
-    scale = reference[:, :1] * max(1.0, float(np.max(X * X)))
+    some n eps), and the same units alive (a total weight above the smallest normal
+    double, which is as close as the sums of the others are compared)."""
+    tiny = np.finfo(float).tiny
+    scale = np.maximum(reference[:, :1], tiny) * max(1.0, float(np.max(X * X)))
     assert (np.abs(fast - reference) <= 1e-12 * scale).all()
+    assert_array_equal(fast[:, 0] > tiny, reference[:, 0] > tiny)
 
 
 @settings(max_examples=60, deadline=None)
