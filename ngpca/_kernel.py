@@ -1,7 +1,9 @@
 """Compiled (numba) recall of eq. 8-11, 15; the training kernel is :mod:`ngpca._online_kernel`.
 
 :func:`complete_one` and :func:`complete_batch` evaluate a
-:class:`ngpca.recall.ConstrainedRecall` for one offset or many. All kernels are
+:class:`ngpca.recall.ConstrainedRecall` for one offset or many; :func:`complete_gated` is
+one reproduction step with its memory test, :func:`rollout_steps` a whole closed loop of
+them with the identity plant (Fig. 2). All kernels are
 ``@njit(cache=True)`` in float64 and compile lazily on their first call (importing this
 module compiles nothing); the compiled code is cached on disk beside this file.
 
