@@ -15,6 +15,7 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -22,7 +23,7 @@ from .._validation import as_points, non_negative_float, positive_int
 from ..limits import MAX_STEPS
 from ..model import NGPCA
 from .metadata import SequenceMetadata
-from .patterns import SAMPLE_PERIOD, point_dim, step_constraint, window_of
+from .patterns import SAMPLE_PERIOD, point_dim, step_constraint
 
 Plant = Callable[[np.ndarray, float, np.random.Generator], np.ndarray]
 
@@ -39,7 +40,8 @@ def identity_plant(target: np.ndarray, noise: float = 0.0, rng=None) -> np.ndarr
 
 
 class Reproducer:
-    """Step-by-step reproduction with a sequence model: predict, then observe.
+    """Step-by-step reproduction with a sequence model: predict, then observe (or
+    :meth:`run` many steps with the identity plant in one compiled loop).
 
     With windows longer than a pair, the state holds the last ``k - 1`` points. That
     memory tells the branches of a self-crossing path apart, but far from the path (a start
@@ -72,7 +74,8 @@ class Reproducer:
         self.model = model
         self.point = point_dim(model)
         self.offset = as_offset(offset, self.point)
-        self.window = window_of(model)
+        meta = SequenceMetadata.from_dict(model.metadata_)  # read once: it checks every entry
+        self.window = meta.window
         self.reverse = bool(reverse)
         d = model.n_features_in_
         D = self.point
@@ -87,11 +90,8 @@ class Reproducer:
             self._recall_current = model.recall(np.eye(d)[:, np.r_[0:current.start,
                                                                     current.stop:d]])
             if memory_threshold is None:
-                from scipy.stats import chi2
-
-                memory_threshold = float(chi2.ppf(0.999, (self.window - 2) * D))
+                memory_threshold = _memory_quantile((self.window - 2) * D)
         self.memory_threshold = memory_threshold
-        meta = SequenceMetadata.from_dict(model.metadata_)
         timed = "reverse_step_durations" if reverse and meta.reverse_step_durations else \
             "step_durations"
         durations = np.asarray(getattr(meta, timed), dtype=float)
@@ -104,6 +104,7 @@ class Reproducer:
         from .. import _kernel  # compiled on first use: importing ngpca stays light
 
         self._complete_gated = _kernel.complete_gated
+        self._rollout_steps = _kernel.rollout_steps
         self.reset(x0)
 
     def reset(self, x0) -> None:
@@ -130,6 +131,51 @@ class Reproducer:
         else:
             z, winner = self._recall.complete_one(self._p)
         return z[self._free_slice] + self.offset, winner
+
+    def run(self, n_steps: int, factors: np.ndarray | None = None):
+        """``n_steps`` of :meth:`predict`, the identity plant and :meth:`observe`, in one
+        compiled loop (:func:`ngpca._kernel.rollout_steps`); the result is theirs.
+
+        Parameters
+        ----------
+        n_steps : int
+        factors : ndarray, shape (n_steps, D), optional
+            The plant's eq. 18 noise per step: the measured position is the target times
+            this (:func:`identity_plant`'s ``1 + e (rand - 0.5)``); exactly the target
+            without.
+
+        Returns
+        -------
+        targets : ndarray, shape (n_steps, D)
+        positions : ndarray, shape (n_steps, D)
+            The measured positions, each observed in turn.
+        winners : ndarray of int, shape (n_steps,)
+        """
+        n_steps = positive_int(n_steps, "n_steps", minimum=0, maximum=MAX_STEPS)
+        D = self.point
+        factors = np.empty((0, D)) if factors is None else np.ascontiguousarray(factors,
+                                                                                dtype=float)
+        if factors.shape not in ((0, D), (n_steps, D)):
+            raise ValueError(f"factors must have shape ({n_steps}, {D}); got {factors.shape}")
+        targets = np.empty((n_steps, D))
+        positions = np.empty((n_steps, D))
+        winners = np.empty(n_steps, dtype=int)
+        if self.window > 2:
+            current = (self._recall_current.packed, self._p.shape[0] - D,
+                       self._current_slice.start, self._current_slice.stop,
+                       float(self.memory_threshold))
+        else:
+            current = (np.empty(0), 0, 0, 0, 0.0)
+        done = self._rollout_steps(
+            self._p, self._recall.packed, D, *current, self._known_slice.start,
+            self._known_slice.stop, self._free_slice.start, self.reverse, self.offset, factors,
+            positions, targets, winners)
+        for x in positions[max(0, done - (self.window - 1)) : done]:
+            self.recent.append(x - self.offset)
+        if done < n_steps:
+            raise ValueError("the observed positions must be finite" if self.window > 2
+                             else "p must be finite; it holds NaN or inf")
+        return targets, positions, winners
 
     def predict_reference(self) -> tuple[np.ndarray, int]:
         """:meth:`predict` with two separate recalls and the memory test in Python (the
@@ -166,6 +212,15 @@ class Reproducer:
         else:
             self._p[known.start : known.stop - D] = self._p[known.start + D : known.stop]
             self._p[known.stop - D : known.stop] = x
+
+
+@lru_cache(maxsize=16)
+def _memory_quantile(dof: int) -> float:
+    """The 99.9 % quantile of chi-square with ``dof`` degrees of freedom: the default
+    ``memory_threshold`` of :class:`Reproducer` (kept: scipy's quantile costs 0.1 ms)."""
+    from scipy.stats import chi2
+
+    return float(chi2.ppf(0.999, dof))
 
 
 def as_offset(offset, point: int) -> np.ndarray:
@@ -228,7 +283,9 @@ def rollout(model: NGPCA, x0, n_steps: int, reverse: bool = False, plant: Plant 
     """Reproduce the learned sequence in a closed loop (Fig. 2).
 
     At every step the model predicts the next point (eq. 15), the ``plant`` moves there and
-    reports a measured position, which becomes the next input.
+    reports a measured position, which becomes the next input. With the identity plant the
+    whole loop is compiled (:meth:`Reproducer.run`, its eq. 18 noise drawn up front: the
+    same draws), with the same result as the step-by-step loop any other plant runs.
 
     Parameters
     ----------
@@ -256,17 +313,20 @@ def rollout(model: NGPCA, x0, n_steps: int, reverse: bool = False, plant: Plant 
     if rng is not None and not isinstance(rng, np.random.Generator):
         positive_int(rng, "rng (a seed)", minimum=0)
     rng = np.random.default_rng(rng)
-    plant = plant or identity_plant
     reproducer = Reproducer(model, x0, reverse, offset=offset)
     D = reproducer.point
     positions = np.empty((n_steps + 1, D))
-    targets = np.empty((n_steps, D))
-    winners = np.empty(n_steps, dtype=int)
-    durations = np.empty(n_steps)
     positions[0] = reproducer.recent[-1] + reproducer.offset
-    for i in range(n_steps):
-        targets[i], winners[i] = reproducer.predict()
-        durations[i] = reproducer.duration(winners[i])
-        positions[i + 1] = plant(targets[i], noise, rng)
-        reproducer.observe(positions[i + 1])
+    if plant is None or plant is identity_plant:  # one compiled loop, the same draws
+        factors = (1.0 + noise * (rng.random((n_steps, D)) - 0.5)) if noise != 0.0 else None
+        targets, positions[1:], winners = reproducer.run(n_steps, factors)
+    else:
+        targets = np.empty((n_steps, D))
+        winners = np.empty(n_steps, dtype=int)
+        for i in range(n_steps):
+            targets[i], winners[i] = reproducer.predict()
+            positions[i + 1] = plant(targets[i], noise, rng)
+            reproducer.observe(positions[i + 1])
+    durations = (np.full(n_steps, SAMPLE_PERIOD) if reproducer._durations is None
+                 else reproducer._durations[winners])  # Reproducer.duration of every step
     return Rollout(positions, targets, winners, np.r_[0.0, np.cumsum(durations)])
