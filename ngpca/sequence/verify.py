@@ -19,6 +19,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ..limits import MAX_COORDINATE
 from ..model import NGPCA
 from .fitting import SequenceSettings, capacity, fit_prepared, preprocessing_of, timed_paths
 from .loops import START_OFFSET, arc_length, first_loop
@@ -180,12 +181,12 @@ class VerificationReport:
         if self.passed:
             text = (f"Verified: follows the demonstration forward and reversed; "
                     f"{self.far_returned}/{self.far_total} far starts return")
+            if self.approach_note:
+                text += f"; {self.approach_note}"
         else:
             text = "Not verified: " + "; ".join(self.problems)
             if self.shared:
-                text += ". " + " ".join(self.shared)
-        if self.approach_note:
-            text += f"; {self.approach_note}"
+                text += ". " + " ".join(self.shared).rstrip(".")
         timed = [c for c in self.checks if not c.reverse and np.isfinite(c.seconds)]
         if timed:
             c = timed[0]
@@ -415,9 +416,12 @@ def verify_prepared(model: NGPCA, paths: Sequence[np.ndarray], path_times: Seque
     returned = sum(far_start_returns(model, start_at_ddr(reference, ratio, direction), tracks,
                                      spacing, tolerance) is not None
                    for ratio in FAR_RATIOS for direction in directions)
-    approach = [far_start_returns(model, start_at_ddr(reference, APPROACH_RATIO, direction),
-                                  tracks, spacing, tolerance) for direction in directions]
-    approach_steps = float(np.median([np.inf if n is None else n for n in approach]))
+    starts = [start_at_ddr(reference, APPROACH_RATIO, direction) for direction in directions]
+    approach_steps = None  # a path near the largest coordinates has no start that far out
+    if np.abs(starts).max() <= MAX_COORDINATE:
+        approach = [far_start_returns(model, start, tracks, spacing, tolerance)
+                    for start in starts]
+        approach_steps = float(np.median([np.inf if n is None else n for n in approach]))
     return VerificationReport(tuple(checks), int(returned), len(FAR_RATIOS) * len(directions),
                               approach_steps)
 
