@@ -97,7 +97,7 @@ def test_compiled_rollout_equals_the_step_by_step_loop(models, window, reverse, 
     model = fitted[window]
     if not timed:
         model = copy.deepcopy(model)  # the fixture's model stays timed
-        model.metadata_ = {**model.metadata_, "step_durations": []}
+        model.metadata_ = {**model.metadata_, "step_durations": [], "reverse_step_durations": []}
     x0 = X[10] + 2.0 * np.array([1.0, -0.5, 0.3])  # far off: both branches of the memory test
     fast = rollout(model, x0, 300, reverse, noise=noise, rng=7, offset=offset)
     loop = rollout(model, x0, 300, reverse, plant=step_by_step, noise=noise, rng=7,

@@ -57,8 +57,9 @@ def test_exported_rows_are_a_feasible_joint_trajectory(eight, urdf, tmp_path, fl
     assert header == ["t", "x", "y", "z", *(j.name for j in actuated)]
     assert rows.shape == (301, 4 + len(actuated))
     # real time: every step lasts the demonstrated duration of one of the model's units
-    durations = np.array(SequenceMetadata.from_dict(NGPCA.load(model_path).metadata_)
-                         .step_durations)
+    meta = SequenceMetadata.from_dict(NGPCA.load(model_path).metadata_)
+    durations = np.array(meta.reverse_step_durations if "--reverse" in flags
+                         else meta.step_durations)
     steps = np.diff(rows[:, 0])
     assert np.abs(steps[:, None] - durations[None]).min(axis=1).max() < 1e-7  # CSV's digits
     Q = rows[:, 4:]
