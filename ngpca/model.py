@@ -321,6 +321,7 @@ class NGPCA:
         self.extras_ = {}
         self._recall_cache = OrderedDict()
         self._mask_cache = OrderedDict()
+        self._last_recall = self._last_mask = None
         return self
 
     def set_extra(self, name: str, value) -> None:
@@ -385,26 +386,34 @@ class NGPCA:
         precomputes once.
         """
         self._check_fitted()
-        M = _float_array(M, "M")
+        M = M if type(M) is np.ndarray and M.dtype == np.float64 else _float_array(M, "M")
         key = (M.shape, M.tobytes())
+        last = self.__dict__.get("_last_recall")
+        if last is not None and last[0] == key:  # the same M as last time: the fast path
+            return last[1]
         cache = self.__dict__.setdefault("_recall_cache", OrderedDict())
         solver = cache.get(key)
         if solver is None:
             solver = ConstrainedRecall(*self.recall_parameters(), M)
         _remember(cache, key, solver)
+        self._last_recall = (key, solver)
         return solver
 
     def _masked_recall(self, known, x: np.ndarray):
         """The recall for a boolean mask and the mask as 1.0 (known) / 0.0, cached by the
         mask's bytes."""
-        known = np.asarray(known)
-        key = (known.dtype.str, known.shape, known.tobytes())
+        known = known if type(known) is np.ndarray else np.asarray(known)
+        key = (known.dtype.num, known.shape, known.tobytes())
+        last = self.__dict__.get("_last_mask")
+        if last is not None and last[0] == key:  # the same mask as last time: the fast path
+            return last[1]
         cache = self.__dict__.setdefault("_mask_cache", OrderedDict())
         entry = cache.get(key)
         if entry is None:
             M, _ = mask_constraint(known, x[:1])
             entry = (self.recall(M), known.astype(float))
         _remember(cache, key, entry)
+        self._last_mask = (key, entry)
         return entry
 
     def complete(self, p, M):

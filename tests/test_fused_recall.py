@@ -153,6 +153,26 @@ def test_cached_public_recalls_equal_fresh_recalls():
             assert winner2 == winner
 
 
+def test_a_mask_or_constraint_changed_in_place_is_a_new_recall():
+    # the fast path serves the last mask or M again only if its contents are the same
+    rng = np.random.default_rng(8)
+    model = random_model(6, 6, 2, rng)
+    x = rng.normal(size=6)
+    known = np.array([True, True, True, False, False, False])
+    model.complete_masked(x, known)
+    known[:] = [False, False, False, True, True, True]  # the same array, other contents
+    z, winner = model.complete_masked(x, known)
+    z_fresh, winner_fresh = random_model(6, 6, 2, np.random.default_rng(8)).complete_masked(
+        x, known.copy())
+    assert_array_equal(z, z_fresh)
+    assert winner == winner_fresh
+    M = np.eye(6)[:, 3:]
+    model.complete(x, M)
+    M[:] = np.eye(6)[:, :3]
+    assert_array_equal(model.complete(x, M)[0], model.recall(np.eye(6)[:, :3]).complete_one(x)[0])
+    assert_array_equal(model.complete(x, M)[0][3:], x[3:])
+
+
 def test_recall_cache_stays_bounded():
     rng = np.random.default_rng(5)
     model = random_model(3, 5, 1, rng)
