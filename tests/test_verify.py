@@ -84,7 +84,8 @@ def test_the_ladder_raises_the_floor_for_distant_starts_that_crawl_back():
     _, square, _ = make_demonstration("square", seed=31, noise=0.004)
     model, report = fit_verified([square], n_units=20)
     assert report.passed, report.lines()
-    assert report.attempt.startswith("a sigma floor of 0.75 spacings")
+    assert report.attempt.startswith("a sigma floor of 0.675 spacings")
+    assert "twice the units" not in report.attempt  # only floors once a model verified
     assert report.approach_steps <= APPROACH_STEPS and not report.approach_slow
     assert SequenceMetadata.from_dict(model.metadata_).sigma_floor >= 0.75
 
@@ -169,12 +170,13 @@ def test_the_ladder_retries_until_a_rung_verifies():
     assert not first.passed
     model, report = fit_verified([EIGHT], n_units=8, n_iter=6000)
     assert report.passed
-    assert report.attempt == ", ".join(name for name, _, _ in LADDER[1:3])
+    assert report.attempt == ", ".join(name for name, _, _ in LADDER[1:4])
     assert (model.n_units, model.n_iter) == (16, 12000)
     meta = SequenceMetadata.from_dict(model.metadata_)
     assert (meta.window, meta.sigma_floor) == (4, 0.75)
     assert meta.verified is True and (
-        "Trained with a sigma floor of 0.75 spacings, twice the units" in meta.verification)
+        "Trained with a sigma floor of 0.675 spacings, a sigma floor of 0.75 spacings, twice "
+        "the units" in meta.verification)
 
 
 def test_a_stopped_training_is_verified_as_it_is():

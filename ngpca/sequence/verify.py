@@ -479,6 +479,7 @@ def _floor(sigma_floor: float) -> Callable:
 #: first kept apart (at 4 mm of noise, twice the units merged an out-and-back's two legs).
 LADDER: tuple[tuple[str, Callable, bool], ...] = (
     ("the settings as given", lambda settings, params, auto: (settings, params), True),
+    ("a sigma floor of 0.675 spacings", _floor(0.675), True),
     ("a sigma floor of 0.75 spacings", _floor(0.75), True),
     ("twice the units", _more_units, False),
     ("windows two points longer",
@@ -486,6 +487,13 @@ LADDER: tuple[tuple[str, Callable, bool], ...] = (
      False),
     ("a sigma floor of 0.9 spacings", _floor(0.9), True),
 )
+
+
+def _quicker(report: VerificationReport, other: VerificationReport) -> bool:
+    """Whether ``report``'s distant starts come back in fewer steps than ``other``'s."""
+    mine = np.inf if report.approach_steps is None else report.approach_steps
+    theirs = np.inf if other.approach_steps is None else other.approach_steps
+    return mine < theirs
 
 
 def fit_verified(demos: Sequence, settings: SequenceSettings | None = None,
@@ -500,9 +508,9 @@ def fit_verified(demos: Sequence, settings: SequenceSettings | None = None,
     demonstrations (default ``names``). Demonstrations that run together the same way
     (:func:`~ngpca.sequence.overlap.shared_stretches`) are named in the report. A training
     stopped by ``callback`` is verified as it is, without retries. When no rung is
-    verified, quick to come back and timed as well, the first verified rung's model is
-    returned; when no
-    rung verifies, the first rung's model (the settings the user chose), marked unverified.
+    verified, quick to come back and timed as well, the verified model with the quickest
+    approach among those that keep the timing is returned; when no rung verifies, the first
+    rung's model (the settings the user chose), marked unverified.
 
     Returns
     -------
@@ -516,7 +524,7 @@ def fit_verified(demos: Sequence, settings: SequenceSettings | None = None,
             "most_units": max(1, sum(len(Y) - settings.window + 1 for Y in paths) // 2)}
     shared = tuple(stretch.describe(labels or names) for stretch in
                    shared_stretches(paths, spacing, settings.window))
-    first = first_verified = None
+    first = first_verified = quickest = None
     rung_settings, rung_params = settings, dict(params)
     climbed: list[str] = []
     for name, rung, for_approach in LADDER:
@@ -540,11 +548,13 @@ def fit_verified(demos: Sequence, settings: SequenceSettings | None = None,
             first = (model, report)
         if report.passed and first_verified is None:
             first_verified = (model, report)
-        if stopped or (report.passed and not report.approach_slow
-                       and report.timing_kept(first_verified[1])):
+        kept = report.passed and report.timing_kept(first_verified[1])
+        if kept and (quickest is None or _quicker(report, quickest[1])):
+            quickest = (model, report)
+        if stopped or (kept and not report.approach_slow):
             break
     else:
-        model, report = first_verified or first
+        model, report = quickest or first
     meta = SequenceMetadata.from_dict(model.metadata_)
     model.metadata_ = replace(meta, verified=report.passed,
                               verification=report.summary()).to_dict()
