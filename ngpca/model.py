@@ -319,9 +319,8 @@ class NGPCA:
         if metadata is not None:
             self.metadata_ = dict(metadata)
         self.extras_ = {}
-        self._recall_cache = OrderedDict()
-        self._mask_cache = OrderedDict()
-        self._last_recall = self._last_mask = None
+        self._recall_cache = _LastUsed()
+        self._mask_cache = _LastUsed()
         return self
 
     def set_extra(self, name: str, value) -> None:
@@ -387,34 +386,19 @@ class NGPCA:
         """
         self._check_fitted()
         M = M if type(M) is np.ndarray and M.dtype == np.float64 else _float_array(M, "M")
-        key = (M.shape, M.tobytes())
-        last = self.__dict__.get("_last_recall")
-        if last is not None and last[0] == key:  # the same M as last time: the fast path
-            return last[1]
-        cache = self.__dict__.setdefault("_recall_cache", OrderedDict())
-        solver = cache.get(key)
-        if solver is None:
-            solver = ConstrainedRecall(*self.recall_parameters(), M)
-        _remember(cache, key, solver)
-        self._last_recall = (key, solver)
-        return solver
+        return self._recall_cache.get(
+            (M.shape, M.tobytes()), lambda: ConstrainedRecall(*self.recall_parameters(), M))
 
     def _masked_recall(self, known, x: np.ndarray):
         """The recall for a boolean mask and the mask as 1.0 (known) / 0.0, cached by the
         mask's bytes."""
         known = known if type(known) is np.ndarray else np.asarray(known)
-        key = (known.dtype.num, known.shape, known.tobytes())
-        last = self.__dict__.get("_last_mask")
-        if last is not None and last[0] == key:  # the same mask as last time: the fast path
-            return last[1]
-        cache = self.__dict__.setdefault("_mask_cache", OrderedDict())
-        entry = cache.get(key)
-        if entry is None:
+
+        def build():
             M, _ = mask_constraint(known, x[:1])
-            entry = (self.recall(M), known.astype(float))
-        _remember(cache, key, entry)
-        self._last_mask = (key, entry)
-        return entry
+            return self.recall(M), known.astype(float)
+
+        return self._mask_cache.get((known.dtype.num, known.shape, known.tobytes()), build)
 
     def complete(self, p, M):
         """Complete patterns in the constrained space ``z = M eta + p`` (eq. 9-11, 15).
@@ -526,12 +510,37 @@ def _one_pattern(p, d: int) -> np.ndarray | None:
     return single if single.shape == (d,) else None
 
 
-def _remember(cache: OrderedDict, key, value) -> None:
-    """Put ``value`` at ``key`` as the most recently used; keep ``_RECALL_CACHE_SIZE``."""
-    cache[key] = value
-    cache.move_to_end(key)
-    if len(cache) > _RECALL_CACHE_SIZE:
-        cache.popitem(last=False)
+class _LastUsed:
+    """The last ``_RECALL_CACHE_SIZE`` values by key, the least recently used dropped first.
+
+    The last one used is compared first, so a caller that repeats its key (one ``M`` or
+    mask at every step) pays one comparison.
+    """
+
+    def __init__(self):
+        self._entries: OrderedDict = OrderedDict()
+        self._last: tuple | None = None
+
+    def get(self, key, build: Callable[[], object]):
+        """The value at ``key``, made by ``build()`` when it is not kept."""
+        if self._last is not None and self._last[0] == key:
+            return self._last[1]
+        value = self._entries.get(key)
+        if value is None:
+            value = build()
+        self._entries[key] = value
+        self._entries.move_to_end(key)
+        if len(self._entries) > _RECALL_CACHE_SIZE:
+            self._entries.popitem(last=False)
+        self._last = (key, value)
+        return value
+
+    def values(self):
+        """The kept values, least recently used first."""
+        return self._entries.values()
+
+    def __len__(self) -> int:
+        return len(self._entries)
 
 
 def _fit_online(model: NGPCA, P, state, rng, callback, floor: float, publish):
