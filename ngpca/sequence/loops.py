@@ -27,7 +27,7 @@ def arc_length(path: np.ndarray) -> np.ndarray:
 START_OFFSET = 3
 
 
-def _headings(path: np.ndarray, reach: int = 2) -> np.ndarray:
+def headings(path: np.ndarray, reach: int = 2) -> np.ndarray:
     """Unit direction of travel at every point, over ``reach`` points either side."""
     index = np.arange(len(path))
     step = path[np.minimum(index + reach, len(path) - 1)] - path[np.maximum(index - reach, 0)]
@@ -47,7 +47,7 @@ def loop_end(path: np.ndarray, spacing: float) -> int | None:
     left = np.flatnonzero(~near & (np.arange(len(path)) > start))
     if len(left) == 0:
         return None
-    heading = _headings(path)
+    heading = headings(path)
     aligned = heading @ heading[start] >= RETURN_HEADING
     candidates = np.flatnonzero(near & aligned & (np.arange(len(path)) > left[0]))
     if len(candidates) == 0:

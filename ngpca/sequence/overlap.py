@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .loops import first_loop
+from .loops import first_loop, headings
 
 #: Two paths run together where they lie within this many spacings of each other ...
 TOGETHER = 1.5
@@ -108,7 +108,7 @@ def _longest_together(first: tuple[np.ndarray, bool], second: tuple[np.ndarray, 
         return None
     distance, nearest = cKDTree(other).query(path)
     together = (distance <= TOGETHER * spacing) & (
-        np.sum(_headings(path) * _headings(other)[nearest], axis=1) >= SAME_WAY)
+        np.sum(headings(path) * headings(other)[nearest], axis=1) >= SAME_WAY)
     if not together.any():
         return None
     steps = np.linalg.norm(np.diff(path, axis=0), axis=1)
@@ -117,12 +117,6 @@ def _longest_together(first: tuple[np.ndarray, bool], second: tuple[np.ndarray, 
     middle = (start + (stop - start) % len(path) // 2) % len(path)
     return (_run_length(steps, (start, stop), closed),
             float(together.mean()), path[middle].copy())
-
-
-def _headings(path: np.ndarray) -> np.ndarray:
-    """Unit direction of travel at every point (central differences, one-sided at the ends)."""
-    step = np.gradient(path, axis=0)
-    return step / np.maximum(np.linalg.norm(step, axis=1, keepdims=True), 1e-300)
 
 
 def _runs(flags: np.ndarray, closed: bool) -> list[tuple[int, int]]:

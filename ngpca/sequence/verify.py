@@ -468,9 +468,9 @@ def _floor(sigma_floor: float) -> Callable:
 
 
 #: What :func:`fit_verified` tries, in order, until the model verifies, each rung on top of
-#: the one before: the settings as given, a sigma floor of 0.75 spacings (far starts that
-#: crawl back or do not come back: the contraction per step far away falls as sigma grows
-#: against the longest units' lambda), twice the units and steps (a long or complicated
+#: the one before: the settings as given, sigma floors of 0.675 and 0.75 spacings (far
+#: starts that crawl back or do not come back: the contraction per step far away falls as
+#: sigma grows against the longest units' lambda), twice the units and steps (a long or complicated
 #: path), windows two points longer (a longer memory for crossings), a floor of 0.9
 #: spacings. A floor never goes down from the settings as given. The third entry says
 #: whether a rung is for a slow approach too: once a model has verified, only those are
