@@ -11,7 +11,7 @@ import pytest
 
 from app.studio.server import PortBusyError, start
 from ngpca.io import demo_to_csv
-from tests.helpers import wait_until
+from tests.helpers import six_demonstrations, wait_until
 
 
 @pytest.fixture
@@ -350,3 +350,30 @@ def test_a_bad_robot_package_is_refused_and_leaves_nothing(studio, files, proble
     folder = robots_dir(studio.robots.data_dir)
     assert not folder.exists() or list(folder.iterdir()) == []
     assert studio.robots.choices() == ["MiniARM (built in)"]
+
+
+def test_a_reproduction_started_on_the_selected_demonstration_follows_it(studio, tmp_path):
+    studio.demos.remove_selected()  # the shipped square
+    files = six_demonstrations(tmp_path)[:3:2]  # a square and a figure eight, 13 cm apart
+    for path in files:
+        studio.demos.open_file(path)
+    studio.panel.train_all.value = True
+    train_quickly(studio, iterations=0)  # 0: the capacity of both paths
+    learned = studio.state.learned
+    assert learned.trained_on == [d.key for d in studio.state.demos]
+    for index, reverse in ((0, False), (1, True)):
+        studio.demos.select(index)
+        studio.playback.set_start(2.0, (1.0, 0.0, 1.0), reverse, on_path=True)
+        studio.playback.reset()
+        player = studio.playback.player
+        np.testing.assert_array_equal(player.positions[0],
+                                      learned.paths[index][-1 if reverse else 0])
+        for _ in range(40):
+            studio.playback.step()
+        assert player.nearest == index and player.distance < 2e-3
+        status = studio.panel.play_status.content
+        where = "its last point" if reverse else "its first point"
+        assert f"start at {where}" in status and f"on **{files[index].name}**" in status
+    studio.playback.set_start(2.0, (1.0, 0.0, 1.0), False)  # back to the start DDR
+    studio.playback.reset()
+    assert "start DDR 2" in studio.panel.play_status.content

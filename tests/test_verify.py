@@ -208,3 +208,15 @@ def test_demonstrations_apart_have_nothing_shared():
     _, first, _ = make_demonstration("circle", n_samples=300, laps=1.5, seed=5)
     _, report = fit_verified([first, first + [0.0, 0.15, 0.0]], n_iter=3000)
     assert report.shared == ()
+
+
+def test_the_summary_of_several_demonstrations_speaks_of_each():
+    checks = tuple(DirectionCheck(k, reverse, True, 1.0, 0.0, 0.001, seconds, shown, "", corr)
+                   for k, seconds, shown, corr in ((0, 8.0, 8.0, 0.95), (1, 21.0, 20.0, 0.91),
+                                                   (2, 9.5, 10.0, float("nan")))
+                   for reverse in (False, True))
+    summary = VerificationReport(checks, 8, 8, 20.0).summary()
+    assert summary.startswith("Verified: follows each of the 3 demonstrations forward and "
+                              "reversed; 8/8 far starts return")
+    assert "each takes 95%–105% of its demonstrated time" in summary
+    assert "the speed correlating 0.91 or better" in summary

@@ -25,6 +25,9 @@ from ngpca.sequence import SAMPLE_PERIOD, SEQUENCE_DEFAULTS, SequenceSettings
 from ngpca.sequence.fitting import POINTS_PER_UNIT
 
 DIRECTIONS = ("forward", "reverse")
+#: Where a reproduction starts: the start DDR from the path's centre (eq. 20), or on the
+#: selected demonstration's learned path (the one to follow when a model learned several).
+START_FROM = ("the start DDR", "the demonstration's start")
 DDR_LOG_RANGE = (-1.0, 3.0)  # the DDR slider spans DDR 0.1 to 1000 (eq. 20)
 DDR_MARKS = ((-1.0, "0.1"), (0.0, "1"), (1.0, "10"), (2.0, "100"), (3.0, "1000"))
 DEFAULT_DDR = 2.0
@@ -286,6 +289,11 @@ class StudioPanel:
                                           hint="Reverse completes the previous point (eq. 21).")
         self.noise = gui.add_slider("Noise e", 0.0, 0.3, 0.01, 0.0,
                                     hint="Feedback error θ = θ̂ (1 + e (rand − ½)), eq. 18.")
+        self.start_from = gui.add_dropdown(
+            "Start from", START_FROM, initial_value=START_FROM[0],
+            hint="The start DDR: a start away from the path (eq. 20), which comes back to "
+                 "the nearest learned path. The demonstration's start: its first point (its "
+                 "last when reversed), to play the selected one of several.")
         self.ddr = gui.add_number("Start DDR", DEFAULT_DDR, min=0.0, max=DDR_MAX, step=0.1,
                                   hint="Start distance from the path's centre over its size "
                                        "(eq. 20); type any DDR from 0 to 1000.")
@@ -339,18 +347,25 @@ class StudioPanel:
                 self.ddr_slider.value = slider_from_ddr(self.start[0])
                 start_changed(event)
 
+        @self.start_from.on_update
+        def _(event: viser.GuiEvent) -> None:
+            far = self.start_from.value == START_FROM[0]
+            self.ddr.disabled = self.ddr_slider.disabled = self.start_dir.disabled = not far
+            start_changed(event)
+
         for handle in (self.direction, self.start_dir):
             handle.on_update(start_changed)
         playback.set_start(*self.start)
         playback.set_speed(float(self.speed.value))
 
     @property
-    def start(self) -> tuple[float, np.ndarray, bool]:
-        """The start DDR, start direction (3,) and whether to reproduce in reverse."""
+    def start(self) -> tuple[float, np.ndarray, bool, bool]:
+        """The start DDR, start direction (3,), whether to reproduce in reverse and whether
+        to start on the demonstration's path instead (see :data:`START_FROM`)."""
         ddr = float(self.ddr.value)
         ddr = DEFAULT_DDR if not math.isfinite(ddr) else float(np.clip(ddr, 0.0, DDR_MAX))
         return (ddr, np.asarray(self.start_dir.value, float),
-                self.direction.value == "reverse")
+                self.direction.value == "reverse", self.start_from.value == START_FROM[1])
 
     def show_playback(self, status: str) -> None:
         """The live reproduction readout."""

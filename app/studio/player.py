@@ -86,6 +86,8 @@ class Player:
         Steps taken so far.
     distance : float
         Distance of the last position to the nearest learned path, metres.
+    nearest : int or None
+        Index in ``paths`` of that path (None without paths).
     reached_at : int or None
         The first step whose distance is below ``E_th`` (eq. 19).
     out_of_reach : bool
@@ -114,13 +116,16 @@ class Player:
         self.out_of_reach = closest.error > plant.reach_tol
         self.joints: deque[np.ndarray] = deque([arm.q.copy()], maxlen=KEEP)
         self.times: deque[float] = deque([0.0], maxlen=KEEP)
-        self.distance = self._distance(start)
+        self.distance, self.nearest = self._nearest(start)
         self.reached_at: int | None = 0 if self.distance < E_TH else None
 
-    def _distance(self, point: np.ndarray) -> float:
+    def _nearest(self, point: np.ndarray) -> tuple[float, int | None]:
+        """Distance of ``point`` to the nearest learned path and that path's index."""
         if not self.paths:
-            return float("inf")
-        return float(min(distance_to_path(point[None], path)[0] for path in self.paths))
+            return float("inf"), None
+        distances = [distance_to_path(point[None], path)[0] for path in self.paths]
+        nearest = int(np.argmin(distances))
+        return float(distances[nearest]), nearest
 
     def step(self) -> StepResult:
         """Predict the next point, send the arm there, feed the measured position back."""
@@ -133,7 +138,7 @@ class Player:
         self.last_duration = self._reproducer.duration(winner)
         self.times.append(self.times[-1] + self.last_duration)
         self.out_of_reach = self.plant.outside_reach
-        self.distance = self._distance(target)
+        self.distance, self.nearest = self._nearest(target)
         if self.reached_at is None and self.distance < E_TH:
             self.reached_at = self.steps
         return StepResult(target, measured, int(winner), self.out_of_reach, self.distance)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -58,16 +59,24 @@ def verification_status(model: NGPCA) -> str:
     return f"⚠️ **Unverified — do not trust this model.** {meta.verification}"
 
 
-def playback_status(player: Player | None, playing: bool, ddr: float, trained: bool,
-                    offset=(0.0, 0.0, 0.0)) -> str:
-    """The Reproduce folder's readout: state, step, distance to the (moved) path, eq. 19."""
+def playback_status(player: Player | None, playing: bool, start: float | str, trained: bool,
+                    offset=(0.0, 0.0, 0.0), paths: Sequence[str] = ()) -> str:
+    """The Reproduce folder's readout: state, start, step, distance to the (moved) path
+    (eq. 19) and, when the model learned several, which path the reproduction is on.
+
+    ``start`` is the start DDR (eq. 20) or where on the path it starts ("its first
+    point"); ``paths`` names the learned paths in order.
+    """
     moved = "" if not np.any(offset) else f" · moved by {offset_text(offset)}"
+    begin = f"start DDR {start:.4g}" if not isinstance(start, str) else f"start at {start}"
     if player is None:
         ready = "Press **Play**." if trained else "Train a model first."
-        return f"Start DDR {ddr:.4g}{moved}. {ready}"
+        return f"{begin[0].upper()}{begin[1:]}{moved}. {ready}"
     state = "▶ Playing" if playing else "❚❚ Paused"
-    lines = [f"{state} · start DDR {ddr:.4g}{moved} · step {player.steps} · "
-             f"distance to path **{length(player.distance)}**"]
+    on = "" if len(paths) < 2 or player.nearest is None else \
+        f" · on **{paths[player.nearest]}**"
+    lines = [f"{state} · {begin}{moved} · step {player.steps} · "
+             f"distance to path **{length(player.distance)}**{on}"]
     if player.reached_at is not None:
         lines.append(f"Reached the path (E < {E_TH * 1000:g} mm, eq. 19) after "
                      f"**{plural(player.reached_at, 'step')}**.")

@@ -178,8 +178,11 @@ class VerificationReport:
 
     def summary(self) -> str:
         """One line: verified or not, why, and the timing."""
+        several = len({c.demonstration for c in self.checks}) > 1
         if self.passed:
-            text = (f"Verified: follows the demonstration forward and reversed; "
+            which = (f"each of the {len({c.demonstration for c in self.checks})} "
+                     f"demonstrations" if several else "the demonstration")
+            text = (f"Verified: follows {which} forward and reversed; "
                     f"{self.far_returned}/{self.far_total} far starts return")
             if self.approach_note:
                 text += f"; {self.approach_note}"
@@ -188,12 +191,20 @@ class VerificationReport:
             if self.shared:
                 text += ". " + " ".join(self.shared).rstrip(".")
         timed = [c for c in self.checks if not c.reverse and np.isfinite(c.seconds)]
-        if timed:
+        correlated = np.isfinite(self.speed_correlation)
+        if timed and several:
+            shares = [c.seconds / c.demonstrated_seconds for c in timed]
+            text += (f". Timing: each takes {min(shares):.0%}–{max(shares):.0%} of its "
+                     f"demonstrated time")
+            if correlated:
+                text += (f", the speed correlating {self.speed_correlation:.2f} or better with "
+                         f"the demonstrated speed")
+        elif timed:
             c = timed[0]
             what = "a loop" if c.closed else "the path"
             text += (f". Timing: {what} takes {c.seconds:.1f} s "
                      f"(demonstrated {c.demonstrated_seconds:.1f} s)")
-            if np.isfinite(self.speed_correlation):
+            if correlated:
                 text += (f", the speed along it correlating {self.speed_correlation:.2f} with "
                          f"the demonstrated speed")
         if self.attempt:

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.helpers import wait_until
+from tests.helpers import six_demonstrations, wait_until
 
 from .conftest import canvas_pixels, project, settled_camera
 
@@ -192,3 +192,50 @@ def test_two_tabs_share_one_studio(browser, page, studio):
         assert studio.state.learned.trained_on == [studio.state.active_demo.key]
     finally:
         other.close()
+
+
+def test_six_demonstrations_trained_together_each_play_from_their_start(page, studio, tmp_path):
+    from scipy.spatial import cKDTree
+
+    page.get_by_role("button", name="Remove", exact=True).click()  # the shipped square
+    wait_until(lambda: not studio.state.demos, what="the square to be removed")
+    files = six_demonstrations(tmp_path)
+    page.get_by_text("Files", exact=True).click()
+    for k, path in enumerate(files):
+        with page.expect_file_chooser() as chooser:
+            page.get_by_role("button", name="Upload demonstration (CSV)").click()
+        chooser.value.set_files(str(path))
+        wait_until(lambda k=k: len(studio.state.demos) == k + 1, what=f"upload {k + 1}")
+    page.get_by_label("Train on all kept").check()
+    train_in_browser(page, studio)
+    learned = studio.state.learned
+    assert len(learned.paths) == 6  # one model of all six, its capacity from their length
+    assert learned.model.n_units > 30
+    page.get_by_text("Verified: follows each of the 6 demonstrations").first.wait_for()
+
+    page.get_by_label("Start from", exact=True).click()
+    page.get_by_role("option", name="the demonstration's start").click()
+    trees = [cKDTree(path) for path in learned.paths]
+    for index, reverse in ((0, False), (3, False), (5, True)):  # one shown the other way
+        page.get_by_label("Demonstration", exact=True).click()
+        page.get_by_role("option", name=f"{index + 1}. {files[index].name}").click()
+        page.get_by_label("Direction", exact=True).click()
+        page.get_by_role("option", name="reverse" if reverse else "forward").click()
+        wait_until(lambda index=index, reverse=reverse: studio.playback.on_path and
+                   studio.playback.reverse == reverse and
+                   studio.state.active == index, what="the start to be set")
+        click(page, "Reset")
+        click(page, "Play")
+        wait_until(lambda: studio.playback.player is not None and
+                   studio.playback.player.steps > 60, timeout=60, what="60 steps")
+        click(page, "Pause")
+        played = np.array(studio.playback.player.positions)
+        own, position = trees[index].query(played)
+        others = min(tree.query(played)[0].min() for k, tree in enumerate(trees)
+                     if k != index)
+        assert np.median(own) < 1e-3 and own.max() < 3e-3 and others > 0.01
+        # the demonstrated way round: along the path forward, against it reversed
+        ahead = np.diff(position)
+        ahead = ahead[np.abs(ahead) < len(learned.paths[index]) // 2]  # not across the seam
+        assert (np.median(ahead) < 0) == reverse and np.median(ahead) != 0
+        page.get_by_text(f"on {files[index].name}").first.wait_for()

@@ -30,6 +30,7 @@ class Playback:
         self.ddr = 2.0
         self.direction = DEFAULT_DIRECTION.copy()
         self.reverse = False
+        self.on_path = False
         self.speed = 1.0
         self.offset = np.zeros(3)
         self._worker = Worker("playback", ctx.background_error)
@@ -66,14 +67,25 @@ class Playback:
                 return learned.paths[0]
             return learned.model.centers_[:, :3]
 
-    def set_start(self, ddr: float, direction, reverse: bool) -> None:
+    def set_start(self, ddr: float, direction, reverse: bool, on_path: bool = False) -> None:
         """Start DDR (eq. 20), direction (3,) and sense of the next reproduction (a zero or
-        non-finite direction falls back to the default); :meth:`reset` applies it."""
+        non-finite direction falls back to the default), or, ``on_path``, the start of the
+        selected demonstration's learned path (its end when reversed) instead of the DDR
+        start; :meth:`reset` applies it."""
         direction = np.asarray(direction, dtype=float)
         if not np.isfinite(direction).all() or np.linalg.norm(direction) == 0:
             direction = DEFAULT_DIRECTION.copy()
         with self.ctx.lock:
             self.ddr, self.direction, self.reverse = float(ddr), direction, bool(reverse)
+            self.on_path = bool(on_path)
+
+    def start_point(self) -> np.ndarray:
+        """Where the next reproduction starts (see :meth:`set_start`), metres."""
+        with self.ctx.lock:
+            path = self.reference_path()
+            if self.on_path:
+                return path[-1 if self.reverse else 0].copy()
+            return start_at_ddr(path, self.ddr, self.direction)
 
     def set_offset(self, offset) -> None:
         """Reproduce the motion moved by ``offset`` (3,), ``P_d`` of eq. 13; applies at once."""
@@ -159,9 +171,8 @@ class Playback:
         learned = self.ctx.state.learned
         if learned is None:
             return None
-        start = start_at_ddr(self.reference_path(), self.ddr, self.direction)
-        return Player(learned.model, self.moved_paths(), self.ctx.plant, start, self.reverse,
-                      self.noise, offset=self.offset)
+        return Player(learned.model, self.moved_paths(), self.ctx.plant, self.start_point(),
+                      self.reverse, self.noise, offset=self.offset)
 
     @holding_lock
     def _ensure_player(self, client: viser.ClientHandle | None) -> Player | None:
@@ -191,6 +202,13 @@ class Playback:
 
     @holding_lock
     def _show_status(self) -> None:
-        self.ctx.view.show_playback(playback_status(self.player, self.running, self.ddr,
-                                                    self.ctx.state.learned is not None,
-                                                    self.offset))
+        state = self.ctx.state
+        names = {demo.key: demo.name for demo in state.demos}
+        learned = state.learned
+        paths = [] if learned is None else [
+            names.get(key, f"path {k + 1}") for k, key in
+            enumerate(learned.trained_on or [""] * len(learned.paths))]
+        start = "its first point" if not self.reverse else "its last point"
+        self.ctx.view.show_playback(playback_status(
+            self.player, self.running, start if self.on_path else self.ddr,
+            learned is not None, self.offset, paths))
