@@ -40,6 +40,7 @@ from ngpca.sequence import (
     fit_verified,
     rollout,
     sequence_point_dim,
+    start_on,
 )
 
 #: Options whose value is a comma-separated vector, which may start with a minus sign.
@@ -120,6 +121,9 @@ def cmd_reproduce(args) -> int:
     check_output(args.output, inputs=[args.model])
     model = NGPCA.load(args.model)
     sequence_point_dim(model, str(args.model))
+    if args.start_on is not None:
+        args.start = start_on(model, args.start_on, args.reverse) + (
+            0.0 if args.offset is None else args.offset)
     if args.through_arm:
         arm = arm_spec(args).load()
         t, X, Q = reproduce_through_arm(model, arm, args.start, args.steps, args.reverse,
@@ -196,7 +200,11 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce = sub.add_parser("reproduce", help="play a trained model back into a CSV")
     reproduce.add_argument("model", type=Path)
     reproduce.add_argument("--steps", type=int, required=True)
-    reproduce.add_argument("--start", type=_point, required=True, help="X,Y,Z in metres")
+    start = reproduce.add_mutually_exclusive_group(required=True)
+    start.add_argument("--start", type=_point, help="X,Y,Z in metres")
+    start.add_argument("--from", dest="start_on", metavar="DEMO",
+                       help="start on a demonstration the model learned, by number (1: the "
+                            "first) or name: its first point, its last with --reverse")
     reproduce.add_argument("--reverse", action="store_true")
     reproduce.add_argument("--offset", type=_point, default=None, metavar="DX,DY,DZ",
                            help="play the motion moved by this translation, metres (P_d, "

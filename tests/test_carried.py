@@ -16,6 +16,7 @@ from ngpca.sequence import (
     carried_snapshots,
     fit_demonstrations,
     prepared_paths,
+    start_on,
 )
 from ngpca.sequence.carried import MAX_SNAPSHOTS, SnapshotRecorder, Snapshots, carry
 from tests.helpers import random_model
@@ -24,7 +25,8 @@ from tests.helpers import random_model
 @pytest.fixture(scope="module")
 def two_paths_model():
     demos = [load_sample("square")[1], load_sample("circle")[1]]
-    return demos, fit_demonstrations(demos, n_iter=3000, callback_every=100)
+    return demos, fit_demonstrations(demos, n_iter=3000, callback_every=100,
+                                     names=["sq.csv", "ring"])
 
 
 def test_a_fitted_model_carries_its_prepared_paths_through_its_file(two_paths_model):
@@ -105,3 +107,18 @@ def test_what_does_not_fit_the_budget_is_left_out_or_thinned_never_refused():
     assert sum(a.nbytes for a in model.extras_.values()) <= EXTRA_MAX_BYTES
     carry(model, [np.zeros((50, 3))] * 40, None)  # more paths than are carried
     assert carried_paths(model) == []
+
+
+def test_a_start_on_a_learned_demonstration_by_number_or_name(two_paths_model):
+    demos, model = two_paths_model
+    square, circle = prepared_paths(demos, SequenceSettings().preprocessing)[0]
+    np.testing.assert_allclose(start_on(model, 1), square[0], atol=1e-6)
+    np.testing.assert_allclose(start_on(model, "1"), square[0], atol=1e-6)
+    np.testing.assert_allclose(start_on(model, "ring"), circle[0], atol=1e-6)
+    np.testing.assert_allclose(start_on(model, 2, reverse=True), circle[-1], atol=1e-6)
+    for unknown in (0, 3, "3", "circle", True, 1.0):
+        with pytest.raises(ValueError, match=r"it learned 1 \(sq.csv\), 2 \(ring\)"):
+            start_on(model, unknown)
+    bare = random_model(4, 6, 2, np.random.default_rng(0))
+    with pytest.raises(ValueError, match="carries no learned paths"):
+        start_on(bare, 1)

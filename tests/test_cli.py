@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from app.cli import main
@@ -10,7 +11,7 @@ from ngpca import NGPCA
 from ngpca.datasets import make_demonstration, true_path
 from ngpca.io import load_demo, save_demo
 from ngpca.preprocess import prepare
-from ngpca.sequence import distance_to_path
+from ngpca.sequence import carried_paths, distance_to_path
 from ngpca.sequence.loops import arc_length
 
 
@@ -65,6 +66,19 @@ def test_several_demonstrations_then_each_is_reproduced_from_its_start(tmp_path,
                      "-o", str(out)]) == 0
         _, Y = load_demo(out)
         assert distance_to_path(Y, path).max() < 0.005
+    # started on a demonstration by its number or name: its first point, its last reversed
+    learned = carried_paths(NGPCA.load(model_path))
+    for which, flag, path in (("1", [], learned[0]), ("eight.csv", ["--reverse"], learned[1])):
+        out = tmp_path / "on.csv"
+        assert main(["reproduce", str(model_path), "--steps", "150", "--from", which,
+                     "-o", str(out), *flag]) == 0
+        _, Y = load_demo(out)
+        assert np.linalg.norm(Y[0] - path[-1 if flag else 0]) < 1e-6  # printed to 1 um
+        assert distance_to_path(Y, path).max() < 0.005
+    assert main(["reproduce", str(model_path), "--steps", "5", "--from", "3",
+                 "-o", str(tmp_path / "none.csv")]) == 2
+    assert "learned 1 (square.csv), 2 (eight.csv)" in capsys.readouterr().err
+    assert not (tmp_path / "none.csv").exists()
 
 
 def test_bad_inputs_give_an_error_and_write_nothing(tmp_path, capsys):

@@ -11,7 +11,7 @@ forward or reversed from the same model (paper sections 3 and 5).
 * :mod:`~ngpca.sequence.carried`: the paths and training snapshots a model carries.
 """
 
-from .carried import Snapshots, carried_paths, carried_snapshots
+from .carried import Snapshots, carried_paths, carried_snapshots, start_on
 from .fitting import (
     SEQUENCE_DEFAULTS,
     SequenceSettings,
@@ -52,6 +52,6 @@ __all__ = [
     "carried_snapshots", "coverage", "ddr", "distance_to_path", "fit_demonstrations",
     "fit_sequence", "fit_verified", "identity_plant", "learned_paths", "next_point", "pairs",
     "path_center", "point_dim", "prepared_paths", "rollout", "sequence_point_dim",
-    "start_at_ddr", "step_constraint", "steps_to_reach", "timed_paths", "training_patterns",
+    "start_at_ddr", "start_on", "step_constraint", "steps_to_reach", "timed_paths", "training_patterns",
     "verify", "window_of", "windows",
 ]

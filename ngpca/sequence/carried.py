@@ -23,6 +23,7 @@ import numpy as np
 
 from ..io import EXTRA_MAX_BYTES
 from ..model import NGPCA
+from .metadata import SequenceMetadata
 
 PATH_PREFIX = "path_"
 MAX_PATHS = 32
@@ -50,6 +51,43 @@ def carried_paths(model: NGPCA) -> list[np.ndarray]:
     while f"{PATH_PREFIX}{len(paths)}" in model.extras_:
         paths.append(model.extras_[f"{PATH_PREFIX}{len(paths)}"].astype(float))
     return paths
+
+
+def start_on(model: NGPCA, demonstration: int | str, reverse: bool = False) -> np.ndarray:
+    """A start on one of the paths ``model`` learned: its first point, its last if reversed.
+
+    Parameters
+    ----------
+    model : NGPCA
+        A sequence model that carries its paths.
+    demonstration : int or str
+        The path's number (1 for the first) or its demonstration's name as the model
+        records it (:attr:`SequenceMetadata.demonstrations`).
+    reverse : bool, default=False
+
+    Returns
+    -------
+    ndarray, shape (D,)
+    """
+    paths = carried_paths(model)
+    if not paths:
+        raise ValueError("the model carries no learned paths to start on (saved before "
+                         "models kept them): give the start point instead")
+    names = list(SequenceMetadata.from_dict(model.metadata_).demonstrations)
+    known = ", ".join(f"{k + 1} ({name})" if k < len(names) else str(k + 1)
+                      for k, name in enumerate(names + [""] * (len(paths) - len(names))))
+    if isinstance(demonstration, str) and demonstration in names[:len(paths)]:
+        index = names.index(demonstration)
+    elif isinstance(demonstration, str) and demonstration.isdigit():
+        index = int(demonstration) - 1
+    elif isinstance(demonstration, int) and not isinstance(demonstration, bool):
+        index = demonstration - 1
+    else:
+        index = -1
+    if not 0 <= index < len(paths):
+        raise ValueError(f"the model learned no demonstration {demonstration!r}; it learned "
+                         f"{known}"[:300])
+    return paths[index][-1 if reverse else 0].copy()
 
 
 @dataclass(frozen=True)
