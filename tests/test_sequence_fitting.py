@@ -13,6 +13,7 @@ from ngpca.sequence import (
     SEQUENCE_DEFAULTS,
     SequenceMetadata,
     SequenceSettings,
+    carried_paths,
     distance_to_path,
     fit_demonstrations,
     learned_paths,
@@ -21,6 +22,8 @@ from ngpca.sequence import (
     training_patterns,
     windows,
 )
+from ngpca.sequence.fitting import balanced_patterns
+from ngpca.sequence.loops import arc_length, first_loop
 
 _, SQUARE, _ = make_demonstration("square", n_samples=600, seed=0)
 _, CIRCLE, _ = make_demonstration("circle", n_samples=600, size=0.06, seed=1,
@@ -58,6 +61,40 @@ def test_windows_never_span_two_demonstrations():
         assert len(P) == sum(len(Y) - window + 1 for Y in paths)
         steps = np.linalg.norm(np.diff(P.reshape(len(P), window, 3), axis=1), axis=2)
         assert steps.max() < 1.1 * spacing  # the jump between the shapes is 16 cm
+
+
+def test_paths_get_patterns_in_proportion_to_their_distinct_length():
+    # the square goes round four times, the arc once: per metre of distinct motion the arc
+    # has a quarter of the square's windows until they are repeated
+    _, arc, _ = make_demonstration("arc", n_samples=300, seed=2, center=(0.25, 0.0, 0.36))
+    paths, spacing = prepared_paths([SQUARE, arc], Preprocessing())
+    window = 4
+    lengths = [arc_length(first_loop(Y, spacing)[0])[-1] for Y in paths]
+    plain = [len(Y) - window + 1 for Y in paths]
+    P = balanced_patterns(paths, spacing, window)
+    square_part = P[:plain[0]]
+    assert_allclose(square_part, windows(paths[0], window))  # the densest path as it was
+    repeats = (len(P) - plain[0]) / plain[1]
+    assert repeats == round(plain[0] / lengths[0] / (plain[1] / lengths[1]))
+    assert 3 <= repeats <= 5
+    assert_allclose(P[plain[0]:].reshape(int(repeats), plain[1], -1)[-1],
+                    windows(paths[1], window))
+    assert_allclose(balanced_patterns(paths[:1], spacing, window),
+                    training_patterns(paths[:1], window))  # one path: as it is
+
+
+def test_a_path_shown_once_gets_its_share_of_the_units_beside_one_shown_four_times():
+    # Neural Gas follows pattern density: unbalanced, the arc got 5-6 of these 39 units
+    t_arc, arc, _ = make_demonstration("arc", seed=3)
+    t_circle, circle, _ = make_demonstration("circle", seed=4, center=(0.25, 0.20, 0.20))
+    model = fit_demonstrations([arc, circle], times=[t_arc, t_circle])
+    arc_path, circle_path = carried_paths(model)
+    points = model.centers_[:, -3:]
+    on_arc = distance_to_path(points, arc_path) < distance_to_path(points, circle_path)
+    share = arc_length(arc_path)[-1] / (arc_length(arc_path)[-1] +
+                                        arc_length(first_loop(circle_path,
+                                                              model.metadata_["spacing"])[0])[-1])
+    assert abs(on_arc.sum() - share * model.n_units) <= 3
 
 
 def test_several_demonstrations_are_trained_together_with_callbacks():

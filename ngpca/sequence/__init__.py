@@ -52,6 +52,7 @@ __all__ = [
     "carried_snapshots", "coverage", "ddr", "distance_to_path", "fit_demonstrations",
     "fit_sequence", "fit_verified", "identity_plant", "learned_paths", "next_point", "pairs",
     "path_center", "point_dim", "prepared_paths", "rollout", "sequence_point_dim",
-    "start_at_ddr", "start_on", "step_constraint", "steps_to_reach", "timed_paths", "training_patterns",
+    "start_at_ddr", "start_on", "step_constraint", "steps_to_reach", "timed_paths",
+    "training_patterns",
     "verify", "window_of", "windows",
 ]

@@ -154,6 +154,32 @@ def training_patterns(paths: Sequence[np.ndarray], window: int = 2) -> np.ndarra
     return np.vstack([windows(Y, window) for Y in paths])
 
 
+def balanced_patterns(paths: Sequence[np.ndarray], spacing: float, window: int = 2
+                      ) -> np.ndarray:
+    """:func:`training_patterns` with each path's windows repeated so that every path has
+    about as many patterns per metre of its distinct motion as the densest one.
+
+    Neural Gas places units where the patterns are dense. A closed demonstration shown for
+    four laps has four windows per spacing of its loop, an open one shown once has one, so
+    trained together the open path would get a quarter of its share of the units. Each
+    path's windows are repeated ``round(max_k rho_k / rho_k)`` times (at least once), with
+    ``rho_k`` its windows per metre of its first loop or whole open path
+    (:func:`~ngpca.sequence.loops.first_loop`): the units then follow the length of the
+    distinct motion, as :func:`capacity` counts them. One path is left as it is.
+
+    Returns
+    -------
+    ndarray, shape (n_patterns, window * D)
+    """
+    blocks = [windows(Y, window) for Y in paths]
+    if len(blocks) < 2:
+        return np.vstack(blocks)
+    lengths = np.array([arc_length(first_loop(Y, spacing)[0])[-1] for Y in paths])
+    density = np.array([len(block) for block in blocks]) / np.maximum(lengths, spacing)
+    repeats = np.maximum(1, np.round(density.max() / density)).astype(int)
+    return np.vstack([np.tile(block, (k, 1)) for block, k in zip(blocks, repeats, strict=True)])
+
+
 def capacity(paths: Sequence[np.ndarray], spacing: float, window: int = 4) -> dict:
     """Units and online steps for paths of a given total length, when the user sets neither.
 
@@ -275,7 +301,7 @@ def fit_prepared(paths: Sequence[np.ndarray], path_times: Sequence[np.ndarray], 
         recorder.record(step, fitted)
         return None if callback is None else callback(step, fitted)
 
-    model.fit(training_patterns(paths, settings.window), callback=recording)
+    model.fit(balanced_patterns(paths, spacing, settings.window), callback=recording)
     forward, reverse = step_durations(model, paths, path_times, settings.window)
     model.metadata_ = replace(meta, step_durations=tuple(map(float, forward)),
                               reverse_step_durations=tuple(map(float, reverse))).to_dict()
