@@ -100,9 +100,15 @@ def _tables(model: NGPCA) -> dict:
     basis = W * np.sqrt(lam - sigma2[:, None])[:, None, :]  # U_j, (m, d, q)
     log_terms = np.log(lam).sum(axis=1) + (d - q) * np.log(sigma2)  # as ConstrainedRecall
     arrays = {"center": centers, "basis": basis, "sigma2": sigma2, "log_terms": log_terms}
-    for name, reverse in (("step_seconds", False), ("step_seconds_reverse", True)):
-        timing = Reproducer(model, centers[0, :D], reverse=reverse)  # the loop in real time
-        arrays[name] = np.array([timing.duration(j) for j in range(m)])
+    step_bounds = None  # the loop in real time: paced steps, else one duration per unit
+    for reverse in (False, True):
+        timing = Reproducer(model, centers[0, :D], reverse=reverse)
+        suffix = "_reverse" if reverse else ""
+        if timing._paces is not None:
+            arrays[f"step_pace{suffix}"] = timing._paces
+            step_bounds = (timing.min_step, timing.max_step)
+        else:
+            arrays[f"step_seconds{suffix}"] = timing.seconds(np.arange(m), np.zeros(m))
     for name, known in _constraints(d, D, k).items():
         U = basis[:, known, :]
         S = sigma2[:, None, None] * np.eye(q) + np.einsum("mkq,mkr->mqr", U, U)
@@ -110,7 +116,7 @@ def _tables(model: NGPCA) -> dict:
         arrays[f"sinv_{name}"] = np.linalg.inv(S)
     threshold = timing.memory_threshold if k > 2 else None
     return {"units": m, "dim": d, "point": D, "window": k, "components": q,
-            "threshold": threshold, "arrays": arrays}
+            "threshold": threshold, "step_bounds": step_bounds, "arrays": arrays}
 
 
 def _constraints(d: int, D: int, k: int) -> dict[str, np.ndarray]:
@@ -157,7 +163,8 @@ def _size(name: str) -> str:
     return {"center": "NGPCA_UNITS * NGPCA_DIM", "sigma2": "NGPCA_UNITS",
             "basis": "NGPCA_UNITS * NGPCA_DIM * NGPCA_COMPONENTS",
             "log_terms": "NGPCA_UNITS", "step_seconds": "NGPCA_UNITS",
-            "step_seconds_reverse": "NGPCA_UNITS"}[name]
+            "step_seconds_reverse": "NGPCA_UNITS", "step_pace": "NGPCA_UNITS",
+            "step_pace_reverse": "NGPCA_UNITS"}[name]
 
 
 def _render(t: dict, float32: bool) -> str:
@@ -169,13 +176,81 @@ def _render(t: dict, float32: bool) -> str:
                  "   (k - 2) D degrees of freedom (ngpca.sequence.Reproducer). */\n"
                  "#define NGPCA_MEMORY_THRESHOLD "
                  f"((ngpca_real){_literal(t['threshold'], float32)})\n") if memory else ""
+    paced = t["step_bounds"] is not None
+    if paced:
+        threshold += ("/* A paced step is timed as if at least NGPCA_MIN_STEP and at most "
+                      "NGPCA_MAX_STEP long, metres\n   (ngpca.sequence.reproduce.MIN_STEP and "
+                      "MAX_STEP spacings). */\n"
+                      f"#define NGPCA_MIN_STEP ((ngpca_real){_literal(t['step_bounds'][0], float32)})\n"
+                      f"#define NGPCA_MAX_STEP ((ngpca_real){_literal(t['step_bounds'][1], float32)})\n")
     text = _TEMPLATE.format(
         dim=t["dim"], point=t["point"], window=t["window"], units=t["units"],
         components=t["components"], real="float" if float32 else "double",
         precision="single" if float32 else "double", threshold=threshold, arrays=arrays,
-        memory=_MEMORY_TEST if memory else "", shift=_SHIFT if memory else "")
+        memory=_MEMORY_TEST if memory else "", shift=_SHIFT if memory else "",
+        sqrt=_SQRT if paced else "", step=_STEP_LENGTH if paced else "",
+        seconds=_PACED_SECONDS if paced else _UNIT_SECONDS)
     return text.replace("ZERO", "0.0f" if float32 else "0.0")
 
+
+_SQRT = """\
+/* Square root without <math.h>: x scaled by powers of 4 into [1/4, 4] (exact), then Newton's
+   iteration from (1 + x) / 2, six steps (quadratic convergence to the last bit). */
+static inline ngpca_real ngpca__sqrt(ngpca_real x)
+{
+    ngpca_real scale = (ngpca_real)1, y;
+    int i;
+    if (!(x - x == ZERO)) return x;  /* inf, nan */
+    if (!(x > ZERO)) return ZERO;
+    while (x > (ngpca_real)4) {
+        x *= (ngpca_real)0.25;
+        scale *= (ngpca_real)2;
+    }
+    while (x < (ngpca_real)0.25) {
+        x *= (ngpca_real)4;
+        scale *= (ngpca_real)0.5;
+    }
+    y = (x + (ngpca_real)1) * (ngpca_real)0.5;
+    for (i = 0; i < 6; ++i) y = (ngpca_real)0.5 * (y + x / y);
+    return y * scale;
+}
+
+"""
+
+_STEP_LENGTH = """\
+    {
+        /* The step's length, from the current point to the prediction: paced timing. */
+        const int out = r->reverse ? 0 : (NGPCA_WINDOW - 1) * NGPCA_POINT;
+        ngpca_real length2 = ZERO;
+        for (s = 0; s < NGPCA_POINT; ++s) {
+            const ngpca_real dx = z[out + s] - r->recent[NGPCA_WINDOW - 2][s];
+            length2 += dx * dx;
+        }
+        r->step = ngpca__sqrt(length2);
+    }
+"""
+
+_PACED_SECONDS = """\
+/* Seconds the step r last predicted (with unit winner, as ngpca_reproducer_predict returned)
+   takes, as demonstrated there: its length (within NGPCA_MIN_STEP .. NGPCA_MAX_STEP) times
+   the unit's pace, seconds per metre, forward or reversed (ngpca.sequence.Reproducer.duration).
+   Call it after predict (observe does not change it). */
+static inline ngpca_real ngpca_step_seconds(const ngpca_reproducer *r, int winner)
+{
+    const ngpca_real longer = r->step > NGPCA_MIN_STEP ? r->step : NGPCA_MIN_STEP;
+    const ngpca_real length = longer < NGPCA_MAX_STEP ? longer : NGPCA_MAX_STEP;
+    return (r->reverse ? ngpca__step_pace_reverse : ngpca__step_pace)[winner] * length;
+}
+"""
+
+_UNIT_SECONDS = """\
+/* Seconds the step r predicted with unit winner takes, as demonstrated there, forward or
+   reversed (the motion in real time; ngpca.sequence.Reproducer.duration). */
+static inline ngpca_real ngpca_step_seconds(const ngpca_reproducer *r, int winner)
+{
+    return (r->reverse ? ngpca__step_seconds_reverse : ngpca__step_seconds)[winner];
+}
+"""
 
 _SHIFT = "    memmove(r->recent[0], r->recent[1], (NGPCA_WINDOW - 2) * sizeof r->recent[0]);\n"
 
@@ -213,7 +288,8 @@ _TEMPLATE = """\
        ngpca_reproducer_init(&r, x0, 0);              (1: reversed, eq. 21)
        ngpca_reproducer_set_offset(&r, p_d);          (optional: the motion moved, eq. 13)
        for (;;) {{ int j = ngpca_reproducer_predict(&r, next);
-                  move there in ngpca_step_seconds(&r, j) seconds (demonstrated speed);
+                  move there in ngpca_step_seconds(&r, j) seconds (demonstrated speed:
+                  the step's length times unit j's pace, for a model that records paces);
                   ngpca_reproducer_observe(&r, measured position); }}
 
    Precision: {precision}. */
@@ -230,7 +306,7 @@ _TEMPLATE = """\
 typedef {real} ngpca_real;
 {threshold}
 {arrays}
-/* Solve S v = u for one unit's S = sigma^2 I + U_K^T U_K (symmetric positive definite)
+{sqrt}/* Solve S v = u for one unit's S = sigma^2 I + U_K^T U_K (symmetric positive definite)
    by LDL^T without square roots; K holds the nk known coordinates. */
 static inline void ngpca__solve(int j, const int K[NGPCA_DIM], int nk,
                                 const ngpca_real u[NGPCA_COMPONENTS],
@@ -352,6 +428,7 @@ typedef struct {{
     ngpca_real recent[NGPCA_WINDOW - 1][NGPCA_POINT];
     int reverse;
     ngpca_real offset[NGPCA_POINT];
+    ngpca_real step;  /* length of the last predicted step, metres (paced timing) */
 }} ngpca_reproducer;
 
 /* Start from x0 with the memory filled with it; reverse != 0 reproduces backwards. */
@@ -362,6 +439,7 @@ static inline void ngpca_reproducer_init(ngpca_reproducer *r, const ngpca_real x
     for (s = 0; s < NGPCA_WINDOW - 1; ++s) memcpy(r->recent[s], x0, sizeof r->recent[s]);
     for (s = 0; s < NGPCA_POINT; ++s) r->offset[s] = ZERO;
     r->reverse = reverse != 0;
+    r->step = ZERO;
 }}
 
 /* Reproduce the motion moved by offset (P_d of eq. 13, a translation): the model recalls in
@@ -376,13 +454,7 @@ static inline void ngpca_reproducer_set_offset(ngpca_reproducer *r,
     memcpy(r->offset, offset, sizeof r->offset);
 }}
 
-/* Seconds the step r predicted with unit winner takes, as demonstrated there, forward or
-   reversed (the motion in real time; ngpca.sequence.Reproducer.duration). */
-static inline ngpca_real ngpca_step_seconds(const ngpca_reproducer *r, int winner)
-{{
-    return (r->reverse ? ngpca__step_seconds_reverse : ngpca__step_seconds)[winner];
-}}
-
+{seconds}
 /* The next point of the sequence (the previous one reversed, eq. 21); returns the winner. */
 static inline int ngpca_reproducer_predict(ngpca_reproducer *r, ngpca_real next[NGPCA_POINT])
 {{
@@ -395,7 +467,7 @@ static inline int ngpca_reproducer_predict(ngpca_reproducer *r, ngpca_real next[
     }}
     winner = ngpca__recall(p, r->reverse ? ngpca__known_reverse : ngpca__known_forward,
                            r->reverse ? ngpca__sinv_reverse : ngpca__sinv_forward, z, &e);
-{memory}    for (s = 0; s < NGPCA_POINT; ++s)
+{memory}{step}    for (s = 0; s < NGPCA_POINT; ++s)
         next[s] = z[(r->reverse ? 0 : (NGPCA_WINDOW - 1) * NGPCA_POINT) + s] + r->offset[s];
     return winner;
 }}

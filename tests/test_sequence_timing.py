@@ -80,7 +80,8 @@ def test_timing_survives_save_and_load():
 
 def test_a_model_without_timing_takes_the_sample_period():
     model = fit_demonstrations([CIRCLE], n_units=20, n_iter=4000)
-    model.metadata_ = {**model.metadata_, "step_durations": [], "reverse_step_durations": []}
+    model.metadata_ = {**model.metadata_, "step_durations": [], "reverse_step_durations": [],
+                       "step_paces": [], "reverse_step_paces": []}
     for reverse in (False, True):
         np.testing.assert_allclose(np.diff(rollout(model, CLEAN[0], 10, reverse=reverse).times),
                                    SAMPLE_PERIOD)

@@ -40,6 +40,14 @@ class SequenceMetadata:
     reverse_step_durations : tuple of float
         The same for a reversed reproduction (the demonstration's step into a window's
         first point, not its last); empty: as ``step_durations``.
+    step_paces : tuple of float
+        Seconds per metre of a forward step in each unit, as demonstrated (the inverse of
+        the hand's speed there); a step then lasts its length times its winner's pace, so
+        a reproduction whose steps are shorter or longer than the demonstrated spacing
+        still moves at the demonstrated speed. Empty for models trained before paces were
+        kept: a step then lasts its winner's ``step_durations``.
+    reverse_step_paces : tuple of float
+        The same for a reversed reproduction; empty: as ``step_paces``.
     verified : bool or None
         Whether the model passed :func:`~ngpca.sequence.verify.verify` on its own
         demonstrations (None: not checked).
@@ -56,6 +64,8 @@ class SequenceMetadata:
     demonstrations: tuple[str, ...] = ()
     step_durations: tuple[float, ...] = ()
     reverse_step_durations: tuple[float, ...] = ()
+    step_paces: tuple[float, ...] = ()
+    reverse_step_paces: tuple[float, ...] = ()
     verified: bool | None = None
     verification: str = ""
 
@@ -65,6 +75,8 @@ class SequenceMetadata:
         meta["demonstrations"] = list(self.demonstrations)
         meta["step_durations"] = list(self.step_durations)
         meta["reverse_step_durations"] = list(self.reverse_step_durations)
+        meta["step_paces"] = list(self.step_paces)
+        meta["reverse_step_paces"] = list(self.reverse_step_paces)
         return meta
 
     @classmethod
@@ -107,11 +119,14 @@ def _preprocessing(value, name: str) -> dict:
         raise ValueError(f"{name}: {exc}") from None
 
 
-def _durations(value, name: str) -> tuple[float, ...]:
-    if not isinstance(value, list | tuple) or len(value) > MAX_UNITS:
-        raise ValueError(f"{name} must be a list of at most {MAX_UNITS} durations; got "
-                         f"{value!r}"[:200])
-    return tuple(positive_float(v, name) for v in value)
+def _per_unit(what: str):
+    """A check of a list of at most ``MAX_UNITS`` positive numbers, ``what`` they are."""
+    def check(value, name: str) -> tuple[float, ...]:
+        if not isinstance(value, list | tuple) or len(value) > MAX_UNITS:
+            raise ValueError(f"{name} must be a list of at most {MAX_UNITS} {what}; got "
+                             f"{value!r}"[:200])
+        return tuple(positive_float(v, name) for v in value)
+    return check
 
 
 def _flag(value, name: str) -> bool:
@@ -134,8 +149,10 @@ _CHECKS = {
     "preprocessing": _optional(_preprocessing),
     "n_demonstrations": positive_int,
     "demonstrations": _names,
-    "step_durations": _durations,
-    "reverse_step_durations": _durations,
+    "step_durations": _per_unit("durations"),
+    "reverse_step_durations": _per_unit("durations"),
+    "step_paces": _per_unit("paces (seconds per metre)"),
+    "reverse_step_paces": _per_unit("paces (seconds per metre)"),
     "verified": _optional(_flag),
     "verification": _text,
 }

@@ -27,6 +27,13 @@ from .patterns import SAMPLE_PERIOD, point_dim, step_constraint
 
 Plant = Callable[[np.ndarray, float, np.random.Generator], np.ndarray]
 
+#: A paced step (:meth:`Reproducer.duration`) is timed as if it were at least ``MIN_STEP``
+#: and at most ``MAX_STEP`` spacings long. A reproduction at rest (at an open path's end)
+#: still takes time per step; a step far longer than any demonstrated one (from a distant
+#: start, where no speed was shown) takes at most two demonstrated steps' time, so the
+#: approach keeps about the pace of steps it had with one duration per unit.
+MIN_STEP, MAX_STEP = 0.25, 2.0
+
 
 def identity_plant(target: np.ndarray, noise: float = 0.0, rng=None) -> np.ndarray:
     """A plant that goes exactly where it is told; feedback noise as eq. 18 on the position.
@@ -92,15 +99,9 @@ class Reproducer:
             if memory_threshold is None:
                 memory_threshold = _memory_quantile((self.window - 2) * D)
         self.memory_threshold = memory_threshold
-        timed = "reverse_step_durations" if reverse and meta.reverse_step_durations else \
-            "step_durations"
-        durations = np.asarray(getattr(meta, timed), dtype=float)
-        if len(durations) and (durations.shape != (len(model.centers_),)
-                               or not np.all(np.isfinite(durations) & (durations > 0))):
-            raise ValueError(f"the model's {timed} must be one positive number of "
-                             f"seconds per unit ({len(model.centers_)}); got "
-                             f"{len(durations)} values")
-        self._durations = durations if len(durations) else None
+        self._durations, self._paces = _timing(meta, len(model.centers_), self.reverse)
+        self.min_step = MIN_STEP * (meta.spacing or 0.0)
+        self.max_step = MAX_STEP * (meta.spacing or 0.0)
         from .. import _kernel  # compiled on first use: importing ngpca stays light
 
         self._complete_gated = _kernel.complete_gated
@@ -113,6 +114,7 @@ class Reproducer:
         self.recent = deque([x0.copy()] * (self.window - 1), maxlen=self.window - 1)
         self._p[:] = 0.0
         self._p[self._known_slice] = np.tile(x0, self.window - 1)
+        self._last_step = None  # (current point, prediction) of the last step, model frame
 
     def predict(self) -> tuple[np.ndarray, int]:
         """The next point (D,) of the sequence, in the plant's frame, and the winning unit
@@ -130,6 +132,7 @@ class Reproducer:
                 raise ValueError("the observed positions must be finite")
         else:
             z, winner = self._recall.complete_one(self._p)
+        self._last_step = (self.recent[-1], z[self._free_slice])
         return z[self._free_slice] + self.offset, winner
 
     def run(self, n_steps: int, factors: np.ndarray | None = None):
@@ -166,12 +169,16 @@ class Reproducer:
                        float(self.memory_threshold))
         else:
             current = (np.empty(0), 0, 0, 0, 0.0)
+        before = self.recent[-1]
         done = self._rollout_steps(
             self._p, self._recall.packed, D, *current, self._known_slice.start,
             self._known_slice.stop, self._free_slice.start, self.reverse, self.offset, factors,
             positions, targets, winners)
         for x in positions[max(0, done - (self.window - 1)) : done]:
             self.recent.append(x - self.offset)
+        if done:  # what duration() times: the last step, from the point before it
+            self._last_step = (positions[done - 2] - self.offset if done > 1 else before,
+                               targets[done - 1] - self.offset)
         if done < n_steps:
             raise ValueError("the observed positions must be finite" if self.window > 2
                              else "p must be finite; it holds NaN or inf")
@@ -193,12 +200,33 @@ class Reproducer:
                 self._recall_current.complete_one_with_energy(p_current))
             if not energy - energy_current <= self.memory_threshold:
                 z, winner = z_current, winner_current
+        self._last_step = (self.recent[-1], z[self._free_slice])
         return z[self._free_slice] + self.offset, winner
 
     def duration(self, winner: int) -> float:
-        """Seconds the step predicted with unit ``winner`` takes, as demonstrated there
-        (``SAMPLE_PERIOD`` for a model that records no timing)."""
-        return SAMPLE_PERIOD if self._durations is None else float(self._durations[winner])
+        """Seconds the step last predicted (by :meth:`predict`, with unit ``winner``) takes,
+        as demonstrated there: its length (from the current point to the prediction, within
+        ``MIN_STEP`` .. ``MAX_STEP`` spacings) times the unit's pace (seconds per metre,
+        :func:`~ngpca.sequence.fitting.step_paces`). A model without paces times every step
+        by its winner alone (``step_durations``), one without timing at ``SAMPLE_PERIOD``.
+        """
+        if self._paces is None:
+            return float(self.seconds(np.array([winner]), np.zeros(1))[0])
+        if self._last_step is None:
+            raise ValueError("duration() times the step predict() made: predict first")
+        current, target = self._last_step
+        return float(self.seconds(np.array([winner]),
+                                  np.sqrt(((target - current) ** 2).sum(keepdims=True)))[0])
+
+    def seconds(self, winners: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+        """Seconds of steps with these winners and lengths (metres): :meth:`duration` for
+        many steps (the lengths are ignored by a model without paces)."""
+        if self._paces is not None:
+            return self._paces[winners] * np.minimum(np.maximum(lengths, self.min_step),
+                                                     self.max_step)
+        if self._durations is not None:
+            return self._durations[winners]
+        return np.full(len(winners), SAMPLE_PERIOD)
 
     def observe(self, x) -> None:
         """Feed back the measured position (D,), in the plant's frame, reached after the last
@@ -221,6 +249,26 @@ def _memory_quantile(dof: int) -> float:
     from scipy.stats import chi2
 
     return float(chi2.ppf(0.999, dof))
+
+
+def _timing(meta: SequenceMetadata, m: int, reverse: bool
+            ) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """A reproduction's per-unit seconds per step and seconds per metre in one direction
+    (None where the model records none); ``ValueError`` unless each has one positive number
+    per unit."""
+    chosen = []
+    for kind in ("durations", "paces"):
+        name = f"reverse_step_{kind}" if reverse and getattr(meta, f"reverse_step_{kind}") \
+            else f"step_{kind}"
+        values = np.asarray(getattr(meta, name), dtype=float)
+        if len(values) and (values.shape != (m,)
+                            or not np.all(np.isfinite(values) & (values > 0))):
+            raise ValueError(f"the model's {name} must be one positive number per unit ({m}); "
+                             f"got {len(values)} values")
+        chosen.append(values if len(values) else None)
+    if chosen[1] is not None and not meta.spacing:
+        raise ValueError("the model's step_paces need its spacing, which it does not record")
+    return chosen[0], chosen[1]
 
 
 def as_offset(offset, point: int) -> np.ndarray:
@@ -269,7 +317,8 @@ class Rollout:
         The winning unit of each step.
     times : ndarray, shape (n_steps + 1,)
         When each position is reached, seconds from the start: the sum of the steps'
-        demonstrated durations (:meth:`Reproducer.duration`).
+        demonstrated durations (:meth:`Reproducer.duration`: each step's length, from the
+        position before it to its target, times its winner's pace).
     """
 
     positions: np.ndarray
@@ -327,6 +376,6 @@ def rollout(model: NGPCA, x0, n_steps: int, reverse: bool = False, plant: Plant 
             targets[i], winners[i] = reproducer.predict()
             positions[i + 1] = plant(targets[i], noise, rng)
             reproducer.observe(positions[i + 1])
-    durations = (np.full(n_steps, SAMPLE_PERIOD) if reproducer._durations is None
-                 else reproducer._durations[winners])  # Reproducer.duration of every step
+    lengths = np.sqrt(((targets - positions[:-1]) ** 2).sum(axis=1))
+    durations = reproducer.seconds(winners, lengths)  # Reproducer.duration of every step
     return Rollout(positions, targets, winners, np.r_[0.0, np.cumsum(durations)])
