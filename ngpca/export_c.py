@@ -181,8 +181,9 @@ def _render(t: dict, float32: bool) -> str:
         threshold += ("/* A paced step is timed as if at least NGPCA_MIN_STEP and at most "
                       "NGPCA_MAX_STEP long, metres\n   (ngpca.sequence.reproduce.MIN_STEP and "
                       "MAX_STEP spacings). */\n"
-                      f"#define NGPCA_MIN_STEP ((ngpca_real){_literal(t['step_bounds'][0], float32)})\n"
-                      f"#define NGPCA_MAX_STEP ((ngpca_real){_literal(t['step_bounds'][1], float32)})\n")
+                      + "".join(f"#define NGPCA_{name}_STEP ((ngpca_real){_literal(v, float32)})\n"
+                                for name, v in zip(("MIN", "MAX"), t["step_bounds"],
+                                                   strict=True)))
     text = _TEMPLATE.format(
         dim=t["dim"], point=t["point"], window=t["window"], units=t["units"],
         components=t["components"], real="float" if float32 else "double",

@@ -93,9 +93,15 @@ def test_the_distance_is_to_the_nearest_learned_path():
 
 
 def test_each_step_lasts_as_long_as_the_demonstration_took_there():
-    # the model's seconds per step, an independent record: each unit's mean over its windows
-    durations = np.asarray(MODEL.metadata_["step_durations"])
+    # the model's seconds per metre, an independent record: each unit's over its windows;
+    # a step lasts its length (from the measured point to the target, within 0.25 .. 2
+    # spacings) times its winner's pace
+    paces = np.asarray(MODEL.metadata_["step_paces"])
+    spacing = MODEL.metadata_["spacing"]
     player = Player(MODEL, PATHS, ReachAwarePlant(ARM), PATH[0])
+    measured = PATH[0]
     for _ in range(20):
         result = player.step()
-        assert player.last_duration == pytest.approx(durations[result.winner])
+        length = np.clip(np.linalg.norm(result.target - measured), 0.25 * spacing, 2 * spacing)
+        assert player.last_duration == pytest.approx(paces[result.winner] * length)
+        measured = result.measured

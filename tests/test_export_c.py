@@ -3,6 +3,7 @@ tests/c/harness.c and compared with the Python recall and reproduction."""
 
 from __future__ import annotations
 
+import copy
 import re
 import shutil
 import subprocess
@@ -106,13 +107,32 @@ def test_c_rollout_moved_by_an_offset_equals_python(trained, harnesses, reverse)
     model, X = trained["figure_eight"]
     offset = np.array([-0.07, 0.04, -0.02])  # P_d of eq. 13, negative parts included
     x0 = X[0] + offset
-    positions, winners, _ = c_rollout(harnesses["figure_eight", False], x0, N_STEPS, reverse,
-                                      offset)
+    positions, winners, seconds = c_rollout(harnesses["figure_eight", False], x0, N_STEPS,
+                                            reverse, offset)
     expected = rollout(model, x0, N_STEPS, reverse=reverse, offset=offset)
     assert np.abs(positions - expected.positions).max() < TOLERANCE[False]
     np.testing.assert_array_equal(winners, expected.winners)
+    np.testing.assert_allclose(seconds, np.diff(expected.times), rtol=1e-12)
     unmoved, _, _ = c_rollout(harnesses["figure_eight", False], X[0], N_STEPS, reverse)
     assert np.abs(positions - (unmoved + offset)).max() < 1e-9
+
+
+@pytest.mark.parametrize("reverse", [False, True], ids=["forward", "reverse"])
+def test_a_model_without_paces_exports_one_duration_per_unit(trained, tmp_path, reverse):
+    """A model saved before paces were kept: the header times a step by its winner alone,
+    as the Python reproduction does; a paced model's header bounds the timed length."""
+    model, X = trained["square"]
+    assert "#define NGPCA_MIN_STEP" in export_header(model)
+    old = copy.deepcopy(model)
+    old.metadata_ = {**old.metadata_, "step_paces": [], "reverse_step_paces": []}
+    header = export_header(old)
+    assert "NGPCA_MIN_STEP" not in header and "ngpca__step_seconds[" in header
+    exe = compile_harness(header, tmp_path)
+    x0 = start_at_ddr(X, 10.0, [1.0, 0.5, 0.3])
+    _, winners, seconds = c_rollout(exe, x0, 200, reverse)
+    expected = rollout(old, x0, 200, reverse=reverse)
+    np.testing.assert_array_equal(winners, expected.winners)
+    np.testing.assert_allclose(seconds, np.diff(expected.times), rtol=1e-12)
 
 
 def test_the_far_start_exercises_the_memory_test(trained):

@@ -88,16 +88,19 @@ def step_by_step(target, noise, rng):
 @pytest.mark.parametrize("window", [2, 3, 4])
 @pytest.mark.parametrize("reverse", [False, True])
 @pytest.mark.parametrize(("noise", "offset"), [(0.0, None), (0.1, [0.02, -0.01, 0.03])])
-@pytest.mark.parametrize("timed", [True, False])
+@pytest.mark.parametrize("timed", ["paced", "per unit", "untimed"])
 def test_compiled_rollout_equals_the_step_by_step_loop(models, window, reverse, noise, offset,
                                                        timed):
     """Every field, bit for bit: the eq. 18 noise drawn up front is the loop's draws, and
-    the step durations (or the sample period, untimed) are the winners'."""
+    the step durations (paced, one per unit, or the sample period, untimed) are the
+    winners'."""
     fitted, X = models
     model = fitted[window]
-    if not timed:
+    if timed != "paced":
         model = copy.deepcopy(model)  # the fixture's model stays timed
-        model.metadata_ = {**model.metadata_, "step_durations": [], "reverse_step_durations": []}
+        model.metadata_ = {**model.metadata_, "step_paces": [], "reverse_step_paces": []}
+        if timed == "untimed":
+            model.metadata_.update(step_durations=[], reverse_step_durations=[])
     x0 = X[10] + 2.0 * np.array([1.0, -0.5, 0.3])  # far off: both branches of the memory test
     fast = rollout(model, x0, 300, reverse, noise=noise, rng=7, offset=offset)
     loop = rollout(model, x0, 300, reverse, plant=step_by_step, noise=noise, rng=7,

@@ -56,12 +56,18 @@ def test_exported_rows_are_a_feasible_joint_trajectory(eight, urdf, tmp_path, fl
     actuated = [j for j in urdf.robot.joints if j.type != "fixed"]
     assert header == ["t", "x", "y", "z", *(j.name for j in actuated)]
     assert rows.shape == (301, 4 + len(actuated))
-    # real time: every step lasts the demonstrated duration of one of the model's units
+    # real time: every step lasts its length times the demonstrated pace of one of the
+    # model's units (its length within 0.25 .. 2 spacings); without noise the arm is where
+    # it was sent, so the length is the move between rows
     meta = SequenceMetadata.from_dict(NGPCA.load(model_path).metadata_)
-    durations = np.array(meta.reverse_step_durations if "--reverse" in flags
-                         else meta.step_durations)
+    paces = np.array(meta.reverse_step_paces if "--reverse" in flags else meta.step_paces)
     steps = np.diff(rows[:, 0])
-    assert np.abs(steps[:, None] - durations[None]).min(axis=1).max() < 1e-7  # CSV's digits
+    low, high = 0.25 * meta.spacing, 2 * meta.spacing
+    assert paces.min() * low - 1e-7 <= steps.min() and steps.max() <= paces.max() * high + 1e-7
+    if "--noise" not in flags:
+        lengths = np.clip(np.linalg.norm(np.diff(rows[:, 1:4], axis=0), axis=1), low, high)
+        mismatch = np.abs(steps[:, None] / (lengths[:, None] * paces[None]) - 1).min(axis=1)
+        assert mismatch.max() < 0.01  # the IK reaches each target within its tolerance
     Q = rows[:, 4:]
     for row, q in zip(rows, Q, strict=True):  # x,y,z is the FK of the joint columns
         urdf.update_cfg(dict(zip(header[4:], q, strict=True)))

@@ -3,23 +3,30 @@ reproductions report real time; capacity follows the path length; loops are foun
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
 from ngpca import NGPCA
 from ngpca.datasets import make_demonstration, true_path, varying_speed_phase
+from ngpca.limits import MAX_UNITS
 from ngpca.preprocess import Preprocessing, prepare_timed
 from ngpca.sequence import (
     SAMPLE_PERIOD,
     SEQUENCE_DEFAULTS,
+    Reproducer,
+    SequenceMetadata,
+    SequenceSettings,
     capacity,
     fit_demonstrations,
     rollout,
     timed_paths,
 )
-from ngpca.sequence.fitting import step_durations
+from ngpca.sequence.fitting import step_durations, step_paces
 from ngpca.sequence.loops import arc_length, first_loop, loop_end
+from ngpca.sequence.reproduce import MAX_STEP, MIN_STEP
 
 T, CIRCLE, CLEAN = make_demonstration("circle", seed=21, speed_ratio=4.0)
 
@@ -163,3 +170,114 @@ def test_bad_input_is_named():
         fit_demonstrations([CIRCLE], times=[T[::-1]])
     with pytest.raises(ValueError, match="2 lists of sample times for 1"):
         fit_demonstrations([CIRCLE], times=[T, T])
+
+
+def without_paces(model):
+    """``model`` as trained before paces were kept: one duration per unit."""
+    old = copy.deepcopy(model)
+    old.metadata_ = {**old.metadata_, "step_paces": [], "reverse_step_paces": []}
+    return old
+
+
+def speed_correlation_on_the_circle(model, reverse):
+    path = true_path("circle")
+    shown = place_speeds(CLEAN, np.diff(T), path)
+    result = rollout(model, CLEAN[0], 500, reverse=reverse)
+    reproduced = place_speeds(result.positions[50:], np.diff(result.times[50:]), path)
+    ok = np.isfinite(reproduced)
+    assert ok.mean() > 0.9
+    return np.corrcoef(shown[ok], reproduced[ok])[0, 1]
+
+
+@pytest.mark.parametrize("reverse", [False, True], ids=["forward", "reverse"])
+def test_paced_steps_keep_the_speed_where_the_reproduction_takes_shorter_steps(reverse):
+    # a fat sigma floor: the reproduction's steps are shorter than the demonstrated spacing,
+    # by an amount that varies within each unit. One duration per unit turns that into
+    # speed (the correlation falls below the issue's 0.9); a pace (seconds per metre)
+    # times each step's length keeps the demonstrated speed of the place.
+    model = fit_demonstrations([CIRCLE], SequenceSettings(sigma_floor=1.2), times=[T])
+    assert speed_correlation_on_the_circle(model, reverse) > 0.95
+    assert speed_correlation_on_the_circle(without_paces(model), reverse) < 0.9
+
+
+def test_a_unit_s_pace_is_its_steps_seconds_over_their_length():
+    # raw samples every 0.08 s of a hand slowing along a line: shorter and shorter steps
+    dt = np.full(59, SAMPLE_PERIOD)
+    t = np.r_[0.0, np.cumsum(dt)]
+    x = np.r_[0.0, np.cumsum(np.linspace(0.004, 0.001, 59))]
+    path = np.c_[x, np.zeros((60, 2))]
+    one = NGPCA(n_units=1, n_components=2, n_iter=50).fit(np.c_[path[:-3], path[1:-2],
+                                                                 path[2:-1], path[3:]])
+    forward, reverse = step_paces(one, [path], [t], window=4)
+    steps = np.diff(x)
+    assert forward[0] == pytest.approx(dt[2:].sum() / steps[2:].sum())
+    assert reverse[0] == pytest.approx(dt[:-2].sum() / steps[:-2].sum())
+
+
+@pytest.mark.parametrize("reverse", [False, True], ids=["forward", "reverse"])
+def test_a_step_lasts_its_length_times_its_winner_s_pace(reverse):
+    model = fit_demonstrations([CIRCLE], times=[T], n_units=20, n_iter=4000)
+    meta = SequenceMetadata.from_dict(model.metadata_)
+    paces = np.array(meta.reverse_step_paces if reverse else meta.step_paces)
+    offset = np.array([0.03, -0.02, 0.01])
+    x0 = CLEAN[0] + offset + np.array([0.02, 0.0, 0.01])  # off the path: long steps first
+    reproducer = Reproducer(model, x0, reverse, offset=offset)
+    with pytest.raises(ValueError, match="predict"):
+        reproducer.duration(0)
+    current, seconds = x0, []
+    for _ in range(60):
+        target, winner = reproducer.predict()
+        length = np.clip(np.linalg.norm(target - current), MIN_STEP * meta.spacing,
+                         MAX_STEP * meta.spacing)
+        seconds.append(reproducer.duration(winner))
+        assert seconds[-1] == pytest.approx(paces[winner] * length, rel=1e-12)
+        reproducer.observe(target)
+        assert reproducer.duration(winner) == seconds[-1]  # observing does not change it
+        current = target
+    expected = np.diff(rollout(model, x0, 60, reverse, offset=offset).times)
+    np.testing.assert_allclose(seconds, expected, rtol=1e-12)
+    assert max(seconds) == pytest.approx(paces.max() * MAX_STEP * meta.spacing, rel=0.5)
+
+
+def test_a_model_saved_before_paces_keeps_one_duration_per_unit():
+    model = without_paces(fit_demonstrations([CIRCLE], times=[T], n_units=20, n_iter=4000))
+    meta = dict(model.metadata_)
+    del meta["step_paces"], meta["reverse_step_paces"]  # an older file has no such keys
+    model.metadata_ = meta
+    again = NGPCA.from_bytes(model.to_bytes())
+    read = SequenceMetadata.from_dict(again.metadata_)
+    assert read.step_paces == read.reverse_step_paces == ()
+    for reverse in (False, True):
+        result = rollout(again, CLEAN[0], 50, reverse=reverse)
+        durations = np.array(read.reverse_step_durations if reverse else read.step_durations)
+        np.testing.assert_allclose(np.diff(result.times), durations[result.winners], rtol=1e-12)
+
+
+def test_paces_survive_save_and_load():
+    model = fit_demonstrations([CIRCLE], times=[T], n_units=20, n_iter=4000)
+    meta = SequenceMetadata.from_dict(model.metadata_)
+    assert len(meta.step_paces) == len(meta.reverse_step_paces) == 20
+    again = SequenceMetadata.from_dict(NGPCA.from_bytes(model.to_bytes()).metadata_)
+    assert again.step_paces == meta.step_paces
+    assert again.reverse_step_paces == meta.reverse_step_paces
+    # about the demonstration's mean seconds per metre
+    mean_pace = (T[-1] - T[0]) / arc_length(CLEAN)[-1]
+    assert np.median(meta.step_paces) == pytest.approx(mean_pace, rel=0.3)
+
+
+@pytest.mark.parametrize("bad", [["0.1"], [-1.0], [float("nan")], [0.0], "fast",
+                                 [1.0] * (MAX_UNITS + 1)])
+@pytest.mark.parametrize("key", ["step_paces", "reverse_step_paces"])
+def test_bad_step_paces_in_a_file_are_named(key, bad):
+    with pytest.raises(ValueError, match=key):
+        SequenceMetadata.from_dict({"window": 4, key: bad})
+
+
+def test_paces_that_do_not_fit_the_model_are_named():
+    model = fit_demonstrations([CIRCLE], n_units=20, n_iter=4000)
+    model.metadata_ = {**model.metadata_, "step_paces": [30.0] * 19}
+    with pytest.raises(ValueError, match="step_paces"):
+        rollout(model, CLEAN[0], 3)
+    model.metadata_ = {**model.metadata_, "step_paces": [30.0] * 20, "spacing": None}
+    with pytest.raises(ValueError, match="spacing"):
+        rollout(model, CLEAN[0], 3)

@@ -3,6 +3,8 @@ standing-still models are caught; good ones pass; open paths stop at their ends.
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 
 from ngpca import NGPCA
@@ -131,15 +133,20 @@ def test_the_timing_guard_refuses_a_model_that_loses_the_speed_profile():
     assert report_with_speed(float("nan")).timing_kept(first)  # a steady speed: no profile
 
 
-def test_the_ladder_keeps_the_demonstrated_speed_profile_over_a_faster_approach():
+def test_the_ladder_takes_a_quicker_floor_rung_that_keeps_the_speed_profile():
     # speed varying 4x with the slowest at the corners: the floor rungs bring distant starts
-    # back sooner but blur the corners' slowing down, so the first verified model is kept
+    # back sooner and, with paced steps, keep the corners' slowing down, so the ladder climbs
     t, X, _ = make_demonstration("square", noise=0.004, seed=41, speed_ratio=4.0,
                                  speed_cycles=4)
     model, report = fit_verified([X], times=[t])
-    assert report.passed and report.attempt == ""
-    assert report.approach_slow  # the price, reported
-    assert SequenceMetadata.from_dict(model.metadata_).sigma_floor == SequenceSettings().sigma_floor
+    assert report.passed and "a sigma floor of 0.75 spacings" in report.attempt
+    assert not report.approach_slow
+    first = verify(fit_sequence(X, t=t), [X], [t])
+    assert first.approach_slow and report.timing_kept(first)
+    # with one duration per unit the same model would lose the timing (the guard's refusal)
+    old = copy.deepcopy(model)
+    old.metadata_ = {**old.metadata_, "step_paces": [], "reverse_step_paces": []}
+    assert not verify(old, [X], [t]).timing_kept(first)
 
 
 def test_a_floor_rung_never_lowers_the_floor():
@@ -170,10 +177,12 @@ def test_the_ladder_retries_until_a_rung_verifies():
     assert not first.passed
     model, report = fit_verified([EIGHT], n_units=8, n_iter=6000)
     assert report.passed
-    assert report.attempt == ", ".join(name for name, _, _ in LADDER[1:4])
+    # the rungs up to twice the units, then (a verified model's approach being slow) only
+    # floor rungs: 0.9 spacings, which keeps the speed profile
+    assert report.attempt.startswith(", ".join(name for name, _, _ in LADDER[1:4]))
     assert (model.n_units, model.n_iter) == (16, 12000)
     meta = SequenceMetadata.from_dict(model.metadata_)
-    assert (meta.window, meta.sigma_floor) == (4, 0.75)
+    assert (meta.window, meta.sigma_floor) == (4, 0.9 if "0.9" in report.attempt else 0.75)
     assert meta.verified is True and (
         "Trained with a sigma floor of 0.675 spacings, a sigma floor of 0.75 spacings, twice "
         "the units" in meta.verification)
