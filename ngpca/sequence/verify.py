@@ -253,6 +253,26 @@ class PathTrack:
         """The place of the path's nearest point (no tracking)."""
         return self.place(point, np.arange(len(self.a)))[0]
 
+    def branches(self, point: np.ndarray, radius: float) -> list[float]:
+        """Places of the path's nearest point on every stretch of it within ``radius`` of
+        ``point`` (nearest first; the nearest place alone if none is that near). Near a
+        crossing there are two: a point there lies on both branches."""
+        a, ab = self.a, self.ab
+        f = np.clip(((point - a) * ab).sum(1) / np.maximum((ab**2).sum(1), 1e-300), 0.0, 1.0)
+        d = np.linalg.norm(point - (a + f[:, None] * ab), axis=1)
+        near = d <= radius
+        if not near.any():
+            return [self.nearest(point)]
+        # walk the segments from one that is not near (a loop wraps round), split the near
+        # ones into stretches of consecutive segments
+        order = np.roll(np.arange(len(d)), -int(np.argmin(near)) if self.closed else 0)
+        where = np.flatnonzero(near[order])
+        found = []
+        for stretch in np.split(order[where], np.flatnonzero(np.diff(where) > 1) + 1):
+            k = stretch[np.argmin(d[stretch])]  # one place per stretch: where it comes nearest
+            found.append((d[k], float(self.S[k] + f[k] * (self.S[k + 1] - self.S[k]))))
+        return [place for _, place in sorted(found)]
+
     def place(self, point: np.ndarray, segments: np.ndarray) -> tuple[float, float]:
         """Place and distance of the nearest point on the given ``segments``."""
         a, ab = self.a[segments], self.ab[segments]
@@ -376,6 +396,8 @@ def far_start_returns(model: NGPCA, start, tracks: Sequence[PathTrack], spacing:
     with ``E_th`` in the path's scale), if it does
     so within ``n_steps`` and then follows that path for ``follow`` steps (within
     ``tolerance``, the right way, on round a loop or to the end of an open path); else None.
+    Where the start comes to a crossing, following either branch counts
+    (:meth:`PathTrack.branches`).
     """
     positions = rollout(model, start, n_steps + follow).positions
     reached = [steps_to_reach(positions[: n_steps + 1], t.path, REACHED * spacing)
@@ -386,15 +408,19 @@ def far_start_returns(model: NGPCA, start, tracks: Sequence[PathTrack], spacing:
     track = tracks[int(np.argmin([distance_to_path(positions[n][None], t.path)[0]
                                   for t in tracks]))]
     after = positions[n:]
-    s, distance = track.follow(after, track.nearest(after[0]))
-    progress = track.wrap(np.diff(s))
-    if track.closed:
-        moved = progress.sum() >= min(0.5 * follow * spacing, 0.5 * track.length)
-    else:
-        moved = abs(s[-1] - track.length) <= 2 * spacing
-    followed = (distance.max() <= tolerance and moved
-                and np.mean(progress < -BACKWARD_STEP * spacing) <= MAX_WRONG_WAY)
-    return n if followed else None
+    # Near a crossing the start has reached both branches: it follows the path if it
+    # follows either (the tracker, started on the other, would see a jump).
+    for s0 in track.branches(after[0], tolerance):
+        s, distance = track.follow(after, s0)
+        progress = track.wrap(np.diff(s))
+        if track.closed:
+            moved = progress.sum() >= min(0.5 * follow * spacing, 0.5 * track.length)
+        else:
+            moved = abs(s[-1] - track.length) <= 2 * spacing
+        if (distance.max() <= tolerance and moved
+                and np.mean(progress < -BACKWARD_STEP * spacing) <= MAX_WRONG_WAY):
+            return n
+    return None
 
 
 def verify_prepared(model: NGPCA, paths: Sequence[np.ndarray], path_times: Sequence[np.ndarray],
