@@ -52,6 +52,11 @@ int step(ngpca_real next[NGPCA_POINT])  /* identity plant: observe what was pred
     return winner;
 }
 
+ngpca_real seconds(int winner)  /* the step's demonstrated duration */
+{
+    return ngpca_step_seconds(&ngpca_state, winner);
+}
+
 int complete(const ngpca_real p[NGPCA_DIM], const unsigned char known[NGPCA_DIM],
              ngpca_real z[NGPCA_DIM])
 {

@@ -220,7 +220,8 @@ def test_float32_header_compiles_for_a_cortex_m4_without_double_arithmetic(train
     unit.write_text('#include "model.h"\n'
                     "int step(ngpca_reproducer *r, ngpca_real next[NGPCA_POINT])\n"
                     "{ const int w = ngpca_reproducer_predict(r, next);\n"
-                    "  ngpca_reproducer_observe(r, next); return w; }\n"
+                    "  ngpca_reproducer_observe(r, next);\n"
+                    "  return ngpca_step_seconds(r, w) > (ngpca_real)1 ? -w : w; }\n"
                     "int fill(const ngpca_real p[NGPCA_DIM], const unsigned char k[NGPCA_DIM],\n"
                     "         ngpca_real z[NGPCA_DIM]) { return ngpca_complete(p, k, z); }\n")
     obj = tmp_path / "unit.o"

@@ -6,6 +6,7 @@ from __future__ import annotations
 import copy
 
 import numpy as np
+import pytest
 
 from ngpca import NGPCA
 from ngpca.datasets import make_demonstration, plane_embedding, shape_curve
@@ -100,6 +101,25 @@ def circle_track(n=400, radius=0.05):
 def times_for(track, speed):
     """Times at the track's points for a speed ``speed(s)`` at arc length ``s``."""
     return np.r_[0.0, np.cumsum(np.diff(track.S) / speed(track.S[:-1]))]
+
+
+def test_a_point_at_a_crossing_lies_on_both_branches():
+    # a figure eight (x = sin a, y = sin a cos a) crosses itself at a = 0 and a = pi
+    a = np.linspace(0.0, 2 * np.pi, 401)
+    loop = np.c_[0.05 * np.sin(a), 0.05 * np.sin(a) * np.cos(a), np.zeros_like(a)]
+    track = PathTrack(loop, True, 0.002)
+    near_crossing = np.array([0.0003, 0.0, 0.0])
+    places = track.branches(near_crossing, 0.004)
+    assert len(places) == 2
+    assert sorted(abs(track.wrap(np.array(places) - x)).min() for x in (0.0, track.length / 2)
+                  ) == pytest.approx([0.0, 0.0], abs=0.002)
+    on_a_lobe = loop[100] + np.array([0.0, 0.0005, 0.0])
+    assert track.branches(on_a_lobe, 0.004) == pytest.approx([track.nearest(on_a_lobe)])
+    far = np.array([0.5, 0.5, 0.5])
+    assert track.branches(far, 0.004) == [track.nearest(far)]
+    # the nearest branch comes first
+    lower = track.branches(np.array([0.0003, -0.0002, 0.0]), 0.004)
+    assert track.nearest(np.array([0.0003, -0.0002, 0.0])) == pytest.approx(lower[0])
 
 
 def test_a_reproduction_timed_like_the_demonstration_follows_its_speed_profile():
