@@ -11,7 +11,8 @@ the studio train it (:func:`fit_verified`) and then judged against the planted, 
   tracked along the path's arc length (:class:`~ngpca.sequence.verify.PathTrack`): within
   4 mm, at most 2 % of the steps backwards, a full loop, or to the end and stopped there;
 * far starts at DDR 2, 10, 100, 1000 (eq. 20) in 8 directions: within E_th = 1 mm (eq. 19)
-  in 200 steps, then following the path for 100 steps the right way within 4 mm; on an open
+  in 200 steps, then following the path for 100 steps the right way within 4 mm (a start
+  that comes to a crossing may follow either branch); on an open
   path a start may also run along it to its end and come to rest there (within 4 mm of the
   path, the right way), counted at the step it is within E_th of where it rests
   (:func:`rests_at_end`);
