@@ -49,7 +49,7 @@ def reproduce_through_arm(model: NGPCA, arm: Arm, x0, n_steps: int, reverse: boo
     Returns
     -------
     t : ndarray, shape (n_steps + 1,)
-        Seconds in real time: each step lasts as long as the demonstration took there
+        Seconds in real time: each step moves at the speed the demonstration had there
         (:meth:`ngpca.sequence.Reproducer.duration`).
     X : ndarray, shape (n_steps + 1, 3)
         Forward kinematics of ``Q``, metres.

@@ -295,8 +295,8 @@ class StudioPanel:
                                               "above).")
         self.start_dir = gui.add_vector3("Start direction", (1.0, 0.0, 1.0), step=0.1)
         self.speed = gui.add_slider("Speed (× real time)", 0.25, 4.0, 0.25, 1.0,
-                                    hint="1: each step takes as long as the demonstration "
-                                         "took there.")
+                                    hint="1: each step moves at the speed the "
+                                         "demonstration had there.")
         self.play_status = gui.add_markdown("")
         self.place_status = gui.add_markdown("")
         self.reset_place = gui.add_button("Play in its own place", icon=viser.Icon.ARROW_BACK_UP,
