@@ -282,3 +282,35 @@ def test_cli_export_matches_cli_reproduce(trained, tmp_path, capsys):
     assert main(["export", str(tmp_path / "plain.npz"), "-o", str(tmp_path / "plain.h")]) == 2
     assert "not a sequence model" in capsys.readouterr().err
     assert not (tmp_path / "plain.h").exists()
+
+
+@pytest.mark.parametrize("float32", [False, True], ids=["double", "float32"])
+def test_the_header_s_square_root_is_correctly_rounded_nearly_everywhere(trained, tmp_path,
+                                                                         float32):
+    """The step's length needs a square root without <math.h>: Newton's iteration after an
+    exact scaling by powers of 4, within an ulp of the correctly rounded root from the
+    smallest to the largest numbers (and 0, inf, nan as themselves)."""
+    (tmp_path / "model.h").write_text(export_header(trained["square"][0], float32))
+    unit = tmp_path / "sqrt.c"
+    unit.write_text('#include <stdio.h>\n#include <stdlib.h>\n#include "model.h"\n'
+                    "int main(int argc, char **argv)\n{ int i;\n"
+                    "  for (i = 1; i < argc; ++i)\n"
+                    '    printf("%.17g\\n", (double)ngpca__sqrt((ngpca_real)strtod(argv[i], 0)));\n'
+                    "  return 0; }\n")
+    exe = tmp_path / "sqrt"
+    subprocess.run([CC, *CFLAGS, "-I", str(tmp_path), "-o", str(exe), str(unit)], check=True,
+                   capture_output=True)
+    dtype = np.float32 if float32 else np.float64
+    info = np.finfo(dtype)
+    rng = np.random.default_rng(5)
+    x = np.r_[info.tiny, info.max, info.smallest_subnormal, 1.0, 2.0, 4.0, 0.25, 1e-6, 9e-6,
+              10.0 ** rng.uniform(np.log10(info.tiny), np.log10(float(info.max)), 200)
+              ].astype(dtype)
+    out = subprocess.run([str(exe), *(repr(float(v)) for v in x)], check=True,
+                         capture_output=True, text=True).stdout.split()
+    got = np.array(out, dtype=float).astype(dtype)
+    expected = np.sqrt(x)
+    assert (np.abs(got - expected) <= np.spacing(expected)).all()
+    special = subprocess.run([str(exe), "0", "inf", "nan"], check=True, capture_output=True,
+                             text=True).stdout.split()
+    assert special[0] == "0" and special[1] == "inf" and special[2].endswith("nan")

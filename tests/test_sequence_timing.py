@@ -4,9 +4,12 @@ reproductions report real time; capacity follows the path length; loops are foun
 from __future__ import annotations
 
 import copy
+import json
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.spatial import cKDTree
 
 from ngpca import NGPCA
@@ -29,6 +32,7 @@ from ngpca.sequence.loops import arc_length, first_loop, loop_end
 from ngpca.sequence.reproduce import MAX_STEP, MIN_STEP
 
 T, CIRCLE, CLEAN = make_demonstration("circle", seed=21, speed_ratio=4.0)
+PACED = fit_demonstrations([CIRCLE], times=[T], n_units=20, n_iter=4000)
 
 
 def test_the_planted_phase_speed_varies_four_times():
@@ -281,3 +285,27 @@ def test_paces_that_do_not_fit_the_model_are_named():
     model.metadata_ = {**model.metadata_, "step_paces": [30.0] * 20, "spacing": None}
     with pytest.raises(ValueError, match="spacing"):
         rollout(model, CLEAN[0], 3)
+
+
+@settings(max_examples=50, deadline=None)
+@given(lengths=st.lists(st.floats(0.0, 1e3), min_size=1, max_size=20),
+       winner=st.integers(0, 19), reverse=st.booleans())
+def test_a_paced_step_s_seconds_grow_with_its_length_within_the_bounds(lengths, winner,
+                                                                       reverse):
+    reproducer = Reproducer(PACED, CLEAN[0], reverse)
+    meta = SequenceMetadata.from_dict(PACED.metadata_)
+    pace = (meta.reverse_step_paces if reverse else meta.step_paces)[winner]
+    lengths = np.sort(np.array(lengths)) * meta.spacing
+    seconds = reproducer.seconds(np.full(len(lengths), winner), lengths)
+    assert np.all(np.diff(seconds) >= 0)
+    low, high = pace * MIN_STEP * meta.spacing, pace * MAX_STEP * meta.spacing
+    assert np.all((seconds >= low * (1 - 1e-15)) & (seconds <= high * (1 + 1e-15)))
+
+
+@settings(max_examples=50, deadline=None)
+@given(paces=st.lists(st.floats(1e-6, 1e6), max_size=MAX_UNITS))
+def test_any_positive_paces_round_trip_through_the_metadata(paces):
+    meta = SequenceMetadata(window=4, spacing=0.003, step_paces=tuple(paces),
+                            reverse_step_paces=tuple(reversed(paces)))
+    again = SequenceMetadata.from_dict(json.loads(json.dumps(meta.to_dict())))
+    assert again == meta
