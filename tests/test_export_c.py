@@ -3,6 +3,7 @@ tests/c/harness.c and compared with the Python recall and reproduction."""
 
 from __future__ import annotations
 
+import copy
 import re
 import shutil
 import subprocess
@@ -106,13 +107,32 @@ def test_c_rollout_moved_by_an_offset_equals_python(trained, harnesses, reverse)
     model, X = trained["figure_eight"]
     offset = np.array([-0.07, 0.04, -0.02])  # P_d of eq. 13, negative parts included
     x0 = X[0] + offset
-    positions, winners, _ = c_rollout(harnesses["figure_eight", False], x0, N_STEPS, reverse,
-                                      offset)
+    positions, winners, seconds = c_rollout(harnesses["figure_eight", False], x0, N_STEPS,
+                                            reverse, offset)
     expected = rollout(model, x0, N_STEPS, reverse=reverse, offset=offset)
     assert np.abs(positions - expected.positions).max() < TOLERANCE[False]
     np.testing.assert_array_equal(winners, expected.winners)
+    np.testing.assert_allclose(seconds, np.diff(expected.times), rtol=1e-12)
     unmoved, _, _ = c_rollout(harnesses["figure_eight", False], X[0], N_STEPS, reverse)
     assert np.abs(positions - (unmoved + offset)).max() < 1e-9
+
+
+@pytest.mark.parametrize("reverse", [False, True], ids=["forward", "reverse"])
+def test_a_model_without_paces_exports_one_duration_per_unit(trained, tmp_path, reverse):
+    """A model saved before paces were kept: the header times a step by its winner alone,
+    as the Python reproduction does; a paced model's header bounds the timed length."""
+    model, X = trained["square"]
+    assert "#define NGPCA_MIN_STEP" in export_header(model)
+    old = copy.deepcopy(model)
+    old.metadata_ = {**old.metadata_, "step_paces": [], "reverse_step_paces": []}
+    header = export_header(old)
+    assert "NGPCA_MIN_STEP" not in header and "ngpca__step_seconds[" in header
+    exe = compile_harness(header, tmp_path)
+    x0 = start_at_ddr(X, 10.0, [1.0, 0.5, 0.3])
+    _, winners, seconds = c_rollout(exe, x0, 200, reverse)
+    expected = rollout(old, x0, 200, reverse=reverse)
+    np.testing.assert_array_equal(winners, expected.winners)
+    np.testing.assert_allclose(seconds, np.diff(expected.times), rtol=1e-12)
 
 
 def test_the_far_start_exercises_the_memory_test(trained):
@@ -200,7 +220,8 @@ def test_float32_header_compiles_for_a_cortex_m4_without_double_arithmetic(train
     unit.write_text('#include "model.h"\n'
                     "int step(ngpca_reproducer *r, ngpca_real next[NGPCA_POINT])\n"
                     "{ const int w = ngpca_reproducer_predict(r, next);\n"
-                    "  ngpca_reproducer_observe(r, next); return w; }\n"
+                    "  ngpca_reproducer_observe(r, next);\n"
+                    "  return ngpca_step_seconds(r, w) > (ngpca_real)1 ? -w : w; }\n"
                     "int fill(const ngpca_real p[NGPCA_DIM], const unsigned char k[NGPCA_DIM],\n"
                     "         ngpca_real z[NGPCA_DIM]) { return ngpca_complete(p, k, z); }\n")
     obj = tmp_path / "unit.o"
@@ -261,3 +282,35 @@ def test_cli_export_matches_cli_reproduce(trained, tmp_path, capsys):
     assert main(["export", str(tmp_path / "plain.npz"), "-o", str(tmp_path / "plain.h")]) == 2
     assert "not a sequence model" in capsys.readouterr().err
     assert not (tmp_path / "plain.h").exists()
+
+
+@pytest.mark.parametrize("float32", [False, True], ids=["double", "float32"])
+def test_the_header_s_square_root_is_correctly_rounded_nearly_everywhere(trained, tmp_path,
+                                                                         float32):
+    """The step's length needs a square root without <math.h>: Newton's iteration after an
+    exact scaling by powers of 4, within an ulp of the correctly rounded root from the
+    smallest to the largest numbers (and 0, inf, nan as themselves)."""
+    (tmp_path / "model.h").write_text(export_header(trained["square"][0], float32))
+    unit = tmp_path / "sqrt.c"
+    unit.write_text('#include <stdio.h>\n#include <stdlib.h>\n#include "model.h"\n'
+                    "int main(int argc, char **argv)\n{ int i;\n"
+                    "  for (i = 1; i < argc; ++i)\n"
+                    '    printf("%.17g\\n", (double)ngpca__sqrt((ngpca_real)strtod(argv[i], 0)));\n'
+                    "  return 0; }\n")
+    exe = tmp_path / "sqrt"
+    subprocess.run([CC, *CFLAGS, "-I", str(tmp_path), "-o", str(exe), str(unit)], check=True,
+                   capture_output=True)
+    dtype = np.float32 if float32 else np.float64
+    info = np.finfo(dtype)
+    rng = np.random.default_rng(5)
+    x = np.r_[info.tiny, info.max, info.smallest_subnormal, 1.0, 2.0, 4.0, 0.25, 1e-6, 9e-6,
+              10.0 ** rng.uniform(np.log10(info.tiny), np.log10(float(info.max)), 200)
+              ].astype(dtype)
+    out = subprocess.run([str(exe), *(repr(float(v)) for v in x)], check=True,
+                         capture_output=True, text=True).stdout.split()
+    got = np.array(out, dtype=float).astype(dtype)
+    expected = np.sqrt(x)
+    assert (np.abs(got - expected) <= np.spacing(expected)).all()
+    special = subprocess.run([str(exe), "0", "inf", "nan"], check=True, capture_output=True,
+                             text=True).stdout.split()
+    assert special[0] == "0" and special[1] == "inf" and special[2].endswith("nan")
