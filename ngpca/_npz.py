@@ -84,6 +84,9 @@ def read_npz(data: bytes, members: Mapping[str, Member], source: str,
     except (zipfile.BadZipFile, zipfile.LargeZipFile, OSError, ValueError, EOFError):
         raise ValueError(f"{source} is not a readable .npz model file: it is not a zip "
                          "archive") from None
+    except NotImplementedError as exc:  # a zip feature Python does not read (a version)
+        raise ValueError(f"{source} is not a readable .npz model file: its zip archive "
+                         f"uses {exc}, which cannot be read") from None
     names = [info.filename for info in infos]
 
     def spec_of(filename: str) -> Member | None:

@@ -352,6 +352,30 @@ def test_a_bad_robot_package_is_refused_and_leaves_nothing(studio, files, proble
     assert studio.robots.choices() == ["MiniARM (built in)"]
 
 
+def _damaged(field: str) -> bytes:
+    """A zip of one URDF with one header field set to what Python's zipfile cannot read."""
+    raw = bytearray(_zip({"arm.urdf": b"<robot name='x'/>"}))
+    central, local = raw.find(b"PK\x01\x02"), raw.find(b"PK\x03\x04")
+    if field == "version":  # "needs zip version 9.9"
+        raw[central + 6 : central + 8] = (99).to_bytes(2, "little")
+    elif field == "method":  # compression method 99
+        raw[central + 10 : central + 12] = raw[local + 8 : local + 10] = b"c\x00"
+    else:  # encrypted
+        raw[central + 8 : central + 10] = raw[local + 6 : local + 8] = b"\x01\x00"
+    return bytes(raw)
+
+
+@pytest.mark.parametrize("field, problem", [
+    ("version", "zip file version 9.9"), ("method", "compression method"),
+    ("encrypted", "encrypted")])
+def test_a_zip_python_cannot_unpack_is_refused_with_a_reason(studio, field, problem):
+    told = []
+    studio.ctx.notify = lambda client, title, body, error=False: told.append((title, body))
+    studio.robots.upload("pkg.zip", _damaged(field))
+    assert told and told[-1][0] == "Robot refused" and problem in told[-1][1], told
+    assert studio.robots.choices() == ["MiniARM (built in)"]
+
+
 def test_a_reproduction_started_on_the_selected_demonstration_follows_it(studio, tmp_path):
     studio.demos.remove_selected()  # the shipped square
     files = six_demonstrations(tmp_path)[:3:2]  # a square and a figure eight, 13 cm apart

@@ -230,6 +230,15 @@ def _check_guarantee(data: bytes) -> None:
         assert np.isfinite(z).all() and 0 <= unit < len(model.centers_)
 
 
+def test_a_zip_of_a_version_python_cannot_read_is_refused_with_a_reason(good):
+    raw = bytearray(_npz(good))
+    entry = raw.find(b"PK\x01\x02")  # the first central directory entry
+    raw[entry + 6 : entry + 8] = (99).to_bytes(2, "little")  # "needs zip version 9.9"
+    with pytest.raises(ValueError, match="its zip archive uses zip file version 9.9"):
+        NGPCA.from_bytes(bytes(raw))
+    _check_guarantee(bytes(raw))
+
+
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data())
 def test_fuzz_mutated_bytes(good, data):

@@ -15,6 +15,7 @@ import shutil
 import stat
 import uuid
 import zipfile
+import zlib
 from pathlib import Path, PurePosixPath
 
 ROBOTS_FOLDER = "robots"
@@ -99,7 +100,7 @@ def _unzip(name: str, content: bytes, into: Path) -> None:
     try:
         archive = zipfile.ZipFile(io.BytesIO(content))
         members = archive.infolist()
-    except (zipfile.BadZipFile, OSError, ValueError) as exc:
+    except (zipfile.BadZipFile, OSError, ValueError, NotImplementedError) as exc:
         raise ValueError(f"{name} is not a readable zip file: {exc}") from None
     if len(members) > MAX_PACKAGE_FILES:
         raise ValueError(f"{name} holds {len(members):,} files; a robot package may hold "
@@ -131,5 +132,7 @@ def _unzip(name: str, content: bytes, into: Path) -> None:
                         raise ValueError(f"{name} unpacks to more than "
                                          f"{MAX_PACKAGE_BYTES // 2**20} MB")
                     out.write(chunk)
-        except (zipfile.BadZipFile, OSError, EOFError) as exc:
+        except (zipfile.BadZipFile, OSError, EOFError, zlib.error) as exc:
             raise ValueError(f"{name} is damaged ({member.filename}): {exc}") from None
+        except (NotImplementedError, RuntimeError) as exc:  # a method, or a password
+            raise ValueError(f"{name} cannot be unpacked ({member.filename}): {exc}") from None
