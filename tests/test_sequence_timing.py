@@ -114,13 +114,7 @@ def test_each_direction_times_the_step_it_predicts():
 
 def test_a_planted_varying_speed_is_reproduced_reversed():
     model = fit_demonstrations([CIRCLE], times=[T])
-    path = true_path("circle")
-    shown = place_speeds(CLEAN, np.diff(T), path)
-    result = rollout(model, CLEAN[0], 500, reverse=True)
-    reproduced = place_speeds(result.positions[50:], np.diff(result.times[50:]), path)
-    ok = np.isfinite(reproduced)
-    assert ok.mean() > 0.9
-    assert np.corrcoef(shown[ok], reproduced[ok])[0, 1] > 0.9
+    assert speed_correlation_on_the_circle(model, reverse=True) > 0.9
 
 
 def test_bad_step_durations_are_named():
