@@ -45,12 +45,12 @@ from ngpca.sequence import (
 )
 from ngpca.sequence.loops import arc_length
 from ngpca.sequence.verify import (
-    BACKWARD_STEP,
     MAX_WRONG_WAY,
     REACHED,
     PathTrack,
     check_direction,
     far_start_returns,
+    wrong_way_fraction,
 )
 
 CASES = (
@@ -123,7 +123,7 @@ def rests_at_end(model, start, track: PathTrack, spacing: float, n_steps: int = 
         return None
     after = positions[near[0] :]
     s, distance = track.follow(after, track.nearest(after[0]))
-    backwards = np.mean(np.diff(s) < -BACKWARD_STEP * spacing)
+    backwards = wrong_way_fraction(np.diff(s), spacing)
     arrived = int(np.flatnonzero(np.linalg.norm(positions - rest, axis=1)
                                  < REACHED * spacing)[0])
     followed = (distance.max() <= TOLERANCE and abs(s[-1] - track.length) <= 2 * spacing

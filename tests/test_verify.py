@@ -7,6 +7,8 @@ import copy
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from ngpca import NGPCA
 from ngpca.datasets import make_demonstration, plane_embedding, shape_curve
@@ -18,6 +20,7 @@ from ngpca.sequence.verify import (
     PathTrack,
     VerificationReport,
     speed_correlation,
+    wrong_way_fraction,
 )
 
 _, EIGHT, _ = make_demonstration("figure_eight", seed=31)
@@ -249,3 +252,27 @@ def test_the_summary_of_several_demonstrations_speaks_of_each():
                               "reversed; 8/8 far starts return")
     assert "each takes 95%–105% of its demonstrated time" in summary
     assert "the speed correlating 0.91 or better" in summary
+
+
+def test_going_back_step_after_step_is_the_wrong_way_a_hairpin_jump_is_not():
+    spacing = 0.003
+    ahead = np.full(100, spacing)
+    assert wrong_way_fraction(ahead, spacing) == 0.0
+    assert wrong_way_fraction(-ahead, spacing) == 1.0
+    back_for_five = ahead.copy()
+    back_for_five[40:45] = -spacing
+    assert wrong_way_fraction(back_for_five, spacing) == pytest.approx(0.05)
+    # an out-and-back's tip as the tracker sees it (seed 52 at 4 mm of noise): a place
+    # behind, then a jump ahead, once a loop
+    hairpin = ahead.copy()
+    hairpin[[30, 80]] = -1.02 * spacing
+    hairpin[[31, 81]] = 2.61 * spacing
+    assert wrong_way_fraction(hairpin, spacing) == 0.0
+    assert np.mean(hairpin < -0.3 * spacing) == 0.02  # what one step at a time counted
+
+
+@given(st.lists(st.floats(-3.0, 3.0), min_size=1, max_size=60))
+def test_the_wrong_way_fraction_counts_no_more_than_the_steps_that_go_back(steps):
+    progress = np.array(steps) * 0.003
+    fraction = wrong_way_fraction(progress, 0.003)
+    assert 0.0 <= fraction <= np.mean(progress < -0.3 * 0.003)

@@ -32,7 +32,8 @@ from .reproduce import rollout
 ON_PATH = 1.5
 #: Search for a point's place on the path this many spacings either side of the last place.
 TRACK_REACH = 4.0
-#: A step going back along the path by more than this many spacings counts as wrong-way ...
+#: A step going back along the path by more than this many spacings, also summed with its
+#: two neighbours, counts as wrong-way (:func:`wrong_way_fraction`) ...
 BACKWARD_STEP = 0.3
 #: ... and at most this fraction of the steps may.
 MAX_WRONG_WAY = 0.02
@@ -306,6 +307,31 @@ class PathTrack:
         return np.array(places), np.array(distances)
 
 
+def wrong_way_fraction(progress: np.ndarray, spacing: float) -> float:
+    """The fraction of steps that go back along the path.
+
+    A step counts when it goes back more than ``BACKWARD_STEP`` spacings and so do the
+    three steps around it together. A reproduction going the wrong way goes back step after
+    step; where it cuts a hairpin's tip, the tracked place falls back once and then jumps
+    ahead two or three spacings, which is not going the wrong way.
+
+    Parameters
+    ----------
+    progress : ndarray, shape (n,)
+        Each step's progress along the path, metres (positive: the right way).
+    spacing : float
+
+    Returns
+    -------
+    float
+    """
+    if len(progress) == 0:
+        return 0.0
+    limit = -BACKWARD_STEP * spacing
+    around = progress + np.r_[0.0, progress[:-1]] + np.r_[progress[1:], 0.0]
+    return float(np.mean((progress < limit) & (around < limit)))
+
+
 def check_direction(model: NGPCA, track: PathTrack, spacing: float, reverse: bool,
                     tolerance: float, demonstration: int = 0,
                     loop_seconds: float = float("nan"),
@@ -343,7 +369,7 @@ def check_direction(model: NGPCA, track: PathTrack, spacing: float, reverse: boo
     s, distance = track.follow(result.positions, L if at_end else 0.0)
     progress = (-1.0 if reverse else 1.0) * track.wrap(np.diff(s))
     travelled = float(progress.sum() / L)
-    wrong_way = float(np.mean(progress < -BACKWARD_STEP * spacing))
+    wrong_way = wrong_way_fraction(progress, spacing)
     max_distance = float(distance.max())
     done = np.flatnonzero(np.cumsum(progress) >= (1.0 if closed else 0.97) * L)
     seconds = float(result.times[done[0] + 1]) if len(done) else float("nan")
@@ -429,7 +455,7 @@ def far_start_returns(model: NGPCA, start, tracks: Sequence[PathTrack], spacing:
         else:
             moved = abs(s[-1] - track.length) <= 2 * spacing
         if (distance.max() <= tolerance and moved
-                and np.mean(progress < -BACKWARD_STEP * spacing) <= MAX_WRONG_WAY):
+                and wrong_way_fraction(progress, spacing) <= MAX_WRONG_WAY):
             return n
     return None
 
