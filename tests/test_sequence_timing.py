@@ -27,7 +27,7 @@ from ngpca.sequence import (
     rollout,
     timed_paths,
 )
-from ngpca.sequence.fitting import step_durations, step_paces
+from ngpca.sequence.fitting import step_timing
 from ngpca.sequence.loops import arc_length, first_loop, loop_end
 from ngpca.sequence.reproduce import MAX_STEP, MIN_STEP
 
@@ -106,7 +106,8 @@ def test_each_direction_times_the_step_it_predicts():
     path = np.c_[np.linspace(0.0, 0.1, 60), np.zeros((60, 2))]
     one = NGPCA(n_units=1, n_components=2, n_iter=50).fit(np.c_[path[:-3], path[1:-2],
                                                                  path[2:-1], path[3:]])
-    forward, reverse = step_durations(one, [path], [t], window=4)
+    timing = step_timing(one, [path], [t], window=4)
+    forward, reverse = timing["step_durations"], timing["reverse_step_durations"]
     assert forward[0] == pytest.approx(dt[2:].mean())
     assert reverse[0] == pytest.approx(dt[:-2].mean())
     assert forward[0] > reverse[0]
@@ -206,7 +207,8 @@ def test_a_unit_s_pace_is_its_steps_seconds_over_their_length():
     path = np.c_[x, np.zeros((60, 2))]
     one = NGPCA(n_units=1, n_components=2, n_iter=50).fit(np.c_[path[:-3], path[1:-2],
                                                                  path[2:-1], path[3:]])
-    forward, reverse = step_paces(one, [path], [t], window=4)
+    timing = step_timing(one, [path], [t], window=4)
+    forward, reverse = timing["step_paces"], timing["reverse_step_paces"]
     steps = np.diff(x)
     assert forward[0] == pytest.approx(dt[2:].sum() / steps[2:].sum())
     assert reverse[0] == pytest.approx(dt[:-2].sum() / steps[:-2].sum())

@@ -202,23 +202,53 @@ def capacity(paths: Sequence[np.ndarray], spacing: float, window: int = 4) -> di
     return {"n_units": units, "n_iter": steps}
 
 
-def _timed_steps(model: NGPCA, paths: Sequence[np.ndarray], path_times: Sequence[np.ndarray],
-                 window: int) -> tuple[np.ndarray, dict]:
-    """The winner (eq. 8) of every training window, and per direction the demonstrated
-    seconds and length of the step a reproduction predicts from it: from the window's last
-    but one point to its last (forward), from its second point to its first (reversed)."""
-    P = training_patterns(paths, window)
+def step_timing(model: NGPCA, paths: Sequence[np.ndarray], path_times: Sequence[np.ndarray],
+                window: int) -> dict[str, tuple[float, ...]]:
+    """How long a step takes in each unit, forward and reversed, as demonstrated: the
+    per-unit timing fields of :class:`SequenceMetadata`.
+
+    A forward step completes a window's last point from the others (eq. 16-17), a reversed
+    step its first (eq. 21). The step timed is the one predicted: from the window's last but
+    one point to its last (forward), from its second point to its first (reversed), so a
+    change of speed shows where the hand made it, not smeared over the window. Over the
+    training windows each unit wins (eq. 8):
+
+    * ``step_durations`` (and ``reverse_``): the mean seconds of that step, the simple
+      timing model of one duration per unit (models saved without paces use it);
+    * ``step_paces`` (and ``reverse_``): seconds per metre, the steps' seconds over their
+      length (the inverse of the hand's mean speed there). A reproduction's step lasts its
+      length times its winner's pace (:meth:`~ngpca.sequence.reproduce.Reproducer.duration`),
+      so it moves at the demonstrated speed of the place even where its steps are shorter
+      than the demonstrated spacing: at a higher sigma floor, or where it cuts a tight turn
+      (one duration per unit would slow the motion down there by the ratio of the step
+      lengths).
+
+    A unit that wins no window gets the value over all windows.
+
+    Returns
+    -------
+    dict
+        ``step_durations``, ``reverse_step_durations`` (seconds), ``step_paces``,
+        ``reverse_step_paces`` (seconds per metre): one number per unit each.
+    """
+    winners = model.potential(training_patterns(paths, window)).argmin(axis=1)
+    m = len(model.centers_)
+    ones = np.ones(len(winners))
     steps = {
-        False: (np.concatenate([t[window - 1 :] - t[window - 2 : len(t) - 1]
-                                for t in path_times]),
-                np.concatenate([np.linalg.norm(np.diff(Y[window - 2 :], axis=0), axis=1)
-                                for Y in paths])),
-        True: (np.concatenate([t[1 : len(t) - window + 2] - t[: len(t) - window + 1]
-                               for t in path_times]),
-               np.concatenate([np.linalg.norm(np.diff(Y[: len(Y) - window + 2], axis=0),
-                                              axis=1) for Y in paths])),
+        "": (np.concatenate([t[window - 1 :] - t[window - 2 : len(t) - 1]
+                             for t in path_times]),
+             np.concatenate([np.linalg.norm(np.diff(Y[window - 2 :], axis=0), axis=1)
+                             for Y in paths])),
+        "reverse_": (np.concatenate([t[1 : len(t) - window + 2] - t[: len(t) - window + 1]
+                                     for t in path_times]),
+                     np.concatenate([np.linalg.norm(np.diff(Y[: len(Y) - window + 2], axis=0),
+                                                    axis=1) for Y in paths])),
     }
-    return model.potential(P).argmin(axis=1), steps
+    timing = {}
+    for prefix, (seconds, lengths) in steps.items():
+        timing[f"{prefix}step_durations"] = _per_unit(winners, seconds, ones, m)
+        timing[f"{prefix}step_paces"] = _per_unit(winners, seconds, lengths, m)
+    return {name: tuple(map(float, values)) for name, values in timing.items()}
 
 
 def _per_unit(winners: np.ndarray, numerator: np.ndarray, denominator: np.ndarray,
@@ -229,51 +259,6 @@ def _per_unit(winners: np.ndarray, numerator: np.ndarray, denominator: np.ndarra
     bottom = np.bincount(winners, weights=denominator, minlength=m)
     return np.where(bottom > 0, top / np.where(bottom > 0, bottom, 1.0),
                     numerator.sum() / denominator.sum())
-
-
-def step_durations(model: NGPCA, paths: Sequence[np.ndarray], path_times: Sequence[np.ndarray],
-                   window: int) -> tuple[np.ndarray, np.ndarray]:
-    """How long one step takes in each unit, forward and reversed, as demonstrated: the
-    simple timing model, one duration per unit (models without :func:`step_paces` use it).
-
-    A forward step completes a window's last point from the others (eq. 16-17), a reversed
-    step its first (eq. 21). Each unit's duration is the mean, over the training windows it
-    wins (eq. 8), of the demonstrated seconds of that step: from the window's last but one
-    point to its last (forward), from its second point to its first (reversed). The step
-    predicted is the one timed, so a change of speed shows where the hand made it, not
-    smeared over the window. A unit that wins no window gets the mean over all windows.
-
-    Returns
-    -------
-    forward, reverse : ndarray, shape (n_units,)
-        Seconds per step.
-    """
-    winners, steps = _timed_steps(model, paths, path_times, window)
-    ones = np.ones(len(winners))
-    return tuple(_per_unit(winners, steps[reverse][0], ones, len(model.centers_))
-                 for reverse in (False, True))
-
-
-def step_paces(model: NGPCA, paths: Sequence[np.ndarray], path_times: Sequence[np.ndarray],
-               window: int) -> tuple[np.ndarray, np.ndarray]:
-    """Seconds per metre of a step in each unit, forward and reversed, as demonstrated.
-
-    The steps timed are those of :func:`step_durations`; a unit's pace is their seconds
-    over their length, summed over the training windows it wins (the inverse of the hand's
-    mean speed there). A reproduction's step lasts its length times its winner's pace
-    (:meth:`~ngpca.sequence.reproduce.Reproducer.duration`), so it moves at the
-    demonstrated speed of the place even where its steps are shorter than the
-    demonstrated spacing: at a higher sigma floor, or where it cuts a tight turn (one
-    duration per unit would slow the motion down there by the ratio of the step lengths).
-
-    Returns
-    -------
-    forward, reverse : ndarray, shape (n_units,)
-        Seconds per metre.
-    """
-    winners, steps = _timed_steps(model, paths, path_times, window)
-    return tuple(_per_unit(winners, *steps[reverse], len(model.centers_))
-                 for reverse in (False, True))
 
 
 def fit_demonstrations(demos: Sequence, settings: SequenceSettings = SequenceSettings(),
@@ -342,12 +327,8 @@ def fit_prepared(paths: Sequence[np.ndarray], path_times: Sequence[np.ndarray], 
         return None if callback is None else callback(step, fitted)
 
     model.fit(balanced_patterns(paths, spacing, settings.window), callback=recording)
-    forward, reverse = step_durations(model, paths, path_times, settings.window)
-    pace, reverse_pace = step_paces(model, paths, path_times, settings.window)
-    model.metadata_ = replace(meta, step_durations=tuple(map(float, forward)),
-                              reverse_step_durations=tuple(map(float, reverse)),
-                              step_paces=tuple(map(float, pace)),
-                              reverse_step_paces=tuple(map(float, reverse_pace))).to_dict()
+    model.metadata_ = replace(meta, **step_timing(model, paths, path_times,
+                                                  settings.window)).to_dict()
     carry(model, paths, recorder.snapshots())
     return model
 

@@ -207,7 +207,7 @@ class Reproducer:
         """Seconds the step last predicted (by :meth:`predict`, with unit ``winner``) takes,
         as demonstrated there: its length (from the current point to the prediction, within
         ``MIN_STEP`` .. ``MAX_STEP`` spacings) times the unit's pace (seconds per metre,
-        :func:`~ngpca.sequence.fitting.step_paces`). A model without paces times every step
+        :func:`~ngpca.sequence.fitting.step_timing`). A model without paces times every step
         by its winner alone (``step_durations``), one without timing at ``SAMPLE_PERIOD``.
         """
         if self._paces is None:
