@@ -34,6 +34,21 @@ def headings(path: np.ndarray, reach: int = 2) -> np.ndarray:
     return step / np.maximum(np.linalg.norm(step, axis=1, keepdims=True), 1e-300)
 
 
+def true_runs(flags: np.ndarray, closed: bool) -> list[tuple[int, int]]:
+    """Maximal runs of True in ``flags`` (one per point or segment of a path) as
+    ``(start, stop)`` index pairs (``stop`` exclusive); on a closed path a run may wrap from
+    the end to the start (then ``stop <= start``)."""
+    n = len(flags)
+    if flags.all():
+        return [(0, n)]
+    edges = np.diff(np.r_[0, flags.astype(np.int8), 0])
+    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    runs = list(zip(starts.tolist(), stops.tolist(), strict=True))
+    if closed and len(runs) > 1 and runs[0][0] == 0 and runs[-1][1] == n:
+        runs = [(runs[-1][0], runs[0][1])] + runs[1:-1]
+    return runs
+
+
 def loop_end(path: np.ndarray, spacing: float) -> int | None:
     """Index at which ``path`` (N, D) first closes its loop, or None for an open path.
 

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .loops import first_loop, headings
+from .loops import first_loop, headings, true_runs
 
 #: Two paths run together where they lie within this many spacings of each other ...
 TOGETHER = 1.5
@@ -112,25 +112,11 @@ def _longest_together(first: tuple[np.ndarray, bool], second: tuple[np.ndarray, 
     if not together.any():
         return None
     steps = np.linalg.norm(np.diff(path, axis=0), axis=1)
-    runs = _runs(together, closed)
+    runs = true_runs(together, closed)
     start, stop = max(runs, key=lambda run: _run_length(steps, run, closed))
     middle = (start + (stop - start) % len(path) // 2) % len(path)
     return (_run_length(steps, (start, stop), closed),
             float(together.mean()), path[middle].copy())
-
-
-def _runs(flags: np.ndarray, closed: bool) -> list[tuple[int, int]]:
-    """Maximal runs of True as ``(start, stop)`` index pairs (``stop`` exclusive); on a
-    closed path a run may wrap from the end to the start (then ``stop <= start``)."""
-    n = len(flags)
-    if flags.all():
-        return [(0, n)]
-    edges = np.diff(np.r_[0, flags.astype(np.int8), 0])
-    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
-    runs = list(zip(starts.tolist(), stops.tolist(), strict=True))
-    if closed and len(runs) > 1 and runs[0][0] == 0 and runs[-1][1] == n:
-        runs = [(runs[-1][0], runs[0][1])] + runs[1:-1]
-    return runs
 
 
 def _run_length(steps: np.ndarray, run: tuple[int, int], closed: bool) -> float:

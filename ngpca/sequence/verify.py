@@ -22,7 +22,7 @@ import numpy as np
 from ..limits import MAX_COORDINATE
 from ..model import NGPCA
 from .fitting import SequenceSettings, capacity, fit_prepared, preprocessing_of, timed_paths
-from .loops import START_OFFSET, arc_length, first_loop
+from .loops import START_OFFSET, arc_length, first_loop, true_runs
 from .metadata import SequenceMetadata
 from .metrics import distance_to_path, start_at_ddr, steps_to_reach
 from .overlap import shared_stretches
@@ -179,10 +179,10 @@ class VerificationReport:
 
     def summary(self) -> str:
         """One line: verified or not, why, and the timing."""
-        several = len({c.demonstration for c in self.checks}) > 1
+        count = len({c.demonstration for c in self.checks})
+        several = count > 1
         if self.passed:
-            which = (f"each of the {len({c.demonstration for c in self.checks})} "
-                     f"demonstrations" if several else "the demonstration")
+            which = f"each of the {count} demonstrations" if several else "the demonstration"
             text = (f"Verified: follows {which} forward and reversed; "
                     f"{self.far_returned}/{self.far_total} far starts return")
             if self.approach_note:
@@ -275,12 +275,9 @@ class PathTrack:
         near = d <= radius
         if not near.any():
             return [self.nearest(point)]
-        # walk the segments from one that is not near (a loop wraps round), split the near
-        # ones into stretches of consecutive segments
-        order = np.roll(np.arange(len(d)), -int(np.argmin(near)) if self.closed else 0)
-        where = np.flatnonzero(near[order])
         found = []
-        for stretch in np.split(order[where], np.flatnonzero(np.diff(where) > 1) + 1):
+        for start, stop in true_runs(near, self.closed):  # stretches of near segments
+            stretch = np.arange(start, stop if stop > start else stop + len(d)) % len(d)
             k = stretch[np.argmin(d[stretch])]  # one place per stretch: where it comes nearest
             found.append((d[k], float(self.S[k] + f[k] * (self.S[k + 1] - self.S[k]))))
         return [place for _, place in sorted(found)]
