@@ -104,8 +104,9 @@ def _tables(model: NGPCA) -> dict:
     for reverse in (False, True):
         timing = Reproducer(model, centers[0, :D], reverse=reverse)
         suffix = "_reverse" if reverse else ""
-        if timing._paces is not None:
-            arrays[f"step_pace{suffix}"] = timing._paces
+        paces = timing.paces
+        if paces is not None:
+            arrays[f"step_pace{suffix}"] = paces
             step_bounds = (timing.min_step, timing.max_step)
         else:
             arrays[f"step_seconds{suffix}"] = timing.seconds(np.arange(m), np.zeros(m))

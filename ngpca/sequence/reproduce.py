@@ -203,6 +203,12 @@ class Reproducer:
         self._last_step = (self.recent[-1], z[self._free_slice])
         return z[self._free_slice] + self.offset, winner
 
+    @property
+    def paces(self) -> np.ndarray | None:
+        """Each unit's demonstrated seconds per metre in this direction (``step_paces`` or
+        ``reverse_step_paces``), None for a model saved without paces."""
+        return None if self._paces is None else self._paces.copy()
+
     def duration(self, winner: int) -> float:
         """Seconds the step last predicted (by :meth:`predict`, with unit ``winner``) takes,
         as demonstrated there: its length (from the current point to the prediction, within
