@@ -7,9 +7,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
+from scipy.ndimage import gaussian_filter1d
 
-from ngpca.datasets import make_demonstration
-from ngpca.preprocess import Preprocessing, extent, prepare, resample, smooth
+from ngpca.datasets import make_demonstration, true_path
+from ngpca.preprocess import END_WIDENING, Preprocessing, extent, prepare, resample, smooth
 from ngpca.sequence import distance_to_path
 
 
@@ -45,6 +46,53 @@ def test_smoothing_brings_a_noisy_demonstration_close_to_the_planted_path():
     raw_error = np.linalg.norm(X - clean, axis=1).mean()
     smooth_error = np.linalg.norm(smooth(X, 4.0) - clean, axis=1).mean()
     assert smooth_error < raw_error / 3
+
+
+@settings(max_examples=40, deadline=None)
+@given(X=arrays(np.float64, st.tuples(st.integers(3, 80), st.integers(1, 3)),
+                elements=st.floats(-1, 1, allow_nan=False)),
+       sigma=st.floats(0.3, 6.0))
+def test_smoothing_is_the_gaussian_filter_inside_and_a_weighted_line_fit_at_the_ends(X, sigma):
+    Y = smooth(X, sigma)
+    head = int(np.ceil(4 * sigma))
+    inside = slice(head, len(X) - head)
+    np.testing.assert_allclose(Y[inside], gaussian_filter1d(X, sigma, axis=0)[inside],
+                               atol=1e-12)
+    np.testing.assert_allclose(smooth(X[::-1], sigma)[::-1], Y, atol=1e-12)  # either end
+    for i in {0, 1, head - 1} & set(range(min(head, len(X) - head))):  # the first end
+        width = sigma * (1 + (END_WIDENING - 1) * (1 - i / (4 * sigma)))  # at the head
+        u = np.arange(len(X)) - i
+        near = np.abs(u) <= np.floor(4 * width + 0.5)
+        weights = np.exp(-0.5 * (u[near] / width) ** 2)
+        for k in range(X.shape[1]):  # numpy's weighted least-squares line, at u = 0
+            if np.ptp(u[near]) > 0 and weights[u[near] != 0].max() > 1e-4:
+                slope, at_i = np.polyfit(u[near], X[near, k], 1, w=np.sqrt(weights))
+                assert Y[i, k] == pytest.approx(at_i, abs=1e-9)
+
+
+def test_smoothing_keeps_a_straight_path_and_a_standing_one_exactly_to_its_ends():
+    t = np.linspace(0.0, 1.0, 60)[:, None]
+    line = [0.25, 0.0, 0.2] + t * [0.1, -0.05, 0.02]
+    np.testing.assert_allclose(smooth(line, 4.0), line, atol=1e-15)
+    # padding with the last sample (the Gaussian filter's "nearest") pulls the ends inwards
+    assert np.abs(gaussian_filter1d(line, 4.0, axis=0, mode="nearest") - line).max() > 1e-3
+    standing = np.tile([0.25, 0.0, 0.2], (30, 1))
+    assert (smooth(standing, 4.0) == standing).all()
+
+
+def test_an_open_paths_smoothed_ends_lie_closer_to_the_planted_path():
+    # 40 noisy arcs at 4 mm: with the last sample padded, the ends of about half lie more
+    # than 4 mm off the planted path (one noisy sample weighs about half the end point)
+    path = true_path("arc")
+    off = []
+    for seed in range(40):
+        _, X, _ = make_demonstration("arc", n_samples=300, noise=0.004, seed=500 + seed)
+        ends = np.r_[0:8, len(X) - 8 : len(X)]
+        off.append([distance_to_path(Y[ends], path).max() for Y in (
+            smooth(X, 4.0), gaussian_filter1d(X, 4.0, axis=0, mode="nearest"))])
+    widened, padded = np.array(off).T
+    assert np.median(widened) < 0.75 * np.median(padded)
+    assert np.mean(widened > 0.004) < 0.2 < np.mean(padded > 0.004)
 
 
 def test_prepare_default_spacing_follows_the_extent_and_raw_keeps_samples():
