@@ -152,8 +152,18 @@ def report_with_speed(correlation):
 def test_the_timing_guard_refuses_a_model_that_loses_the_speed_profile():
     first = report_with_speed(0.85)
     assert report_with_speed(0.84).timing_kept(first)
-    assert not report_with_speed(0.80).timing_kept(first)
+    assert not report_with_speed(0.78).timing_kept(first)
     assert report_with_speed(float("nan")).timing_kept(first)  # a steady speed: no profile
+    assert report_with_speed(1.0).timing_kept(report_with_speed(1.0))
+
+
+def test_the_timing_guard_allows_the_sampling_error_of_a_correlation_over_the_stretches():
+    # one standard error of Fisher's atanh(r) over 40 stretches: tanh(atanh(r) - 1/sqrt(37))
+    # is 0.9861 below r = 0.99 and 0.7197 below r = 0.79 (a noisy profile)
+    assert report_with_speed(0.987).timing_kept(report_with_speed(0.99))
+    assert not report_with_speed(0.985).timing_kept(report_with_speed(0.99))
+    assert report_with_speed(0.725).timing_kept(report_with_speed(0.79))
+    assert not report_with_speed(0.715).timing_kept(report_with_speed(0.79))
 
 
 def test_the_ladder_takes_a_quicker_floor_rung_that_keeps_the_speed_profile():

@@ -59,9 +59,13 @@ SPEED_STRETCHES = 40
 #: at least this; a steady speed has no profile to follow).
 SPEED_VARIES = 0.2
 #: :func:`fit_verified` climbs on for a faster approach only to a model whose speed profile
-#: correlates with the demonstration's at most this much less than the first verified
-#: model's does: the timing the person showed comes before the approach from afar.
-SPEED_MARGIN = 0.02
+#: correlates with the demonstration's no worse than the first verified model's, within the
+#: sampling error of a correlation over ``SPEED_STRETCHES`` stretches: Fisher's
+#: ``atanh(r)`` has a standard error of ``1 / sqrt(n - 3)``, and the margin is one of it.
+#: The timing the person showed comes before the approach from afar. In correlation the
+#: margin is 0.004 at r = 0.99 and 0.07 at r = 0.8, where the profile is mostly noise.
+SPEED_MARGIN = 1.0 / np.sqrt(SPEED_STRETCHES - 3)
+_MOST_CORRELATED = 1.0 - 1e-12  # atanh(1) is inf
 
 
 @dataclass(frozen=True)
@@ -163,10 +167,13 @@ class VerificationReport:
 
     def timing_kept(self, other: VerificationReport) -> bool:
         """Whether this model's speed profile follows the demonstration's at most
-        ``SPEED_MARGIN`` (in correlation) worse than ``other``'s does (or either has none)."""
+        ``SPEED_MARGIN`` (in Fisher's ``atanh`` of the correlation) worse than ``other``'s
+        does (or either has none)."""
         mine, theirs = self.speed_correlation, other.speed_correlation
-        return not (np.isfinite(mine) and np.isfinite(theirs)) or \
-            mine >= theirs - SPEED_MARGIN
+        if not (np.isfinite(mine) and np.isfinite(theirs)):
+            return True
+        fisher = np.arctanh(np.clip([mine, theirs], -_MOST_CORRELATED, _MOST_CORRELATED))
+        return bool(fisher[0] >= fisher[1] - SPEED_MARGIN)
 
     @property
     def approach_note(self) -> str:
@@ -560,8 +567,9 @@ def fit_verified(demos: Sequence, settings: SequenceSettings | None = None,
                  callback=None, names: Sequence[str] = (), times: Sequence = (),
                  labels: Sequence[str] = (), **params) -> tuple[NGPCA, VerificationReport]:
     """Train, verify, and climb :data:`LADDER` until the model verifies and its distant
-    starts come back within ``APPROACH_STEPS``, with its speed profile kept (its correlation
-    with the demonstration's within ``SPEED_MARGIN`` of the first verified model's).
+    starts come back within ``APPROACH_STEPS``, with its speed profile kept (no worse than
+    the first verified model's beyond the sampling error of the correlation,
+    :meth:`VerificationReport.timing_kept`).
 
     Parameters are those of :func:`~ngpca.sequence.fitting.fit_demonstrations` (``settings``
     None: :class:`SequenceSettings`'s defaults), and ``labels``: how the report names the
