@@ -39,8 +39,39 @@ def test_a_good_model_passes_both_ways_with_its_far_starts():
     assert {c.reverse for c in report.checks} == {False, True}
     assert all(c.travelled >= 1.0 and c.wrong_way == 0 for c in report.checks)
     assert report.far_returned == report.far_total == 8
-    assert report.summary().startswith("Verified: follows the demonstration forward and "
-                                       "reversed; 8/8 far starts return")
+    assert report.stalls == () and report.on_path_total > 50
+    assert report.summary().startswith(
+        f"Verified: follows the demonstration forward and reversed from "
+        f"{report.on_path_total} starts on the path; 8/8 far starts return")
+
+
+def with_a_rest_unit(model, x, size):
+    """``model`` with one more unit: a ball of radius ``size`` round the window that stands
+    still at ``x``, whose completion of that window is ``x`` again (a fixed point)."""
+    d, q = model.components_.shape[1:]
+    planted = copy.deepcopy(model)
+    planted.set_fitted(np.r_[model.centers_, np.tile(x, d // len(x))[None]],
+                       np.r_[model.components_, np.eye(d)[:, :q][None]],
+                       np.r_[model.eigenvalues_, np.full((1, q), size**2)],
+                       np.r_[model.sigma2_, size**2],
+                       variance_floor=min(model.variance_floor_, size**2),
+                       metadata={k: list(v) + [float(np.mean(v))]
+                                 if k.endswith(("durations", "paces")) and v else v
+                                 for k, v in model.metadata_.items()})
+    return planted
+
+
+def test_a_planted_fixed_point_in_the_middle_of_the_path_is_caught():
+    model = fit_sequence(EIGHT, SequenceSettings(sigma_floor=0.75))
+    spacing = SequenceMetadata.from_dict(model.metadata_).spacing
+    planted = with_a_rest_unit(model, EIGHT[162], 0.5 * spacing)
+    report = verify(planted, [EIGHT])
+    # from the demonstration's start both ways it runs on through that place ...
+    assert all(not c.problem for c in report.checks) and report.far_returned == 8
+    # ... but started there it stands still, both ways
+    assert not report.passed
+    assert {"forward", "reversed"} <= {stall.split()[2] for stall in report.stalls}
+    assert "starts on the path do not move on along it" in report.summary()
 
 
 def test_a_planted_wrong_way_model_is_caught():
@@ -73,14 +104,15 @@ def test_a_planted_wrong_branch_is_caught():
 
 
 def test_distant_starts_that_crawl_back_are_caught():
-    # 20 long units at the default floor: the starts at DDR 2 and 10 all come back, but
+    # 24 long units at the default floor: the starts at DDR 2 and 10 all come back, but
     # from DDR 1000 each step contracts so little that they need far more than Table 2's 36
     # (slow is not wrong: the model still verifies, with a note)
-    report = verify(fit_sequence(EIGHT, n_units=20), [EIGHT])
+    report = verify(fit_sequence(EIGHT, n_units=24), [EIGHT])
     assert report.passed and report.far_returned == report.far_total
     assert report.approach_steps > APPROACH_STEPS and report.approach_slow
     assert report.summary().startswith(
-        f"Verified: follows the demonstration forward and reversed; 8/8 far starts return; "
+        f"Verified: follows the demonstration forward and reversed from "
+        f"{report.on_path_total} starts on the path; 8/8 far starts return; "
         f"starts at DDR 1000 take a median of {report.approach_steps:g} steps to come back "
         f"(the paper's Table 2: 36).")
 
@@ -172,7 +204,7 @@ def test_the_ladder_takes_a_quicker_floor_rung_that_keeps_the_speed_profile():
     t, X, _ = make_demonstration("square", noise=0.004, seed=41, speed_ratio=4.0,
                                  speed_cycles=4)
     model, report = fit_verified([X], times=[t])
-    assert report.passed and "a sigma floor of 0.75 spacings" in report.attempt
+    assert report.passed and "a sigma floor of 0.675 spacings" in report.attempt
     assert not report.approach_slow
     first = verify(fit_sequence(X, t=t), [X], [t])
     assert first.approach_slow and report.timing_kept(first)
@@ -210,12 +242,13 @@ def test_the_ladder_retries_until_a_rung_verifies():
     assert not first.passed
     model, report = fit_verified([EIGHT], n_units=8, n_iter=6000)
     assert report.passed
-    # the rungs up to twice the units, then (a verified model's approach being slow) only
-    # floor rungs: 0.9 spacings, which keeps the speed profile
+    # the rungs up to twice the units, longer windows if need be, then (a verified model's
+    # approach being slow) only floor rungs: 0.9 spacings, which keeps the speed profile
     assert report.attempt.startswith(", ".join(name for name, _, _ in LADDER[1:4]))
     assert (model.n_units, model.n_iter) == (16, 12000)
     meta = SequenceMetadata.from_dict(model.metadata_)
-    assert (meta.window, meta.sigma_floor) == (4, 0.9 if "0.9" in report.attempt else 0.75)
+    assert meta.window == (6 if "windows two points longer" in report.attempt else 4)
+    assert meta.sigma_floor == (0.9 if "0.9" in report.attempt else 0.75)
     assert meta.verified is True and (
         "Trained with a sigma floor of 0.675 spacings, a sigma floor of 0.75 spacings, twice "
         "the units" in meta.verification)

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
+import numpy as np
+
 from .._validation import finite_float, non_negative_float, positive_float, positive_int
 from ..limits import MAX_UNITS
 from ..preprocess import Preprocessing
@@ -125,7 +127,12 @@ def _per_unit(what: str):
         if not isinstance(value, list | tuple) or len(value) > MAX_UNITS:
             raise ValueError(f"{name} must be a list of at most {MAX_UNITS} {what}; got "
                              f"{value!r}"[:200])
-        return tuple(positive_float(v, name) for v in value)
+        numbers = (int, float, np.integer, np.floating)
+        if all(type(v) is not bool and isinstance(v, numbers) for v in value):
+            values = np.array(value, dtype=float)
+            if np.all(np.isfinite(values) & (values > 0)):  # the common case, at array speed
+                return tuple(values.tolist())
+        return tuple(positive_float(v, name) for v in value)  # names the first bad one
     return check
 
 

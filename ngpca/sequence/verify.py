@@ -26,7 +26,7 @@ from .loops import START_OFFSET, arc_length, first_loop, true_runs
 from .metadata import SequenceMetadata
 from .metrics import distance_to_path, start_at_ddr, steps_to_reach
 from .overlap import shared_stretches
-from .reproduce import rollout
+from .reproduce import Reproducer, rollout
 
 #: A reproduced point counts as on the path within this many spacings of it.
 ON_PATH = 1.5
@@ -47,6 +47,12 @@ FAR_DIRECTIONS = np.array([[1.0, 0.0, 1.0], [-1.0, 1.0, 0.0], [0.0, -1.0, -1.0],
                            [1.0, 1.0, -1.0]])
 #: Steps a far start may take to reach the path, and steps it must then follow it.
 FAR_STEPS, FAR_FOLLOW = 120, 80
+#: Starts on the path: places evenly along each demonstration, one every ``ON_PATH_EVERY``
+#: spacings, each started from rest both ways, must move on along it the right way by
+#: ``MOVES_ON`` spacings within ``ON_PATH_STEPS`` steps. A model may have a fixed point
+#: anywhere on its path (seen: a stretch of 2-3 spacings before an out-and-back's tip); the
+#: start of a demonstration finds only one there.
+ON_PATH_EVERY, ON_PATH_STEPS, MOVES_ON = 1.0, 20, 5.0
 #: The approach check: starts at this DDR (eq. 20) in the ``FAR_DIRECTIONS`` must reach the
 #: path (eq. 19) and follow it in a median of at most ``APPROACH_STEPS`` steps, the paper's
 #: Table 2 (36 at DDR 1000). Far from the path the winner's affine map contracts by about
@@ -130,6 +136,10 @@ class VerificationReport:
     shared : tuple of str
         Demonstrations that run together the same way (:mod:`~ngpca.sequence.overlap`), one
         plain sentence each: the likely reason when several do not verify together.
+    stalls : tuple of str
+        The starts on the path (:func:`on_path_stalls`) that did not move on, where and why.
+    on_path_total : int
+        Starts on the path tried.
     """
 
     checks: tuple[DirectionCheck, ...]
@@ -138,6 +148,8 @@ class VerificationReport:
     approach_steps: float | None = None
     attempt: str = ""
     shared: tuple[str, ...] = ()
+    stalls: tuple[str, ...] = ()
+    on_path_total: int = 0
 
     @property
     def approach_slow(self) -> bool:
@@ -146,13 +158,19 @@ class VerificationReport:
 
     @property
     def passed(self) -> bool:
-        """Every direction check passed and every far start came back."""
-        return all(not c.problem for c in self.checks) and self.far_returned == self.far_total
+        """Every direction check passed, every start on the path moved on and every far
+        start came back."""
+        return (all(not c.problem for c in self.checks) and not self.stalls
+                and self.far_returned == self.far_total)
 
     @property
     def problems(self) -> list[str]:
         """What went wrong, one plain sentence each."""
         problems = [c.problem for c in self.checks if c.problem]
+        if self.stalls:
+            problems.append(f"{len(self.stalls)} of {self.on_path_total} starts on the path do "
+                            f"not move on along it ({self.stalls[0]}"
+                            + (", ..." if len(self.stalls) > 1 else "") + ")")
         if self.far_returned < self.far_total:
             problems.append(f"{self.far_total - self.far_returned} of {self.far_total} "
                             f"far starts did not come back to the path")
@@ -190,8 +208,10 @@ class VerificationReport:
         several = count > 1
         if self.passed:
             which = f"each of the {count} demonstrations" if several else "the demonstration"
-            text = (f"Verified: follows {which} forward and reversed; "
-                    f"{self.far_returned}/{self.far_total} far starts return")
+            text = (f"Verified: follows {which} forward and reversed"
+                    + (f" from {self.on_path_total} starts on the path"
+                       if self.on_path_total else "")
+                    + f"; {self.far_returned}/{self.far_total} far starts return")
             if self.approach_note:
                 text += f"; {self.approach_note}"
         else:
@@ -233,6 +253,10 @@ class VerificationReport:
                          + (f", speed correlation {c.speed_correlation:.2f}"
                             if np.isfinite(c.speed_correlation) else "")
                          + (f" - {c.problem}" if c.problem else ""))
+        if self.on_path_total:
+            lines.append(f"  starts on the path: {self.on_path_total - len(self.stalls)}/"
+                         f"{self.on_path_total} moved on the right way"
+                         + "".join(f"\n    {stall}" for stall in self.stalls))
         lines.append(f"  far starts (DDR {', '.join(f'{r:g}' for r in FAR_RATIOS)}): "
                      f"{self.far_returned}/{self.far_total} came back and followed")
         if self.approach_steps is not None:
@@ -464,6 +488,58 @@ def far_start_returns(model: NGPCA, start, tracks: Sequence[PathTrack], spacing:
     return None
 
 
+def on_path_stalls(model: NGPCA, track: PathTrack, spacing: float, tolerance: float,
+                   demonstration: int = 0, every: float = ON_PATH_EVERY
+                   ) -> tuple[list[str], int]:
+    """Starts from rest at places evenly along a path, one every ``every`` spacings, each
+    way, that do not move on along it.
+
+    A start moves on if, within ``ON_PATH_STEPS`` steps, it goes ``MOVES_ON`` spacings the
+    right way along the path (tracked from its place, on either branch at a crossing),
+    within ``tolerance`` of it, with at most ``MAX_WRONG_WAY`` of its steps backwards. On an
+    open path only the places with that much path ahead are started.
+
+    Returns
+    -------
+    stalls : list of str
+        One plain description per start that did not move on.
+    tried : int
+        Starts tried.
+    """
+    ahead = (MOVES_ON + 2.0) * spacing
+    n_starts = max(1, int(np.ceil(track.length / (every * spacing))))
+    stalls, tried = [], 0
+    for reverse in (False, True):
+        sign = -1.0 if reverse else 1.0
+        reproducer = Reproducer(model, track.path[0], reverse)
+        for place in (np.arange(n_starts) + 0.5) / n_starts * track.length:
+            if not track.closed and (place < ahead if reverse else
+                                     place > track.length - ahead):
+                continue
+            tried += 1
+            start = _point_at(track, place)
+            reproducer.reset(start)
+            positions = np.vstack([start, reproducer.run(ON_PATH_STEPS)[1]])
+            moved = False
+            for s0 in track.branches(start, tolerance):
+                s, distance = track.follow(positions, s0)
+                progress = sign * track.wrap(np.diff(s))
+                if (progress.sum() >= MOVES_ON * spacing and distance.max() <= tolerance
+                        and wrong_way_fraction(progress, spacing) <= MAX_WRONG_WAY):
+                    moved = True
+                    break
+            if not moved:
+                stalls.append(f"demonstration {demonstration + 1} "
+                              f"{'reversed' if reverse else 'forward'} from "
+                              f"{place / track.length:.0%} along it")
+    return stalls, tried
+
+
+def _point_at(track: PathTrack, place: float) -> np.ndarray:
+    """The point of the path at arc length ``place``."""
+    return np.array([np.interp(place, track.S, column) for column in track.path.T])
+
+
 def verify_prepared(model: NGPCA, paths: Sequence[np.ndarray], path_times: Sequence[np.ndarray],
                     spacing: float) -> VerificationReport:
     """:func:`verify` on paths prepared by :func:`~ngpca.sequence.fitting.timed_paths`."""
@@ -478,6 +554,11 @@ def verify_prepared(model: NGPCA, paths: Sequence[np.ndarray], path_times: Seque
         checks += [check_direction(model, tracks[-1], spacing, reverse, tolerance, k, seconds,
                                    loop_times)
                    for reverse in (False, True)]
+    stalls, on_path_total = [], 0
+    for k, track in enumerate(tracks):
+        found, tried = on_path_stalls(model, track, spacing, tolerance, k)
+        stalls += found
+        on_path_total += tried
     reference = np.vstack(paths)
     directions = FAR_DIRECTIONS[:, :reference.shape[1]]
     returned = sum(far_start_returns(model, start_at_ddr(reference, ratio, direction), tracks,
@@ -490,7 +571,7 @@ def verify_prepared(model: NGPCA, paths: Sequence[np.ndarray], path_times: Seque
                     for start in starts]
         approach_steps = float(np.median([np.inf if n is None else n for n in approach]))
     return VerificationReport(tuple(checks), int(returned), len(FAR_RATIOS) * len(directions),
-                              approach_steps)
+                              approach_steps, stalls=tuple(stalls), on_path_total=on_path_total)
 
 
 def verify(model: NGPCA, demos: Sequence, times: Sequence = ()) -> VerificationReport:
@@ -500,7 +581,9 @@ def verify(model: NGPCA, demos: Sequence, times: Sequence = ()) -> VerificationR
     its start round a loop, from its end along an open path) must stay within
     ``ON_PATH`` spacings of it at the tracked place, go the demonstrated way (at most
     ``MAX_WRONG_WAY`` of the steps back), get round a full loop (or to the end of an open
-    path and stop there). Far starts (``FAR_RATIOS`` x ``FAR_DIRECTIONS``, eq. 20) must
+    path and stop there). Started from rest at ``ON_PATH_STARTS`` places along it, each
+    way, the reproduction must move on along it (:func:`on_path_stalls`). Far starts
+    (``FAR_RATIOS`` x ``FAR_DIRECTIONS``, eq. 20) must
     reach a path within ``E_th`` (eq. 19) in ``FAR_STEPS`` steps and then follow it, and the
     starts at ``APPROACH_RATIO`` must do so in a median of at most ``APPROACH_STEPS``.
 
