@@ -1,0 +1,215 @@
+"""The online training of :mod:`ngpca._online_kernel` for d = 6, q = 2, fused and unrolled.
+
+:func:`ngpca._online_kernel.online_steps` runs this loop where the units have 6
+dimensions and 2 components; the result is bit for bit that of the generic loop
+(``tests/test_fused.py``). The generic loop makes a dozen passes over the units a step,
+each with its own short inner loop and temporaries; here a step makes two: one for the
+distances (:func:`ngpca._online_fused_d6q2.deviations`) and one that applies eq. 1, 5 and 4
+and recomputes the cached terms (``update_blocks``), each unit's entries held in local
+variables in between. Those two are generated source (:mod:`ngpca._fused_codegen`),
+unrolled over d and q so that LLVM vectorises them over the units.
+
+Layout: one flat array ``A`` of blocks of ``LANES`` units. Entry ``r`` (a row index of
+:class:`ngpca._fused_codegen.Rows`: centre, eigenvectors, eigenvalues, ``v_res``, the
+cached terms of :func:`ngpca._online_kernel._refresh`, then this step's ``y``, residual,
+``xi^T xi``, distance, learning rate and lost flag) of unit ``j`` lies at
+``_offset(j) + r * LANES``. Within a block the offsets of different entries differ by
+constants, so LLVM proves the block's lanes independent without run-time checks. The
+lanes past the last unit (``m`` rounded up to whole blocks) hold copies of it with
+learning rate 0 and are never ranked.
+
+A step ranks the units as the generic loop does (:func:`ngpca._online_kernel._select`)
+and then updates every unit in place, or gathers the ``n`` it updates into the blocks of
+a second array, updates those and writes them back, or (fewer than ``_SCALAR``) updates
+them one by one with the same code. The logarithm and exponential of the log volume, which
+LLVM cannot vectorise, run afterwards in a scalar loop.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from . import _online_fused_d6q2 as k62
+from ._online_kernel import (
+    _SCALAR,
+    _VOLUME,
+    _from_unit_last,
+    _rank_weights,
+    _refresh,
+    _refresh_unit,
+    _select,
+    _to_unit_last,
+    _update_unit,
+)
+
+D, Q, LANES = k62.D, k62.Q, k62.LANES
+BLOCK = k62.COUNT * LANES  # entries of one block
+STATE = k62.CACHE + 5 + Q  # the rows a unit keeps from step to step: state and cache
+
+
+@njit(cache=True, inline="always")
+def _offset(j):
+    """Where unit (or block lane) ``j``'s entries start in the flat array."""
+    return (j // LANES) * BLOCK + j % LANES
+
+
+@njit(cache=True)
+def _pack(C, Wt, L, v_res, cache, j, A, unit):
+    """Write unit ``j`` of the unit-last arrays (as in :mod:`ngpca._online_kernel`) and its
+    cached terms into lane ``unit`` of ``A``."""
+    o = _offset(unit)
+    for i in range(D):
+        A[o + (k62.C + i) * LANES] = C[i, j]
+    for l in range(Q):
+        A[o + (k62.L + l) * LANES] = L[l, j]
+        for i in range(D):
+            A[o + (k62.W + l * D + i) * LANES] = Wt[l, i, j]
+    A[o + k62.V * LANES] = v_res[j]
+    for r in range(5 + Q):
+        A[o + (k62.CACHE + r) * LANES] = cache[r, j]
+
+
+@njit(cache=True)
+def _unpack(A, unit, C, Wt, L, v_res, cache, j):
+    """The inverse of :func:`_pack`: lane ``unit`` of ``A`` into unit ``j`` of the arrays."""
+    o = _offset(unit)
+    for i in range(D):
+        C[i, j] = A[o + (k62.C + i) * LANES]
+    for l in range(Q):
+        L[l, j] = A[o + (k62.L + l) * LANES]
+        for i in range(D):
+            Wt[l, i, j] = A[o + (k62.W + l * D + i) * LANES]
+    v_res[j] = A[o + k62.V * LANES]
+    for r in range(5 + Q):
+        cache[r, j] = A[o + (k62.CACHE + r) * LANES]
+
+
+@njit(cache=True)
+def _log_volume(A, unit):
+    """Turn the product left in cache row 0 by the update into the log volume and
+    ``V^(2/d)`` (rows 0 and 1), as :func:`ngpca._online_kernel._log_volume` does."""
+    o = _offset(unit)
+    product = A[o + k62.CACHE * LANES]
+    if 1e-300 < product < 1e300:
+        log_volume = np.log(product)
+    else:
+        log_volume = 0.0
+        for l in range(Q):
+            log_volume += np.log(A[o + (k62.L + l) * LANES])
+        log_volume = log_volume + (D - Q) * np.log(A[o + (k62.CACHE + 2) * LANES])
+    A[o + k62.CACHE * LANES] = log_volume
+    A[o + (k62.CACHE + 1) * LANES] = np.exp(log_volume / D)
+
+
+@njit(cache=True)
+def _redo_lost(x, A, unit, floor, v_floor, work):
+    """Update lane ``unit``, which kept its state because RRLSA lost a direction, by the
+    scalar :func:`ngpca._online_kernel._update_unit` (``work``: its one-unit arrays)."""
+    C, Wt, L, v_res, cache, xi, y, residual, W_new, scratch = work
+    _unpack(A, unit, C, Wt, L, v_res, cache, 0)
+    o = _offset(unit)
+    for i in range(D):
+        xi[i, 0] = x[i] - C[i, 0]
+    for l in range(Q):
+        y[l, 0] = A[o + (k62.Y + l) * LANES]
+    residual[0] = A[o + k62.RESIDUAL * LANES]
+    alpha = A[o + k62.ALPHA * LANES]
+    _update_unit(0, C, Wt, L, v_res, xi, y, residual, alpha, floor, v_floor, W_new, scratch)
+    _refresh_unit(0, C, Wt, L, v_res, v_floor, cache)
+    _pack(C, Wt, L, v_res, cache, 0, A, unit)
+
+
+@njit(cache=True)
+def _finish(x, A, n, lost, floor, v_floor, work):
+    """After an update of lanes ``0..n-1``: their log volumes, then the lost ones redone."""
+    for unit in range(n):
+        _log_volume(A, unit)
+    if lost:
+        for unit in range(n):
+            if A[_offset(unit) + k62.LOST * LANES] != 0.0:
+                _redo_lost(x, A, unit, floor, v_floor, work)
+
+
+@njit(cache=True)
+def _cutoff_level(A, m):
+    """The cut-off level ``min_j B_j`` of :func:`ngpca._online_kernel._deviations`."""
+    centre, eigen, variance = np.inf, np.inf, np.inf
+    for j in range(m):
+        o = _offset(j)
+        s = 1.0 / max(A[o + k62.XX * LANES], 1e-300)
+        centre = min(centre, A[o + (k62.CACHE + 3) * LANES] * s)
+        eigen = min(eigen, A[o + (k62.CACHE + 4) * LANES] * s)
+        variance = min(variance, A[o + k62.V * LANES] * s)
+    return min(2.0**-54, 2.0**-55 * np.sqrt(centre), 2.0**-57 / Q * eigen,
+               2.0**-56 * min(variance, 1.0))
+
+
+@njit(cache=True)
+def _online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking, cutoff):
+    """:func:`ngpca._online_kernel._online_steps` for d = 6, q = 2 (the same arguments)."""
+    m = W.shape[0]
+    C, Wt, L = _to_unit_last(centers, W, lam)
+    v = v_res.copy()
+    v_floor = floor * (D - Q)
+    cache = np.empty((5 + Q, m))
+    _refresh(C, Wt, L, v, v_floor, cache, m)
+    n_blocks = (m + LANES - 1) // LANES
+    A = np.zeros(n_blocks * BLOCK)
+    for unit in range(n_blocks * LANES):  # the lanes past the last unit copy it
+        _pack(C, Wt, L, v, cache, min(unit, m - 1), A, unit)
+    gathered = A.copy()
+    work = (np.empty((D, 1)), np.empty((Q, D, 1)), np.empty((Q, 1)), np.empty(1),
+            np.empty((5 + Q, 1)), np.empty((D, 1)), np.empty((Q, 1)), np.empty(1),
+            np.empty((Q, D, 1)), np.empty((3 * D + 2, 1)))
+    dist = np.empty(m)
+    top = np.empty(m, np.int64)
+    buffer = np.empty(m, np.int64)
+    keys = np.empty(2 * m)
+    alpha = np.empty(m)
+    volume = ranking == _VOLUME
+    total = 0.0
+    for k in range(order.shape[0]):
+        x = P[order[k]]
+        k62.deviations(x, A, n_blocks, volume)
+        for j in range(m):
+            dist[j] = A[_offset(j) + k62.DIST * LANES]
+        level = _cutoff_level(A, m) if cutoff else -1.0
+        n = _rank_weights(eps_t[k], rho_t[k], level, alpha)
+        if 2 * n > m:  # skipping fewer than half the units saves less than it costs
+            n = _rank_weights(eps_t[k], rho_t[k], -1.0, alpha)
+        _select(dist, n, top, buffer, keys)
+        total += A[_offset(top[0]) + k62.RESIDUAL * LANES]
+        if n == m:
+            for r in range(m):
+                A[_offset(top[r]) + k62.ALPHA * LANES] = alpha[r]
+            lost = k62.update_blocks(x, A, n_blocks, floor, v_floor)
+            _finish(x, A, m, lost, floor, v_floor, work)
+        elif n < _SCALAR:
+            for r in range(n):
+                o = _offset(top[r])
+                A[o + k62.ALPHA * LANES] = alpha[r]
+                if k62.update_one(x, A, o, floor, v_floor):
+                    _redo_lost(x, A, top[r], floor, v_floor, work)
+                else:
+                    _log_volume(A, top[r])
+        else:
+            g_blocks = (n + LANES - 1) // LANES
+            for b in range(g_blocks * LANES):  # lanes past n: learning rate 0
+                o, rate = _offset(b), 0.0
+                if b < n:
+                    o_unit, rate = _offset(top[b]), alpha[b]
+                    for row in range(k62.ALPHA):
+                        gathered[o + row * LANES] = A[o_unit + row * LANES]
+                gathered[o + k62.ALPHA * LANES] = rate
+            lost = k62.update_blocks(x, gathered, g_blocks, floor, v_floor)
+            _finish(x, gathered, n, lost, floor, v_floor, work)
+            for b in range(n):
+                o, o_unit = _offset(b), _offset(top[b])
+                for row in range(STATE):
+                    A[o_unit + row * LANES] = gathered[o + row * LANES]
+    for j in range(m):
+        _unpack(A, j, C, Wt, L, v, cache, j)
+    _from_unit_last(C, Wt, L, centers, W, lam)
+    v_res[:] = v
+    return total / max(order.shape[0], 1)
