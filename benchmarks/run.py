@@ -26,7 +26,7 @@ from sklearn.mixture import GaussianMixture
 from app.arm.kinematics import Arm
 from app.arm.learned_kinematics import fit_kinematics, kinematics_errors, kinematics_patterns
 from app.resources import sample_path
-from ngpca import NGPCA, _online_kernel, online
+from ngpca import NGPCA, _online_fused, online
 from ngpca.datasets import make_demonstration
 from ngpca.io import load_demo
 from ngpca.sequence import Reproducer, fit_sequence, pairs, rollout
@@ -127,10 +127,10 @@ def main_table(P: np.ndarray) -> list[str]:
     """This project's figures on the 999 square pairs, and the peer's as ratios."""
     n_pairs = len(P)
     rate_numpy = online_rate(P, M_UNITS, 2_000, online.online_steps)
-    rate_kernel = online_rate(P, M_UNITS, 200_000, _online_kernel.online_steps)
+    rate_kernel = online_rate(P, M_UNITS, 200_000, _online_fused.online_steps)
     rate_untruncated = online_rate(
         P, M_UNITS, 200_000,
-        lambda *a: _online_kernel.online_steps(*a, cutoff=False), repeats=3)
+        lambda *a: _online_fused.online_steps(*a, cutoff=False), repeats=3)
     t_batch = batch_time(P, M_UNITS)
     t_online_fit = best_time(lambda: NGPCA(n_units=M_UNITS, n_components=Q).fit(P))
     P_big = square_pairs(100_000)
@@ -260,7 +260,7 @@ def scaling_table() -> list[str]:
     for n_pairs, m in [(1_000, 20), (10_000, 20), (100_000, 20), (1_000, 10), (1_000, 40),
                        (1_000, 80), (1_000, 160)]:
         P = square_pairs(n_pairs)
-        rate = online_rate(P, m, 50_000, _online_kernel.online_steps, repeats=3)
+        rate = online_rate(P, m, 50_000, _online_fused.online_steps, repeats=3)
         lines.append(f"| {n_pairs:,} | {m} | {rate:,.0f} | {1e6 / rate / m:.3f} "
                      f"| {batch_time(P, m, 2):.3f} s |")
     return lines

@@ -1,7 +1,8 @@
 """The online training of :mod:`ngpca._online_kernel` for d = 6, q = 2, fused and unrolled.
 
-:func:`ngpca._online_kernel.online_steps` runs this loop where the units have 6
-dimensions and 2 components; the result is bit for bit that of the generic loop
+:func:`online_steps`, the compiled training the estimator calls, runs this loop where the
+units have 6 dimensions and 2 components and the generic loop of
+:mod:`ngpca._online_kernel` otherwise; the result is bit for bit that of the generic loop
 (``tests/test_fused.py``). The generic loop makes a dozen passes over the units a step,
 each with its own short inner loop and temporaries; here a step makes two: one for the
 distances (:func:`ngpca._online_fused_d6q2.deviations`) and one that applies eq. 1, 5 and 4
@@ -31,9 +32,11 @@ import numpy as np
 from numba import njit
 
 from . import _online_fused_d6q2 as k62
+from . import _online_kernel
 from ._online_kernel import (
     _SCALAR,
     _VOLUME,
+    _arguments,
     _from_unit_last,
     _rank_weights,
     _refresh,
@@ -46,6 +49,16 @@ from ._online_kernel import (
 D, Q, LANES = k62.D, k62.Q, k62.LANES
 BLOCK = k62.COUNT * LANES  # entries of one block
 STATE = k62.CACHE + 5 + Q  # the rows a unit keeps from step to step: state and cache
+
+
+def online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor: float, ranking: str,
+                 cutoff: bool = True):
+    """:func:`ngpca._online_kernel.online_steps` (the same parameters and result), by the
+    fused loop where ``W`` has shape (m, 6, 2)."""
+    arguments = _arguments(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking,
+                           cutoff)
+    steps = _online_steps if W.shape[1:] == (D, Q) else _online_kernel._online_steps
+    return steps(*arguments)
 
 
 @njit(cache=True, inline="always")

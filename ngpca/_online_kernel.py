@@ -25,8 +25,9 @@ Layout: the state is copied into unit-last arrays, ``C`` (d, m), ``Wt`` (q, d, m
 of the same layout, updated there (vectorised over the block) and scattered back. Shapes:
 ``m`` units, ``d`` dimensions, ``q`` principal components.
 
-For d = 6, q = 2 (pairs of 3-D points) :func:`online_steps` runs the fused, unrolled loop
-of :mod:`ngpca._online_fused` instead, which gives the same result bit for bit.
+This loop serves every ``d`` and ``q``; for d = 6, q = 2 (pairs of 3-D points)
+:func:`ngpca._online_fused.online_steps`, the entry point the estimator uses, runs a fused,
+unrolled loop instead, which gives the same result bit for bit.
 """
 
 from __future__ import annotations
@@ -72,15 +73,18 @@ def online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor: float, r
     float
         Mean winner reconstruction error over these steps.
     """
+    return _online_steps(*_arguments(P, order, eps_t, rho_t, centers, W, lam, v_res, floor,
+                                     ranking, cutoff))
+
+
+def _arguments(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking, cutoff):
+    """The arguments of :func:`online_steps` checked and converted for the compiled loop."""
     if ranking not in RANKINGS:
         raise ValueError(f"ranking must be one of {list(RANKINGS)}; got {ranking!r}")
     for name, arr in (("centers", centers), ("W", W), ("lam", lam), ("v_res", v_res)):
         if arr.dtype != np.float64 or not arr.flags.c_contiguous:
             raise ValueError(f"{name} must be a C-contiguous float64 array (updated in place)")
-    steps = _online_steps
-    if W.shape[1:] == (6, 2):
-        from ._online_fused import _online_steps as steps
-    return steps(
+    return (
         np.ascontiguousarray(P, dtype=np.float64),
         np.ascontiguousarray(order, dtype=np.int64),
         np.ascontiguousarray(eps_t, dtype=np.float64),

@@ -553,7 +553,7 @@ def _fit_online(model: NGPCA, P, state, rng, callback, floor: float, publish):
     eps_t = online.Schedule(*model.eps, n_iter)(t)
     rho_t = online.Schedule(*model.rho, n_iter)(t)
     if model.backend == "numba":
-        from ._online_kernel import online_steps
+        from ._online_fused import online_steps
     else:
         online_steps = online.online_steps
     history = []

@@ -1,9 +1,10 @@
 """The compiled kernels (ngpca._online_kernel, ngpca._kernel) against the numpy references.
 
-Training: ``_online_kernel.online_steps`` (with and without the cut-off) and
-``online.online_steps`` run the same random pattern sequence in chunks and must agree on
-all four state arrays after every chunk. Recall: the compiled ``complete_one`` and
-``complete`` of ``ConstrainedRecall`` against ``complete_reference`` on random models.
+Training: ``_online_fused.online_steps`` (the generic kernel, or the fused loop where d = 6
+and q = 2; with and without the cut-off) and ``online.online_steps`` run the same random
+pattern sequence in chunks and must agree on all four state arrays after every chunk.
+Recall: the compiled ``complete_one`` and ``complete`` of ``ConstrainedRecall`` against
+``complete_reference`` on random models.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose, assert_array_equal
 
-from ngpca import _online_kernel, online
+from ngpca import _online_fused, online
 from ngpca.recall import ConstrainedRecall, mask_constraint
 
 RTOL = 1e-9
@@ -49,7 +50,7 @@ def run_both(P, state, order, eps_t, rho_t, chunks, floor, ranking, cutoff=True)
     for start, stop in zip(bounds[:-1], bounds[1:], strict=True):
         args = (P, order[start:stop], eps_t[start:stop], rho_t[start:stop])
         error_ref = online.online_steps(*args, *reference, floor, ranking)
-        error = _online_kernel.online_steps(*args, *compiled, floor, ranking, cutoff=cutoff)
+        error = _online_fused.online_steps(*args, *compiled, floor, ranking, cutoff=cutoff)
         assert error == pytest.approx(error_ref, rel=RTOL, abs=1e-300)
         for got, want in zip(compiled, reference, strict=True):
             assert_close(got, want)
@@ -119,15 +120,17 @@ def test_kernel_rejects_an_unknown_ranking():
     P = anisotropic_patterns(rng, 10, 3)
     state = online.initial_units(P, 3, 1, rng)
     with pytest.raises(ValueError, match="ranking"):
-        _online_kernel.online_steps(P, np.array([0]), np.array([0.1]), np.array([1.0]), *state,
-                             1e-9, "euclidean")
+        _online_fused.online_steps(P, np.array([0]), np.array([0.1]), np.array([1.0]), *state,
+                                   1e-9, "euclidean")
 
 
 def test_importing_ngpca_compiles_nothing():
     code = (
         "import ngpca, ngpca.recall, ngpca._kernel as k, ngpca._online_kernel as o\n"
+        "import ngpca._online_fused as f, ngpca._online_fused_d6q2 as g\n"
         "from numba.core.registry import CPUDispatcher\n"
-        "jitted = [f for m in (k, o) for f in vars(m).values() if isinstance(f, CPUDispatcher)]\n"
+        "jitted = [j for m in (k, o, f, g) for j in vars(m).values()\n"
+        "          if isinstance(j, CPUDispatcher)]\n"
         "assert jitted and not any(f.signatures for f in jitted), jitted\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
