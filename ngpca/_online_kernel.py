@@ -24,6 +24,10 @@ Layout: the state is copied into unit-last arrays, ``C`` (d, m), ``Wt`` (q, d, m
 (q, m). The units a step updates are gathered into the first ``n`` columns of block arrays
 of the same layout, updated there (vectorised over the block) and scattered back. Shapes:
 ``m`` units, ``d`` dimensions, ``q`` principal components.
+
+This loop serves every ``d`` and ``q``; for d = 6, q = 2 (pairs of 3-D points)
+:func:`ngpca._online_fused.online_steps`, the entry point the estimator uses, runs a fused,
+unrolled loop instead, which gives the same result bit for bit.
 """
 
 from __future__ import annotations
@@ -69,12 +73,18 @@ def online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor: float, r
     float
         Mean winner reconstruction error over these steps.
     """
+    return _online_steps(*_arguments(P, order, eps_t, rho_t, centers, W, lam, v_res, floor,
+                                     ranking, cutoff))
+
+
+def _arguments(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking, cutoff):
+    """The arguments of :func:`online_steps` checked and converted for the compiled loop."""
     if ranking not in RANKINGS:
         raise ValueError(f"ranking must be one of {list(RANKINGS)}; got {ranking!r}")
     for name, arr in (("centers", centers), ("W", W), ("lam", lam), ("v_res", v_res)):
         if arr.dtype != np.float64 or not arr.flags.c_contiguous:
             raise ValueError(f"{name} must be a C-contiguous float64 array (updated in place)")
-    return _online_steps(
+    return (
         np.ascontiguousarray(P, dtype=np.float64),
         np.ascontiguousarray(order, dtype=np.int64),
         np.ascontiguousarray(eps_t, dtype=np.float64),
