@@ -16,6 +16,10 @@ the studio train it (:func:`fit_verified`) and then judged against the planted, 
   path a start may also run along it to its end and come to rest there (within 4 mm of the
   path, the right way), counted at the step it is within E_th of where it rests
   (:func:`rests_at_end`);
+* on-path starts: from rest every spacing along the planted path, each way, the
+  reproduction must move on 5 spacings the right way within 20 steps, within 4 mm
+  (:func:`~ngpca.sequence.verify.on_path_stalls`, the verification's check, here against
+  the planted path);
 * timing: the correlation between the demonstrated and the reproduced speed at the same
   place (40 stretches of the path), and the reproduced over the demonstrated mean speed.
 
@@ -50,6 +54,7 @@ from ngpca.sequence.verify import (
     PathTrack,
     check_direction,
     far_start_returns,
+    on_path_stalls,
     wrong_way_fraction,
 )
 
@@ -182,9 +187,10 @@ def judge(shape: str, speed_ratio: float, noise: float, seed: int, directions) -
              for ratio in RATIOS}
     timing = (speed_match(clean, t, rollout(model, clean[0], 500), path)
               if speed_ratio > 1 else (np.nan, np.nan))
+    stalls, tried = on_path_stalls(model, track, spacing, TOLERANCE)
     return {"right_way": [not c.problem for c in checks], "problems": [c.problem for c in checks],
             "steps": steps, "verified": report.passed, "units": model.n_units,
-            "timing": timing}
+            "timing": timing, "on_path": (tried - len(stalls), tried)}
 
 
 def classes_table(seeds, shapes=()) -> None:
@@ -192,10 +198,12 @@ def classes_table(seeds, shapes=()) -> None:
     given)."""
     directions = np.random.default_rng(0).normal(size=(8, 3))
     started = time.perf_counter()
-    print("| class | shape | noise | right way fwd / rev | far starts back | median steps "
-          "at DDR " + " / ".join(map(str, RATIOS)) + " | verified | speed corr. | mean speed |")
-    print("| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
-    totals = {"right": 0, "cases": 0, "far": 0, "far_total": 0, "steps_1000": []}
+    print("| class | shape | noise | right way fwd / rev | on-path starts move on | far starts "
+          "back | median steps at DDR " + " / ".join(map(str, RATIOS)) + " | verified | speed "
+          "corr. | mean speed |")
+    print("| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+    totals = {"right": 0, "cases": 0, "far": 0, "far_total": 0, "steps_1000": [],
+              "moved": 0, "started": 0}
     for label, shape, speed_ratio in CASES:
         if shapes and shape not in shapes:
             continue
@@ -215,9 +223,10 @@ def classes_table(seeds, shapes=()) -> None:
                 timing = (f"{np.mean(corr):.2f} (lowest {min(corr):.2f}) "
                           f"| {min(means):.2f}-{max(means):.2f}")
             verified = sum(r["verified"] for r in runs)
+            moved, started = (sum(r["on_path"][k] for r in runs) for k in (0, 1))
             print(f"| {label} | {shape} | {noise * 1000:.0f} mm | {fwd}/{len(runs)} / "
-                  f"{rev}/{len(runs)} | {back}/{total} | {medians} | {verified}/{len(runs)} "
-                  f"| {timing} |", flush=True)
+                  f"{rev}/{len(runs)} | {moved}/{started} | {back}/{total} | {medians} "
+                  f"| {verified}/{len(runs)} | {timing} |", flush=True)
             for r in runs:
                 for problem in r["problems"]:
                     if problem:
@@ -227,7 +236,10 @@ def classes_table(seeds, shapes=()) -> None:
             totals["far"] += back
             totals["far_total"] += total
             totals["steps_1000"] += [n for r in runs for n in r["steps"][1000]]
-    print(f"\nright way {totals['right']}/{totals['cases']}; far starts back "
+            totals["moved"] += moved
+            totals["started"] += started
+    print(f"\nright way {totals['right']}/{totals['cases']}; on-path starts move on "
+          f"{totals['moved']}/{totals['started']}; far starts back "
           f"{totals['far']}/{totals['far_total']} "
           f"({100 * totals['far'] / totals['far_total']:.1f} %); median steps at DDR 1000 "
           f"{np.median(totals['steps_1000']):.0f}; seeds {tuple(seeds)}; "

@@ -496,8 +496,10 @@ def on_path_stalls(model: NGPCA, track: PathTrack, spacing: float, tolerance: fl
 
     A start moves on if, within ``ON_PATH_STEPS`` steps, it goes ``MOVES_ON`` spacings the
     right way along the path (tracked from its place, on either branch at a crossing),
-    within ``tolerance`` of it, with at most ``MAX_WRONG_WAY`` of its steps backwards. On an
-    open path only the places with that much path ahead are started.
+    within ``tolerance`` of it. Single steps back are not counted against it: started from
+    rest, the memory holds no direction, and the first steps may go back a little before
+    the motion sets in (the direction checks judge the order over whole loops). On an open
+    path only the places with that much path ahead are started.
 
     Returns
     -------
@@ -524,8 +526,7 @@ def on_path_stalls(model: NGPCA, track: PathTrack, spacing: float, tolerance: fl
             for s0 in track.branches(start, tolerance):
                 s, distance = track.follow(positions, s0)
                 progress = sign * track.wrap(np.diff(s))
-                if (progress.sum() >= MOVES_ON * spacing and distance.max() <= tolerance
-                        and wrong_way_fraction(progress, spacing) <= MAX_WRONG_WAY):
+                if progress.sum() >= MOVES_ON * spacing and distance.max() <= tolerance:
                     moved = True
                     break
             if not moved:
