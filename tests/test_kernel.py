@@ -128,8 +128,9 @@ def test_importing_ngpca_compiles_nothing():
     code = (
         "import ngpca, ngpca.recall, ngpca._kernel as k, ngpca._online_kernel as o\n"
         "import ngpca._online_fused as f, ngpca._online_fused_d6q2 as g\n"
+        "import ngpca.sequence._tracking as t\n"
         "from numba.core.registry import CPUDispatcher\n"
-        "jitted = [j for m in (k, o, f, g) for j in vars(m).values()\n"
+        "jitted = [j for m in (k, o, f, g, t) for j in vars(m).values()\n"
         "          if isinstance(j, CPUDispatcher)]\n"
         "assert jitted and not any(f.signatures for f in jitted), jitted\n"
     )

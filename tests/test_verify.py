@@ -7,7 +7,7 @@ import copy
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ngpca import NGPCA
@@ -174,6 +174,21 @@ def test_a_steady_demonstration_has_no_speed_profile_to_follow():
     s = np.arange(0.0, track.length, 0.003)
     times = np.r_[0.0, np.cumsum(np.random.default_rng(0).uniform(0.5, 2.0, len(s) - 1))]
     assert np.isnan(speed_correlation(track, shown, s, times))
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 10_000), n=st.integers(2, 120), dim=st.integers(2, 3),
+       closed=st.booleans(), reach=st.floats(0.3, 3.0))
+def test_the_compiled_tracker_places_points_as_the_numpy_reference_does(seed, n, dim, closed,
+                                                                        reach):
+    rng = np.random.default_rng(seed)
+    path = np.cumsum(rng.normal(size=(n, dim)) * 0.003, axis=0)
+    track = PathTrack(path, closed, 0.003 * reach)
+    points = path[rng.integers(0, n, 25)] + rng.normal(size=(25, dim)) * 0.002
+    s0 = rng.uniform(0.0, track.length)
+    for got, expected in zip(track.follow(points, s0), track.follow_reference(points, s0),
+                             strict=True):
+        np.testing.assert_array_equal(got, expected)
 
 
 def report_with_speed(correlation):

@@ -323,7 +323,18 @@ class PathTrack:
         return float(self.S[seg] + f[k] * (self.S[seg + 1] - self.S[seg])), float(d[k])
 
     def follow(self, points: np.ndarray, s0: float) -> tuple[np.ndarray, np.ndarray]:
-        """Tracked places and distances of ``points`` starting near ``s0``."""
+        """Tracked places and distances of ``points`` starting near ``s0``: each point's
+        place on the segments near the last place (compiled, :mod:`._tracking`; the same
+        numbers as :meth:`follow_reference`)."""
+        from . import _tracking  # compiled on first use: importing ngpca stays light
+
+        return _tracking.follow(self.a, self.ab, self.S, self.mid, self.length, self.closed,
+                                self.reach, np.ascontiguousarray(points, dtype=float),
+                                float(s0))
+
+    def follow_reference(self, points: np.ndarray, s0: float
+                         ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`follow` point by point with :meth:`place` (the reference)."""
         s, places, distances = s0, [], []
         for point in points:
             segments = np.flatnonzero(np.abs(self.wrap(self.mid - s)) <= self.reach)
