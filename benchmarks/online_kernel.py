@@ -1,10 +1,13 @@
-"""The generic and the fused (d = 6, q = 2) online training loop, side by side in one process.
+"""The generic and the fused online training loops, side by side in one process, per shape.
 
-Run as ``python -m benchmarks.online_kernel`` from the repository root. Both loops train
-from the same fresh state on the 999 square pairs with the schedule of
-:func:`benchmarks.run.online_rate` (eps 0.5 -> 0.001, rho 2.0 -> 0.01), alternating
-generic and fused runs so that a busy machine slows both alike; each rate is the best of
-five. The fused loop must end in the generic loop's state bit for bit.
+Run as ``python -m benchmarks.online_kernel`` from the repository root. For each shape with
+a fused loop (``ngpca._fused_codegen.SHAPES``) both loops train from the same fresh state
+with the schedule of :func:`benchmarks.run.online_rate` (eps 0.5 -> 0.001, rho 2.0 ->
+0.01), alternating generic and fused runs so that a busy machine slows both alike; each
+rate is the best of five. The fused loop must end in the generic loop's state bit for bit.
+The patterns: the 999 square pairs (d = 6), windows of 4 points of the same square
+(d = 12) and the learned kinematics' patterns of the default arm (d = 10, q = 7), each
+with a unit count that its users train.
 """
 
 from __future__ import annotations
@@ -13,15 +16,33 @@ import time
 
 import numpy as np
 
+from app.arm.kinematics import Arm
+from app.arm.learned_kinematics import kinematics_patterns
 from ngpca import _online_fused, _online_kernel, online
+from ngpca.datasets import make_demonstration
 from ngpca.online import RANKINGS
+from ngpca.sequence import windows
 
-from .run import Q, square_pairs
-
-CASES = ((20, 200_000), (160, 50_000))  # (units, steps)
+from .run import square_pairs
 
 
-def rates(P: np.ndarray, m: int, n_steps: int, repeats: int = 5):
+def square_windows(n_windows: int, window: int = 4) -> np.ndarray:
+    """Windows of ``window`` points of the noisy square of :func:`square_pairs`."""
+    n_samples = n_windows + window - 1
+    _, X, _ = make_demonstration("square", n_samples=n_samples, laps=4.0 * n_samples / 1000,
+                                 seed=0)
+    return windows(X, window)
+
+
+def kinematics(n: int) -> np.ndarray:
+    """``n`` patterns of the learned kinematics (joint angles and hand position), scaled
+    into [0, 1] as :func:`app.arm.learned_kinematics.fit_kinematics` scales them."""
+    P = kinematics_patterns(Arm.load(), n, np.random.default_rng([0, 0]))
+    spread = P.max(axis=0) - P.min(axis=0)
+    return (P - P.min(axis=0)) / np.where(spread > 0, spread, 1.0)
+
+
+def rates(P: np.ndarray, m: int, q: int, n_steps: int, repeats: int = 5):
     """Patterns per second of the generic and the fused loop; and whether they agree."""
     rng = np.random.default_rng(0)
     order = rng.integers(0, len(P), n_steps)
@@ -29,8 +50,8 @@ def rates(P: np.ndarray, m: int, n_steps: int, repeats: int = 5):
     eps_t = online.Schedule(0.5, 0.001, n_steps)(t)
     rho_t = online.Schedule(2.0, 0.01, n_steps)(t)
     floor = 1e-9 * float(P.var(axis=0).mean())
-    start = online.initial_units(P, m, Q, np.random.default_rng(1))
-    loops = (_online_kernel._online_steps, _online_fused._online_steps)
+    start = online.initial_units(P, m, q, np.random.default_rng(1))
+    loops = (_online_kernel._online_steps, _online_fused.fused_loop(P.shape[1], q)._online_steps)
     best, states = [np.inf, np.inf], [None, None]
     for repeat in range(repeats + 1):  # the first round compiles (or loads the cache)
         for which, steps in enumerate(loops):
@@ -45,12 +66,19 @@ def rates(P: np.ndarray, m: int, n_steps: int, repeats: int = 5):
 
 
 def main() -> None:
-    P = square_pairs(999)
-    print("| m | generic, patterns/s | fused, patterns/s | fused / generic | bit for bit |")
-    print("| ---: | ---: | ---: | ---: | --- |")
-    for m, n_steps in CASES:
-        generic, fused, same = rates(P, m, n_steps)
-        print(f"| {m} | {generic:,.0f} | {fused:,.0f} | {fused / generic:.2f} | {same} |")
+    pairs, windows_4, arm = square_pairs(999), square_windows(997), kinematics(20_000)
+    cases = (  # (patterns, q, units, steps)
+        (pairs, 2, 20, 200_000), (pairs, 2, 160, 50_000),
+        (windows_4, 2, 30, 20_000), (windows_4, 2, 30, 200_000),
+        (arm, 7, 160, 50_000),
+    )
+    print("| d | q | m | steps | generic, patterns/s | fused, patterns/s | fused / generic "
+          "| bit for bit |")
+    print("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |")
+    for P, q, m, n_steps in cases:
+        generic, fused, same = rates(P, m, q, n_steps)
+        print(f"| {P.shape[1]} | {q} | {m} | {n_steps:,} | {generic:,.0f} | {fused:,.0f} "
+              f"| {fused / generic:.2f} | {same} |", flush=True)
 
 
 if __name__ == "__main__":

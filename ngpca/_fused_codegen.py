@@ -1,8 +1,8 @@
 """Source generator of the fused online kernels for one (d, q), unrolled over d and q.
 
-``python -m ngpca._fused_codegen`` writes :mod:`ngpca._online_fused_d6q2` (d = 6, q = 2,
-the shape of the paper's pairs of 3-D points); ``tests/test_fused.py`` checks that the
-committed file is what this module generates. The generated functions are the two passes
+``python -m ngpca._fused_codegen`` writes one module per shape of :data:`SHAPES`, e.g.
+:mod:`ngpca._online_fused_d6q2`; ``tests/test_fused.py`` checks that each committed file is
+what this module generates. The generated functions are the two passes
 of :mod:`ngpca._online_fused` over the blocked state (its docstring gives the layout):
 
 * ``deviations(x, A, n_blocks, volume)``: :func:`ngpca._online_kernel._deviations` of every
@@ -25,6 +25,11 @@ from __future__ import annotations
 from pathlib import Path
 
 LANES = 4  # units per block: one 256-bit vector of doubles
+SHAPES = (
+    (6, 2),  # the paper's pairs of 3-D points
+    (12, 2),  # windows of 4 points of ngpca.sequence.fit_sequence
+    (10, 7),  # the learned kinematics of a 7-joint arm (app.arm.learned_kinematics)
+)
 
 
 class Rows:
@@ -119,8 +124,8 @@ def _update(r: Rows) -> list[str]:
     body += ["smallest_c = smallest_c if v_new >= v_floor else 0.0", "smallest_w = np.inf"]
     body += [f"smallest_w = min(smallest_w, lam_new{l} * abs(u{l}_{i}))"
              for l in range(q) for i in range(d)]
-    body.append("product = 1.0" + "".join(f" * lam_new{l}" for l in range(q))
-                + " * sigma2" * (d - q))
+    factors = [f"lam_new{l}" for l in range(q)] + ["sigma2"] * (d - q)
+    body += [f"product = 1.0 * {factors[0]}"] + [f"product = product * {f}" for f in factors[1:]]
     body.append("# a unit that lost a direction keeps its state (the driver redoes it)")
     body += [f"{_at(r.C + i)} = c{i} if lost else c_new{i}" for i in range(d)]
     for l in range(q):
@@ -203,4 +208,5 @@ def module_path(d: int, q: int) -> Path:
 
 
 if __name__ == "__main__":
-    module_path(6, 2).write_text(module_source(6, 2))
+    for shape in SHAPES:
+        module_path(*shape).write_text(module_source(*shape))

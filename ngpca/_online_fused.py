@@ -1,14 +1,17 @@
-"""The online training of :mod:`ngpca._online_kernel` for d = 6, q = 2, fused and unrolled.
+"""The online training of :mod:`ngpca._online_kernel`, fused and unrolled for a few shapes.
 
 :func:`online_steps`, the compiled training the estimator calls, runs this loop where the
-units have 6 dimensions and 2 components and the generic loop of
+units have one of the shapes of :data:`ngpca._fused_codegen.SHAPES` (d = 6, q = 2: pairs of
+3-D points; d = 12, q = 2: the windows of 4 points of :func:`ngpca.sequence.fit_sequence`;
+d = 10, q = 7: the learned kinematics of a 7-joint arm) and the generic loop of
 :mod:`ngpca._online_kernel` otherwise; the result is bit for bit that of the generic loop
 (``tests/test_fused.py``). The generic loop makes a dozen passes over the units a step,
 each with its own short inner loop and temporaries; here a step makes two: one for the
-distances (:func:`ngpca._online_fused_d6q2.deviations`) and one that applies eq. 1, 5 and 4
-and recomputes the cached terms (``update_blocks``), each unit's entries held in local
-variables in between. Those two are generated source (:mod:`ngpca._fused_codegen`),
-unrolled over d and q so that LLVM vectorises them over the units.
+distances (``deviations`` of the shape's generated module, e.g.
+:mod:`ngpca._online_fused_d6q2`) and one that applies eq. 1, 5 and 4 and recomputes the
+cached terms (``update_blocks``), each unit's entries held in local variables in between.
+Those two are generated source (:mod:`ngpca._fused_codegen`), unrolled over d and q so that
+LLVM vectorises them over the units.
 
 Layout: one flat array ``A`` of blocks of ``LANES`` units. Entry ``r`` (a row index of
 :class:`ngpca._fused_codegen.Rows`: centre, eigenvectors, eigenvalues, ``v_res``, the
@@ -24,15 +27,23 @@ and then updates every unit in place, or gathers the ``n`` it updates into the b
 a second array, updates those and writes them back, or (fewer than ``_SCALAR``) updates
 them one by one with the same code. The logarithm and exponential of the log volume, which
 LLVM cannot vectorise, run afterwards in a scalar loop.
+
+One loop per shape: the functions of the loop below are templates, which :func:`_driver`
+compiles once per shape with that shape's generated module (``kernels``) and sizes (``D``, ``Q``,
+``BLOCK``, ``STATE``) as numba globals, that is as constants of the compiled code.
 """
 
 from __future__ import annotations
 
+import importlib
+import types
+
 import numpy as np
 from numba import njit
 
-from . import _online_fused_d6q2 as k62
-from . import _online_kernel
+from . import _fused_codegen, _online_kernel
+from . import _online_fused_d6q2 as kernels
+from ._fused_codegen import LANES
 from ._online_kernel import (
     _SCALAR,
     _VOLUME,
@@ -46,76 +57,125 @@ from ._online_kernel import (
     _update_unit,
 )
 
-D, Q, LANES = k62.D, k62.Q, k62.LANES
-BLOCK = k62.COUNT * LANES  # entries of one block
-STATE = k62.CACHE + 5 + Q  # the rows a unit keeps from step to step: state and cache
+# The templates read the generated ``kernels`` and the sizes of one shape as globals:
+# these are d = 6, q = 2's; each shape's compiled copies have that shape's (see _driver).
+D, Q = kernels.D, kernels.Q
+BLOCK = kernels.COUNT * LANES  # entries of one block
+STATE = kernels.CACHE + 5 + Q  # the rows a unit keeps from step to step: state and cache
+_TEMPLATES: dict[str, dict] = {}  # the functions compiled per shape: name -> numba options
+_DRIVERS: dict[tuple[int, int], types.SimpleNamespace] = {}  # (d, q) -> compiled functions
 
 
 def online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor: float, ranking: str,
                  cutoff: bool = True):
     """:func:`ngpca._online_kernel.online_steps` (the same parameters and result), by the
-    fused loop where ``W`` has shape (m, 6, 2)."""
+    fused loop where ``W`` has the shape (m, d, q) of a generated module."""
     arguments = _arguments(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking,
                            cutoff)
-    steps = _online_steps if W.shape[1:] == (D, Q) else _online_kernel._online_steps
-    return steps(*arguments)
+    d, q = W.shape[1:]
+    if (d, q) in _fused_codegen.SHAPES:
+        return fused_loop(d, q)._online_steps(*arguments)
+    return _online_kernel._online_steps(*arguments)
 
 
-@njit(cache=True, inline="always")
+def fused_loop(d: int, q: int) -> types.SimpleNamespace:
+    """The compiled functions of the fused loop for ``d`` dimensions and ``q`` components.
+
+    Built on the first call for a shape and kept; compiled (or loaded from numba's cache)
+    on their first call. ``_online_steps`` among them is
+    :func:`ngpca._online_kernel._online_steps` for that shape (the same arguments).
+    """
+    if (d, q) not in _DRIVERS:
+        name = _fused_codegen.module_path(d, q).stem
+        _DRIVERS[d, q] = _driver(importlib.import_module(f".{name}", __package__))
+    return _DRIVERS[d, q]
+
+
+def _driver(kernels: types.ModuleType) -> types.SimpleNamespace:
+    """The template functions compiled for the generated ``kernels`` of one shape.
+
+    Each template is re-created with its own globals, this module's with ``kernels``, the sizes
+    of its shape and the other templates' compiled copies put in, so numba sees them as
+    constants. The copies' names carry the shape (``_online_steps_d6q2``), which keeps the
+    shapes apart in numba's on-disk cache (a cache file is named by the function's name).
+    """
+    namespace = dict(globals(), kernels=kernels, D=kernels.D, Q=kernels.Q,
+                     BLOCK=kernels.COUNT * LANES, STATE=kernels.CACHE + 5 + kernels.Q)
+    for name, options in _TEMPLATES.items():
+        template = globals()[name]
+        function = types.FunctionType(template.__code__, namespace, name)
+        function.__qualname__ = f"{name}_d{kernels.D}q{kernels.Q}"
+        function.__doc__ = template.__doc__
+        namespace[name] = njit(cache=True, **options)(function)
+    return types.SimpleNamespace(**{name: namespace[name] for name in _TEMPLATES})
+
+
+def _template(**options):
+    """Make the decorated function a template of :func:`_driver` (compiled with the numba
+    ``options`` besides ``cache=True``)."""
+
+    def register(function):
+        _TEMPLATES[function.__name__] = options
+        return function
+
+    return register
+
+
+@_template(inline="always")
 def _offset(j):
     """Where unit (or block lane) ``j``'s entries start in the flat array."""
     return (j // LANES) * BLOCK + j % LANES
 
 
-@njit(cache=True)
+@_template()
 def _pack(C, Wt, L, v_res, cache, j, A, unit):
     """Write unit ``j`` of the unit-last arrays (as in :mod:`ngpca._online_kernel`) and its
     cached terms into lane ``unit`` of ``A``."""
     o = _offset(unit)
     for i in range(D):
-        A[o + (k62.C + i) * LANES] = C[i, j]
+        A[o + (kernels.C + i) * LANES] = C[i, j]
     for l in range(Q):
-        A[o + (k62.L + l) * LANES] = L[l, j]
+        A[o + (kernels.L + l) * LANES] = L[l, j]
         for i in range(D):
-            A[o + (k62.W + l * D + i) * LANES] = Wt[l, i, j]
-    A[o + k62.V * LANES] = v_res[j]
+            A[o + (kernels.W + l * D + i) * LANES] = Wt[l, i, j]
+    A[o + kernels.V * LANES] = v_res[j]
     for r in range(5 + Q):
-        A[o + (k62.CACHE + r) * LANES] = cache[r, j]
+        A[o + (kernels.CACHE + r) * LANES] = cache[r, j]
 
 
-@njit(cache=True)
+@_template()
 def _unpack(A, unit, C, Wt, L, v_res, cache, j):
     """The inverse of :func:`_pack`: lane ``unit`` of ``A`` into unit ``j`` of the arrays."""
     o = _offset(unit)
     for i in range(D):
-        C[i, j] = A[o + (k62.C + i) * LANES]
+        C[i, j] = A[o + (kernels.C + i) * LANES]
     for l in range(Q):
-        L[l, j] = A[o + (k62.L + l) * LANES]
+        L[l, j] = A[o + (kernels.L + l) * LANES]
         for i in range(D):
-            Wt[l, i, j] = A[o + (k62.W + l * D + i) * LANES]
-    v_res[j] = A[o + k62.V * LANES]
+            Wt[l, i, j] = A[o + (kernels.W + l * D + i) * LANES]
+    v_res[j] = A[o + kernels.V * LANES]
     for r in range(5 + Q):
-        cache[r, j] = A[o + (k62.CACHE + r) * LANES]
+        cache[r, j] = A[o + (kernels.CACHE + r) * LANES]
 
 
-@njit(cache=True)
+@_template()
 def _log_volume(A, unit):
     """Turn the product left in cache row 0 by the update into the log volume and
     ``V^(2/d)`` (rows 0 and 1), as :func:`ngpca._online_kernel._log_volume` does."""
     o = _offset(unit)
-    product = A[o + k62.CACHE * LANES]
+    product = A[o + kernels.CACHE * LANES]
     if 1e-300 < product < 1e300:
         log_volume = np.log(product)
     else:
         log_volume = 0.0
         for l in range(Q):
-            log_volume += np.log(A[o + (k62.L + l) * LANES])
-        log_volume = log_volume + (D - Q) * np.log(A[o + (k62.CACHE + 2) * LANES])
-    A[o + k62.CACHE * LANES] = log_volume
-    A[o + (k62.CACHE + 1) * LANES] = np.exp(log_volume / D)
+            log_volume += np.log(A[o + (kernels.L + l) * LANES])
+        log_volume = log_volume + (D - Q) * np.log(A[o + (kernels.CACHE + 2) * LANES])
+    A[o + kernels.CACHE * LANES] = log_volume
+    A[o + (kernels.CACHE + 1) * LANES] = np.exp(log_volume / D)
 
 
-@njit(cache=True)
+@_template()
 def _redo_lost(x, A, unit, floor, v_floor, work):
     """Update lane ``unit``, which kept its state because RRLSA lost a direction, by the
     scalar :func:`ngpca._online_kernel._update_unit` (``work``: its one-unit arrays)."""
@@ -125,42 +185,43 @@ def _redo_lost(x, A, unit, floor, v_floor, work):
     for i in range(D):
         xi[i, 0] = x[i] - C[i, 0]
     for l in range(Q):
-        y[l, 0] = A[o + (k62.Y + l) * LANES]
-    residual[0] = A[o + k62.RESIDUAL * LANES]
-    alpha = A[o + k62.ALPHA * LANES]
+        y[l, 0] = A[o + (kernels.Y + l) * LANES]
+    residual[0] = A[o + kernels.RESIDUAL * LANES]
+    alpha = A[o + kernels.ALPHA * LANES]
     _update_unit(0, C, Wt, L, v_res, xi, y, residual, alpha, floor, v_floor, W_new, scratch)
     _refresh_unit(0, C, Wt, L, v_res, v_floor, cache)
     _pack(C, Wt, L, v_res, cache, 0, A, unit)
 
 
-@njit(cache=True)
+@_template()
 def _finish(x, A, n, lost, floor, v_floor, work):
     """After an update of lanes ``0..n-1``: their log volumes, then the lost ones redone."""
     for unit in range(n):
         _log_volume(A, unit)
     if lost:
         for unit in range(n):
-            if A[_offset(unit) + k62.LOST * LANES] != 0.0:
+            if A[_offset(unit) + kernels.LOST * LANES] != 0.0:
                 _redo_lost(x, A, unit, floor, v_floor, work)
 
 
-@njit(cache=True)
+@_template()
 def _cutoff_level(A, m):
     """The cut-off level ``min_j B_j`` of :func:`ngpca._online_kernel._deviations`."""
     centre, eigen, variance = np.inf, np.inf, np.inf
     for j in range(m):
         o = _offset(j)
-        s = 1.0 / max(A[o + k62.XX * LANES], 1e-300)
-        centre = min(centre, A[o + (k62.CACHE + 3) * LANES] * s)
-        eigen = min(eigen, A[o + (k62.CACHE + 4) * LANES] * s)
-        variance = min(variance, A[o + k62.V * LANES] * s)
+        s = 1.0 / max(A[o + kernels.XX * LANES], 1e-300)
+        centre = min(centre, A[o + (kernels.CACHE + 3) * LANES] * s)
+        eigen = min(eigen, A[o + (kernels.CACHE + 4) * LANES] * s)
+        variance = min(variance, A[o + kernels.V * LANES] * s)
     return min(2.0**-54, 2.0**-55 * np.sqrt(centre), 2.0**-57 / Q * eigen,
                2.0**-56 * min(variance, 1.0))
 
 
-@njit(cache=True)
+@_template()
 def _online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking, cutoff):
-    """:func:`ngpca._online_kernel._online_steps` for d = 6, q = 2 (the same arguments)."""
+    """:func:`ngpca._online_kernel._online_steps` for units of shape (``D``, ``Q``) (the same
+    arguments)."""
     m = W.shape[0]
     C, Wt, L = _to_unit_last(centers, W, lam)
     v = v_res.copy()
@@ -184,25 +245,25 @@ def _online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking
     total = 0.0
     for k in range(order.shape[0]):
         x = P[order[k]]
-        k62.deviations(x, A, n_blocks, volume)
+        kernels.deviations(x, A, n_blocks, volume)
         for j in range(m):
-            dist[j] = A[_offset(j) + k62.DIST * LANES]
+            dist[j] = A[_offset(j) + kernels.DIST * LANES]
         level = _cutoff_level(A, m) if cutoff else -1.0
         n = _rank_weights(eps_t[k], rho_t[k], level, alpha)
         if 2 * n > m:  # skipping fewer than half the units saves less than it costs
             n = _rank_weights(eps_t[k], rho_t[k], -1.0, alpha)
         _select(dist, n, top, buffer, keys)
-        total += A[_offset(top[0]) + k62.RESIDUAL * LANES]
+        total += A[_offset(top[0]) + kernels.RESIDUAL * LANES]
         if n == m:
             for r in range(m):
-                A[_offset(top[r]) + k62.ALPHA * LANES] = alpha[r]
-            lost = k62.update_blocks(x, A, n_blocks, floor, v_floor)
+                A[_offset(top[r]) + kernels.ALPHA * LANES] = alpha[r]
+            lost = kernels.update_blocks(x, A, n_blocks, floor, v_floor)
             _finish(x, A, m, lost, floor, v_floor, work)
         elif n < _SCALAR:
             for r in range(n):
                 o = _offset(top[r])
-                A[o + k62.ALPHA * LANES] = alpha[r]
-                if k62.update_one(x, A, o, floor, v_floor):
+                A[o + kernels.ALPHA * LANES] = alpha[r]
+                if kernels.update_one(x, A, o, floor, v_floor):
                     _redo_lost(x, A, top[r], floor, v_floor, work)
                 else:
                     _log_volume(A, top[r])
@@ -212,10 +273,10 @@ def _online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking
                 o, rate = _offset(b), 0.0
                 if b < n:
                     o_unit, rate = _offset(top[b]), alpha[b]
-                    for row in range(k62.ALPHA):
+                    for row in range(kernels.ALPHA):
                         gathered[o + row * LANES] = A[o_unit + row * LANES]
-                gathered[o + k62.ALPHA * LANES] = rate
-            lost = k62.update_blocks(x, gathered, g_blocks, floor, v_floor)
+                gathered[o + kernels.ALPHA * LANES] = rate
+            lost = kernels.update_blocks(x, gathered, g_blocks, floor, v_floor)
             _finish(x, gathered, n, lost, floor, v_floor, work)
             for b in range(n):
                 o, o_unit = _offset(b), _offset(top[b])

@@ -224,7 +224,12 @@ def update_blocks(x, A, n_blocks, floor, v_floor):
             smallest_w = min(smallest_w, lam_new1 * abs(u1_3))
             smallest_w = min(smallest_w, lam_new1 * abs(u1_4))
             smallest_w = min(smallest_w, lam_new1 * abs(u1_5))
-            product = 1.0 * lam_new0 * lam_new1 * sigma2 * sigma2 * sigma2 * sigma2
+            product = 1.0 * lam_new0
+            product = product * lam_new1
+            product = product * sigma2
+            product = product * sigma2
+            product = product * sigma2
+            product = product * sigma2
             # a unit that lost a direction keeps its state (the driver redoes it)
             A[o + 0] = c0 if lost else c_new0
             A[o + 4] = c1 if lost else c_new1
@@ -404,7 +409,12 @@ def update_one(x, A, o, floor, v_floor):
     smallest_w = min(smallest_w, lam_new1 * abs(u1_3))
     smallest_w = min(smallest_w, lam_new1 * abs(u1_4))
     smallest_w = min(smallest_w, lam_new1 * abs(u1_5))
-    product = 1.0 * lam_new0 * lam_new1 * sigma2 * sigma2 * sigma2 * sigma2
+    product = 1.0 * lam_new0
+    product = product * lam_new1
+    product = product * sigma2
+    product = product * sigma2
+    product = product * sigma2
+    product = product * sigma2
     # a unit that lost a direction keeps its state (the driver redoes it)
     A[o + 0] = c0 if lost else c_new0
     A[o + 4] = c1 if lost else c_new1

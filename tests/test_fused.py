@@ -1,9 +1,9 @@
-"""The fused d = 6, q = 2 training loop (ngpca._online_fused) against the generic kernel.
+"""The fused training loops (ngpca._online_fused) against the generic kernel, every shape.
 
-Both run the same steps; the fused loop must give the generic loop's state and error bit
-for bit, on every path of a step (every unit updated, a gathered block of units, units one
-by one) and where RRLSA loses a direction. The generated kernels must be what
-``ngpca._fused_codegen`` generates.
+For each shape of ``ngpca._fused_codegen.SHAPES`` both loops run the same steps; the fused
+loop must give the generic loop's state and error bit for bit, on every path of a step
+(every unit updated, a gathered block of units, units one by one) and where RRLSA loses a
+direction. The generated kernels must be what ``ngpca._fused_codegen`` generates.
 """
 
 from __future__ import annotations
@@ -19,6 +19,8 @@ from ngpca.online import RANKINGS
 
 from .test_kernel import anisotropic_patterns, schedules
 
+SHAPES = _fused_codegen.SHAPES
+
 
 def assert_same_steps(P, state, order, eps_t, rho_t, floor, ranking, cutoff=True):
     """Run the generic and the fused loop on copies of ``state``; they must agree exactly."""
@@ -27,35 +29,60 @@ def assert_same_steps(P, state, order, eps_t, rho_t, floor, ranking, cutoff=True
     args = (P, order, eps_t, rho_t)
     code = RANKINGS.index(ranking)
     error = _online_kernel._online_steps(*args, *generic, floor, code, cutoff)
-    error_fused = _online_fused._online_steps(*args, *fused, floor, code, cutoff)
+    fused_steps = _online_fused.fused_loop(*state[1].shape[1:])._online_steps
+    error_fused = fused_steps(*args, *fused, floor, code, cutoff)
     assert error_fused == error
     for got, want in zip(fused, generic, strict=True):
         assert_array_equal(got, want)
 
 
-def test_generated_kernels_are_up_to_date():
-    assert _fused_codegen.module_path(6, 2).read_text() == _fused_codegen.module_source(6, 2)
+@pytest.mark.parametrize("shape", SHAPES)
+def test_generated_kernels_are_up_to_date(shape):
+    assert _fused_codegen.module_path(*shape).read_text() == _fused_codegen.module_source(*shape)
+
+
+def test_every_generated_module_is_a_shape():
+    generated = sorted(_fused_codegen.module_path(6, 2).parent.glob("_online_fused_d*q*.py"))
+    assert generated == sorted(_fused_codegen.module_path(*shape) for shape in SHAPES)
+
+
+@pytest.mark.parametrize("shape", SHAPES)
+def test_the_entry_point_runs_the_fused_loop(shape, monkeypatch):
+    """``online_steps`` takes the fused loop for a generated shape, the generic one else."""
+    called = []
+    monkeypatch.setattr(_online_kernel, "_online_steps", lambda *a: called.append(a) or 0.0)
+    rng = np.random.default_rng(0)
+    d, q = shape
+    for shape_run, fused in (((d, q), True), ((d + 1, q), False)):
+        P = anisotropic_patterns(rng, 30, shape_run[0])
+        state = online.initial_units(P, 5, shape_run[1], rng)
+        _online_fused.online_steps(P, np.array([0]), np.array([0.1]), np.array([1.0]),
+                                   *state, 1e-9, "volume")
+        assert len(called) == (0 if fused else 1)
 
 
 @pytest.mark.parametrize("m", [1, 3, 20, 37])
 @pytest.mark.parametrize("ranking", RANKINGS)
 @pytest.mark.parametrize("cutoff", [True, False])
-def test_fused_equals_generic_over_a_full_schedule(m, ranking, cutoff):
+@pytest.mark.parametrize("shape", SHAPES)
+def test_fused_equals_generic_over_a_full_schedule(shape, m, ranking, cutoff):
+    d, q = shape
     rng = np.random.default_rng(m)
-    P = anisotropic_patterns(rng, 300, 6)
-    state = online.initial_units(P, m, 2, rng)
+    P = anisotropic_patterns(rng, 300, d)
+    state = online.initial_units(P, m, q, rng)
     order = rng.integers(0, len(P), 3000)
     eps_t, rho_t = schedules(3000)
     assert_same_steps(P, state, order, eps_t, rho_t, 1e-9, ranking, cutoff)
 
 
 @settings(max_examples=30, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), m=st.integers(1, 45), n_steps=st.integers(1, 300),
-       ranking=st.sampled_from(RANKINGS))
-def test_fused_equals_generic_on_random_runs(seed, m, n_steps, ranking):
+@given(seed=st.integers(0, 2**32 - 1), shape=st.sampled_from(SHAPES), m=st.integers(1, 45),
+       n_steps=st.integers(1, 300), ranking=st.sampled_from(RANKINGS))
+def test_fused_equals_generic_on_random_runs(seed, shape, m, n_steps, ranking):
+    d, q = shape
     rng = np.random.default_rng(seed)
-    P = anisotropic_patterns(rng, 100, 6)
-    state = online.initial_units(P, m, 2, rng)
+    P = anisotropic_patterns(rng, 100, d)
+    state = online.initial_units(P, m, q, rng)
     order = rng.integers(0, len(P), n_steps)
     eps_t = rng.uniform(0.0, 0.6, n_steps)
     rho_t = np.exp(rng.uniform(np.log(0.01), np.log(20.0), n_steps))
@@ -63,12 +90,14 @@ def test_fused_equals_generic_on_random_runs(seed, m, n_steps, ranking):
 
 
 @pytest.mark.parametrize("rho", [0.01, 0.12, 0.2, 1.0, 100.0])
-def test_fused_redoes_a_unit_that_lost_a_direction(rho):
+@pytest.mark.parametrize("shape", SHAPES)
+def test_fused_redoes_a_unit_that_lost_a_direction(shape, rho):
     """eps = 1 and a pattern on unit 0's centre: its candidate w~ is exactly 0. The range
     ``rho`` sends the step down each path (one unit, a block, every unit)."""
+    d, q = shape
     rng = np.random.default_rng(6)
-    P = anisotropic_patterns(rng, 60, 6)
-    state = online.initial_units(P, 20, 2, rng)
+    P = anisotropic_patterns(rng, 60, d)
+    state = online.initial_units(P, 20, q, rng)
     state[0][0] = P[0]
     assert_same_steps(P, state, np.array([0, 1, 0]), np.ones(3), np.full(3, rho), 1e-6,
                       "volume")
