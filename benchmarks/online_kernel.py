@@ -5,9 +5,8 @@ a fused loop (``ngpca._fused_codegen.SHAPES``) both loops train from the same fr
 with the schedule of :func:`benchmarks.run.online_rate` (eps 0.5 -> 0.001, rho 2.0 ->
 0.01), alternating generic and fused runs so that a busy machine slows both alike; each
 rate is the best of five. The fused loop must end in the generic loop's state bit for bit.
-The patterns: the 999 square pairs (d = 6), windows of 4 points of the same square
-(d = 12) and the learned kinematics' patterns of the default arm (d = 10, q = 7), each
-with a unit count that its users train.
+The patterns: the 999 square pairs (d = 6) and windows of 4 points of the same square
+(d = 12, 30 units as :func:`ngpca.sequence.fit_sequence` trains on the app's square).
 """
 
 from __future__ import annotations
@@ -16,8 +15,6 @@ import time
 
 import numpy as np
 
-from app.arm.kinematics import Arm
-from app.arm.learned_kinematics import kinematics_patterns
 from ngpca import _online_fused, _online_kernel, online
 from ngpca.datasets import make_demonstration
 from ngpca.online import RANKINGS
@@ -32,14 +29,6 @@ def square_windows(n_windows: int, window: int = 4) -> np.ndarray:
     _, X, _ = make_demonstration("square", n_samples=n_samples, laps=4.0 * n_samples / 1000,
                                  seed=0)
     return windows(X, window)
-
-
-def kinematics(n: int) -> np.ndarray:
-    """``n`` patterns of the learned kinematics (joint angles and hand position), scaled
-    into [0, 1] as :func:`app.arm.learned_kinematics.fit_kinematics` scales them."""
-    P = kinematics_patterns(Arm.load(), n, np.random.default_rng([0, 0]))
-    spread = P.max(axis=0) - P.min(axis=0)
-    return (P - P.min(axis=0)) / np.where(spread > 0, spread, 1.0)
 
 
 def rates(P: np.ndarray, m: int, q: int, n_steps: int, repeats: int = 5):
@@ -66,11 +55,10 @@ def rates(P: np.ndarray, m: int, q: int, n_steps: int, repeats: int = 5):
 
 
 def main() -> None:
-    pairs, windows_4, arm = square_pairs(999), square_windows(997), kinematics(20_000)
+    pairs, windows_4 = square_pairs(999), square_windows(997)
     cases = (  # (patterns, q, units, steps)
         (pairs, 2, 20, 200_000), (pairs, 2, 160, 50_000),
         (windows_4, 2, 30, 20_000), (windows_4, 2, 30, 200_000),
-        (arm, 7, 160, 50_000),
     )
     print("| d | q | m | steps | generic, patterns/s | fused, patterns/s | fused / generic "
           "| bit for bit |")

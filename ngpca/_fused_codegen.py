@@ -25,10 +25,13 @@ from __future__ import annotations
 from pathlib import Path
 
 LANES = 4  # units per block: one 256-bit vector of doubles
+# The shapes with a generated module. Not d = 10, q = 7 (the learned kinematics of
+# app.arm.learned_kinematics): its module has 2,866 lines, numba takes 80 s to compile its
+# kernels (50 s update_blocks, 28 s update_one) and its loop trains 1.7 times as fast as
+# the generic one (160 units, 300,000 steps: 3.8 s instead of 6.6 s).
 SHAPES = (
     (6, 2),  # the paper's pairs of 3-D points
     (12, 2),  # windows of 4 points of ngpca.sequence.fit_sequence
-    (10, 7),  # the learned kinematics of a 7-joint arm (app.arm.learned_kinematics)
 )
 
 

@@ -2,12 +2,11 @@
 
 :func:`online_steps`, the compiled training the estimator calls, runs this loop where the
 units have one of the shapes of :data:`ngpca._fused_codegen.SHAPES` (d = 6, q = 2: pairs of
-3-D points; d = 12, q = 2: the windows of 4 points of :func:`ngpca.sequence.fit_sequence`;
-d = 10, q = 7: the learned kinematics of a 7-joint arm) and the generic loop of
-:mod:`ngpca._online_kernel` otherwise; the result is bit for bit that of the generic loop
-(``tests/test_fused.py``). The generic loop makes a dozen passes over the units a step,
-each with its own short inner loop and temporaries; here a step makes two: one for the
-distances (``deviations`` of the shape's generated module, e.g.
+3-D points; d = 12, q = 2: the windows of 4 points of :func:`ngpca.sequence.fit_sequence`)
+and the generic loop of :mod:`ngpca._online_kernel` otherwise; the result is bit for bit
+that of the generic loop (``tests/test_fused.py``). The generic loop makes a dozen passes
+over the units a step, each with its own short inner loop and temporaries; here a step
+makes two: one for the distances (``deviations`` of the shape's generated module, e.g.
 :mod:`ngpca._online_fused_d6q2`) and one that applies eq. 1, 5 and 4 and recomputes the
 cached terms (``update_blocks``), each unit's entries held in local variables in between.
 Those two are generated source (:mod:`ngpca._fused_codegen`), unrolled over d and q so that
@@ -29,8 +28,8 @@ them one by one with the same code. The logarithm and exponential of the log vol
 LLVM cannot vectorise, run afterwards in a scalar loop.
 
 One loop per shape: the functions of the loop below are templates, which :func:`_driver`
-compiles once per shape with that shape's generated module (``kernels``) and sizes (``D``, ``Q``,
-``BLOCK``, ``STATE``) as numba globals, that is as constants of the compiled code.
+compiles once per shape with that shape's generated module (``kernels``) and sizes (``D``,
+``Q``, ``BLOCK``, ``STATE``) as numba globals, that is as constants of the compiled code.
 """
 
 from __future__ import annotations
@@ -94,10 +93,12 @@ def fused_loop(d: int, q: int) -> types.SimpleNamespace:
 def _driver(kernels: types.ModuleType) -> types.SimpleNamespace:
     """The template functions compiled for the generated ``kernels`` of one shape.
 
-    Each template is re-created with its own globals, this module's with ``kernels``, the sizes
-    of its shape and the other templates' compiled copies put in, so numba sees them as
-    constants. The copies' names carry the shape (``_online_steps_d6q2``), which keeps the
-    shapes apart in numba's on-disk cache (a cache file is named by the function's name).
+    Each template is re-created with its own globals, this module's with ``kernels``, the
+    sizes of its shape and the other templates' compiled copies put in, so numba compiles
+    them in as constants. The copies' names carry the shape (``_online_steps_d12q2``), which
+    keeps the shapes apart in numba's on-disk cache (a cache file is named by the function's
+    name). As for any numba global from another module, a cached copy is renewed when this
+    file changes, not when only a generated module does.
     """
     namespace = dict(globals(), kernels=kernels, D=kernels.D, Q=kernels.Q,
                      BLOCK=kernels.COUNT * LANES, STATE=kernels.CACHE + 5 + kernels.Q)

@@ -25,7 +25,8 @@ Layout: the state is copied into unit-last arrays, ``C`` (d, m), ``Wt`` (q, d, m
 of the same layout, updated there (vectorised over the block) and scattered back. Shapes:
 ``m`` units, ``d`` dimensions, ``q`` principal components.
 
-This loop serves every ``d`` and ``q``; for d = 6, q = 2 (pairs of 3-D points)
+This loop serves every ``d`` and ``q``; for the shapes of :data:`ngpca._fused_codegen.SHAPES`
+(d = 6, q = 2: pairs of 3-D points; d = 12, q = 2: windows of 4 points)
 :func:`ngpca._online_fused.online_steps`, the entry point the estimator uses, runs a fused,
 unrolled loop instead, which gives the same result bit for bit.
 """

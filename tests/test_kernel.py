@@ -1,8 +1,9 @@
 """The compiled kernels (ngpca._online_kernel, ngpca._kernel) against the numpy references.
 
-Training: ``_online_fused.online_steps`` (the generic kernel, or the fused loop where d = 6
-and q = 2; with and without the cut-off) and ``online.online_steps`` run the same random
-pattern sequence in chunks and must agree on all four state arrays after every chunk.
+Training: ``_online_fused.online_steps`` (the generic kernel, or the fused loop for the
+shapes of ``_fused_codegen.SHAPES``; with and without the cut-off) and
+``online.online_steps`` run the same random pattern sequence in chunks and must agree on all
+four state arrays after every chunk.
 Recall: the compiled ``complete_one`` and ``complete`` of ``ConstrainedRecall`` against
 ``complete_reference`` on random models.
 """
@@ -128,8 +129,9 @@ def test_importing_ngpca_compiles_nothing():
     code = (
         "import ngpca, ngpca.recall, ngpca._kernel as k, ngpca._online_kernel as o\n"
         "import ngpca._online_fused as f, ngpca._online_fused_d6q2 as g\n"
+        "import ngpca._online_fused_d12q2 as h\n"
         "from numba.core.registry import CPUDispatcher\n"
-        "jitted = [j for m in (k, o, f, g) for j in vars(m).values()\n"
+        "jitted = [j for m in (k, o, f, g, h) for j in vars(m).values()\n"
         "          if isinstance(j, CPUDispatcher)]\n"
         "assert jitted and not any(f.signatures for f in jitted), jitted\n"
     )
