@@ -74,10 +74,12 @@ def warm_up() -> None:
     import numpy as np
 
     from ngpca.sequence import fit_sequence, rollout
+    from ngpca.sequence.verify import PathTrack
 
     t = np.linspace(0.0, 2.0 * np.pi, 200)
     X = np.c_[np.cos(t), np.sin(t), 0.1 * t]
     rollout(fit_sequence(X, n_units=3, n_iter=200), X[0], 2)
+    PathTrack(X, False, 0.1).follow(X[:2], 0.0)  # the verification's tracker
 
 
 def start(host: str = "127.0.0.1", port: int = 8080, data_dir: Path | None = None,
