@@ -34,8 +34,10 @@ compiles once per shape with that shape's generated module (``kernels``) and siz
 
 from __future__ import annotations
 
+import hashlib
 import importlib
 import types
+from pathlib import Path
 
 import numpy as np
 from numba import njit
@@ -97,15 +99,17 @@ def _driver(kernels: types.ModuleType) -> types.SimpleNamespace:
     sizes of its shape and the other templates' compiled copies put in, so numba compiles
     them in as constants. The copies' names carry the shape (``_online_steps_d12q2``), which
     keeps the shapes apart in numba's on-disk cache (a cache file is named by the function's
-    name). As for any numba global from another module, a cached copy is renewed when this
-    file changes, not when only a generated module does.
+    name), and a digest of the generated module's source: numba renews a cached function
+    when the file that defines it changes, which for these copies is this file, so a
+    regenerated module gets copies of another name instead of the stale ones.
     """
+    digest = hashlib.sha1(Path(kernels.__file__).read_bytes()).hexdigest()[:10]
     namespace = dict(globals(), kernels=kernels, D=kernels.D, Q=kernels.Q,
                      BLOCK=kernels.COUNT * LANES, STATE=kernels.CACHE + 5 + kernels.Q)
     for name, options in _TEMPLATES.items():
         template = globals()[name]
         function = types.FunctionType(template.__code__, namespace, name)
-        function.__qualname__ = f"{name}_d{kernels.D}q{kernels.Q}"
+        function.__qualname__ = f"{name}_d{kernels.D}q{kernels.Q}_{digest}"
         function.__doc__ = template.__doc__
         namespace[name] = njit(cache=True, **options)(function)
     return types.SimpleNamespace(**{name: namespace[name] for name in _TEMPLATES})
