@@ -258,12 +258,14 @@ def test_the_ladder_retries_until_a_rung_verifies():
     model, report = fit_verified([EIGHT], n_units=8, n_iter=6000)
     assert report.passed
     # the rungs up to twice the units, longer windows if need be, then (a verified model's
-    # approach being slow) only floor rungs: 0.9 spacings, which keeps the speed profile
+    # approach being slow) only floor rungs, which keep the speed profile
     assert report.attempt.startswith(", ".join(name for name, _, _ in LADDER[1:4]))
     assert (model.n_units, model.n_iter) == (16, 12000)
     meta = SequenceMetadata.from_dict(model.metadata_)
     assert meta.window == (6 if "windows two points longer" in report.attempt else 4)
-    assert meta.sigma_floor == (0.9 if "0.9" in report.attempt else 0.75)
+    floors = [float(name.split()[4]) for name in report.attempt.split(", ")
+              if name.startswith("a sigma floor of")]
+    assert meta.sigma_floor == max(floors)
     assert meta.verified is True and (
         "Trained with a sigma floor of 0.675 spacings, a sigma floor of 0.75 spacings, twice "
         "the units" in meta.verification)

@@ -633,8 +633,9 @@ def _floor(sigma_floor: float) -> Callable:
 #: the one before: the settings as given, sigma floors of 0.675 and 0.75 spacings (far
 #: starts that crawl back or do not come back: the contraction per step far away falls as
 #: sigma grows against the longest units' lambda), twice the units and steps (a long or complicated
-#: path), windows two points longer (a longer memory for crossings), a floor of 0.9
-#: spacings. A floor never goes down from the settings as given. The third entry says
+#: path), windows two points longer (a longer memory for crossings), floors of 0.825 and 0.9
+#: spacings (a trefoil at 4 mm of noise came back from DDR 1000 in 30-37 steps at 0.825,
+#: 47-52 at 0.75, and took another branch at 0.9). A floor never goes down from the settings as given. The third entry says
 #: whether a rung is for a slow approach too: once a model has verified, only those are
 #: climbed. More units or longer windows change what the model learns of the path itself,
 #: and a model that verified against its noisy demonstration could then merge branches the
@@ -647,6 +648,7 @@ LADDER: tuple[tuple[str, Callable, bool], ...] = (
     ("windows two points longer",
      lambda settings, params, auto: (replace(settings, window=settings.window + 2), params),
      False),
+    ("a sigma floor of 0.825 spacings", _floor(0.825), True),
     ("a sigma floor of 0.9 spacings", _floor(0.9), True),
 )
 
