@@ -635,7 +635,8 @@ def _floor(sigma_floor: float) -> Callable:
 #: sigma grows against the longest units' lambda), twice the units and steps (a long or complicated
 #: path), windows two points longer (a longer memory for crossings), floors of 0.825 and 0.9
 #: spacings (a trefoil at 4 mm of noise came back from DDR 1000 in 30-37 steps at 0.825,
-#: 47-52 at 0.75, and took another branch at 0.9). A floor never goes down from the settings as given. The third entry says
+#: 47-52 at 0.75, and took another branch at 0.9). A floor never goes down from the
+#: settings as given. The third entry says
 #: whether a rung is for a slow approach too: once a model has verified, only those are
 #: climbed. More units or longer windows change what the model learns of the path itself,
 #: and a model that verified against its noisy demonstration could then merge branches the
