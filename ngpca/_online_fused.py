@@ -49,6 +49,7 @@ from ._online_kernel import (
     _SCALAR,
     _VOLUME,
     _arguments,
+    _cutoff_bound,
     _from_unit_last,
     _rank_weights,
     _refresh,
@@ -219,8 +220,7 @@ def _cutoff_level(A, m):
         centre = min(centre, A[o + (kernels.CACHE + 3) * LANES] * s)
         eigen = min(eigen, A[o + (kernels.CACHE + 4) * LANES] * s)
         variance = min(variance, A[o + kernels.V * LANES] * s)
-    return min(2.0**-54, 2.0**-55 * np.sqrt(centre), 2.0**-57 / Q * eigen,
-               2.0**-56 * min(variance, 1.0))
+    return _cutoff_bound(centre, eigen, variance, Q)
 
 
 @_template()

@@ -308,6 +308,13 @@ def _deviations(x, C, Wt, v_res, cache, volume, cutoff, xi, y, residual, dist, s
         centre = min(centre, cache[3, j] * s)
         eigen = min(eigen, cache[4, j] * s)
         variance = min(variance, v_res[j] * s)
+    return _cutoff_bound(centre, eigen, variance, q)
+
+
+@njit(cache=True, inline="always")
+def _cutoff_bound(centre, eigen, variance, q):
+    """``min_j B_j`` of :func:`_deviations` from the units' smallest ``min c^2 / |xi|^2``,
+    ``min lambda |w| / |xi|^2`` and ``v / |xi|^2`` (``centre``, ``eigen``, ``variance``)."""
     return min(2.0**-54, 2.0**-55 * np.sqrt(centre), 2.0**-57 / q * eigen,
                2.0**-56 * min(variance, 1.0))
 
