@@ -137,7 +137,8 @@ class VerificationReport:
         Demonstrations that run together the same way (:mod:`~ngpca.sequence.overlap`), one
         plain sentence each: the likely reason when several do not verify together.
     stalls : tuple of str
-        The starts on the path (:func:`on_path_stalls`) that did not move on, where and why.
+        The starts on the path (:func:`on_path_stalls`) that did not move on: which
+        demonstration, which way and where along it.
     on_path_total : int
         Starts on the path tried.
     """
@@ -300,9 +301,7 @@ class PathTrack:
         """Places of the path's nearest point on every stretch of it within ``radius`` of
         ``point`` (nearest first; the nearest place alone if none is that near). Near a
         crossing there are two: a point there lies on both branches."""
-        a, ab = self.a, self.ab
-        f = np.clip(((point - a) * ab).sum(1) / np.maximum((ab**2).sum(1), 1e-300), 0.0, 1.0)
-        d = np.linalg.norm(point - (a + f[:, None] * ab), axis=1)
+        f, d = self._project(point, self.a, self.ab)
         near = d <= radius
         if not near.any():
             return [self.nearest(point)]
@@ -315,12 +314,18 @@ class PathTrack:
 
     def place(self, point: np.ndarray, segments: np.ndarray) -> tuple[float, float]:
         """Place and distance of the nearest point on the given ``segments``."""
-        a, ab = self.a[segments], self.ab[segments]
-        f = np.clip(((point - a) * ab).sum(1) / np.maximum((ab**2).sum(1), 1e-300), 0.0, 1.0)
-        d = np.linalg.norm(point - (a + f[:, None] * ab), axis=1)
+        f, d = self._project(point, self.a[segments], self.ab[segments])
         k = int(np.argmin(d))
         seg = segments[k]
         return float(self.S[seg] + f[k] * (self.S[seg + 1] - self.S[seg])), float(d[k])
+
+    @staticmethod
+    def _project(point: np.ndarray, a: np.ndarray, ab: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray]:
+        """Where ``point`` projects onto the segments ``a + f ab`` (``f`` in 0..1) and its
+        distance from each."""
+        f = np.clip(((point - a) * ab).sum(1) / np.maximum((ab**2).sum(1), 1e-300), 0.0, 1.0)
+        return f, np.linalg.norm(point - (a + f[:, None] * ab), axis=1)
 
     def follow(self, points: np.ndarray, s0: float) -> tuple[np.ndarray, np.ndarray]:
         """Tracked places and distances of ``points`` starting near ``s0``: each point's
@@ -593,8 +598,8 @@ def verify(model: NGPCA, demos: Sequence, times: Sequence = ()) -> VerificationR
     its start round a loop, from its end along an open path) must stay within
     ``ON_PATH`` spacings of it at the tracked place, go the demonstrated way (at most
     ``MAX_WRONG_WAY`` of the steps back), get round a full loop (or to the end of an open
-    path and stop there). Started from rest at ``ON_PATH_STARTS`` places along it, each
-    way, the reproduction must move on along it (:func:`on_path_stalls`). Far starts
+    path and stop there). Started from rest every ``ON_PATH_EVERY`` spacings along it,
+    each way, the reproduction must move on along it (:func:`on_path_stalls`). Far starts
     (``FAR_RATIOS`` x ``FAR_DIRECTIONS``, eq. 20) must
     reach a path within ``E_th`` (eq. 19) in ``FAR_STEPS`` steps and then follow it, and the
     starts at ``APPROACH_RATIO`` must do so in a median of at most ``APPROACH_STEPS``.
@@ -629,18 +634,17 @@ def _floor(sigma_floor: float) -> Callable:
     return rung
 
 
-#: What :func:`fit_verified` tries, in order, until the model verifies, each rung on top of
-#: the one before: the settings as given, sigma floors of 0.675 and 0.75 spacings (far
-#: starts that crawl back or do not come back: the contraction per step far away falls as
-#: sigma grows against the longest units' lambda), twice the units and steps (a long or complicated
-#: path), windows two points longer (a longer memory for crossings), floors of 0.825 and 0.9
-#: spacings (a trefoil at 4 mm of noise came back from DDR 1000 in 30-37 steps at 0.825,
-#: 47-52 at 0.75, and took another branch at 0.9). A floor never goes down from the
-#: settings as given. The third entry says
-#: whether a rung is for a slow approach too: once a model has verified, only those are
-#: climbed. More units or longer windows change what the model learns of the path itself,
-#: and a model that verified against its noisy demonstration could then merge branches the
-#: first kept apart (at 4 mm of noise, twice the units merged an out-and-back's two legs).
+#: What :func:`fit_verified` tries, in order, until the model verifies, each rung on top of the
+#: one before: the settings as given, sigma floors of 0.675 and 0.75 spacings (far starts that
+#: crawl back or do not come back: the contraction per step far away falls as sigma grows
+#: against the longest units' lambda), twice the units and steps (a long or complicated path),
+#: windows two points longer (a longer memory for crossings), floors of 0.825 and 0.9 spacings
+#: (a trefoil at 4 mm of noise came back from DDR 1000 in 30-37 steps at 0.825, 47-52 at 0.75,
+#: and took another branch at 0.9). A floor never goes down from the settings as given. The
+#: third entry says whether a rung is for a slow approach too: once a model has verified, only
+#: those are climbed. More units or longer windows change what the model learns of the path
+#: itself, and a model that verified against its noisy demonstration could then merge branches
+#: the first kept apart (at 4 mm of noise, twice the units merged an out-and-back's two legs).
 LADDER: tuple[tuple[str, Callable, bool], ...] = (
     ("the settings as given", lambda settings, params, auto: (settings, params), True),
     ("a sigma floor of 0.675 spacings", _floor(0.675), True),
