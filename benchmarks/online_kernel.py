@@ -2,7 +2,7 @@
 
 Run as ``python -m benchmarks.online_kernel`` from the repository root. For each shape with
 a fused loop (``ngpca._fused_codegen.SHAPES``) both loops train from the same fresh state
-with the schedule of :func:`benchmarks.run.online_rate` (eps 0.5 -> 0.001, rho 2.0 ->
+with the schedule of :func:`benchmarks.run.online_schedule` (eps 0.5 -> 0.001, rho 2.0 ->
 0.01), alternating generic and fused runs so that a busy machine slows both alike; each
 rate is the best of five. The fused loop must end in the generic loop's state bit for bit.
 The patterns: the 999 square pairs (d = 6) and windows of 4 points of the same square
@@ -15,12 +15,12 @@ import time
 
 import numpy as np
 
-from ngpca import _online_fused, _online_kernel, online
+from ngpca import _online_fused, _online_kernel
 from ngpca.datasets import make_demonstration
 from ngpca.online import RANKINGS
 from ngpca.sequence import windows
 
-from .run import square_pairs
+from .run import online_schedule, square_pairs
 
 
 def square_windows(n_windows: int, window: int = 4) -> np.ndarray:
@@ -33,13 +33,7 @@ def square_windows(n_windows: int, window: int = 4) -> np.ndarray:
 
 def rates(P: np.ndarray, m: int, q: int, n_steps: int, repeats: int = 5):
     """Patterns per second of the generic and the fused loop; and whether they agree."""
-    rng = np.random.default_rng(0)
-    order = rng.integers(0, len(P), n_steps)
-    t = np.arange(n_steps)
-    eps_t = online.Schedule(0.5, 0.001, n_steps)(t)
-    rho_t = online.Schedule(2.0, 0.01, n_steps)(t)
-    floor = 1e-9 * float(P.var(axis=0).mean())
-    start = online.initial_units(P, m, q, np.random.default_rng(1))
+    order, eps_t, rho_t, floor, start = online_schedule(P, m, q, n_steps)
     loops = (_online_kernel._online_steps, _online_fused.fused_loop(P.shape[1], q)._online_steps)
     best, states = [np.inf, np.inf], [None, None]
     for repeat in range(repeats + 1):  # the first round compiles (or loads the cache)

@@ -53,15 +53,21 @@ def square_pairs(n_pairs: int) -> np.ndarray:
     return pairs(X)
 
 
-def online_rate(P: np.ndarray, m: int, n_steps: int, steps, repeats: int = 5) -> float:
-    """Training patterns per second of ``steps`` (an ``online_steps``) from a fresh state."""
-    rng = np.random.default_rng(0)
-    order = rng.integers(0, len(P), n_steps)
+def online_schedule(P: np.ndarray, m: int, q: int, n_steps: int):
+    """What every online-rate benchmark trains with: the presentation order, eps and rho of
+    eq. 1 at each step (0.5 -> 0.001, 2.0 -> 0.01), the variance floor and a fresh state of
+    ``m`` units with ``q`` components (always the same seeds)."""
+    order = np.random.default_rng(0).integers(0, len(P), n_steps)
     t = np.arange(n_steps)
     eps_t = online.Schedule(0.5, 0.001, n_steps)(t)
     rho_t = online.Schedule(2.0, 0.01, n_steps)(t)
     floor = 1e-9 * float(P.var(axis=0).mean())
-    start = online.initial_units(P, m, Q, np.random.default_rng(1))
+    return order, eps_t, rho_t, floor, online.initial_units(P, m, q, np.random.default_rng(1))
+
+
+def online_rate(P: np.ndarray, m: int, n_steps: int, steps, repeats: int = 5) -> float:
+    """Training patterns per second of ``steps`` (an ``online_steps``) from a fresh state."""
+    order, eps_t, rho_t, floor, start = online_schedule(P, m, Q, n_steps)
 
     def run():
         steps(P, order, eps_t, rho_t, *[a.copy() for a in start], floor, "volume")
