@@ -13,6 +13,8 @@ from hypothesis import strategies as st
 from ngpca import NGPCA
 from ngpca.datasets import make_demonstration, plane_embedding, shape_curve
 from ngpca.sequence import SequenceMetadata, SequenceSettings, fit_sequence, fit_verified, verify
+from ngpca.sequence.fitting import preprocessing_of, timed_paths
+from ngpca.sequence.loops import mean_loop
 from ngpca.sequence.verify import (
     APPROACH_STEPS,
     LADDER,
@@ -63,11 +65,15 @@ def with_a_rest_unit(model, x, size):
 
 def test_a_planted_fixed_point_in_the_middle_of_the_path_is_caught():
     model = fit_sequence(EIGHT, SequenceSettings(sigma_floor=0.75))
-    spacing = SequenceMetadata.from_dict(model.metadata_).spacing
-    planted = with_a_rest_unit(model, EIGHT[162], 0.5 * spacing)
-    report = verify(planted, [EIGHT])
-    # from the demonstration's start both ways it runs on through that place ...
-    assert all(not c.problem for c in report.checks) and report.far_returned == 8
+    (path,), _, spacing = timed_paths([EIGHT], preprocessing_of(model))
+    loop, _ = mean_loop(path, spacing)  # what the checks follow
+    place = len(loop) // 6
+    tangent = loop[place + 1] - loop[place - 1]
+    beside = np.cross(tangent, [1.0, 0.0, 0.0])  # in the drawing plane, across the path
+    rest = loop[place] + 0.6 * spacing * beside / np.linalg.norm(beside)
+    report = verify(with_a_rest_unit(model, rest, 0.5 * spacing), [EIGHT])
+    # from the demonstration's start both ways it runs on past that place ...
+    assert all(not c.problem for c in report.checks), report.lines()
     # ... but started there it stands still, both ways
     assert not report.passed
     assert {"forward", "reversed"} <= {stall.split()[2] for stall in report.stalls}
@@ -336,3 +342,15 @@ def test_the_wrong_way_fraction_counts_no_more_than_the_steps_that_go_back(steps
     progress = np.array(steps) * 0.003
     fraction = wrong_way_fraction(progress, 0.003)
     assert 0.0 <= fraction <= np.mean(progress < -0.3 * 0.003)
+
+
+def test_one_lap_that_strays_is_judged_against_the_mean_of_the_laps():
+    # the hand strays 12 mm outwards once in the first of four laps: the model learns the
+    # laps' mean, and the reproduction is judged against that, not against the first lap
+    t, X, clean = make_demonstration("circle", seed=5, noise=0.001)
+    centre = clean.mean(axis=0)
+    radial = (clean - centre) / np.linalg.norm(clean - centre, axis=1, keepdims=True)
+    bump = 0.012 * np.exp(-0.5 * ((np.arange(len(X)) - 120) / 12.0) ** 2)
+    strayed = X + bump[:, None] * radial
+    report = verify(fit_sequence(strayed, t=t), [strayed], times=[t])
+    assert [c.problem for c in report.checks] == ["", ""], report.lines()

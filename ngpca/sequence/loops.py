@@ -49,28 +49,33 @@ def true_runs(flags: np.ndarray, closed: bool) -> list[tuple[int, int]]:
     return runs
 
 
-def loop_end(path: np.ndarray, spacing: float) -> int | None:
-    """Index at which ``path`` (N, D) first closes its loop, or None for an open path.
+def loop_ends(path: np.ndarray, spacing: float) -> list[int]:
+    """Indices at which ``path`` (N, D) closes each of its loops, in order; empty for an
+    open path.
 
-    The loop closes at the point nearest the start (``START_OFFSET`` points in) among those
-    within ``RETURN_RADIUS`` spacings of it that head the start's way (``RETURN_HEADING``),
-    after the path has first left that neighbourhood.
+    A loop closes at the point nearest the start (``START_OFFSET`` points in) of each
+    stretch of points within ``RETURN_RADIUS`` spacings of it that head the start's way
+    (``RETURN_HEADING``), after the path has first left that neighbourhood.
     """
     path = np.asarray(path, dtype=float)
     start = min(START_OFFSET, len(path) - 1)
     near = np.linalg.norm(path - path[start], axis=1) < RETURN_RADIUS * spacing
     left = np.flatnonzero(~near & (np.arange(len(path)) > start))
     if len(left) == 0:
-        return None
+        return []
     heading = headings(path)
     aligned = heading @ heading[start] >= RETURN_HEADING
     candidates = np.flatnonzero(near & aligned & (np.arange(len(path)) > left[0]))
-    if len(candidates) == 0:
-        return None
-    # the first stretch of candidates is the first return; its point nearest the start
-    breaks = np.flatnonzero(np.diff(candidates) > 1)
-    stretch = candidates[: breaks[0] + 1] if len(breaks) else candidates
-    return int(stretch[np.argmin(np.linalg.norm(path[stretch] - path[start], axis=1))])
+    stretches = np.split(candidates, np.flatnonzero(np.diff(candidates) > 1) + 1)
+    return [int(s[np.argmin(np.linalg.norm(path[s] - path[start], axis=1))])
+            for s in stretches if len(s)]
+
+
+def loop_end(path: np.ndarray, spacing: float) -> int | None:
+    """Index at which ``path`` (N, D) first closes its loop (:func:`loop_ends`), or None for
+    an open path."""
+    ends = loop_ends(path, spacing)
+    return ends[0] if ends else None
 
 
 def first_loop(path: np.ndarray, spacing: float) -> tuple[np.ndarray, bool]:
@@ -80,3 +85,35 @@ def first_loop(path: np.ndarray, spacing: float) -> tuple[np.ndarray, bool]:
     if end is None:
         return np.asarray(path), False
     return np.asarray(path[min(START_OFFSET, len(path) - 1) : end + 1]), True
+
+
+#: A later loop joins the mean loop if its length is within this fraction of the first's.
+LAP_LENGTH_TOLERANCE = 0.2
+
+
+def mean_loop(path: np.ndarray, spacing: float) -> tuple[np.ndarray, bool]:
+    """The demonstrated loop averaged over the laps: :func:`first_loop` with each of its
+    points the mean of the point at the same fraction of the arc length on every whole lap.
+
+    Each lap is noisy on its own; the model learns from all of them, so their mean is the
+    motion it should reproduce. A lap whose length differs from the first's by more than
+    ``LAP_LENGTH_TOLERANCE`` (a different motion) is left out. An open path is returned
+    as it is.
+    """
+    path = np.asarray(path, dtype=float)
+    ends = loop_ends(path, spacing)
+    if not ends:
+        return path, False
+    bounds = [min(START_OFFSET, len(path) - 1)] + ends
+    first = path[bounds[0] : bounds[1] + 1]
+    s_first = arc_length(first)
+    where = s_first / s_first[-1]
+    laps = [first]
+    for begin, end in zip(bounds[1:-1], bounds[2:], strict=True):
+        lap = path[begin : end + 1]
+        s = arc_length(lap)
+        if abs(s[-1] - s_first[-1]) > LAP_LENGTH_TOLERANCE * s_first[-1]:
+            continue
+        laps.append(np.column_stack([np.interp(where, s / s[-1], lap[:, i])
+                                     for i in range(path.shape[1])]))
+    return np.mean(laps, axis=0), True

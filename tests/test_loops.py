@@ -1,0 +1,59 @@
+"""Where a demonstration closes its loops, and the loop averaged over its laps."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ngpca.sequence.loops import LAP_LENGTH_TOLERANCE, loop_end, loop_ends, mean_loop
+
+
+def circle_laps(radii, n_per_lap=200, noise=0.0, seed=0):
+    """Laps of circles about the origin, one radius per lap, each starting at angle 0."""
+    angle = np.linspace(0, 2 * np.pi, n_per_lap, endpoint=False)
+    laps = [r * np.c_[np.cos(angle), np.sin(angle)] for r in radii]
+    path = np.vstack(laps + [laps[-1][:10]])
+    return path + np.random.default_rng(seed).normal(0, noise, path.shape)
+
+
+def test_every_return_heading_the_start_way_closes_a_loop():
+    phase = np.linspace(0, 3.5, 1050, endpoint=False)
+    eight = np.c_[np.sin(2 * np.pi * phase), np.sin(2 * np.pi * phase) * np.cos(2 * np.pi * phase)]
+    # from the crossing: passing it the other way half a lap later closes nothing
+    assert loop_ends(eight, 0.01) == pytest.approx([303, 603, 903], abs=3)
+    assert loop_end(eight, 0.01) == loop_ends(eight, 0.01)[0]
+    assert loop_ends(np.c_[np.linspace(0, 1, 50), np.zeros(50)], 0.02) == []
+
+
+def test_the_mean_loop_averages_the_noise_of_the_laps_away():
+    radius, noise = 0.05, 0.003
+    path = circle_laps([radius] * 5, noise=noise, seed=4)
+    spacing = 2 * np.pi * radius / 200
+    loop, closed = mean_loop(path, spacing)
+    assert closed
+    ends = loop_ends(path, spacing)
+    first = path[3 : ends[0] + 1]
+    assert len(loop) == len(first)
+
+    def rms_off(points):  # distance from the planted circle
+        return np.sqrt(np.mean((np.linalg.norm(points, axis=1) - radius) ** 2))
+
+    # five independent laps: the radial noise of the mean is about 1 / sqrt(5) of one lap's
+    assert rms_off(first) == pytest.approx(noise, rel=0.25)
+    assert rms_off(loop) < 0.6 * rms_off(first)
+
+
+def test_a_lap_of_another_length_is_left_out_of_the_mean():
+    radius = 0.05
+    spacing = 2 * np.pi * radius / 200
+    kept = mean_loop(circle_laps([radius, radius, radius]), spacing)[0]
+    wider = 1.0 + 2 * LAP_LENGTH_TOLERANCE
+    mixed = mean_loop(circle_laps([radius, radius, wider * radius, radius]), spacing)[0]
+    np.testing.assert_allclose(np.linalg.norm(kept, axis=1), radius, rtol=1e-3)
+    np.testing.assert_allclose(np.linalg.norm(mixed, axis=1), radius, rtol=1e-3)
+
+
+def test_an_open_path_is_its_own_mean():
+    arc = np.c_[np.linspace(0, 1, 80), np.linspace(0, 1, 80) ** 2]
+    loop, closed = mean_loop(arc, 0.02)
+    assert not closed and np.array_equal(loop, arc)
