@@ -30,7 +30,9 @@ class Preprocessing:
     Parameters
     ----------
     smoothing : float
-        Standard deviation of the Gaussian smoothing along time, in samples (0: none).
+        Standard deviation of the Gaussian smoothing along time, in samples (0: none). A
+        sequence model smooths a path that closes no loop (shown once) 1.5 times wider
+        (:data:`ngpca.sequence.fitting.OPEN_SMOOTHING`).
     spacing : float or None
         Distance between resampled points along the path, metres; ``None`` picks
         ``extent / points_per_extent``.

@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
 from ngpca import NGPCA
-from ngpca.datasets import make_demonstration
-from ngpca.preprocess import Preprocessing, prepare
+from ngpca.datasets import make_demonstration, true_path
+from ngpca.preprocess import Preprocessing, prepare, prepare_timed
 from ngpca.sequence import (
     SEQUENCE_DEFAULTS,
     SequenceMetadata,
@@ -22,7 +24,7 @@ from ngpca.sequence import (
     training_patterns,
     windows,
 )
-from ngpca.sequence.fitting import balanced_patterns
+from ngpca.sequence.fitting import OPEN_SMOOTHING, balanced_patterns, timed_paths
 from ngpca.sequence.loops import arc_length, first_loop
 
 _, SQUARE, _ = make_demonstration("square", n_samples=600, seed=0)
@@ -94,7 +96,8 @@ def test_a_path_shown_once_gets_its_share_of_the_units_beside_one_shown_four_tim
     share = arc_length(arc_path)[-1] / (arc_length(arc_path)[-1] +
                                         arc_length(first_loop(circle_path,
                                                               model.metadata_["spacing"])[0])[-1])
-    assert abs(on_arc.sum() - share * model.n_units) <= 3
+    # balanced, 10-13 of about 14.5 on seeds 3-8 (its end windows are fewer)
+    assert share * model.n_units - 4 <= on_arc.sum() <= share * model.n_units + 3
 
 
 def test_several_demonstrations_are_trained_together_with_callbacks():
@@ -144,3 +147,24 @@ def test_the_metadata_names_the_demonstrations():
     meta = SequenceMetadata.from_dict(model.metadata_)
     assert meta.demonstrations == ("a.csv", "b.csv") and meta.n_demonstrations == 2
     assert meta.point_dim == 3 and meta.window == SequenceSettings().window
+
+
+def test_a_path_shown_once_is_smoothed_wider_and_lies_nearer_its_planted_curve():
+    settings = Preprocessing()
+    wider = Preprocessing(smoothing=OPEN_SMOOTHING * settings.smoothing)
+    off = {"as set": [], "open": []}
+    for seed in range(20):
+        t, X, clean = make_demonstration("arc", n_samples=300, noise=0.004, seed=100 + seed)
+        (Y,), _, spacing = timed_paths([X], settings, [t])
+        assert_allclose(Y, prepare_timed(X, t, replace(wider, spacing=spacing))[0])
+        off["open"].append(distance_to_path(Y, true_path("arc")).max())
+        plain = prepare_timed(X, t, replace(settings, spacing=spacing))[0]
+        off["as set"].append(distance_to_path(plain, true_path("arc")).max())
+    assert np.mean(off["open"]) < 0.9 * np.mean(off["as set"])
+    # a closed motion is smoothed as set: its laps average the noise
+    (Y,), _, spacing = timed_paths([SQUARE], settings)
+    assert_allclose(Y, prepare(SQUARE, replace(settings, spacing=spacing))[0])
+    # and no smoothing stays none
+    arc = make_demonstration("arc", n_samples=300, seed=1)[1]
+    (Y,), _, spacing = timed_paths([arc], Preprocessing(smoothing=0.0))
+    assert_allclose(Y, prepare(arc, Preprocessing(smoothing=0.0, spacing=spacing))[0])

@@ -14,10 +14,11 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from .._validation import as_patterns, non_negative_float, positive_int
+from ..limits import MAX_SMOOTHING
 from ..model import NGPCA
-from ..preprocess import Preprocessing, prepare, prepare_timed
+from ..preprocess import Preprocessing, prepare_timed
 from .carried import SnapshotRecorder, carry
-from .loops import arc_length, first_loop
+from .loops import arc_length, first_loop, loop_end
 from .metadata import SequenceMetadata
 from .patterns import SAMPLE_PERIOD, windows
 
@@ -31,6 +32,15 @@ SEQUENCE_DEFAULTS = {"n_units": 30, "n_components": 2, "n_iter": 20_000}
 
 #: Prepared points per unit that :func:`capacity` keeps (the defaults' ratio on a square).
 POINTS_PER_UNIT = 4.0
+
+#: An open path (shown once: no loop closes) is smoothed this many times wider than the
+#: settings say. A closed motion is shown several times and the model learns the mean of its
+#: laps; an open one has a single pass to average the hand's noise over. Measured on 100 arcs
+#: and 100 s-curves at 4 mm of hand noise (300 samples each): 12 % lay more than 4 mm from
+#: the planted curve somewhere at 4 samples, 2-3 % at 6; trained and judged by
+#: ``benchmarks/reproduction.py`` on seeds 61-72, 24/24 went the right way with every far
+#: start back, against 22/24.
+OPEN_SMOOTHING = 1.5
 
 
 @dataclass(frozen=True)
@@ -74,6 +84,17 @@ class SequenceSettings:
         return cls(preprocessing=None, window=2, sigma_floor=0.0)
 
 
+def prepare_demonstration(X, t, preprocessing: Preprocessing | None
+                          ) -> tuple[np.ndarray, np.ndarray, float]:
+    """:func:`~ngpca.preprocess.prepare_timed`, with a path that closes no loop smoothed
+    :data:`OPEN_SMOOTHING` times wider (see there for the arguments and results)."""
+    Y, times, spacing = prepare_timed(X, t, preprocessing)
+    if preprocessing is None or preprocessing.smoothing == 0 or loop_end(Y, spacing) is not None:
+        return Y, times, spacing
+    wider = min(OPEN_SMOOTHING * preprocessing.smoothing, MAX_SMOOTHING)
+    return prepare_timed(X, t, replace(preprocessing, smoothing=wider))
+
+
 def timed_paths(demos: Sequence, preprocessing: Preprocessing | None, times: Sequence = ()
                 ) -> tuple[list[np.ndarray], list[np.ndarray], float]:
     """The paths a model learns from demonstrations, with one common spacing, and the time
@@ -112,7 +133,7 @@ def timed_paths(demos: Sequence, preprocessing: Preprocessing | None, times: Seq
         prepared = []
         for k, (X, t) in enumerate(zip(demos, times, strict=True)):
             try:
-                prepared.append(prepare_timed(X, t, settings))
+                prepared.append(prepare_demonstration(X, t, settings))
             except ValueError as exc:
                 raise ValueError(f"demonstration {k + 1}: {exc}") from None
         return prepared
@@ -356,7 +377,8 @@ def learned_paths(model: NGPCA, demos: Sequence) -> list[np.ndarray]:
     """
     _check_demo_list(demos)
     preprocessing = preprocessing_of(model)
-    return [prepare(X, preprocessing)[0] for X in demos]
+    return [prepare_demonstration(X, np.arange(len(X), dtype=float), preprocessing)[0]
+            for X in demos]
 
 
 def preprocessing_of(model: NGPCA) -> Preprocessing | None:
