@@ -43,6 +43,8 @@ _ALPHA_FLUSH = 1e-250  # smaller learning rates are set to 0 (see _rank_weights)
 _PARTIAL = 32  # up to this many leading ranks by partial selection, more by a full sort
 _COUNTED = 256  # up to this many units, a full ranking counts ranks instead of sorting
 _RUN = 16  # the merge sort sorts runs of this many units by insertion, then merges them
+_INSERTED = 12  # XX
+_SAMPLE = 32  # the threshold selection samples this many distances
 _SCALAR = 4  # fewer updated units go one by one (scalar loops), more as a block (vectorised)
 
 
@@ -350,27 +352,73 @@ def _select(dist, n, top, buffer, keys):
 
     Ties are broken by unit index (a stable order), as in :func:`ngpca.online.ranks`:
 
-    * up to ``_PARTIAL`` ranks, by insertion into a sorted list of ``n`` (``O(m n)``
-      compares and a few insertions);
-    * more ranks but not all, by a selection: the ``n``-th smallest distance (numpy's
-      introselect), the units up to it gathered into ``buffer`` (m,) and their distances
-      into ``keys`` (m,), then ranked by counting among those ``n``;
+    * up to ``_PARTIAL`` ranks (``_INSERTED`` from ``2 _SAMPLE`` units on), by insertion
+      into a sorted list of ``n`` (``O(m n)`` compares and a few insertions);
+    * more ranks but not all, by a selection: a threshold from a sample of the distances
+      (:func:`_select_by_sample`), or for fewer than ``2 _SAMPLE`` units the ``n``-th
+      smallest distance (numpy's introselect); the units up to the threshold gathered into
+      ``buffer`` (m,) and their distances into ``keys`` (2m,), then ranked by counting;
     * every rank, by counting for up to ``_COUNTED`` units, else by a merge sort.
 
     Counting needs ``O(n^2)`` compares but no branch, so the CPU vectorises it. A NaN
     distance (which cannot be counted) sends the step to the merge sort.
     """
     m = dist.shape[0]
-    if n < m and n <= _PARTIAL:
+    if n < m and (n <= _PARTIAL if m < 2 * _SAMPLE else n <= _INSERTED):
         _insert_leading(dist, n, top)
     elif n < m:
-        if not _select_by_threshold(dist, n, top, buffer, keys):
+        sampled = m >= 2 * _SAMPLE and _select_by_sample(dist, n, top, buffer, keys)
+        if not sampled and not _select_by_threshold(dist, n, top, buffer, keys):
             _merge_sort(dist, top, buffer)
     elif m > _COUNTED or not _count_ranks(dist, m, keys):
         _merge_sort(dist, top, buffer)
     else:
         for j in range(m):
             top[int(keys[j])] = j
+
+
+@njit(cache=True)
+def _select_by_sample(dist, n, top, buffer, keys):
+    """The ``n < m`` leading ranks into ``top[:n]`` from a threshold drawn from a sample.
+
+    ``_SAMPLE`` distances, every ``m / _SAMPLE``-th, sorted by counting; the threshold is
+    the smallest sampled distance ``t`` with at least ``n`` distances ``<= t`` (tried from
+    the sample rank where about ``n`` are expected up). Those ``c >= n`` units, which hold
+    the ``n`` leading ranks, go into ``buffer`` in index order and are ranked by counting
+    among themselves (``O(c^2)`` instead of ``O(m n)``). Needs ``m >= 2 _SAMPLE``; returns
+    False (``top`` untouched) on a NaN in the sample or if no sampled distance has ``n``
+    distances up to it.
+    """
+    m = dist.shape[0]
+    sample, ordered = keys[:_SAMPLE], keys[m : m + _SAMPLE]
+    for i in range(_SAMPLE):
+        sample[i] = dist[(i * m) // _SAMPLE]
+    if not _count_ranks(sample, _SAMPLE, keys[_SAMPLE : 2 * _SAMPLE]):
+        return False
+    for i in range(_SAMPLE):
+        ordered[int(keys[_SAMPLE + i])] = sample[i]
+    r = (n * _SAMPLE + m - 1) // m - 1
+    while True:
+        threshold = ordered[r]
+        count = 0
+        for j in range(m):
+            count += np.int64(dist[j] <= threshold)
+        if count >= n:
+            break
+        r += 1
+        if r == _SAMPLE:
+            return False
+    count = 0
+    for j in range(m):
+        buffer[count] = j
+        keys[count] = dist[j]
+        count += np.int64(dist[j] <= threshold)
+    _count_ranks(keys, count, keys[m:])
+    for b in range(count):
+        rank = int(keys[m + b])
+        if rank < n:
+            top[rank] = buffer[b]
+    return True
 
 
 @njit(cache=True)
@@ -421,17 +469,32 @@ def _count_ranks(values, n, ranks):
     """The stable rank of each of ``values[:n]`` into ``ranks[:n]`` (as floats), by
     counting the values before it: ``values[k]`` comes before ``values[j]`` if it is
     smaller, or equal with ``k < j``. Returns False, with ``ranks`` invalid, on a NaN.
+
+    First the smaller values alone, in loops of a fixed length (which the CPU vectorises);
+    these ranks are distinct, and so a permutation of ``0..n-1`` with the sum
+    ``n (n - 1) / 2``, unless values tie. Only then are the equal values before each
+    counted too.
     """
+    nan = 0
+    for j in range(n):
+        nan += np.int64(values[j] != values[j])
+    if nan:
+        return False
+    total = 0
     for j in range(n):
         key = values[j]
-        if key != key:
-            return False
         rank = 0
-        for k in range(j):
-            rank += values[k] <= key
-        for k in range(j + 1, n):
-            rank += values[k] < key
+        for k in range(n):
+            rank += np.int64(values[k] < key)
         ranks[j] = rank
+        total += rank
+    if total != n * (n - 1) // 2:
+        for j in range(n):
+            key = values[j]
+            ties = 0
+            for k in range(j):
+                ties += np.int64(values[k] == key)
+            ranks[j] += ties
     return True
 
 
