@@ -10,7 +10,8 @@ of :mod:`ngpca._online_fused` over the blocked state (its docstring gives the la
 * ``update_blocks(x, A, n_blocks, floor, v_floor)`` and ``update_one(x, A, o, floor,
   v_floor)``: :func:`ngpca._online_kernel._update` (eq. 1, 5, 4) fused with
   :func:`ngpca._online_kernel._refresh` (bar the logarithm and exponential of the log
-  volume), for every unit of ``n_blocks`` blocks or for the unit at offset ``o``.
+  volume, which are left to the driver where the eigenvalues or ``v_res`` changed), for
+  every unit of ``n_blocks`` blocks or for the unit at offset ``o``.
 
 Each unit's entries are loaded into local variables once, every sum runs over ``i`` (or
 ``l``) in the order of :mod:`ngpca._online_kernel`, and the results are stored once, so
@@ -50,7 +51,9 @@ class Rows:
         self.XX = self.RESIDUAL + 1  # xi^T xi
         self.DIST = self.XX + 1  # ranking distance
         self.ALPHA = self.DIST + 1  # the unit's learning rate this step
-        self.LOST = self.ALPHA + 1  # 1 where RRLSA lost a direction, else 0
+        # 1 where RRLSA lost a direction, else 2 where the log volume (cache row 0, which
+        # then keeps it) stays as it was, else 0 (cache row 0 holds the new product)
+        self.LOST = self.ALPHA + 1
         self.COUNT = self.LOST + 1
 
 
@@ -129,6 +132,9 @@ def _update(r: Rows) -> list[str]:
              for l in range(q) for i in range(d)]
     factors = [f"lam_new{l}" for l in range(q)] + ["sigma2"] * (d - q)
     body += [f"product = 1.0 * {factors[0]}"] + [f"product = product * {f}" for f in factors[1:]]
+    same = " & ".join([f"(lam_new{l} == lam{l})" for l in range(q)] + ["(v_new == v)"])
+    body.append("# the same eigenvalues and sigma^2: the same log volume (cache rows 0 and 1)")
+    body.append(f"same = {same}")
     body.append("# a unit that lost a direction keeps its state (the driver redoes it)")
     body += [f"{_at(r.C + i)} = c{i} if lost else c_new{i}" for i in range(d)]
     for l in range(q):
@@ -138,8 +144,9 @@ def _update(r: Rows) -> list[str]:
     cached = {0: "product", 2: "sigma2", 3: "smallest_c", 4: "smallest_w"}
     cached.update({5 + l: f"1.0 / lam_new{l}" for l in range(q)})
     for row, value in sorted(cached.items()):
-        body.append(f"{_at(r.CACHE + row)} = {_at(r.CACHE + row)} if lost else {value}")
-    body.append(f"{_at(r.LOST)} = 1.0 if lost else 0.0")
+        keep = "lost | same" if row == 0 else "lost"
+        body.append(f"{_at(r.CACHE + row)} = {_at(r.CACHE + row)} if {keep} else {value}")
+    body.append(f"{_at(r.LOST)} = 1.0 if lost else 2.0 if same else 0.0")
     return body
 
 

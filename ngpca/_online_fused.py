@@ -201,12 +201,15 @@ def _redo_lost(x, A, unit, floor, v_floor, work):
 
 @_template()
 def _finish(x, A, n, lost, floor, v_floor, work):
-    """After an update of lanes ``0..n-1``: their log volumes, then the lost ones redone."""
+    """After an update of lanes ``0..n-1``: their log volumes where their eigenvalues or
+    ``v_res`` changed (a third of the updated units at m = 160 keep them: their learning
+    rate moves them by less than their rounding), then the lost ones redone."""
     for unit in range(n):
-        _log_volume(A, unit)
+        if A[_offset(unit) + kernels.LOST * LANES] != 2.0:
+            _log_volume(A, unit)
     if lost:
         for unit in range(n):
-            if A[_offset(unit) + kernels.LOST * LANES] != 0.0:
+            if A[_offset(unit) + kernels.LOST * LANES] == 1.0:
                 _redo_lost(x, A, unit, floor, v_floor, work)
 
 
@@ -270,7 +273,7 @@ def _online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking
                 A[o + kernels.ALPHA * LANES] = alpha[r]
                 if kernels.update_one(x, A, o, floor, v_floor):
                     _redo_lost(x, A, top[r], floor, v_floor, work)
-                else:
+                elif A[o + kernels.LOST * LANES] != 2.0:
                     _log_volume(A, top[r])
         else:
             g_blocks = (n + LANES - 1) // LANES
@@ -278,7 +281,9 @@ def _online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking
                 o, rate = _offset(b), 0.0
                 if b < n:
                     o_unit, rate = _offset(top[b]), alpha[b]
-                    for row in range(kernels.ALPHA):
+                    for row in range(kernels.CACHE + 2):  # the state, the log volume, V^(2/d)
+                        gathered[o + row * LANES] = A[o_unit + row * LANES]
+                    for row in range(kernels.Y, kernels.XX):  # y and the residual
                         gathered[o + row * LANES] = A[o_unit + row * LANES]
                 gathered[o + kernels.ALPHA * LANES] = rate
             lost = kernels.update_blocks(x, gathered, g_blocks, floor, v_floor)

@@ -386,6 +386,8 @@ def update_blocks(x, A, n_blocks, floor, v_floor):
             product = product * sigma2
             product = product * sigma2
             product = product * sigma2
+            # the same eigenvalues and sigma^2: the same log volume (cache rows 0 and 1)
+            same = (lam_new0 == lam0) & (lam_new1 == lam1) & (v_new == v)
             # a unit that lost a direction keeps its state (the driver redoes it)
             A[o + 0] = c0 if lost else c_new0
             A[o + 4] = c1 if lost else c_new1
@@ -426,13 +428,13 @@ def update_blocks(x, A, n_blocks, floor, v_floor):
             A[o + 136] = w1_10 if lost else u1_10
             A[o + 140] = w1_11 if lost else u1_11
             A[o + 152] = v if lost else v_new
-            A[o + 156] = A[o + 156] if lost else product
+            A[o + 156] = A[o + 156] if lost | same else product
             A[o + 164] = A[o + 164] if lost else sigma2
             A[o + 168] = A[o + 168] if lost else smallest_c
             A[o + 172] = A[o + 172] if lost else smallest_w
             A[o + 176] = A[o + 176] if lost else 1.0 / lam_new0
             A[o + 180] = A[o + 180] if lost else 1.0 / lam_new1
-            A[o + 208] = 1.0 if lost else 0.0
+            A[o + 208] = 1.0 if lost else 2.0 if same else 0.0
             count += lost
     return count
 
@@ -715,6 +717,8 @@ def update_one(x, A, o, floor, v_floor):
     product = product * sigma2
     product = product * sigma2
     product = product * sigma2
+    # the same eigenvalues and sigma^2: the same log volume (cache rows 0 and 1)
+    same = (lam_new0 == lam0) & (lam_new1 == lam1) & (v_new == v)
     # a unit that lost a direction keeps its state (the driver redoes it)
     A[o + 0] = c0 if lost else c_new0
     A[o + 4] = c1 if lost else c_new1
@@ -755,11 +759,11 @@ def update_one(x, A, o, floor, v_floor):
     A[o + 136] = w1_10 if lost else u1_10
     A[o + 140] = w1_11 if lost else u1_11
     A[o + 152] = v if lost else v_new
-    A[o + 156] = A[o + 156] if lost else product
+    A[o + 156] = A[o + 156] if lost | same else product
     A[o + 164] = A[o + 164] if lost else sigma2
     A[o + 168] = A[o + 168] if lost else smallest_c
     A[o + 172] = A[o + 172] if lost else smallest_w
     A[o + 176] = A[o + 176] if lost else 1.0 / lam_new0
     A[o + 180] = A[o + 180] if lost else 1.0 / lam_new1
-    A[o + 208] = 1.0 if lost else 0.0
+    A[o + 208] = 1.0 if lost else 2.0 if same else 0.0
     return lost

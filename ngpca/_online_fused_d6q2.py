@@ -230,6 +230,8 @@ def update_blocks(x, A, n_blocks, floor, v_floor):
             product = product * sigma2
             product = product * sigma2
             product = product * sigma2
+            # the same eigenvalues and sigma^2: the same log volume (cache rows 0 and 1)
+            same = (lam_new0 == lam0) & (lam_new1 == lam1) & (v_new == v)
             # a unit that lost a direction keeps its state (the driver redoes it)
             A[o + 0] = c0 if lost else c_new0
             A[o + 4] = c1 if lost else c_new1
@@ -252,13 +254,13 @@ def update_blocks(x, A, n_blocks, floor, v_floor):
             A[o + 64] = w1_4 if lost else u1_4
             A[o + 68] = w1_5 if lost else u1_5
             A[o + 80] = v if lost else v_new
-            A[o + 84] = A[o + 84] if lost else product
+            A[o + 84] = A[o + 84] if lost | same else product
             A[o + 92] = A[o + 92] if lost else sigma2
             A[o + 96] = A[o + 96] if lost else smallest_c
             A[o + 100] = A[o + 100] if lost else smallest_w
             A[o + 104] = A[o + 104] if lost else 1.0 / lam_new0
             A[o + 108] = A[o + 108] if lost else 1.0 / lam_new1
-            A[o + 136] = 1.0 if lost else 0.0
+            A[o + 136] = 1.0 if lost else 2.0 if same else 0.0
             count += lost
     return count
 
@@ -415,6 +417,8 @@ def update_one(x, A, o, floor, v_floor):
     product = product * sigma2
     product = product * sigma2
     product = product * sigma2
+    # the same eigenvalues and sigma^2: the same log volume (cache rows 0 and 1)
+    same = (lam_new0 == lam0) & (lam_new1 == lam1) & (v_new == v)
     # a unit that lost a direction keeps its state (the driver redoes it)
     A[o + 0] = c0 if lost else c_new0
     A[o + 4] = c1 if lost else c_new1
@@ -437,11 +441,11 @@ def update_one(x, A, o, floor, v_floor):
     A[o + 64] = w1_4 if lost else u1_4
     A[o + 68] = w1_5 if lost else u1_5
     A[o + 80] = v if lost else v_new
-    A[o + 84] = A[o + 84] if lost else product
+    A[o + 84] = A[o + 84] if lost | same else product
     A[o + 92] = A[o + 92] if lost else sigma2
     A[o + 96] = A[o + 96] if lost else smallest_c
     A[o + 100] = A[o + 100] if lost else smallest_w
     A[o + 104] = A[o + 104] if lost else 1.0 / lam_new0
     A[o + 108] = A[o + 108] if lost else 1.0 / lam_new1
-    A[o + 136] = 1.0 if lost else 0.0
+    A[o + 136] = 1.0 if lost else 2.0 if same else 0.0
     return lost
