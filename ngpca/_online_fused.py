@@ -202,8 +202,9 @@ def _redo_lost(x, A, unit, floor, v_floor, work):
 @_template()
 def _finish(x, A, n, lost, floor, v_floor, work):
     """After an update of lanes ``0..n-1``: their log volumes where their eigenvalues or
-    ``v_res`` changed (a third of the updated units at m = 160 keep them: their learning
-    rate moves them by less than their rounding), then the lost ones redone."""
+    ``v_res`` changed (over the schedule of the benchmarks, 30 % of the updated units at
+    m = 160 and 12 % at m = 20 keep them: their learning rate is too small to move them),
+    then the lost ones redone."""
     for unit in range(n):
         if A[_offset(unit) + kernels.LOST * LANES] != 2.0:
             _log_volume(A, unit)
