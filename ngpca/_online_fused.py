@@ -100,11 +100,14 @@ def _driver(kernels: types.ModuleType) -> types.SimpleNamespace:
     sizes of its shape and the other templates' compiled copies put in, so numba compiles
     them in as constants. The copies' names carry the shape (``_online_steps_d12q2``), which
     keeps the shapes apart in numba's on-disk cache (a cache file is named by the function's
-    name), and a digest of the generated module's source: numba renews a cached function
-    when the file that defines it changes, which for these copies is this file, so a
-    regenerated module gets copies of another name instead of the stale ones.
+    name), and a digest of the sources they compile in, the generated module's and
+    :mod:`ngpca._online_kernel`'s: numba renews a cached function when the file that
+    defines it changes, which for these copies is this file, and not when a function it
+    calls changes, so a regenerated module or an edited kernel gets copies of another name
+    instead of the stale ones.
     """
-    digest = hashlib.sha1(Path(kernels.__file__).read_bytes()).hexdigest()[:10]
+    sources = (Path(kernels.__file__), Path(_online_kernel.__file__))
+    digest = hashlib.sha1(b"".join(path.read_bytes() for path in sources)).hexdigest()[:10]
     namespace = dict(globals(), kernels=kernels, D=kernels.D, Q=kernels.Q,
                      BLOCK=kernels.COUNT * LANES, STATE=kernels.CACHE + 5 + kernels.Q)
     for name, options in _TEMPLATES.items():

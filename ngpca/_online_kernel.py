@@ -43,7 +43,7 @@ _ALPHA_FLUSH = 1e-250  # smaller learning rates are set to 0 (see _rank_weights)
 _PARTIAL = 32  # up to this many leading ranks by partial selection, more by a full sort
 _COUNTED = 256  # up to this many units, a full ranking counts ranks instead of sorting
 _RUN = 16  # the merge sort sorts runs of this many units by insertion, then merges them
-_INSERTED = 12  # XX
+_INSERTED = 12  # from 2 _SAMPLE units on, this many leading ranks by insertion, more by a sample
 _SAMPLE = 32  # the threshold selection samples this many distances
 _SCALAR = 4  # fewer updated units go one by one (scalar loops), more as a block (vectorised)
 

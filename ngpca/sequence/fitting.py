@@ -377,6 +377,7 @@ def learned_paths(model: NGPCA, demos: Sequence) -> list[np.ndarray]:
     """
     _check_demo_list(demos)
     preprocessing = preprocessing_of(model)
+    demos = [as_patterns(X, "demonstration", min_rows=3) for X in demos]
     return [prepare_demonstration(X, np.arange(len(X), dtype=float), preprocessing)[0]
             for X in demos]
 
