@@ -29,7 +29,7 @@ def test_the_mean_loop_averages_the_noise_of_the_laps_away():
     radius, noise = 0.05, 0.003
     path = circle_laps([radius] * 5, noise=noise, seed=4)
     spacing = 2 * np.pi * radius / 200
-    loop, closed = mean_loop(path, spacing)
+    loop, closed, _ = mean_loop(path, spacing)
     assert closed
     ends = loop_ends(path, spacing)
     first = path[3 : ends[0] + 1]
@@ -55,5 +55,20 @@ def test_a_lap_of_another_length_is_left_out_of_the_mean():
 
 def test_an_open_path_is_its_own_mean():
     arc = np.c_[np.linspace(0, 1, 80), np.linspace(0, 1, 80) ** 2]
-    loop, closed = mean_loop(arc, 0.02)
-    assert not closed and np.array_equal(loop, arc)
+    times = np.arange(80) * 0.1
+    loop, closed, loop_times = mean_loop(arc, 0.02, times)
+    assert not closed and np.array_equal(loop, arc) and np.array_equal(loop_times, times)
+
+
+def test_the_mean_loop_is_timed_like_the_mean_lap():
+    radius, n_per_lap = 0.05, 200
+    path = circle_laps([radius] * 4, n_per_lap)
+    # laps of 10, 12, 14 and 16 s, each at a steady speed
+    lap_seconds = np.repeat([10.0, 12.0, 14.0, 16.0], n_per_lap) / n_per_lap
+    times = np.r_[0.0, np.cumsum(np.r_[lap_seconds, np.full(9, 16.0 / n_per_lap)])]
+    loop, closed, loop_times = mean_loop(path, 2 * np.pi * radius / n_per_lap, times)
+    assert closed and len(loop_times) == len(loop)
+    # four whole laps (the path runs on into a fifth) from the first lap's start, 3 points in
+    assert loop_times[0] == pytest.approx(times[3])
+    assert loop_times[-1] - loop_times[0] == pytest.approx(13.0, rel=0.01)
+    assert np.all(np.diff(loop_times) > 0)

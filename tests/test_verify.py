@@ -66,7 +66,7 @@ def with_a_rest_unit(model, x, size):
 def test_a_planted_fixed_point_in_the_middle_of_the_path_is_caught():
     model = fit_sequence(EIGHT, SequenceSettings(sigma_floor=0.75))
     (path,), _, spacing = timed_paths([EIGHT], preprocessing_of(model))
-    loop, _ = mean_loop(path, spacing)  # what the checks follow
+    loop, _, _ = mean_loop(path, spacing)  # what the checks follow
     place = len(loop) // 6
     tangent = loop[place + 1] - loop[place - 1]
     beside = np.cross(tangent, [1.0, 0.0, 0.0])  # in the drawing plane, across the path

@@ -91,7 +91,8 @@ def first_loop(path: np.ndarray, spacing: float) -> tuple[np.ndarray, bool]:
 LAP_LENGTH_TOLERANCE = 0.2
 
 
-def mean_loop(path: np.ndarray, spacing: float) -> tuple[np.ndarray, bool]:
+def mean_loop(path: np.ndarray, spacing: float, times: np.ndarray | None = None
+              ) -> tuple[np.ndarray, bool, np.ndarray | None]:
     """The demonstrated loop averaged over the laps: :func:`first_loop` with each of its
     points the mean of the point at the same fraction of the arc length on every whole lap.
 
@@ -99,21 +100,39 @@ def mean_loop(path: np.ndarray, spacing: float) -> tuple[np.ndarray, bool]:
     motion it should reproduce. A lap whose length differs from the first's by more than
     ``LAP_LENGTH_TOLERANCE`` (a different motion) is left out. An open path is returned
     as it is.
+
+    Parameters
+    ----------
+    path : ndarray, shape (N, D)
+    spacing : float
+    times : ndarray, shape (N,), optional
+        When each point of ``path`` was passed, seconds.
+
+    Returns
+    -------
+    loop : ndarray, shape (n, D)
+    closed : bool
+    loop_times : ndarray, shape (n,) or None
+        With ``times``: from the first lap's start, the mean over the same laps of the time
+        since the lap's start at each point (an open path: ``times``).
     """
     path = np.asarray(path, dtype=float)
+    timed = times is not None
     ends = loop_ends(path, spacing)
     if not ends:
-        return path, False
+        return path, False, np.asarray(times, dtype=float) if timed else None
+    columns = np.column_stack([path, times if timed else np.zeros(len(path))])
     bounds = [min(START_OFFSET, len(path) - 1)] + ends
-    first = path[bounds[0] : bounds[1] + 1]
-    s_first = arc_length(first)
+    s_first = arc_length(path[bounds[0] : bounds[1] + 1])
     where = s_first / s_first[-1]
-    laps = [first]
-    for begin, end in zip(bounds[1:-1], bounds[2:], strict=True):
-        lap = path[begin : end + 1]
-        s = arc_length(lap)
+    laps = []
+    for begin, end in zip(bounds[:-1], bounds[1:], strict=True):
+        lap = columns[begin : end + 1] - np.r_[np.zeros(path.shape[1]), columns[begin, -1]]
+        s = arc_length(lap[:, :-1])
         if abs(s[-1] - s_first[-1]) > LAP_LENGTH_TOLERANCE * s_first[-1]:
             continue
         laps.append(np.column_stack([np.interp(where, s / s[-1], lap[:, i])
-                                     for i in range(path.shape[1])]))
-    return np.mean(laps, axis=0), True
+                                     for i in range(lap.shape[1])]))
+    mean = np.mean(laps, axis=0)
+    loop_times = mean[:, -1] + columns[bounds[0], -1] if timed else None
+    return mean[:, :-1], True, loop_times

@@ -22,7 +22,7 @@ import numpy as np
 from ..limits import MAX_COORDINATE
 from ..model import NGPCA
 from .fitting import SequenceSettings, capacity, fit_prepared, preprocessing_of, timed_paths
-from .loops import START_OFFSET, arc_length, mean_loop, true_runs
+from .loops import arc_length, mean_loop, true_runs
 from .metadata import SequenceMetadata
 from .metrics import distance_to_path, start_at_ddr, steps_to_reach
 from .overlap import shared_stretches
@@ -563,9 +563,7 @@ def verify_prepared(model: NGPCA, paths: Sequence[np.ndarray], path_times: Seque
     tolerance = ON_PATH * spacing
     checks, tracks = [], []
     for k, (Y, t) in enumerate(zip(paths, path_times, strict=True)):
-        loop, closed = mean_loop(np.asarray(Y), spacing)
-        offset = START_OFFSET if closed else 0
-        loop_times = np.asarray(t[offset : offset + len(loop)], dtype=float)
+        loop, closed, loop_times = mean_loop(np.asarray(Y), spacing, np.asarray(t, dtype=float))
         seconds = float(loop_times[-1] - loop_times[0])
         tracks.append(PathTrack(loop, closed, spacing))
         checks += [check_direction(model, tracks[-1], spacing, reverse, tolerance, k, seconds,
