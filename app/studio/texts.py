@@ -55,7 +55,7 @@ def verification_status(model: NGPCA) -> str:
     if meta.verified is None:
         return "Not checked against its demonstrations."
     if meta.verified:
-        return f"✅ {meta.verification}"
+        return f"✔ {meta.verification}"
     return f"⚠️ **Unverified — do not trust this model.** {meta.verification}"
 
 
