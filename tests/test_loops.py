@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from ngpca.sequence.loops import LAP_LENGTH_TOLERANCE, loop_end, loop_ends, mean_loop
+from ngpca.sequence.loops import LAP_LENGTH_TOLERANCE, first_loop, loop_end, loop_ends, mean_loop
 
 
 def circle_laps(radii, n_per_lap=200, noise=0.0, seed=0):
@@ -72,3 +74,20 @@ def test_the_mean_loop_is_timed_like_the_mean_lap():
     assert loop_times[0] == pytest.approx(times[3])
     assert loop_times[-1] - loop_times[0] == pytest.approx(13.0, rel=0.01)
     assert np.all(np.diff(loop_times) > 0)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 5), st.integers(40, 200), st.floats(0.0, 0.004), st.integers(0, 10**6))
+def test_the_mean_loop_has_the_first_loops_points_and_times_that_run_on(laps, per_lap, noise,
+                                                                         seed):
+    rng = np.random.default_rng(seed)
+    radii = 0.05 * rng.uniform(0.9, 1.1, laps)
+    path = circle_laps(radii, per_lap, noise, seed)
+    times = np.cumsum(rng.uniform(0.05, 0.2, len(path)))
+    spacing = 2 * np.pi * 0.05 / per_lap
+    loop, closed, loop_times = mean_loop(path, spacing, times)
+    first = first_loop(path, spacing)[0]
+    assert closed == (loop_end(path, spacing) is not None)
+    assert loop.shape == first.shape and loop_times.shape == (len(loop),)
+    assert np.isfinite(loop).all() and np.all(np.diff(loop_times) > 0)
+    assert np.all(loop >= path.min(axis=0) - 1e-12) and np.all(loop <= path.max(axis=0) + 1e-12)
