@@ -103,9 +103,13 @@ def cmd_train(args) -> int:
     def report(step: int, model: NGPCA) -> None:
         progress(step, model.n_epochs if model.solver == "batch" else model.n_iter)
 
+    def retrying(rung: str, why: str) -> None:
+        print(f"retrying with {rung}: {why}", file=sys.stderr)
+
     model, verification = fit_verified([X for _, X in loaded], settings, callback=report,
                                        names=[path.name for path in args.demos],
-                                       times=[t for t, _ in loaded], **params)
+                                       times=[t for t, _ in loaded], on_retry=retrying,
+                                       **params)
     model.save(args.output)
     print(f"saved {args.output}: {model.n_units} units, d={model.n_features_in_}, "
           f"q={model.n_components}, {model.n_iter_} steps")

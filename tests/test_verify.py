@@ -261,8 +261,14 @@ def test_the_ladder_retries_until_a_rung_verifies():
     # 8 units cannot hold the figure eight; the ladder climbs until a model verifies
     first = verify(fit_sequence(EIGHT, n_units=8, n_iter=6000), [EIGHT])
     assert not first.passed
-    model, report = fit_verified([EIGHT], n_units=8, n_iter=6000)
+    retries = []
+    model, report = fit_verified([EIGHT], n_units=8, n_iter=6000,
+                                 on_retry=lambda rung, why: retries.append((rung, why)))
     assert report.passed
+    # each rung climbed was announced with why the last model was not kept
+    assert [rung for rung, _ in retries] == report.attempt.split(", ")
+    assert retries[0][1].startswith("the model did not verify: ")
+    assert retries[0][1].endswith(first.problems[0])
     # the rungs up to twice the units, longer windows if need be, then (a verified model's
     # approach being slow) only floor rungs, which keep the speed profile
     assert report.attempt.startswith(", ".join(name for name, _, _ in LADDER[1:4]))

@@ -663,9 +663,20 @@ def _quicker(report: VerificationReport, other: VerificationReport) -> bool:
     return mine < theirs
 
 
+def _why_climbed(report: VerificationReport, kept: bool) -> str:
+    """Why :func:`fit_verified` trains another rung after ``report``'s model, in plain
+    words."""
+    if not report.passed:
+        return f"the model did not verify: {report.problems[0]}"
+    if not kept:
+        return "the model lost the demonstrated speed profile"
+    return f"the model verified, but its {report.approach_note}"
+
+
 def fit_verified(demos: Sequence, settings: SequenceSettings | None = None,
                  callback=None, names: Sequence[str] = (), times: Sequence = (),
-                 labels: Sequence[str] = (), **params) -> tuple[NGPCA, VerificationReport]:
+                 labels: Sequence[str] = (), on_retry=None,
+                 **params) -> tuple[NGPCA, VerificationReport]:
     """Train, verify, and climb :data:`LADDER` until the model verifies and its distant
     starts come back within ``APPROACH_STEPS``, with its speed profile kept (no worse than
     the first verified model's beyond the sampling error of the correlation,
@@ -675,7 +686,9 @@ def fit_verified(demos: Sequence, settings: SequenceSettings | None = None,
     None: :class:`SequenceSettings`'s defaults), and ``labels``: how the report names the
     demonstrations (default ``names``). Demonstrations that run together the same way
     (:func:`~ngpca.sequence.overlap.shared_stretches`) are named in the report. A training
-    stopped by ``callback`` is verified as it is, without retries. When no rung is
+    stopped by ``callback`` is verified as it is, without retries. ``on_retry(rung, why)``,
+    if given, is called before each rung after the first with the rung's name and why the
+    last model was not kept, both plain text (what a progress display shows). When no rung is
     verified, quick to come back and timed as well, the verified model with the quickest
     approach among those that keep the timing is returned; when no rung verifies, the first
     rung's model (the settings the user chose), marked unverified.
@@ -695,6 +708,7 @@ def fit_verified(demos: Sequence, settings: SequenceSettings | None = None,
     first = first_verified = quickest = None
     rung_settings, rung_params = settings, dict(params)
     climbed: list[str] = []
+    why = ""
     for name, rung, for_approach in LADDER:
         if first_verified is not None and not for_approach:
             continue
@@ -706,6 +720,8 @@ def fit_verified(demos: Sequence, settings: SequenceSettings | None = None,
                 _stopped.append(step)
             return stop
 
+        if climbed and on_retry is not None:
+            on_retry(name, why)
         rung_settings, rung_params = rung(rung_settings, rung_params, auto)
         model = fit_prepared(paths, path_times, spacing, rung_settings, watch, names,
                              **rung_params)
@@ -721,6 +737,7 @@ def fit_verified(demos: Sequence, settings: SequenceSettings | None = None,
             quickest = (model, report)
         if stopped or (kept and not report.approach_slow):
             break
+        why = _why_climbed(report, kept)
     else:
         model, report = quickest or first
     meta = SequenceMetadata.from_dict(model.metadata_)

@@ -136,17 +136,24 @@ class Training:
         ctx = self.ctx
         started = time.perf_counter()
 
+        retry = []  # the rung being trained after the first, and why
+
         def progress(step: int, model: NGPCA) -> bool:
             ctx.scene.show_units(unit_geometry(model))
+            note = f"  \nRetrying with {retry[0]}: {retry[1]}" if retry else ""
             ctx.view.show_progress(step / model.n_iter,
                                    f"Training {plural(model.n_units, 'unit')}: step {step:,} "
-                                   f"of {model.n_iter:,}", model.history_)
+                                   f"of {model.n_iter:,}{note}", model.history_)
             return stop.is_set()
+
+        def retrying(rung: str, why: str) -> None:
+            retry[:] = [rung, why]
 
         try:
             model, _ = fit_verified([d.X for d in demos], setup.settings, callback=progress,
                                     names=[d.key for d in demos], times=[d.t for d in demos],
-                                    labels=[d.name for d in demos], **setup.params)
+                                    labels=[d.name for d in demos], on_retry=retrying,
+                                    **setup.params)
         except ValueError as exc:
             ctx.notify(client, "Training failed", str(exc), error=True)
             ctx.view.show_progress(0.0, f"Training failed: {exc}", np.zeros((0, 2)))
