@@ -98,7 +98,9 @@ def cmd_train(args) -> int:
                   solver=args.solver)
     params.update({name: value for name, value in
                    (("n_units", args.units), ("n_iter", args.iterations)) if value is not None})
-    progress = stderr_progress("training")
+    progress = stderr_progress("training", slow_start=(
+        "starting: the first training after installing compiles its kernels (about a "
+        "minute, once)"))
 
     def report(step: int, model: NGPCA) -> None:
         progress(step, model.n_epochs if model.solver == "batch" else model.n_iter)
