@@ -383,9 +383,8 @@ def _select_by_sample(dist, n, top, buffer, keys):
 
     ``_SAMPLE`` distances, every ``m / _SAMPLE``-th, sorted by counting; the threshold is
     the smallest sampled distance ``t`` with at least ``n`` distances ``<= t`` (tried from
-    the sample rank where about ``n`` are expected up). Those ``c >= n`` units, which hold
-    the ``n`` leading ranks, go into ``buffer`` in index order and are ranked by counting
-    among themselves (``O(c^2)`` instead of ``O(m n)``). Needs ``m >= 2 _SAMPLE``; returns
+    the sample rank where about ``n`` are expected up); the units up to it, which hold the
+    ``n`` leading ranks, are ranked by :func:`_rank_up_to`. Needs ``m >= 2 _SAMPLE``; returns
     False (``top`` untouched) on a NaN in the sample or if no sampled distance has ``n``
     distances up to it.
     """
@@ -408,6 +407,29 @@ def _select_by_sample(dist, n, top, buffer, keys):
         r += 1
         if r == _SAMPLE:
             return False
+    _rank_up_to(dist, threshold, n, top, buffer, keys)
+    return True
+
+
+@njit(cache=True)
+def _select_by_threshold(dist, n, top, buffer, keys):
+    """The ``n < m`` leading ranks into ``top[:n]`` from the ``n``-th smallest distance
+    (:func:`_rank_up_to`). Returns False if that distance is NaN."""
+    threshold = np.partition(dist, n - 1)[n - 1]
+    if threshold != threshold:
+        return False
+    _rank_up_to(dist, threshold, n, top, buffer, keys)
+    return True
+
+
+@njit(cache=True)
+def _rank_up_to(dist, threshold, n, top, buffer, keys):
+    """The ``n`` leading ranks into ``top[:n]``, given a ``threshold`` with at least ``n``
+    distances up to it: those units go into ``buffer`` (m,) in index order and their
+    distances into ``keys`` (2m,), ranked by counting among themselves (``O(c^2)`` for ``c``
+    units instead of ``O(m n)``), and the first ``n`` ranks are kept. A NaN distance is
+    never up to the threshold."""
+    m = dist.shape[0]
     count = 0
     for j in range(m):
         buffer[count] = j
@@ -418,34 +440,6 @@ def _select_by_sample(dist, n, top, buffer, keys):
         rank = int(keys[m + b])
         if rank < n:
             top[rank] = buffer[b]
-    return True
-
-
-@njit(cache=True)
-def _select_by_threshold(dist, n, top, buffer, keys):
-    """The ``n < m`` leading ranks into ``top[:n]`` from the ``n``-th smallest distance.
-
-    ``buffer`` (m,) receives the units below that distance and, in index order, as many of
-    those equal to it as make ``n``. Returns False if that distance is NaN.
-    """
-    m = dist.shape[0]
-    threshold = np.partition(dist, n - 1)[n - 1]
-    if threshold != threshold:
-        return False
-    below = 0
-    for j in range(m):
-        below += dist[j] < threshold
-    count, ties = 0, n - below
-    for j in range(m):
-        if dist[j] < threshold or (dist[j] == threshold and ties > 0):
-            ties -= not dist[j] < threshold
-            buffer[count] = j
-            keys[count] = dist[j]
-            count += 1
-    _count_ranks(keys, n, keys[n:])
-    for b in range(n):
-        top[int(keys[n + b])] = buffer[b]
-    return True
 
 
 @njit(cache=True)
