@@ -28,7 +28,7 @@ import numpy as np
 
 from app.arm.joint_trajectory import reproduce_through_arm, save_joint_trajectory
 from app.arm.spec import ArmSpec
-from app.experiments.progress import stderr_progress
+from app.experiments.progress import slow_start_notice, stderr_progress
 from app.resources import SAMPLES, sample_path
 from ngpca import NGPCA
 from ngpca.export_c import write_header
@@ -98,20 +98,22 @@ def cmd_train(args) -> int:
                   solver=args.solver)
     params.update({name: value for name, value in
                    (("n_units", args.units), ("n_iter", args.iterations)) if value is not None})
-    progress = stderr_progress("training", slow_start=(
-        "starting: the first training after installing compiles its kernels (about a "
-        "minute, once)"))
-
-    def report(step: int, model: NGPCA) -> None:
-        progress(step, model.n_epochs if model.solver == "batch" else model.n_iter)
+    progress = stderr_progress("training")
 
     def retrying(rung: str, why: str) -> None:
         print(f"retrying with {rung}: {why}", file=sys.stderr)
 
-    model, verification = fit_verified([X for _, X in loaded], settings, callback=report,
-                                       names=[path.name for path in args.demos],
-                                       times=[t for t, _ in loaded], on_retry=retrying,
-                                       **params)
+    with slow_start_notice("starting: the first training after installing compiles its "
+                           "kernels (about a minute, once)") as started:
+
+        def report(step: int, model: NGPCA) -> None:
+            started()
+            progress(step, model.n_epochs if model.solver == "batch" else model.n_iter)
+
+        model, verification = fit_verified([X for _, X in loaded], settings, callback=report,
+                                           names=[path.name for path in args.demos],
+                                           times=[t for t, _ in loaded], on_retry=retrying,
+                                           **params)
     model.save(args.output)
     print(f"saved {args.output}: {model.n_units} units, d={model.n_features_in_}, "
           f"q={model.n_components}, {model.n_iter_} steps")
