@@ -6,8 +6,19 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy.integrate import quad
 
-from ngpca.sequence.loops import LAP_LENGTH_TOLERANCE, first_loop, loop_end, loop_ends, mean_loop
+from ngpca.datasets import make_demonstration
+from ngpca.preprocess import Preprocessing
+from ngpca.sequence.fitting import timed_paths
+from ngpca.sequence.loops import (
+    LAP_LENGTH_TOLERANCE,
+    first_loop,
+    loop_end,
+    loop_ends,
+    mean_loop,
+    total_turning,
+)
 
 
 def circle_laps(radii, n_per_lap=200, noise=0.0, seed=0):
@@ -91,3 +102,42 @@ def test_the_mean_loop_has_the_first_loops_points_and_times_that_run_on(laps, pe
     assert loop.shape == first.shape and loop_times.shape == (len(loop),)
     assert np.isfinite(loop).all() and np.all(np.diff(loop_times) > 0)
     assert np.all(loop >= path.min(axis=0) - 1e-12) and np.all(loop <= path.max(axis=0) + 1e-12)
+
+
+def eight_turning() -> float:
+    """Total absolute curvature of the figure eight (sin t, sin t cos t), by quadrature."""
+    def curvature_speed(t):  # |x' y'' - y' x''| / |r'|^2 = |kappa| ds/dt
+        dx, ddx = np.cos(t), -np.sin(t)
+        dy, ddy = np.cos(2 * t), -2 * np.sin(2 * t)
+        return abs(dx * ddy - dy * ddx) / (dx * dx + dy * dy)
+    return quad(curvature_speed, 0, 2 * np.pi, points=[np.pi / 2, np.pi, 3 * np.pi / 2],
+                limit=200)[0]
+
+
+def test_total_turning_of_planted_curves():
+    t = np.linspace(0, 2 * np.pi, 301)
+    assert total_turning(np.c_[np.cos(t), np.sin(t)], closed=True) == pytest.approx(2 * np.pi)
+    side = np.linspace(0, 1, 25, endpoint=False)
+    square = np.vstack([np.c_[side, 0 * side], np.c_[1 + 0 * side, side],
+                        np.c_[1 - side, 1 + 0 * side], np.c_[0 * side, 1 - side]])
+    assert total_turning(np.r_[square, square[:1]], closed=True) == pytest.approx(2 * np.pi)
+    eight = np.c_[np.sin(t), np.sin(t) * np.cos(t)]
+    assert total_turning(eight, closed=True) == pytest.approx(eight_turning(), rel=0.01)
+    # open: a half circle turns half a turn (but for its last chords); a line not at all
+    half = np.linspace(0, np.pi, 601)
+    assert total_turning(np.c_[np.cos(half), np.sin(half)], closed=False) == pytest.approx(
+        np.pi, rel=0.02)
+    assert total_turning(np.c_[side, 2 * side], closed=False) == pytest.approx(0.0, abs=1e-7)
+
+
+@pytest.mark.parametrize("shape, truth", [("circle", 2 * np.pi), ("trefoil", 4 * np.pi),
+                                          ("figure_eight", None)])
+@pytest.mark.parametrize("noise", [0.002, 0.004])
+def test_the_mean_loop_turns_as_much_as_the_planted_path_despite_the_noise(shape, truth, noise):
+    truth = eight_turning() if truth is None else truth
+    for seed in (101, 102, 103):
+        _, X, _ = make_demonstration(shape, noise=noise, seed=seed)
+        paths, _, spacing = timed_paths([X], Preprocessing())
+        loop, closed, _ = mean_loop(paths[0], spacing)
+        assert closed
+        assert total_turning(loop, closed) == pytest.approx(truth, rel=0.08)

@@ -27,7 +27,7 @@ from ngpca.sequence import (
     rollout,
     timed_paths,
 )
-from ngpca.sequence.fitting import step_timing
+from ngpca.sequence.fitting import POINTS_PER_UNIT, TURNING_PER_UNIT, step_timing
 from ngpca.sequence.loops import arc_length, first_loop, loop_end
 from ngpca.sequence.reproduce import MAX_STEP, MIN_STEP
 
@@ -144,6 +144,22 @@ def test_capacity_follows_the_distinct_path_length():
     assert six["n_units"] > 4 * one["n_units"] and six["n_iter"] > 4 * one["n_iter"]
     model = fit_demonstrations(shapes, n_iter=2000)
     assert model.n_units == six["n_units"]
+
+
+def test_capacity_follows_how_far_the_path_turns():
+    # a trefoil's heading turns through two full turns a loop (4 pi): 40 units at 18 degrees
+    # each, more than its length asks for (the same loop with the noise averaged out)
+    _, X, _ = make_demonstration("trefoil", noise=0.0)
+    paths, _, spacing = timed_paths([X], Preprocessing())
+    by_length = arc_length(first_loop(paths[0], spacing)[0])[-1] / (POINTS_PER_UNIT * spacing)
+    units = capacity(paths, spacing)["n_units"]
+    assert by_length < 36 and 40 <= units <= np.ceil(4 * np.pi * 1.02 / TURNING_PER_UNIT)
+    # a circle of the trefoil's length turns once: the length decides
+    radius = arc_length(first_loop(paths[0], spacing)[0])[-1] / (2 * np.pi)
+    angle = np.linspace(0, 8 * np.pi, 2000)
+    circle = np.c_[0.25 + radius * np.cos(angle), radius * np.sin(angle), 0.2 + 0 * angle]
+    paths_c, _, spacing_c = timed_paths([circle], Preprocessing(spacing=spacing))
+    assert capacity(paths_c, spacing_c)["n_units"] == pytest.approx(by_length, abs=1.5)
 
 
 def test_loops_close_where_the_path_comes_back_heading_its_way():

@@ -21,6 +21,7 @@ from ngpca.sequence.verify import (
     DirectionCheck,
     PathTrack,
     VerificationReport,
+    far_directions,
     speed_correlation,
     wrong_way_fraction,
 )
@@ -40,11 +41,11 @@ def test_a_good_model_passes_both_ways_with_its_far_starts():
     assert report.approach_steps <= APPROACH_STEPS
     assert {c.reverse for c in report.checks} == {False, True}
     assert all(c.travelled >= 1.0 and c.wrong_way == 0 for c in report.checks)
-    assert report.far_returned == report.far_total == 8
+    assert report.far_returned == report.far_total == 22  # 2 DDRs x 11 directions
     assert report.stalls == () and report.on_path_total > 50
     assert report.summary().startswith(
         f"Verified: follows the demonstration forward and reversed from "
-        f"{report.on_path_total} starts on the path; 8/8 far starts return")
+        f"{report.on_path_total} starts on the path; 22/22 far starts return")
 
 
 def with_a_rest_unit(model, x, size):
@@ -118,7 +119,7 @@ def test_distant_starts_that_crawl_back_are_caught():
     assert report.approach_steps > APPROACH_STEPS and report.approach_slow
     assert report.summary().startswith(
         f"Verified: follows the demonstration forward and reversed from "
-        f"{report.on_path_total} starts on the path; 8/8 far starts return; "
+        f"{report.on_path_total} starts on the path; 22/22 far starts return; "
         f"starts at DDR 1000 take a median of {report.approach_steps:g} steps to come back "
         f"(the paper's Table 2: 36).")
 
@@ -360,3 +361,14 @@ def test_one_lap_that_strays_is_judged_against_the_mean_of_the_laps():
     strayed = X + bump[:, None] * radial
     report = verify(fit_sequence(strayed, t=t), [strayed], times=[t])
     assert [c.problem for c in report.checks] == ["", ""], report.lines()
+
+
+@pytest.mark.parametrize("dimension", [1, 2, 3, 4, 6])
+def test_far_directions_are_distinct_nonzero_and_fit_the_space(dimension):
+    directions = far_directions(dimension)
+    assert directions.shape[1] == dimension and np.all(np.abs(directions).sum(axis=1) > 0)
+    assert len({tuple(d) for d in directions}) == len(directions)
+    # every sign pattern of the first (up to three) coordinates is a start direction
+    corners = {tuple(np.sign(d[:3])) for d in directions if np.all(d[:3] != 0)}
+    assert len(corners) == 2 ** min(dimension, 3)
+    assert np.all(directions[:, 3:] == 0)

@@ -18,7 +18,7 @@ from ..limits import MAX_SMOOTHING
 from ..model import NGPCA
 from ..preprocess import Preprocessing, prepare_timed
 from .carried import SnapshotRecorder, carry
-from .loops import arc_length, first_loop, loop_end
+from .loops import arc_length, first_loop, loop_end, mean_loop, total_turning
 from .metadata import SequenceMetadata
 from .patterns import SAMPLE_PERIOD, windows
 
@@ -32,6 +32,17 @@ SEQUENCE_DEFAULTS = {"n_units": 30, "n_components": 2, "n_iter": 20_000}
 
 #: Prepared points per unit that :func:`capacity` keeps (the defaults' ratio on a square).
 POINTS_PER_UNIT = 4.0
+#: The most a unit's stretch of the distinct motion turns, radians, that :func:`capacity`
+#: keeps: 18 degrees, so 20 units a full turn (a circle or a square stays at the defaults'
+#: 30 units; a trefoil, whose heading turns through 2 full turns in one loop, gets 40-42).
+#: Each unit is one local linear model of the windows (eq. 1-7), which bend with the path:
+#: by length alone a trefoil got 35 units, and at 4 mm of hand noise its lobes came back up to
+#: 4.3 mm inside the planted curve. Measured by ``benchmarks/reproduction.py``'s judge on
+#: 3-D trefoils of seeds 64-83 (held out): at 4 mm of noise 625/640 far starts back with a
+#: median of 38 steps from DDR 1000 by length, 632/640 and 32 steps with the turning; at 2 mm
+#: 629/640 and 35 steps against 640/640 and 32. At 15 degrees a figure eight at 4 mm of
+#: noise got 39-43 units and lost a fifth of the far starts on one seed of 20.
+TURNING_PER_UNIT = np.radians(18.0)
 
 #: An open path (shown once: no loop closes) is smoothed this many times wider than the
 #: settings say. A closed motion is shown several times and the model learns the mean of its
@@ -202,13 +213,15 @@ def balanced_patterns(paths: Sequence[np.ndarray], spacing: float, window: int =
 
 
 def capacity(paths: Sequence[np.ndarray], spacing: float, window: int = 4) -> dict:
-    """Units and online steps for paths of a given total length, when the user sets neither.
+    """Units and online steps for paths of a given length and bends, when the user sets neither.
 
     The defaults (:data:`SEQUENCE_DEFAULTS`) were measured on one 10 cm square: 30 units for
     its 120 points per loop, one unit per ``POINTS_PER_UNIT`` = 4 points. The capacity keeps
     that ratio over the total length of the distinct motion (each path's first loop, or the
-    whole of an open path, :func:`~ngpca.sequence.loops.first_loop`), never below the
-    defaults, and the online steps grow in proportion to the units.
+    whole of an open path, :func:`~ngpca.sequence.loops.first_loop`), and at least one unit
+    per ``TURNING_PER_UNIT`` of its total turning (of each path's mean loop,
+    :func:`~ngpca.sequence.loops.mean_loop`, where the hand's noise has averaged out),
+    never below the defaults; the online steps grow in proportion to the units.
 
     Returns
     -------
@@ -216,8 +229,10 @@ def capacity(paths: Sequence[np.ndarray], spacing: float, window: int = 4) -> di
         ``n_units`` and ``n_iter``.
     """
     length = sum(arc_length(first_loop(Y, spacing)[0])[-1] for Y in paths)
+    turning = sum(total_turning(*mean_loop(Y, spacing)[:2]) for Y in paths)
     n_patterns = sum(len(Y) - window + 1 for Y in paths)
-    units = max(SEQUENCE_DEFAULTS["n_units"], int(np.ceil(length / (POINTS_PER_UNIT * spacing))))
+    units = max(SEQUENCE_DEFAULTS["n_units"], int(np.ceil(length / (POINTS_PER_UNIT * spacing))),
+                int(np.ceil(turning / TURNING_PER_UNIT)))
     units = max(1, min(units, n_patterns // 2))
     steps = int(SEQUENCE_DEFAULTS["n_iter"] * max(units / SEQUENCE_DEFAULTS["n_units"], 1.0))
     return {"n_units": units, "n_iter": steps}

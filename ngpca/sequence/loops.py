@@ -1,4 +1,5 @@
-"""Where a prepared demonstration closes its first loop, and the arc length along a path.
+"""Where a prepared demonstration closes its loops, their mean, and the arc length and total
+turning along a path.
 
 A hand demonstration of a closed motion goes round several times; an open one goes from its
 start to its end once. The first loop (or the whole open path) is what a model must learn
@@ -21,6 +22,33 @@ RETURN_HEADING = 0.9
 def arc_length(path: np.ndarray) -> np.ndarray:
     """Cumulative arc length at every point of the polyline ``path`` (N, D), from 0."""
     return np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))]
+
+
+#: Points between the two ends of a chord along which :func:`total_turning` takes the heading.
+#: The hand's noise turns the heading at every single step of a noisy path; over 4 points of
+#: the mean loop of planted 10 cm shapes (20 seeds each) the total turning of the smooth ones
+#: (circle, figure eights, trefoils) comes out within 8 % of the noiseless path's at 4 mm of
+#: hand noise, but up to 27 % over along straight stretches (a square's sides, an
+#: out-and-back's legs), where each wiggle of the hand adds to it.
+TURNING_CHORD = 4
+
+
+def total_turning(path: np.ndarray, closed: bool, chord: int = TURNING_CHORD) -> float:
+    """The angle through which the heading of ``path`` (N, D) turns in all, radians.
+
+    The heading at point ``i`` is the chord to point ``i + chord``; the angles between
+    the headings ``chord`` points apart, summed over every point and divided by ``chord``,
+    add up to the total turning of a smooth path (2 pi round a circle or a square, about
+    3 pi round a figure eight). A closed path (its last point its first) wraps round; an
+    open one loses what it turns within ``chord`` points of either end.
+    """
+    path = np.asarray(path, dtype=float)
+    if closed:
+        path = np.r_[path[:-1], path[: 2 * chord]]
+    heading = path[chord:] - path[:-chord]
+    heading /= np.maximum(np.linalg.norm(heading, axis=1, keepdims=True), 1e-300)
+    cosine = np.clip(np.sum(heading[chord:] * heading[:-chord], axis=1), -1.0, 1.0)
+    return float(np.arccos(cosine).sum() / chord)
 
 
 #: The start is judged this many points in: the smoothing is one-sided at a path's ends.

@@ -14,6 +14,7 @@ failure climbs :data:`LADDER` before it gives up and marks the model unverified.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
@@ -41,10 +42,15 @@ MAX_WRONG_WAY = 0.02
 #: E_th = 0.1 cm (eq. 19) at the default 3-5 mm spacing, in the path's own scale, so that the
 #: verdict does not depend on the unit of length.
 REACHED = 0.3
-#: Far starts of the check: DDRs (eq. 20) and directions.
+#: Far starts of the check: DDRs (eq. 20) and directions in the first three coordinates
+#: (:func:`far_directions`): three irregular ones and the eight corners of a cube. A model
+#: may hold a stray orbit off its path that catches the starts from one side only: a figure
+#: eight at 4 mm of hand noise (seed 82, 32 units) sent 3 of 8 random directions round one
+#: 22-47 mm from the path, which the four directions checked before (the three and the corner
+#: (1, 1, -1)) all missed and two other corners found.
 FAR_RATIOS = (2.0, 10.0)
-FAR_DIRECTIONS = np.array([[1.0, 0.0, 1.0], [-1.0, 1.0, 0.0], [0.0, -1.0, -1.0],
-                           [1.0, 1.0, -1.0]])
+FAR_DIRECTIONS = np.array([[1.0, 0.0, 1.0], [-1.0, 1.0, 0.0], [0.0, -1.0, -1.0]]
+                          + [list(corner) for corner in itertools.product((-1.0, 1.0), repeat=3)])
 #: Steps a far start may take to reach the path, and steps it must then follow it.
 FAR_STEPS, FAR_FOLLOW = 120, 80
 #: Starts on the path: places evenly along each demonstration, one every ``ON_PATH_EVERY``
@@ -557,6 +563,16 @@ def _point_at(track: PathTrack, place: float) -> np.ndarray:
     return np.array([np.interp(place, track.S, column) for column in track.path.T])
 
 
+def far_directions(dimension: int) -> np.ndarray:
+    """:data:`FAR_DIRECTIONS` in a space of ``dimension`` coordinates: cut to its first
+    coordinates or padded with zeros, each distinct direction once."""
+    directions = np.zeros((len(FAR_DIRECTIONS), dimension))
+    kept = min(dimension, FAR_DIRECTIONS.shape[1])
+    directions[:, :kept] = FAR_DIRECTIONS[:, :kept]
+    distinct = dict.fromkeys(tuple(row) for row in directions if np.any(row))
+    return np.array(list(distinct))
+
+
 def verify_prepared(model: NGPCA, paths: Sequence[np.ndarray], path_times: Sequence[np.ndarray],
                     spacing: float) -> VerificationReport:
     """:func:`verify` on paths prepared by :func:`~ngpca.sequence.fitting.timed_paths`."""
@@ -575,7 +591,7 @@ def verify_prepared(model: NGPCA, paths: Sequence[np.ndarray], path_times: Seque
         stalls += found
         on_path_total += tried
     reference = np.vstack(paths)
-    directions = FAR_DIRECTIONS[:, :reference.shape[1]]
+    directions = far_directions(reference.shape[1])
     returned = sum(far_start_returns(model, start_at_ddr(reference, ratio, direction), tracks,
                                      spacing, tolerance) is not None
                    for ratio in FAR_RATIOS for direction in directions)
