@@ -32,7 +32,9 @@ class Preprocessing:
     smoothing : float
         Standard deviation of the Gaussian smoothing along time, in samples (0: none). A
         sequence model smooths a path that closes no loop (shown once) 1.5 times wider
-        (:data:`ngpca.sequence.fitting.OPEN_SMOOTHING`).
+        (:data:`ngpca.sequence.fitting.OPEN_SMOOTHING`) and a closed one by twicing
+        (:func:`smooth_twiced`) 1.4 times wider
+        (:data:`ngpca.sequence.fitting.CLOSED_SMOOTHING`).
     spacing : float or None
         Distance between resampled points along the path, metres; ``None`` picks
         ``extent / points_per_extent``.
@@ -132,6 +134,21 @@ def smooth(X: np.ndarray, sigma: float) -> np.ndarray:
     return Y
 
 
+def smooth_twiced(X: np.ndarray, sigma: float) -> np.ndarray:
+    """Tukey's twicing of :func:`smooth`: ``S(X) + S(X - S(X))``, the smoothing of what the
+    smoothing left out added back.
+
+    A smoothing draws every bend inwards: round a circle sampled ``a`` radians apart, the
+    Gaussian of ``sigma`` samples scales the radius by ``g = exp(-(sigma a)^2 / 2)``, a
+    shrinkage of order ``sigma^2``. Twicing's kernel ``2 S - S^2`` scales it by
+    ``2 g - g^2 = 1 - (1 - g)^2``, of order ``sigma^4``, for 1.44 times the noise variance
+    of ``S`` (the sum of its squared Gaussian weights, ``0.72 / (sigma sqrt(pi))`` against
+    ``0.5 / (sigma sqrt(pi))``).
+    """
+    Y = smooth(X, sigma)
+    return Y + smooth(X - Y, sigma)
+
+
 def _local_linear_head(X: np.ndarray, sigma: float, head: int, fallback: np.ndarray
                        ) -> np.ndarray:
     """The first ``head`` points of :func:`smooth`: at sample ``i``, the value at ``i`` of
@@ -196,7 +213,8 @@ def sample_times(t, n: int) -> np.ndarray:
     return t
 
 
-def prepare(X, settings: Preprocessing | None = Preprocessing()) -> tuple[np.ndarray, float]:
+def prepare(X, settings: Preprocessing | None = Preprocessing(), twicing: bool = False
+            ) -> tuple[np.ndarray, float]:
     """Smooth and resample a demonstration (see :func:`prepare_timed`).
 
     Returns
@@ -207,11 +225,11 @@ def prepare(X, settings: Preprocessing | None = Preprocessing()) -> tuple[np.nda
         The spacing used (for raw samples: their median step).
     """
     X = as_patterns(X, "demonstration", min_rows=3)
-    Y, _, spacing = prepare_timed(X, np.arange(len(X), dtype=float), settings)
+    Y, _, spacing = prepare_timed(X, np.arange(len(X), dtype=float), settings, twicing)
     return Y, spacing
 
 
-def prepare_timed(X, t, settings: Preprocessing | None = Preprocessing()
+def prepare_timed(X, t, settings: Preprocessing | None = Preprocessing(), twicing: bool = False
                   ) -> tuple[np.ndarray, np.ndarray, float]:
     """Smooth and resample a demonstration, keeping when each prepared point was passed.
 
@@ -222,6 +240,8 @@ def prepare_timed(X, t, settings: Preprocessing | None = Preprocessing()
         Sample times, seconds, strictly increasing.
     settings : Preprocessing or None
         ``None`` keeps the raw samples (the paper's path).
+    twicing : bool, default=False
+        Smooth by :func:`smooth_twiced` instead of :func:`smooth`.
 
     Returns
     -------
@@ -243,7 +263,7 @@ def prepare_timed(X, t, settings: Preprocessing | None = Preprocessing()
         return X.copy(), t.copy(), spacing
     if not np.ptp(X, axis=0).any():
         raise ValueError("the demonstration does not move: all samples are the same point")
-    Y = smooth(X, settings.smoothing)
+    Y = (smooth_twiced if twicing else smooth)(X, settings.smoothing)
     spacing = settings.spacing or extent(Y) / settings.points_per_extent
     if not spacing > 0:
         raise ValueError("the demonstration hardly moves: its smoothed samples are all the "

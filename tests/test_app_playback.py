@@ -11,12 +11,14 @@ from app.studio.player import Player
 from ngpca.datasets import make_demonstration
 from ngpca.sequence import (
     E_TH,
+    SequenceMetadata,
     SequenceSettings,
     distance_to_path,
     fit_demonstrations,
     learned_paths,
     start_at_ddr,
 )
+from ngpca.sequence.loops import mean_loop
 
 ARM = Arm.load()
 _, SQUARE, _ = make_demonstration("square", seed=0)
@@ -24,10 +26,13 @@ _, SQUARE, _ = make_demonstration("square", seed=0)
 MODEL = fit_demonstrations([SQUARE], SequenceSettings(sigma_floor=0.5))
 PATHS = learned_paths(MODEL, [SQUARE])
 PATH = PATHS[0]
+# one lap of it: on the laps together the nearest point may jump from lap to lap
+LOOP = mean_loop(PATH, SequenceMetadata.from_dict(MODEL.metadata_).spacing)[0][:-1]
 
 
 def progress_along(path: np.ndarray, positions: np.ndarray) -> np.ndarray:
-    """Signed index steps along a closed path between consecutive nearest path points."""
+    """Signed index steps along a closed path (one lap) between consecutive nearest path
+    points."""
     nearest = np.argmin(((positions[:, None] - path[None]) ** 2).sum(-1), axis=1)
     n = len(path)
     return (np.diff(nearest) + n // 2) % n - n // 2
@@ -45,14 +50,14 @@ def test_a_start_near_the_path_follows_it_in_the_demonstrated_direction():
     assert not player.out_of_reach and player.reached_at is not None
     assert player.reached_at < 5
     assert distance_to_path(positions[20:], PATH).max() < 2 * E_TH
-    assert np.median(progress_along(PATH, positions[20:])) > 0
+    assert np.median(progress_along(LOOP, positions[20:])) > 0
 
 
 def test_reverse_runs_the_same_path_backwards():
     player = Player(MODEL, PATHS, ReachAwarePlant(ARM), PATH[10] + 0.002, reverse=True)
     positions = play(player, 120)
     assert distance_to_path(positions[20:], PATH).max() < 2 * E_TH
-    assert np.median(progress_along(PATH, positions[20:])) < 0
+    assert np.median(progress_along(LOOP, positions[20:])) < 0
 
 
 def test_the_arm_goes_where_the_model_says():

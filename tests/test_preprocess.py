@@ -10,7 +10,15 @@ from hypothesis.extra.numpy import arrays
 from scipy.ndimage import gaussian_filter1d
 
 from ngpca.datasets import make_demonstration, true_path
-from ngpca.preprocess import END_WIDENING, Preprocessing, extent, prepare, resample, smooth
+from ngpca.preprocess import (
+    END_WIDENING,
+    Preprocessing,
+    extent,
+    prepare,
+    resample,
+    smooth,
+    smooth_twiced,
+)
 from ngpca.sequence import distance_to_path
 
 
@@ -118,3 +126,26 @@ def test_a_path_that_does_not_move_is_rejected():
         prepare(np.ones((20, 3)))
     with pytest.raises(ValueError, match="at least two steps"):
         prepare(np.c_[np.linspace(0, 1e-4, 20), np.zeros((20, 2))], Preprocessing(spacing=0.01))
+
+
+@pytest.mark.parametrize("sigma", [3.0, 6.0])
+def test_twicing_shrinks_a_circle_by_the_square_of_what_the_smoothing_does(sigma):
+    # round a circle sampled a radians apart the Gaussian scales the radius by
+    # g = exp(-(sigma a)^2 / 2) (its characteristic function); twicing by 2 g - g^2
+    step = 2 * np.pi / 100
+    angle = np.arange(1000) * step
+    circle = np.c_[np.cos(angle), np.sin(angle)]
+    inside = slice(200, 800)  # away from the ends' local line fits
+    g = np.exp(-0.5 * (sigma * step) ** 2)
+    plain = np.linalg.norm(smooth(circle, sigma)[inside], axis=1)
+    twiced = np.linalg.norm(smooth_twiced(circle, sigma)[inside], axis=1)
+    np.testing.assert_allclose(plain, g, rtol=1e-4)
+    np.testing.assert_allclose(twiced, 2 * g - g * g, rtol=1e-4)
+
+
+def test_twicing_keeps_1_44_times_the_noise_variance():
+    # the kernel 2 G - G*G: sum of squares 0.7206 / (sigma sqrt(pi)) against G's 0.5 / ...
+    noise = np.random.default_rng(7).normal(size=(400_000, 1))
+    inside = slice(1000, -1000)
+    ratio = smooth_twiced(noise, 4.0)[inside].var() / smooth(noise, 4.0)[inside].var()
+    assert ratio == pytest.approx((2 - 4 / np.sqrt(6) + 1 / (2 * np.sqrt(2))) / 0.5, rel=0.02)

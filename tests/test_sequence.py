@@ -35,10 +35,20 @@ def learned(request):
     return shape, fit_sequence(X), true_path(shape)
 
 
-def path_phase(points, path):
-    """Index of the nearest point of the closed path, unwrapped, in laps."""
-    nearest = np.argmin(((points[:, None] - path[None]) ** 2).sum(-1), axis=1)
-    return np.unwrap(2 * np.pi * nearest / len(path)) / (2 * np.pi)
+def path_phase(points, path, reach=8):
+    """Where each point lies along the closed path, in laps, followed point to point: the
+    nearest path point within ``1 / reach`` of a lap of the last one (at a crossing the
+    nearest point of all may lie on the other branch, half a lap on)."""
+    n = len(path)
+    index = int(np.argmin(((path - points[0]) ** 2).sum(-1)))
+    phase = [float(index)]
+    window = np.arange(-(n // reach), n // reach + 1)
+    for point in points[1:]:
+        candidates = (index + window) % n
+        step = window[np.argmin(((path[candidates] - point) ** 2).sum(-1))]
+        index = (index + step) % n
+        phase.append(phase[-1] + step)
+    return np.array(phase) / n
 
 
 def coverage(trajectory, path, tolerance=0.005):

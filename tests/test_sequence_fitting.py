@@ -24,13 +24,24 @@ from ngpca.sequence import (
     training_patterns,
     windows,
 )
-from ngpca.sequence.fitting import OPEN_SMOOTHING, balanced_patterns, timed_paths
+from ngpca.sequence.fitting import (
+    CLOSED_SMOOTHING,
+    OPEN_SMOOTHING,
+    balanced_patterns,
+    timed_paths,
+)
 from ngpca.sequence.loops import arc_length, first_loop
 
 _, SQUARE, _ = make_demonstration("square", n_samples=600, seed=0)
 _, CIRCLE, _ = make_demonstration("circle", n_samples=600, size=0.06, seed=1,
                                   center=(0.25, 0.0, 0.36))
 FAST = {"n_units": 12, "n_iter": 6000}
+# how a closed motion is smoothed for a sequence model: twiced, CLOSED_SMOOTHING times wider
+CLOSED = Preprocessing(smoothing=CLOSED_SMOOTHING * Preprocessing().smoothing)
+
+
+def prepare_closed(X, settings: Preprocessing = CLOSED):
+    return prepare(X, settings, twicing=True)
 
 
 def train(demos, settings: SequenceSettings | None = None, **params):
@@ -40,7 +51,7 @@ def train(demos, settings: SequenceSettings | None = None, **params):
 
 def test_one_demonstration_is_the_estimator_on_its_windows():
     model, paths = train([SQUARE], **FAST)
-    Y, spacing = prepare(SQUARE)
+    Y, spacing = prepare_closed(SQUARE)
     settings = SequenceSettings()
     by_hand = NGPCA(**{**SEQUENCE_DEFAULTS, **FAST},
                     min_variance=(settings.sigma_floor * spacing) ** 2)
@@ -51,7 +62,7 @@ def test_one_demonstration_is_the_estimator_on_its_windows():
 
 def test_several_demonstrations_share_the_smallest_spacing():
     paths, spacing = prepared_paths([SQUARE, CIRCLE], Preprocessing())
-    assert spacing == pytest.approx(min(prepare(SQUARE)[1], prepare(CIRCLE)[1]))
+    assert spacing == pytest.approx(min(prepare_closed(SQUARE)[1], prepare_closed(CIRCLE)[1]))
     for Y in paths:
         assert_allclose(np.linalg.norm(np.diff(Y, axis=0), axis=1), spacing, rtol=0.05)
 
@@ -161,9 +172,9 @@ def test_a_path_shown_once_is_smoothed_wider_and_lies_nearer_its_planted_curve()
         plain = prepare_timed(X, t, replace(settings, spacing=spacing))[0]
         off["as set"].append(distance_to_path(plain, true_path("arc")).max())
     assert np.mean(off["open"]) < 0.9 * np.mean(off["as set"])
-    # a closed motion is smoothed as set: its laps average the noise
+    # a closed motion is twiced: its laps average the noise
     (Y,), _, spacing = timed_paths([SQUARE], settings)
-    assert_allclose(Y, prepare(SQUARE, replace(settings, spacing=spacing))[0])
+    assert_allclose(Y, prepare_closed(SQUARE, replace(CLOSED, spacing=spacing))[0])
     # and no smoothing stays none
     arc = make_demonstration("arc", n_samples=300, seed=1)[1]
     (Y,), _, spacing = timed_paths([arc], Preprocessing(smoothing=0.0))

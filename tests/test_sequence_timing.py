@@ -240,11 +240,11 @@ def test_a_step_lasts_its_length_times_its_winner_s_pace(reverse):
     reproducer = Reproducer(model, x0, reverse, offset=offset)
     with pytest.raises(ValueError, match="predict"):
         reproducer.duration(0)
-    current, seconds = x0, []
+    current, seconds, raw = x0, [], []
     for _ in range(60):
         target, winner = reproducer.predict()
-        length = np.clip(np.linalg.norm(target - current), MIN_STEP * meta.spacing,
-                         MAX_STEP * meta.spacing)
+        raw.append(np.linalg.norm(target - current))
+        length = np.clip(raw[-1], MIN_STEP * meta.spacing, MAX_STEP * meta.spacing)
         seconds.append(reproducer.duration(winner))
         assert seconds[-1] == pytest.approx(paces[winner] * length, rel=1e-12)
         reproducer.observe(target)
@@ -252,7 +252,7 @@ def test_a_step_lasts_its_length_times_its_winner_s_pace(reverse):
         current = target
     expected = np.diff(rollout(model, x0, 60, reverse, offset=offset).times)
     np.testing.assert_allclose(seconds, expected, rtol=1e-12)
-    assert max(seconds) == pytest.approx(paces.max() * MAX_STEP * meta.spacing, rel=0.5)
+    assert raw[0] > MAX_STEP * meta.spacing  # the first steps were long: their time capped
 
 
 def test_a_model_saved_before_paces_keeps_one_duration_per_unit():

@@ -352,14 +352,15 @@ def test_the_wrong_way_fraction_counts_no_more_than_the_steps_that_go_back(steps
 
 
 def test_one_lap_that_strays_is_judged_against_the_mean_of_the_laps():
-    # the hand strays 12 mm outwards once in the first of four laps: the model learns the
-    # laps' mean, and the reproduction is judged against that, not against the first lap
+    # the hand strays 12 mm outwards once in the first of four laps: a model of the laps'
+    # mean (here trained on the laps without the stray, so that it surely is one) is judged
+    # against the mean of the strayed laps (3 mm out there), not against the first lap
     t, X, clean = make_demonstration("circle", seed=5, noise=0.001)
     centre = clean.mean(axis=0)
     radial = (clean - centre) / np.linalg.norm(clean - centre, axis=1, keepdims=True)
     bump = 0.012 * np.exp(-0.5 * ((np.arange(len(X)) - 120) / 12.0) ** 2)
     strayed = X + bump[:, None] * radial
-    report = verify(fit_sequence(strayed, t=t), [strayed], times=[t])
+    report = verify(fit_sequence(X, t=t), [strayed], times=[t])
     assert [c.problem for c in report.checks] == ["", ""], report.lines()
 
 

@@ -52,6 +52,18 @@ TURNING_PER_UNIT = np.radians(18.0)
 #: ``benchmarks/reproduction.py`` on seeds 61-72, 24/24 went the right way with every far
 #: start back, against 22/24.
 OPEN_SMOOTHING = 1.5
+#: A closed path is smoothed by twicing (:func:`~ngpca.preprocess.smooth_twiced`) this many
+#: times wider than the settings say. Its laps average the hand's noise, but not the
+#: smoothing's pull into every bend, which all laps share: at 4 samples a trefoil's mean loop
+#: lay a mean 0.82 mm from the planted curve at 2 mm of hand noise (10 seeds), and 0.39 mm
+#: twiced at 1.4 times (1.4 makes up for twicing's 1.44 times the noise variance; a circle
+#: 0.41 and 0.35 mm, the farthest point of a square 2.5 and 2.0 mm). The model follows its
+#: mean loop, and from far starts it comes within E_th (1 mm) of the planted curve in fewer
+#: steps: judged by ``benchmarks/reproduction.py`` on seeds 41-43, a trefoil at 2 mm needed a
+#: median of 38 steps from DDR 1000, and 30 twiced. An open path gained nothing by twicing
+#: (100 arcs and s-curves each), and in the judge on seeds 41-63 two of 36 open models lost
+#: their end twiced, one plain.
+CLOSED_SMOOTHING = 1.4
 
 
 @dataclass(frozen=True)
@@ -98,12 +110,15 @@ class SequenceSettings:
 def prepare_demonstration(X, t, preprocessing: Preprocessing | None
                           ) -> tuple[np.ndarray, np.ndarray, float]:
     """:func:`~ngpca.preprocess.prepare_timed`, with a path that closes no loop smoothed
-    :data:`OPEN_SMOOTHING` times wider (see there for the arguments and results)."""
+    :data:`OPEN_SMOOTHING` times wider and one that does twiced :data:`CLOSED_SMOOTHING`
+    times wider (see there for the arguments and results)."""
     Y, times, spacing = prepare_timed(X, t, preprocessing)
-    if preprocessing is None or preprocessing.smoothing == 0 or loop_end(Y, spacing) is not None:
+    if preprocessing is None or preprocessing.smoothing == 0:
         return Y, times, spacing
-    wider = min(OPEN_SMOOTHING * preprocessing.smoothing, MAX_SMOOTHING)
-    return prepare_timed(X, t, replace(preprocessing, smoothing=wider))
+    closed = loop_end(Y, spacing) is not None
+    factor = CLOSED_SMOOTHING if closed else OPEN_SMOOTHING
+    wider = replace(preprocessing, smoothing=min(factor * preprocessing.smoothing, MAX_SMOOTHING))
+    return prepare_timed(X, t, wider, twicing=closed)
 
 
 def timed_paths(demos: Sequence, preprocessing: Preprocessing | None, times: Sequence = ()
