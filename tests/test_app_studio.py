@@ -404,7 +404,8 @@ def test_a_reproduction_started_on_the_selected_demonstration_follows_it(studio,
 
 
 def test_a_retry_is_shown_under_the_progress_bar(studio):
-    # the square at the defaults comes back slowly from afar on the first rung (README)
+    # the figure eight at the defaults comes back slowly from afar on the first rung
+    studio.demos.load_sample("figure_eight")
     statuses = []
     show = studio.ctx.view.show_progress
     studio.ctx.view.show_progress = lambda *args: (statuses.append(args[1]), show(*args))
@@ -412,7 +413,7 @@ def test_a_retry_is_shown_under_the_progress_bar(studio):
     wait_until(lambda: studio.state.learned is not None and not studio.training.running,
                what="training")
     retried = [s for s in statuses if "Retrying with" in s]
-    assert retried and retried[0].startswith("Training 30 units: step")
+    assert retried and retried[0].startswith("Training 31 units: step")
     assert "Retrying with a sigma floor of 0.675 spacings: the model verified, but its " \
         "starts at DDR 1000 take a median of" in retried[0]
     assert "Trained with a sigma floor of 0.675 spacings" in studio.panel.train_status.content

@@ -32,6 +32,8 @@ from app.arm.workspace import (
 from app.cli import build_parser, join_vector_values, main
 from app.resources import SAMPLES, load_sample
 from app.studio.uploads import check_path
+from ngpca.sequence import SequenceMetadata
+from ngpca.sequence.verify import REACHED
 from tests.helpers import robots_dir
 
 L1, L2, L3 = 0.3, 0.2, 0.1
@@ -499,10 +501,18 @@ def test_the_studio_scene_builds_for_a_published_arm(tmp_path):
         while (studio.state.learned is None or studio.training.running) and \
                 time.monotonic() < deadline:
             time.sleep(0.05)
+        distances = []
         for _ in range(40):
             studio.playback.step()
+            distances.append(studio.playback.player.distance)
         player = studio.playback.player
-        assert player.reached_at is not None and player.distance < 1e-3  # eq. 19's E_th
+        # on the path: mostly within eq. 19's E_th, and never more than the verification's
+        # REACHED spacings off (a 31 cm square has 1 cm spacings: the arm's 1 mm of wobble
+        # about the learned path comes and goes from step to step)
+        spacing = SequenceMetadata.from_dict(studio.state.learned.model.metadata_).spacing
+        assert player.reached_at is not None and player.reached_at < 10
+        assert np.median(distances[10:]) < 1e-3
+        assert max(distances[10:]) < REACHED * spacing
         assert studio.plant.arm_plant.last_ik.error < 1e-3  # the Panda went where commanded
     finally:
         studio.playback.pause()
