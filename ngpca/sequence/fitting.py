@@ -155,15 +155,21 @@ def timed_paths(demos: Sequence, preprocessing: Preprocessing | None, times: Seq
         raise ValueError(f"got {len(times)} lists of sample times for {len(demos)} "
                          f"demonstrations")
 
-    def each(settings):
+    def each(settings, done=()):
+        """Each demonstration prepared with ``settings``, or taken from ``done`` where that
+        was prepared at the same spacing."""
         prepared = []
         for k, (X, t) in enumerate(zip(demos, times, strict=True)):
+            if done and done[k][2] == settings.spacing:
+                prepared.append(done[k])
+                continue
             try:
                 prepared.append(prepare_demonstration(X, t, settings))
             except ValueError as exc:
                 raise ValueError(f"demonstration {k + 1}: {exc}") from None
         return prepared
 
+    first = ()
     if preprocessing is None or preprocessing.spacing is None:
         first = each(preprocessing)
         if preprocessing is None:
@@ -172,7 +178,7 @@ def timed_paths(demos: Sequence, preprocessing: Preprocessing | None, times: Seq
         spacing = min(s for _, _, s in first)
     else:
         spacing = preprocessing.spacing
-    prepared = each(replace(preprocessing, spacing=spacing))
+    prepared = each(replace(preprocessing, spacing=spacing), first)
     return [Y for Y, _, _ in prepared], [t for _, t, _ in prepared], float(spacing)
 
 
