@@ -12,7 +12,15 @@ from hypothesis import strategies as st
 
 from ngpca import NGPCA
 from ngpca.datasets import make_demonstration, plane_embedding, shape_curve
-from ngpca.sequence import SequenceMetadata, SequenceSettings, fit_sequence, fit_verified, verify
+from ngpca.sequence import (
+    SequenceMetadata,
+    SequenceSettings,
+    fit_demonstrations,
+    fit_sequence,
+    fit_verified,
+    rollout,
+    verify,
+)
 from ngpca.sequence.fitting import preprocessing_of, timed_paths
 from ngpca.sequence.loops import mean_loop
 from ngpca.sequence.verify import (
@@ -248,6 +256,24 @@ def test_open_paths_stop_at_their_end_and_start():
     report = verify(fit_sequence(arc), [arc])
     assert report.passed, report.lines()
     assert all(not c.closed and c.travelled > 0.95 for c in report.checks)
+
+
+def test_an_open_path_that_circles_about_its_end_instead_of_resting_is_caught():
+    # seen: an arc trained beside a circle and a figure eight (124 units, floor 0.75) reaches
+    # its end and then keeps circling within about a millimetre of it, 0.8 mm a step
+    tc, circle, _ = make_demonstration("circle", seed=1, speed_ratio=4.0, center=(0.25, 0, 0.2))
+    te, eight, _ = make_demonstration("figure_eight", seed=2, center=(0.25, 0.0, 0.3))
+    ta, arc, _ = make_demonstration("arc", n_samples=300, seed=3, center=(0.25, 0.0, 0.4))
+    demos, times = [circle, eight, arc], [tc, te, ta]
+    model = fit_demonstrations(demos, SequenceSettings(sigma_floor=0.75), times=times,
+                               n_units=124, n_iter=82_666)
+    report = verify(model, demos, times=times)
+    for reverse, end in ((False, "end"), (True, "start")):
+        rest = rollout(model, arc[0] if not reverse else arc[-1], 300, reverse=reverse)
+        assert np.linalg.norm(np.diff(rest.positions[-100:], axis=0), axis=1).sum() > 0.02
+        assert report.checks[4 + reverse].problem.startswith(
+            f"demonstration 3 {'reversed' if reverse else 'forward'} reaches the path's {end} "
+            "but does not rest there")
 
 
 def test_an_unverifiable_model_is_saved_marked_with_the_reason():

@@ -53,6 +53,11 @@ FAR_DIRECTIONS = np.array([[1.0, 0.0, 1.0], [-1.0, 1.0, 0.0], [0.0, -1.0, -1.0]]
                           + [list(corner) for corner in itertools.product((-1.0, 1.0), repeat=3)])
 #: Steps a far start may take to reach the path, and steps it must then follow it.
 FAR_STEPS, FAR_FOLLOW = 120, 80
+#: An open path's reproduction must end at rest: over its last ``REST_STEPS`` steps within
+#: 2 spacings of the path's end and moving at most ``REST_WANDER`` spacings in all. Trained
+#: alone an arc or s-curve rests exactly (0.0 mm over 200 steps); beside closed paths an arc
+#: was seen reaching its end and then circling within 1 mm of it, 0.9 mm a step.
+REST_STEPS, REST_WANDER = 10, 1.0
 #: Starts on the path: places evenly along each demonstration, one every ``ON_PATH_EVERY``
 #: spacings, each started from rest both ways, must move on along it the right way by
 #: ``MOVES_ON`` spacings within ``ON_PATH_STEPS`` steps. A model may have a fixed point
@@ -432,8 +437,13 @@ def check_direction(model: NGPCA, track: PathTrack, spacing: float, reverse: boo
         problem = f"{name} goes the wrong way along the path"
     elif closed and travelled < 1.0:
         problem = f"{name} does not get round the loop ({travelled:.2f} loops)"
-    elif not closed and np.abs(s[-10:] - (0.0 if reverse else L)).max() > 2 * spacing:
+    elif not closed and np.abs(s[-REST_STEPS:] - (0.0 if reverse else L)).max() > 2 * spacing:
         problem = f"{name} does not stop at the path's {'start' if reverse else 'end'}"
+    elif not closed and (wander := arc_length(result.positions[-REST_STEPS:])[-1]) > (
+            REST_WANDER * spacing):
+        problem = (f"{name} reaches the path's {'start' if reverse else 'end'} but does not "
+                   f"rest there (it moves {wander * 1000:.0f} mm in its last {REST_STEPS} "
+                   "steps)")
     speed = (speed_correlation(track, loop_times, s, result.times)
              if loop_times is not None else float("nan"))
     return DirectionCheck(demonstration, reverse, closed, travelled, wrong_way, max_distance,
