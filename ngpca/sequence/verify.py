@@ -6,7 +6,7 @@ goes the wrong way round or takes the other branch at a crossing: both stay near
 arc-length parameter ``s`` - searching only near the previous ``s``, so that a jump to the
 other branch of a crossing shows as a distance, not as progress - and measures the order:
 ``s`` must grow (forward, eq. 16-17) or shrink (reversed, eq. 21) round a full loop, or to
-the end (the start) of an open path, and stop there.
+the end (the start) of an open path, and come to rest there.
 
 :func:`fit_verified` is the training the CLI and the studio run: it fits, verifies, and on
 failure climbs :data:`LADDER` before it gives up and marks the model unverified.
@@ -393,7 +393,7 @@ def check_direction(model: NGPCA, track: PathTrack, spacing: float, reverse: boo
                     loop_times: np.ndarray | None = None) -> DirectionCheck:
     """Reproduce from a path's start (forward; reversed from its end if open) and judge the
     order: within ``tolerance`` of the tracked place, the right way, a full loop or to the
-    end and stopped there.
+    end and at rest there (``REST_STEPS``, ``REST_WANDER``).
 
     Parameters
     ----------
@@ -622,9 +622,9 @@ def verify(model: NGPCA, demos: Sequence, times: Sequence = ()) -> VerificationR
     its start round a loop, from its end along an open path) must stay within
     ``ON_PATH`` spacings of it at the tracked place, go the demonstrated way (at most
     ``MAX_WRONG_WAY`` of the steps back), get round a full loop (or to the end of an open
-    path and stop there). Started from rest every ``ON_PATH_EVERY`` spacings along it,
-    each way, the reproduction must move on along it (:func:`on_path_stalls`). Far starts
-    (``FAR_RATIOS`` x ``FAR_DIRECTIONS``, eq. 20) must
+    path and come to rest there, ``REST_WANDER``). Started from rest every
+    ``ON_PATH_EVERY`` spacings along it, each way, the reproduction must move on along it
+    (:func:`on_path_stalls`). Far starts (``FAR_RATIOS`` x ``FAR_DIRECTIONS``, eq. 20) must
     reach a path within ``E_th`` (eq. 19) in ``FAR_STEPS`` steps and then follow it, and the
     starts at ``APPROACH_RATIO`` must do so in a median of at most ``APPROACH_STEPS``.
 
