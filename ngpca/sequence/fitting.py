@@ -34,14 +34,15 @@ SEQUENCE_DEFAULTS = {"n_units": 30, "n_components": 2, "n_iter": 20_000}
 POINTS_PER_UNIT = 4.0
 #: The most a unit's stretch of the distinct motion turns, radians, that :func:`capacity`
 #: keeps: 18 degrees, so 20 units a full turn (a circle or a square stays at the defaults'
-#: 30 units; a trefoil, whose heading turns through 2 full turns in one loop, gets 40-42).
+#: 30 units; a trefoil, whose heading turns through 2 full turns in one loop, gets 41-44).
 #: Each unit is one local linear model of the windows (eq. 1-7), which bend with the path:
 #: by length alone a trefoil got 35 units, and at 4 mm of hand noise its lobes came back up to
 #: 4.3 mm inside the planted curve. Measured by ``benchmarks/reproduction.py``'s judge on
-#: 3-D trefoils of seeds 64-83 (held out): at 4 mm of noise 625/640 far starts back with a
-#: median of 38 steps from DDR 1000 by length, 632/640 and 32 steps with the turning; at 2 mm
-#: 629/640 and 35 steps against 640/640 and 32. At 15 degrees a figure eight at 4 mm of
-#: noise got 39-43 units and lost a fifth of the far starts on one seed of 20.
+#: 3-D trefoils of seeds 64-83 (held out; with the verification's 11 far-start directions):
+#: at 4 mm of noise 625/640 far starts back with a median of 38 steps from DDR 1000 by
+#: length, 640/640 and 33 steps with the turning; at 2 mm 629/640 and 35 steps against
+#: 640/640 and 32. At 15 degrees a figure eight at 4 mm of noise got 39-43 units and lost a
+#: quarter of the far starts on one seed of 20.
 TURNING_PER_UNIT = np.radians(18.0)
 
 #: An open path (shown once: no loop closes) is smoothed this many times wider than the
