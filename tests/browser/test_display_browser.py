@@ -156,6 +156,8 @@ def test_the_motion_moved_by_its_handle_is_played_there_through_the_arm(page, st
     assert studio.scene.ghost_shown and studio.scene.unreachable_shown == 0
     page.get_by_text("The arm reaches all of it.").wait_for()
     moved = studio.state.learned.paths[0] + offset
+    studio.panel.speed.value = 4.0  # where the steps go is judged, not their pace
+    wait_until(lambda: studio.playback.speed == 4.0, what="4x playback")
     click(page, "Play")
     wait_until(lambda: studio.playback.player is not None and studio.playback.player.steps > 60,
                timeout=20, what="the moved reproduction")

@@ -215,6 +215,8 @@ def test_six_demonstrations_trained_together_each_play_from_their_start(page, st
 
     page.get_by_label("Start from", exact=True).click()
     page.get_by_role("option", name="the demonstration's start").click()
+    studio.panel.speed.value = 4.0  # what is judged is where the steps go, not their pace
+    wait_until(lambda: studio.playback.speed == 4.0, what="4x playback")
     trees = [cKDTree(path) for path in learned.paths]
     for index, reverse in ((0, False), (3, False), (5, True)):  # one shown the other way
         page.get_by_label("Demonstration", exact=True).click()
