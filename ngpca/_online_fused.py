@@ -46,7 +46,6 @@ from . import _fused_codegen, _online_kernel
 from . import _online_fused_d6q2 as kernels
 from ._fused_codegen import LANES
 from ._online_kernel import (
-    _SCALAR,
     _VOLUME,
     _arguments,
     _cutoff_bound,
@@ -64,6 +63,7 @@ from ._online_kernel import (
 D, Q = kernels.D, kernels.Q
 BLOCK = kernels.COUNT * LANES  # entries of one block
 STATE = kernels.CACHE + 5 + Q  # the rows a unit keeps from step to step: state and cache
+_SCALAR = 4  # fewer updated units go one by one (update_one), more as blocks
 _TEMPLATES: dict[str, dict] = {}  # the functions compiled per shape: name -> numba options
 _DRIVERS: dict[tuple[int, int], types.SimpleNamespace] = {}  # (d, q) -> compiled functions
 

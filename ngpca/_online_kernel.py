@@ -45,7 +45,9 @@ _COUNTED = 256  # up to this many units, a full ranking counts ranks instead of 
 _RUN = 16  # the merge sort sorts runs of this many units by insertion, then merges them
 _INSERTED = 12  # from 2 _SAMPLE units on, this many leading ranks by insertion, more by a sample
 _SAMPLE = 32  # the threshold selection samples this many distances
-_SCALAR = 4  # fewer updated units go one by one (scalar loops), more as a block (vectorised)
+# Fewer updated units go one by one (scalar loops), more as a block (vectorised). At d = 10,
+# q = 7, m = 160 one unit costs 1.2 us alone and a block 3.3 us plus 0.6 us a unit.
+_SCALAR = 6
 
 
 def online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor: float, ranking: str,
@@ -528,38 +530,50 @@ def _merge_sort(dist, top, buffer):
 @njit(cache=True)
 def _gather(top, n, C, Wt, L, v_res, xi, y, residual, bC, bW, bL, bv, bxi, by, bres):
     """Copy the state and deviations of units ``top[:n]`` into the first ``n`` block
-    columns (the arrays prefixed ``b``, of the same shapes)."""
+    columns (the arrays prefixed ``b``, of the same shapes).
+
+    Row by row: one row of a unit-last array holds an entry of every unit in a few cache
+    lines, so the ``n`` units' entries of a row are read from those lines at once (unit by
+    unit, each unit's entries would lie in as many lines as it has entries).
+    """
     q, d, m = Wt.shape
     for b in range(n):
-        j = top[b]
-        bv[b] = v_res[j]
-        bres[b] = residual[j]
+        bv[b] = v_res[top[b]]
+        bres[b] = residual[top[b]]
+    for i in range(d):
+        for b in range(n):
+            bC[i, b] = C[i, top[b]]
+        for b in range(n):
+            bxi[i, b] = xi[i, top[b]]
+    for l in range(q):
+        for b in range(n):
+            bL[l, b] = L[l, top[b]]
+        for b in range(n):
+            by[l, b] = y[l, top[b]]
         for i in range(d):
-            bC[i, b] = C[i, j]
-            bxi[i, b] = xi[i, j]
-        for l in range(q):
-            bL[l, b] = L[l, j]
-            by[l, b] = y[l, j]
-            for i in range(d):
-                bW[l, i, b] = Wt[l, i, j]
+            for b in range(n):
+                bW[l, i, b] = Wt[l, i, top[b]]
 
 
 @njit(cache=True)
 def _scatter(top, n, bC, bW, bL, bv, bcache, C, Wt, L, v_res, cache):
     """Write the first ``n`` block columns of the state and cache back to units
-    ``top[:n]``."""
+    ``top[:n]``, row by row (as :func:`_gather` reads them)."""
     q, d, m = Wt.shape
     for b in range(n):
-        j = top[b]
-        v_res[j] = bv[b]
+        v_res[top[b]] = bv[b]
+    for i in range(d):
+        for b in range(n):
+            C[i, top[b]] = bC[i, b]
+    for l in range(q):
+        for b in range(n):
+            L[l, top[b]] = bL[l, b]
         for i in range(d):
-            C[i, j] = bC[i, b]
-        for l in range(q):
-            L[l, j] = bL[l, b]
-            for i in range(d):
-                Wt[l, i, j] = bW[l, i, b]
-        for r in range(cache.shape[0]):
-            cache[r, j] = bcache[r, b]
+            for b in range(n):
+                Wt[l, i, top[b]] = bW[l, i, b]
+    for r in range(cache.shape[0]):
+        for b in range(n):
+            cache[r, top[b]] = bcache[r, b]
 
 
 @njit(cache=True)

@@ -103,6 +103,19 @@ def test_fk_is_vectorised_over_leading_dimensions(shape, seed):
     assert_allclose(X.reshape(-1, 3), np.array([ARM.fk(q) for q in flat]).reshape(-1, 3))
 
 
+
+@pytest.mark.parametrize("shape", [(4097,), (3, 1500), (2, 2, 1025)])
+def test_large_batches_run_in_passes_and_give_every_configuration_its_own_frames(shape):
+    """Batches beyond one pass (2,048 configurations) are split and joined again: each
+    configuration's FK, Jacobian and joint positions are those it gets on its own."""
+    Q = np.random.default_rng(7).uniform(ARM.lower, ARM.upper, size=shape + (7,))
+    flat = Q.reshape(-1, 7)
+    picked = [0, 2047, 2048, len(flat) - 1]
+    X, J = ARM.fk(Q), ARM.jacobian(Q)
+    assert X.shape == shape + (3,) and J.shape == shape + (3, 7)
+    for k in picked:
+        assert_allclose(X.reshape(-1, 3)[k], ARM.fk(flat[k]), rtol=0, atol=1e-15)
+        assert_allclose(J.reshape(-1, 3, 7)[k], ARM.jacobian(flat[k]), rtol=0, atol=1e-15)
 @pytest.mark.parametrize("bad", [np.zeros(6), np.zeros((2, 8)), np.full(7, np.nan), 0.0])
 def test_fk_rejects_bad_configurations(bad):
     with pytest.raises(ValueError):

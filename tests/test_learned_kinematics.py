@@ -15,7 +15,7 @@ from app.arm.learned_kinematics import (
 )
 
 ARM = Arm.load()
-TRAIN_STEPS = 30_000  # a third of the default: the 160-unit model trains in about 4 s
+TRAIN_STEPS = 30_000  # a tenth of the default: the 160-unit model trains in under 1 s
 
 
 @pytest.fixture(scope="module")
@@ -65,8 +65,9 @@ def test_learned_kinematics_is_trained_in_the_unit_cube_and_answers_in_si():
 
 
 def test_learned_kinematics_errors_are_a_small_fraction_of_the_workspace(errors):
-    """160 units, 30 000 steps, held-out configurations. Measured (seeds 0-2): FK mean
-    2.1-2.2 mm, p95 4.3-4.5 mm; IK mean 1.6-1.7 mm, p95 2.7-3.1 mm. The EE moves over about
+    """160 units, 30 000 steps, held-out configurations. Measured (seeds 0-2, the default
+    100 000 patterns and rho start 0.5): FK mean 2.3 mm, p95 4.5-4.9 mm; IK mean 1.8-1.9 mm,
+    p95 3.2-3.3 mm. The EE moves over about
     0.2 m and lies on average 75 mm from its mean (the error of a constant guess); one
     linear model (one unit) gives 11 mm. The bounds, FK mean 3 mm / p95 6 mm and IK mean
     2.5 mm / p95 4.5 mm (1.5 % of the workspace, a third above the measurement), say that
@@ -79,11 +80,11 @@ def test_learned_kinematics_errors_are_a_small_fraction_of_the_workspace(errors)
 def test_errors_fall_with_the_number_of_units(errors):
     """Local linear models on a 7-D manifold: the error scales like the squared unit size,
     ``m^(-2/7)``, so 16 times the units give about 2.2 times less once converged. Measured at
-    30 000 steps: FK 3.3 -> 2.1 mm (0.64), IK 3.0 -> 1.6 mm (0.55); the bounds leave room for
-    the seed."""
+    30 000 steps (seeds 0-2): FK 3.3-3.4 -> 2.3 mm (0.67-0.69), IK 2.9-3.0 -> 1.8-1.9 mm
+    (0.62-0.64); 300 000 steps reach about 0.42 and 0.40. The bounds leave room for the seed."""
     (fk10, ik10), (fk160, ik160) = errors[10], errors[160]
-    assert fk160.mean() < 0.75 * fk10.mean()
-    assert ik160.mean() < 0.65 * ik10.mean()
+    assert fk160.mean() < 0.78 * fk10.mean()
+    assert ik160.mean() < 0.72 * ik10.mean()
 
 
 def test_inverse_is_a_solution_within_the_limits_not_the_training_pose(held_out):

@@ -43,6 +43,9 @@ _MAX_TASK_STEP = 0.05  # largest Cartesian correction asked for in one iteration
 MAX_JOINT_STEP = 0.3  # largest joint change in one iteration, radians
 _STALL_ITERS = 5  # a solve gives up after this many iterations without progress ...
 _STALL_PROGRESS = 1e-4  # ... by this fraction of its error (or tol / 100)
+# Configurations per pass of the chain's products: a larger batch's temporaries fall out of
+# the CPU's cache (100,000 configurations at once took 1.27 s, in passes of 2,048 0.2 s).
+_FRAMES_CHUNK = 2048
 
 
 @dataclass
@@ -227,7 +230,17 @@ class Arm:
 
     def _frames(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Joint origins (..., K, 3), world joint axes (..., K, 3) and EE position (..., 3)
-        of the chain's K moving joints.
+        of the chain's K moving joints, in passes of ``_FRAMES_CHUNK`` configurations."""
+        rows = q.reshape(-1, q.shape[-1])
+        if len(rows) <= _FRAMES_CHUNK:
+            return self._chain_frames(q)
+        parts = [self._chain_frames(rows[s : s + _FRAMES_CHUNK])
+                 for s in range(0, len(rows), _FRAMES_CHUNK)]
+        return tuple(np.concatenate(arrays).reshape(q.shape[:-1] + arrays[0].shape[1:])
+                     for arrays in zip(*parts, strict=True))
+
+    def _chain_frames(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`_frames` of a batch ``q`` (..., n) in one pass.
 
         ``rot[..., k]`` is the orientation of joint k's parent link and ``links[..., k]`` the
         origin of its child; joint k sits at ``o_k = links_(k-1) + rot_k p0_k`` and turns

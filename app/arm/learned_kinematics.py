@@ -31,8 +31,26 @@ Number of units (q = 7, 100 000 steps; :func:`app.experiments.kinematics_sweep`)
 10.9, 3.4, 2.1, 1.7 mm and IK mean 10.2, 3.0, 1.8, 1.4 mm for 1, 10, 40 and 160 units. Each
 unit is a local linear model, so the error goes like the squared unit size, ``m^(-2/7)``
 (about 1.5 times less per 4 times the units); 160 units need more steps to converge
-(300 000 steps, what the sweep now trains: FK 3.3, 2.1, 1.44 and IK 2.9, 1.8, 1.07 mm for
-10, 40 and 160 units).
+(300 000 steps: FK 3.3, 2.1, 1.44 and IK 2.9, 1.8, 1.07 mm for 10, 40 and 160 units).
+
+Samples and schedule (:data:`KINEMATICS_DEFAULTS`; 300 000 steps, 160 units, seeds 0-2, the
+same 2000 held-out configurations), FK mean / IK mean in mm:
+
+==============================  ================  ================  =========
+training patterns, rho start     FK                IK                time
+==============================  ================  ================  =========
+20 000, 2.0 (before)            1.43-1.46         1.06-1.35         5.7 s
+100 000, 2.0                    1.33-1.34         1.02-1.07         6.2 s
+100 000, 0.5 (the default)      1.37-1.38         1.09-1.18         3.9 s
+100 000, 0.25                   1.37-1.40         1.09-1.21         3.6 s
+==============================  ================  ================  =========
+
+20 000 patterns are about 125 per unit of 160, too few for a unit's 10 x 10 covariance:
+with them a smaller neighbourhood lets units fit their own few patterns (a rho start of 0.5
+gave IK 4.6-7.8 mm). Five times the patterns cost 0.2 s to draw and no training time, and
+then a rho start of 0.5 keeps the accuracy while the steps update far fewer units (the
+exact cut-off updates about ``37 rho`` ranks). 10 and 40 units are as accurate as before
+with them (FK 3.23-3.27 and 2.02-2.08 mm).
 """
 
 from __future__ import annotations
@@ -51,7 +69,10 @@ from ngpca import NGPCA
 JOINT_BOX = 0.3
 #: NGPCA parameters of :func:`fit_kinematics` unless overridden; ``n_components`` defaults
 #: to the arm's number of joints, the manifold's dimension (chosen by measurement, above).
-KINEMATICS_DEFAULTS = {"n_iter": 100_000}
+#: 300 000 steps train 160 units to convergence; the rho schedule is measured above.
+KINEMATICS_DEFAULTS = {"n_iter": 300_000, "rho": (0.5, 0.01)}
+#: Training patterns :func:`fit_kinematics` draws unless told (measured above).
+KINEMATICS_SAMPLES = 100_000
 
 
 def joint_box(arm: Arm, half_width: float = JOINT_BOX) -> tuple[np.ndarray, np.ndarray]:
@@ -153,8 +174,8 @@ class LearnedKinematics:
         return np.clip(self._complete(x, slice(n, n + 3), slice(0, n)), self.lower, self.upper)
 
 
-def fit_kinematics(arm: Arm, n_units: int = 40, n_samples: int = 20_000, seed: int = 0,
-                   callback=None, **ngpca_params) -> LearnedKinematics:
+def fit_kinematics(arm: Arm, n_units: int = 40, n_samples: int = KINEMATICS_SAMPLES,
+                   seed: int = 0, callback=None, **ngpca_params) -> LearnedKinematics:
     """Learn the arm's kinematics from random configurations (Hoffmann 2003).
 
     Parameters

@@ -31,7 +31,12 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import NullFormatter, ScalarFormatter
 
 from app.arm.kinematics import Arm
-from app.arm.learned_kinematics import fit_kinematics, kinematics_errors, kinematics_patterns
+from app.arm.learned_kinematics import (
+    KINEMATICS_SAMPLES,
+    fit_kinematics,
+    kinematics_errors,
+    kinematics_patterns,
+)
 from app.arm.plant import ReachAwarePlant
 from app.arm.spec import ArmSpec
 from app.arm.workspace import place_path, sample_placement
@@ -208,7 +213,8 @@ def noise_sweep(model: NGPCA, path, levels: Sequence[float] = (0.0, 0.05, 0.1, 0
 
 
 def kinematics_sweep(arm: Arm, unit_counts: Sequence[int] = (10, 40, 160),
-                     n_samples: int = 20_000, n_test: int = 2000, n_iter: int = 300_000,
+                     n_samples: int = KINEMATICS_SAMPLES, n_test: int = 2000,
+                     n_iter: int = 300_000,
                      seed: int = 0, progress: Progress | None = None) -> list[dict]:
     """Learned forward and inverse kinematics errors against the number of units.
 
