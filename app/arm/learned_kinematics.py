@@ -16,7 +16,8 @@ Choosing ``n_components`` (default: the number of joints ``n``): the MiniARM's p
 have 7 degrees of freedom (the joints; the last one, the pen's roll about its own axis, does
 not move the tip, yet it is still a direction of the data), so a unit's principal directions
 must span a 7-dimensional tangent space or the completion cannot follow the joints. Measured
-on 2000 held-out configurations (40 units, 60 000 steps), mean FK / IK errors in mm:
+on 2000 held-out configurations (40 units, 60 000 steps; 20 000 patterns, rho from 2.0, the
+defaults of then), mean FK / IK errors in mm:
 
 =====  ====  ====  ====  ====  ====
 q      3     5     6     7     8
@@ -27,11 +28,13 @@ IK     14.4  6.2   4.0   1.83  1.81
 
 ``q = 7`` is the knee: an 8th component gains 1 % and costs a dimension of every unit.
 
-Number of units (q = 7, 100 000 steps; :func:`app.experiments.kinematics_sweep`): FK mean
+Number of units (q = 7, 100 000 steps, the same old defaults;
+:func:`app.experiments.kinematics_sweep`): FK mean
 10.9, 3.4, 2.1, 1.7 mm and IK mean 10.2, 3.0, 1.8, 1.4 mm for 1, 10, 40 and 160 units. Each
 unit is a local linear model, so the error goes like the squared unit size, ``m^(-2/7)``
 (about 1.5 times less per 4 times the units); 160 units need more steps to converge
-(300 000 steps: FK 3.3, 2.1, 1.44 and IK 2.9, 1.8, 1.07 mm for 10, 40 and 160 units).
+(300 000 steps: FK 3.3, 2.1, 1.44 and IK 2.9, 1.8, 1.07 mm for 10, 40 and 160 units; with
+the defaults below FK 3.27, 2.05, 1.37 and IK 2.89, 1.80, 1.09 mm).
 
 Samples and schedule (:data:`KINEMATICS_DEFAULTS`; 300 000 steps, 160 units, seeds 0-2, the
 same 2000 held-out configurations), FK mean / IK mean in mm:
