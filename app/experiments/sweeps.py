@@ -32,6 +32,7 @@ from matplotlib.ticker import NullFormatter, ScalarFormatter
 
 from app.arm.kinematics import Arm
 from app.arm.learned_kinematics import (
+    KINEMATICS_DEFAULTS,
     KINEMATICS_SAMPLES,
     fit_kinematics,
     kinematics_errors,
@@ -214,8 +215,8 @@ def noise_sweep(model: NGPCA, path, levels: Sequence[float] = (0.0, 0.05, 0.1, 0
 
 def kinematics_sweep(arm: Arm, unit_counts: Sequence[int] = (10, 40, 160),
                      n_samples: int = KINEMATICS_SAMPLES, n_test: int = 2000,
-                     n_iter: int = 300_000,
-                     seed: int = 0, progress: Progress | None = None) -> list[dict]:
+                     n_iter: int = KINEMATICS_DEFAULTS["n_iter"], seed: int = 0,
+                     progress: Progress | None = None) -> list[dict]:
     """Learned forward and inverse kinematics errors against the number of units.
 
     For each unit count, :func:`app.arm.learned_kinematics.fit_kinematics` learns ``(theta, x)``
