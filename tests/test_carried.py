@@ -42,7 +42,8 @@ def test_a_fitted_model_carries_its_prepared_paths_through_its_file(two_paths_mo
 def test_training_snapshots_are_evenly_spread_bounded_and_end_with_the_model(two_paths_model):
     _, model = two_paths_model
     snaps = carried_snapshots(NGPCA.from_bytes(model.to_bytes()))
-    assert len(snaps) == 30 and snaps.step[-1] == model.n_iter_  # 3000 / 100 callbacks
+    # 3000 / 100 callbacks, and one more where each path's training ends between two
+    assert 30 <= len(snaps) <= 32 and snaps.step[-1] == model.n_iter_
     assert np.all(np.diff(snaps.step) > 0)
     np.testing.assert_allclose(snaps.centers[-1], model.centers_, atol=1e-5)
     first = snaps.model_at(model, 0)

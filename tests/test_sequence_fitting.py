@@ -22,15 +22,16 @@ from ngpca.sequence import (
     prepared_paths,
     rollout,
     training_patterns,
+    verify,
     windows,
 )
 from ngpca.sequence.fitting import (
     CLOSED_SMOOTHING,
     OPEN_SMOOTHING,
-    balanced_patterns,
+    capacity,
     timed_paths,
+    unit_shares,
 )
-from ngpca.sequence.loops import arc_length, first_loop
 
 _, SQUARE, _ = make_demonstration("square", n_samples=600, seed=0)
 _, CIRCLE, _ = make_demonstration("circle", n_samples=600, size=0.06, seed=1,
@@ -76,48 +77,88 @@ def test_windows_never_span_two_demonstrations():
         assert steps.max() < 1.1 * spacing  # the jump between the shapes is 16 cm
 
 
-def test_paths_get_patterns_in_proportion_to_their_distinct_length():
-    # the square goes round four times, the arc once: per metre of distinct motion the arc
-    # has a quarter of the square's windows until they are repeated
+def circle_and_arc(seed: int):
+    """A 6 cm circle shown for 4 laps and a 6 cm arc shown once, 16 cm apart, 2 mm noise."""
+    tc, circle, _ = make_demonstration("circle", n_samples=1000, laps=4.0, size=0.06,
+                                       noise=0.002, seed=seed, center=(0.25, -0.08, 0.2))
+    ta, arc, _ = make_demonstration("arc", n_samples=300, size=0.06, noise=0.002,
+                                    seed=seed + 50, center=(0.25, 0.08, 0.2))
+    return [circle, arc], [tc, ta]
+
+
+def test_each_path_gets_the_units_it_would_get_alone():
     _, arc, _ = make_demonstration("arc", n_samples=300, seed=2, center=(0.25, 0.0, 0.36))
-    paths, spacing = prepared_paths([SQUARE, arc], Preprocessing())
-    window = 4
-    lengths = [arc_length(first_loop(Y, spacing)[0])[-1] for Y in paths]
-    plain = [len(Y) - window + 1 for Y in paths]
-    P = balanced_patterns(paths, spacing, window)
-    square_part = P[:plain[0]]
-    assert_allclose(square_part, windows(paths[0], window))  # the densest path as it was
-    repeats = (len(P) - plain[0]) / plain[1]
-    assert repeats == round(plain[0] / lengths[0] / (plain[1] / lengths[1]))
-    assert 3 <= repeats <= 5
-    assert_allclose(P[plain[0]:].reshape(int(repeats), plain[1], -1)[-1],
-                    windows(paths[1], window))
-    assert_allclose(balanced_patterns(paths[:1], spacing, window),
-                    training_patterns(paths[:1], window))  # one path: as it is
+    _, trefoil, _ = make_demonstration("trefoil", seed=5, center=(0.25, 0.2, 0.36))
+    paths, _, spacing = timed_paths([SQUARE, arc, trefoil], Preprocessing())
+    window = SequenceSettings().window
+    alone = [capacity([Y], spacing, window)["n_units"] for Y in paths]
+    assert capacity(paths, spacing, window)["n_units"] == sum(alone)
+    assert list(unit_shares(paths, spacing, sum(alone), window)) == alone
+    # twice as many: twice each, but never more than half a path's windows (the short arc)
+    most = np.array([(len(Y) - window + 1) // 2 for Y in paths])
+    doubled = unit_shares(paths, spacing, 2 * sum(alone), window)
+    assert most[1] < 2 * alone[1] and doubled[1] == most[1]
+    assert np.abs(doubled - 2 * np.array(alone))[[0, 2]].max() <= 1
+    assert list(unit_shares(paths, spacing, 2, window)) == [1, 1, 1]  # at least one each
+    few = [Y[:9] for Y in paths]  # 6 windows each: at most 3 units
+    assert list(unit_shares(few, spacing, 100, window)) == [3, 3, 3]
 
 
-def test_a_path_shown_once_gets_its_share_of_the_units_beside_one_shown_four_times():
-    # Neural Gas follows pattern density: unbalanced, the arc got 5-6 of these 39 units
-    t_arc, arc, _ = make_demonstration("arc", seed=3)
-    t_circle, circle, _ = make_demonstration("circle", seed=4, center=(0.25, 0.20, 0.20))
-    model = fit_demonstrations([arc, circle], times=[t_arc, t_circle])
-    arc_path, circle_path = carried_paths(model)
-    points = model.centers_[:, -3:]
-    on_arc = distance_to_path(points, arc_path) < distance_to_path(points, circle_path)
-    share = arc_length(arc_path)[-1] / (arc_length(arc_path)[-1] +
-                                        arc_length(first_loop(circle_path,
-                                                              model.metadata_["spacing"])[0])[-1])
-    # balanced, 10-13 of about 14.5 on seeds 3-8 (its end windows are fewer)
-    assert share * model.n_units - 4 <= on_arc.sum() <= share * model.n_units + 3
+def test_each_path_is_trained_as_it_would_be_alone():
+    model, paths = train([SQUARE, CIRCLE], n_units=20, n_iter=4000)
+    units = unit_shares(paths, model.metadata_["spacing"], 20, model.metadata_["window"])
+    offset = 0
+    for Y, k in zip(paths, units, strict=True):
+        alone = NGPCA(**{**model.get_params(), "n_units": int(k), "n_iter": round(4000 * k / 20)})
+        alone.fit(windows(Y, model.metadata_["window"]))
+        assert_allclose(model.centers_[offset:offset + k], alone.centers_)
+        assert_allclose(model.components_[offset:offset + k], alone.components_)
+        offset += k
+    assert offset == model.n_units == 20 and model.n_iter_ == 4000
 
 
-def test_several_demonstrations_are_trained_together_with_callbacks():
-    steps = []
-    model, paths = train([SQUARE, CIRCLE], callback=lambda s, m: steps.append(s), **FAST)
+@pytest.mark.parametrize("seed", [5, 6])
+def test_an_open_path_beside_a_closed_one_rests_at_its_ends(seed):
+    # trained on the windows of both at once, the arc's repeated to the circle's density,
+    # the same units leave the arc by 6-12 mm (seeds 5-10); each path alone, all 6 rest
+    demos, times = circle_and_arc(seed)
+    model = fit_demonstrations(demos, times=times)
+    report = verify(model, demos, times=times)
+    arc_checks = [c for c in report.checks if c.demonstration == 1]
+    assert len(arc_checks) == 2 and all(c.problem == "" for c in arc_checks), report.lines()
+    circle_windows, arc_windows = (windows(Y, model.metadata_["window"])
+                                   for Y in carried_paths(model))
+    together = NGPCA(**model.get_params()).fit(np.vstack([circle_windows,
+                                                          np.tile(arc_windows, (4, 1))]))
+    model.set_fitted(together.centers_, together.components_, together.eigenvalues_,
+                     together.sigma2_, variance_floor=together.variance_floor_,
+                     metadata=model.metadata_)
+    report = verify(model, demos, times=times)
+    assert any(c.problem for c in report.checks if c.demonstration == 1)
+
+
+def test_several_demonstrations_are_trained_one_after_the_other_with_callbacks():
+    seen = []
+    model, paths = train([SQUARE, CIRCLE],
+                         callback=lambda s, m: seen.append((s, len(m.centers_), m.n_iter)),
+                         **FAST)
     window = SequenceSettings().window
     assert model.metadata_["window"] == window and model.metadata_["n_demonstrations"] == 2
     assert model.centers_.shape == (FAST["n_units"], 3 * window) and len(paths) == 2
-    assert steps and steps[-1] == model.n_iter_
+    steps, units, totals = map(np.array, zip(*seen, strict=True))
+    assert np.all(np.diff(steps) > 0) and steps[-1] == model.n_iter_ == FAST["n_iter"]
+    assert set(totals) == {FAST["n_iter"]}  # progress against the whole training
+    first = units[0]  # the first path's units, then both paths'
+    assert 0 < first < FAST["n_units"] and set(units) == {first, FAST["n_units"]}
+
+
+def test_stopping_during_the_second_path_keeps_the_units_trained_so_far():
+    stop_at = FAST["n_iter"] * 3 // 4
+    model, _ = train([SQUARE, CIRCLE], callback=lambda s, m: s >= stop_at, **FAST)
+    first = unit_shares(learned_paths(model, [SQUARE, CIRCLE]),
+                        model.metadata_["spacing"], FAST["n_units"], 4)[0]
+    assert model.n_units == len(model.centers_) == FAST["n_units"]
+    assert stop_at <= model.n_iter_ < FAST["n_iter"] and first < FAST["n_units"]
 
 
 def test_reloaded_model_reprepares_the_same_paths():

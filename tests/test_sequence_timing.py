@@ -134,13 +134,16 @@ def test_capacity_follows_the_distinct_path_length():
     _, longer, _ = make_demonstration("circle", n_samples=2000, laps=8, seed=3)
     paths2, _, spacing2 = timed_paths([longer], Preprocessing(spacing=spacing))
     assert capacity(paths2, spacing2)["n_units"] == one["n_units"]
-    # six distinct loops need about six times the units of one (4 points per unit)
+    # six distinct loops need what each needs alone (4 points per unit), added up
     shapes = [make_demonstration(s, seed=k, center=(0.25, 0.0, 0.2 + 0.15 * k))[1]
               for k, s in enumerate(["square", "circle", "figure_eight"] * 2)]
     paths6, _, spacing6 = timed_paths(shapes, Preprocessing())
     six = capacity(paths6, spacing6)
-    total = sum(arc_length(first_loop(Y, spacing6)[0])[-1] for Y in paths6)
-    assert six["n_units"] == int(np.ceil(total / (4 * spacing6)))
+    alone = [capacity([Y], spacing6)["n_units"] for Y in paths6]
+    lengths = [arc_length(first_loop(Y, spacing6)[0])[-1] for Y in paths6]
+    assert six["n_units"] == sum(alone)
+    assert all(units >= max(one["n_units"], np.ceil(length / (4 * spacing6)))
+               for units, length in zip(alone, lengths, strict=True))
     assert six["n_units"] > 4 * one["n_units"] and six["n_iter"] > 4 * one["n_iter"]
     model = fit_demonstrations(shapes, n_iter=2000)
     assert model.n_units == six["n_units"]

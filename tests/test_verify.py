@@ -15,11 +15,13 @@ from ngpca.datasets import make_demonstration, plane_embedding, shape_curve
 from ngpca.sequence import (
     SequenceMetadata,
     SequenceSettings,
+    carried_paths,
     fit_demonstrations,
     fit_sequence,
     fit_verified,
     rollout,
     verify,
+    windows,
 )
 from ngpca.sequence.fitting import preprocessing_of, timed_paths
 from ngpca.sequence.loops import mean_loop
@@ -259,14 +261,23 @@ def test_open_paths_stop_at_their_end_and_start():
 
 
 def test_an_open_path_that_circles_about_its_end_instead_of_resting_is_caught():
-    # seen: an arc trained beside a circle and a figure eight (124 units, floor 0.75) reaches
-    # its end and then keeps circling within about a millimetre of it, 0.8 mm a step
+    # seen when all paths were trained together, the arc's windows repeated 4 times to the
+    # loops' density (124 units, floor 0.75): the arc reaches its end and keeps circling
+    # within about a millimetre of it, 0.8 mm a step. Each path trained alone, it rests.
     tc, circle, _ = make_demonstration("circle", seed=1, speed_ratio=4.0, center=(0.25, 0, 0.2))
     te, eight, _ = make_demonstration("figure_eight", seed=2, center=(0.25, 0.0, 0.3))
     ta, arc, _ = make_demonstration("arc", n_samples=300, seed=3, center=(0.25, 0.0, 0.4))
     demos, times = [circle, eight, arc], [tc, te, ta]
     model = fit_demonstrations(demos, SequenceSettings(sigma_floor=0.75), times=times,
                                n_units=124, n_iter=82_666)
+    window = model.metadata_["window"]
+    circle_windows, eight_windows, arc_windows = (windows(Y, window)
+                                                  for Y in carried_paths(model))
+    together = NGPCA(**model.get_params()).fit(
+        np.vstack([circle_windows, eight_windows, np.tile(arc_windows, (4, 1))]))
+    model.set_fitted(together.centers_, together.components_, together.eigenvalues_,
+                     together.sigma2_, variance_floor=together.variance_floor_,
+                     n_iter=together.n_iter_, metadata=model.metadata_)
     report = verify(model, demos, times=times)
     for reverse, end in ((False, "end"), (True, "start")):
         rest = rollout(model, arc[0] if not reverse else arc[-1], 300, reverse=reverse)

@@ -17,10 +17,11 @@ from .._validation import as_patterns, non_negative_float, positive_int
 from ..limits import MAX_SMOOTHING
 from ..model import NGPCA
 from ..preprocess import Preprocessing, prepare_timed
-from .carried import SnapshotRecorder, carry
+from .carried import SnapshotRecorder, Snapshots, carry
 from .loops import arc_length, first_loop, loop_end, mean_loop, total_turning
 from .metadata import SequenceMetadata
 from .patterns import SAMPLE_PERIOD, windows
+from .per_path import fit_each_path
 
 #: NGPCA parameters of :func:`fit_sequence` unless overridden; chosen by measurement on noisy
 #: 10 cm squares, circles and figure eights (see the README's "Choosing the defaults").
@@ -208,56 +209,60 @@ def training_patterns(paths: Sequence[np.ndarray], window: int = 2) -> np.ndarra
     return np.vstack([windows(Y, window) for Y in paths])
 
 
-def balanced_patterns(paths: Sequence[np.ndarray], spacing: float, window: int = 2
-                      ) -> np.ndarray:
-    """:func:`training_patterns` with each path's windows repeated so that every path has
-    about as many patterns per metre of its distinct motion as the densest one.
-
-    Neural Gas places units where the patterns are dense. A closed demonstration shown for
-    four laps has four windows per spacing of its loop, an open one shown once has one, so
-    trained together the open path would get a quarter of its share of the units. Each
-    path's windows are repeated ``round(max_k rho_k / rho_k)`` times (at least once), with
-    ``rho_k`` its windows per metre of its first loop or whole open path
-    (:func:`~ngpca.sequence.loops.first_loop`): the units then follow the length of the
-    distinct motion, as :func:`capacity` counts them. One path is left as it is.
-
-    Returns
-    -------
-    ndarray, shape (n_patterns, window * D)
-    """
-    blocks = [windows(Y, window) for Y in paths]
-    if len(blocks) < 2:
-        return np.vstack(blocks)
-    lengths = np.array([arc_length(first_loop(Y, spacing)[0])[-1] for Y in paths])
-    density = np.array([len(block) for block in blocks]) / np.maximum(lengths, spacing)
-    repeats = np.maximum(1, np.round(density.max() / density)).astype(int)
-    return np.vstack([np.tile(block, (k, 1)) for block, k in zip(blocks, repeats, strict=True)])
-
-
 def capacity(paths: Sequence[np.ndarray], spacing: float, window: int = 4) -> dict:
     """Units and online steps for paths of a given length and bends, when the user sets neither.
 
     The defaults (:data:`SEQUENCE_DEFAULTS`) were measured on one 10 cm square: 30 units for
-    its 120 points per loop, one unit per ``POINTS_PER_UNIT`` = 4 points. The capacity keeps
-    that ratio over the total length of the distinct motion (each path's first loop, or the
-    whole of an open path, :func:`~ngpca.sequence.loops.first_loop`), and at least one unit
-    per ``TURNING_PER_UNIT`` of its total turning (of each path's mean loop,
-    :func:`~ngpca.sequence.loops.mean_loop`, where the hand's noise has averaged out),
-    never below the defaults; the online steps grow in proportion to the units.
+    its 120 points per loop, one unit per ``POINTS_PER_UNIT`` = 4 points. A path gets that
+    ratio over the length of its distinct motion (its first loop, or the whole of an open
+    path, :func:`~ngpca.sequence.loops.first_loop`), and at least one unit per
+    ``TURNING_PER_UNIT`` of its turning (of its mean loop,
+    :func:`~ngpca.sequence.loops.mean_loop`, where the hand's noise has averaged out), never
+    below the defaults; the online steps grow in proportion to the units. Several paths are
+    trained each on its own (:mod:`~ngpca.sequence.per_path`) and get what each would get
+    alone, added up.
 
     Returns
     -------
     dict
         ``n_units`` and ``n_iter``.
     """
-    length = sum(arc_length(first_loop(Y, spacing)[0])[-1] for Y in paths)
-    turning = sum(total_turning(*mean_loop(Y, spacing)[:2]) for Y in paths)
-    n_patterns = sum(len(Y) - window + 1 for Y in paths)
-    units = max(SEQUENCE_DEFAULTS["n_units"], int(np.ceil(length / (POINTS_PER_UNIT * spacing))),
-                int(np.ceil(turning / TURNING_PER_UNIT)))
-    units = max(1, min(units, n_patterns // 2))
+    units = int(path_units(paths, spacing, window).sum())
     steps = int(SEQUENCE_DEFAULTS["n_iter"] * max(units / SEQUENCE_DEFAULTS["n_units"], 1.0))
     return {"n_units": units, "n_iter": steps}
+
+
+def path_units(paths: Sequence[np.ndarray], spacing: float, window: int) -> np.ndarray:
+    """The units of :func:`capacity` for each path alone, at most half its windows."""
+    units = []
+    for Y in paths:
+        length = arc_length(first_loop(Y, spacing)[0])[-1]
+        turning = total_turning(*mean_loop(Y, spacing)[:2])
+        earned = max(SEQUENCE_DEFAULTS["n_units"],
+                     int(np.ceil(length / (POINTS_PER_UNIT * spacing))),
+                     int(np.ceil(turning / TURNING_PER_UNIT)))
+        units.append(max(1, min(earned, (len(Y) - window + 1) // 2)))
+    return np.array(units)
+
+
+def unit_shares(paths: Sequence[np.ndarray], spacing: float, n_units: int, window: int
+                ) -> np.ndarray:
+    """``n_units`` split between ``paths`` in proportion to what each gets alone
+    (:func:`path_units`): exactly that at ``n_units = capacity(...)["n_units"]``.
+
+    The units are apportioned by the largest remainder; every path gets at least one and at
+    most half its windows (fewer than ``n_units`` in all only then).
+
+    Returns
+    -------
+    ndarray of int, shape (len(paths),)
+    """
+    alone = path_units(paths, spacing, window)
+    exact = n_units * alone / alone.sum()
+    units = np.floor(exact).astype(int)
+    units[np.argsort(units - exact, kind="stable")[: max(n_units - units.sum(), 0)]] += 1
+    most = np.array([max(1, (len(Y) - window + 1) // 2) for Y in paths])
+    return np.clip(units, 1, most)
 
 
 def step_timing(model: NGPCA, paths: Sequence[np.ndarray], path_times: Sequence[np.ndarray],
@@ -371,24 +376,38 @@ def fit_prepared(paths: Sequence[np.ndarray], path_times: Sequence[np.ndarray], 
     settled = {**SEQUENCE_DEFAULTS, **auto, **params}
     if settled.get("solver", "online") == "online":  # ~100 callbacks: progress and replay
         settled.setdefault("callback_every", max(1, int(settled["n_iter"]) // CALLBACKS))
-    model = NGPCA(**settled)
     meta = SequenceMetadata(
         point_dim=paths[0].shape[1], window=settings.window, spacing=spacing,
         sigma_floor=settings.sigma_floor,
         preprocessing=None if preprocessing is None else preprocessing.to_dict(),
         n_demonstrations=len(paths), demonstrations=tuple(names))
-    model.metadata_ = meta.to_dict()
+    if len(paths) == 1:
+        model, snapshots = _fit_one(windows(paths[0], settings.window), settled,
+                                    meta.to_dict(), callback)
+    else:
+        units = unit_shares(paths, spacing, int(settled["n_units"]), settings.window)
+        model, snapshots = fit_each_path(paths, units, settled, settings.window,
+                                         meta.to_dict(), callback)
+    model.metadata_ = replace(meta, **step_timing(model, paths, path_times,
+                                                  settings.window)).to_dict()
+    carry(model, paths, snapshots)
+    return model
+
+
+def _fit_one(P: np.ndarray, params: dict, metadata: dict, callback
+             ) -> tuple[NGPCA, Snapshots | None]:
+    """One :class:`NGPCA` fit on ``P`` with its training snapshots (``metadata`` set from
+    the first callback on)."""
     recorder = SnapshotRecorder()
 
     def recording(step: int, fitted: NGPCA):
         recorder.record(step, fitted)
         return None if callback is None else callback(step, fitted)
 
-    model.fit(balanced_patterns(paths, spacing, settings.window), callback=recording)
-    model.metadata_ = replace(meta, **step_timing(model, paths, path_times,
-                                                  settings.window)).to_dict()
-    carry(model, paths, recorder.snapshots())
-    return model
+    model = NGPCA(**params)
+    model.metadata_ = metadata
+    model.fit(P, callback=recording)
+    return model, recorder.snapshots()
 
 
 def fit_sequence(X, settings: SequenceSettings = SequenceSettings(), callback=None,

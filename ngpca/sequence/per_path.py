@@ -1,0 +1,130 @@
+"""Several demonstrations in one model: each path's units trained on its own windows, merged.
+
+Neural Gas places its units where the patterns are dense and where the data spreads. Trained
+on the windows of all paths at once, a path's share of the units depends on what lies beside
+it: an open arc shown once got 5-6 of 39 units beside a circle shown for four laps where its
+length earns 15, and with its windows repeated to the circle's density still 15 of 45 where
+it earns 22, because the laps' noise spreads their windows and the repeated copies do not.
+Its units then came out 2-3 times as long as alone, none held the arc's end alone, and the
+reproduction overshot the end by 12 mm. ``benchmarks/mixes.py``: 8 of 24 held-out mixes
+verified that way.
+
+Here each path gets the units its own length and turning earn
+(:func:`~ngpca.sequence.fitting.unit_shares`, the rule of
+:func:`~ngpca.sequence.fitting.capacity` for the total), is trained on its own
+windows exactly as it would be alone, and the units of all paths form one model. An NGPCA
+model is a set of local units and recall (eq. 8, 15-17) picks among all of them, so the
+start point still decides which learned path a reproduction falls into (the paper's Fig. 6).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from ..model import NGPCA
+from .carried import MAX_SNAPSHOTS, SNAPSHOT_FIELDS, SnapshotRecorder, Snapshots
+from .patterns import windows
+
+Callback = Callable[[int, NGPCA], bool | None]
+
+
+def fit_each_path(paths: Sequence[np.ndarray], units: Sequence[int], params: dict, window: int,
+                  metadata: dict, callback: Callback | None = None
+                  ) -> tuple[NGPCA, Snapshots | None]:
+    """Train each path's units on its windows, one path after the other, and merge them
+    into one model.
+
+    Parameters
+    ----------
+    paths : sequence of ndarray, shape (N_k, D)
+        Prepared paths.
+    units : sequence of int
+        Each path's units (:func:`~ngpca.sequence.fitting.unit_shares`).
+    params : dict
+        :class:`NGPCA` parameters of the whole model. An online fit's ``n_iter`` is split in
+        proportion to the units (the same steps per unit as one path alone gets); a batch
+        fit's epochs are each path's.
+    window : int
+    metadata : dict
+        The merged model's ``metadata_``, set on every model the callback sees.
+    callback : callable, optional
+        ``callback(step, model)`` with the units trained so far: the paths done and the one in
+        training, ``step`` counted over all of them against the whole ``n_iter``. Returning
+        True stops training; the model then holds the units trained so far.
+
+    Returns
+    -------
+    model : NGPCA
+        Fitted, ``n_units`` the units of all paths in path order.
+    snapshots : Snapshots or None
+        Training snapshots of the merged model: while one path trains, the paths before it
+        show their trained units and those after it their first recorded ones.
+    """
+    batch = params.get("solver", "online") == "batch"
+    total_steps = int(params["n_iter"])
+    steps = [total_steps if batch else max(1, round(total_steps * k / sum(units)))
+             for k in units]
+    done: list[NGPCA] = []
+    recorded: list[Snapshots] = []
+    offset = 0
+    stopped = False
+    for Y, k, n_iter in zip(paths, units, steps, strict=True):
+        recorder = SnapshotRecorder(max(2, MAX_SNAPSHOTS // len(paths)))
+
+        def watch(step: int, model: NGPCA, _recorder=recorder, _offset=offset) -> bool:
+            _recorder.record(step, model)
+            if callback is None:
+                return False
+            view = merged(done + [model], params, _offset + step, total_steps, metadata)
+            return bool(callback(_offset + step, view))
+
+        model = NGPCA(**{**params, "n_units": int(k), "n_iter": n_iter})
+        model.metadata_ = metadata
+        model.fit(windows(Y, window), callback=watch)
+        done.append(model)
+        recorded.append(recorder.snapshots())
+        offset += model.n_iter_
+        stopped = model.n_iter_ < n_iter
+        if stopped:
+            break
+    model = merged(done, params, offset, total_steps, metadata)
+    return model, merged_snapshots(done, recorded)
+
+
+def merged(models: Sequence[NGPCA], params: dict, steps: int, n_iter: int, metadata: dict
+           ) -> NGPCA:
+    """One model with the units of ``models`` in order, ``steps`` run of ``n_iter``; its
+    history is theirs, one after the other."""
+    model = NGPCA(**{**params, "n_units": sum(len(m.centers_) for m in models),
+                     "n_iter": n_iter})
+    history, offset = [], 0
+    for m in models:
+        history.append(m.history_ + [offset, 0.0])
+        offset += m.n_iter_
+    return model.set_fitted(
+        *(np.concatenate([getattr(m, f"{f}_") for m in models]) for f in SNAPSHOT_FIELDS),
+        variance_floor=min(m.variance_floor_ for m in models), n_iter=steps,
+        history=np.vstack(history), metadata=metadata, validate=False)
+
+
+def merged_snapshots(models: Sequence[NGPCA], recorded: Sequence[Snapshots | None]
+                     ) -> Snapshots | None:
+    """The snapshots of each path's training as snapshots of the merged units (see
+    :func:`fit_each_path`), steps counted over all paths."""
+    if any(s is None for s in recorded):
+        return None
+    final = [[getattr(m, f"{f}_") for f in SNAPSHOT_FIELDS] for m in models]
+    first = [[getattr(s, f)[0] for f in SNAPSHOT_FIELDS] for s in recorded]
+    steps, fields = [], [[] for _ in SNAPSHOT_FIELDS]
+    offset = 0
+    for k, (model, snaps) in enumerate(zip(models, recorded, strict=True)):
+        for i in range(len(snaps)):
+            now = [getattr(snaps, f)[i] for f in SNAPSHOT_FIELDS]
+            for f, column in enumerate(fields):
+                column.append(np.concatenate([u[f] for u in final[:k]] + [now[f]]
+                                             + [u[f] for u in first[k + 1:]]))
+            steps.append(offset + snaps.step[i])
+        offset += model.n_iter_
+    return Snapshots(np.array(steps, float), *(np.stack(column) for column in fields))
