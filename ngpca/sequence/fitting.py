@@ -1,9 +1,11 @@
 """Learning a motion from one demonstration or several: settings, patterns and the fit.
 
 Several demonstrations are prepared with one common spacing (the smallest of their own, so
-every pattern's step is the same length), turned into windows each on its own (no window
-spans two demonstrations: eq. 12 per path), stacked and fitted together. The start point of
-a reproduction then decides which learned path it falls into (the paper's Fig. 6).
+every pattern's step is the same length) and turned into windows each on its own (no window
+spans two demonstrations: eq. 12 per path). Each path's units are trained on its own windows,
+as many as it would get alone, and merged into one model (:mod:`~ngpca.sequence.per_path`).
+The start point of a reproduction then decides which learned path it falls into (the
+paper's Fig. 6).
 """
 
 from __future__ import annotations

@@ -7,14 +7,14 @@ length earns 15, and with its windows repeated to the circle's density still 15 
 it earns 22, because the laps' noise spreads their windows and the repeated copies do not.
 Its units then came out 2-3 times as long as alone, none held the arc's end alone, and the
 reproduction overshot the end by 12 mm. ``benchmarks/mixes.py``: 8 of 24 held-out mixes
-verified that way.
+verified that way, 17 and 19 of 24 (two pairs of seeds) trained as here.
 
-Here each path gets the units its own length and turning earn
-(:func:`~ngpca.sequence.fitting.unit_shares`, the rule of
-:func:`~ngpca.sequence.fitting.capacity` for the total), is trained on its own
-windows exactly as it would be alone, and the units of all paths form one model. An NGPCA
-model is a set of local units and recall (eq. 8, 15-17) picks among all of them, so the
-start point still decides which learned path a reproduction falls into (the paper's Fig. 6).
+Here each path gets the units it would get alone (:func:`~ngpca.sequence.fitting.capacity`
+adds them up, :func:`~ngpca.sequence.fitting.unit_shares` splits a number the user or the
+ladder sets in the same proportions), is trained on its own windows exactly as it would be
+alone, and the units of all paths form one model. An NGPCA model is a set of local units and
+recall (eq. 8, 15-17) picks among all of them, so the start point still decides which learned
+path a reproduction falls into (the paper's Fig. 6).
 """
 
 from __future__ import annotations
