@@ -55,6 +55,7 @@ from ._online_kernel import (
     _refresh_unit,
     _select,
     _to_unit_last,
+    _truncation,
     _update_unit,
 )
 
@@ -69,11 +70,11 @@ _DRIVERS: dict[tuple[int, int], types.SimpleNamespace] = {}  # (d, q) -> compile
 
 
 def online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor: float, ranking: str,
-                 cutoff: bool = True):
+                 cutoff: bool = True, rank_floor: float = 0.0):
     """:func:`ngpca._online_kernel.online_steps` (the same parameters and result), by the
     fused loop where ``W`` has the shape (m, d, q) of a generated module."""
     arguments = _arguments(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking,
-                           cutoff)
+                           cutoff, rank_floor)
     d, q = W.shape[1:]
     if (d, q) in _fused_codegen.SHAPES:
         return fused_loop(d, q)._online_steps(*arguments)
@@ -231,7 +232,8 @@ def _cutoff_level(A, m):
 
 
 @_template()
-def _online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking, cutoff):
+def _online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking, cutoff,
+                  rank_floor):
     """:func:`ngpca._online_kernel._online_steps` for units of shape (``D``, ``Q``) (the same
     arguments)."""
     m = W.shape[0]
@@ -260,10 +262,11 @@ def _online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking
         kernels.deviations(x, A, n_blocks, volume)
         for j in range(m):
             dist[j] = A[_offset(j) + kernels.DIST * LANES]
-        level = _cutoff_level(A, m) if cutoff else -1.0
+        truncated = _truncation(eps_t[k], rank_floor)
+        level = max(_cutoff_level(A, m) if cutoff else -1.0, truncated)
         n = _rank_weights(eps_t[k], rho_t[k], level, alpha)
         if 2 * n > m:  # skipping fewer than half the units saves less than it costs
-            n = _rank_weights(eps_t[k], rho_t[k], -1.0, alpha)
+            n = _rank_weights(eps_t[k], rho_t[k], truncated, alpha)
         _select(dist, n, top, buffer, keys)
         total += A[_offset(top[0]) + kernels.RESIDUAL * LANES]
         if n == m:

@@ -51,7 +51,7 @@ _SCALAR = 6
 
 
 def online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor: float, ranking: str,
-                 cutoff: bool = True):
+                 cutoff: bool = True, rank_floor: float = 0.0):
     """Compiled :func:`ngpca.online.online_steps`: the same signature, semantics and result.
 
     Parameters
@@ -72,6 +72,9 @@ def online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor: float, r
         Rank units by eq. 6 or by eq. 2.
     cutoff : bool, default=True
         Skip the units whose rank weight cannot change them (see the module docstring).
+    rank_floor : float, default=0.0
+        Also skip the ranks ``r >= 1`` whose ``exp(-r / rho)`` is at most this (a truncated
+        neighbourhood, as :func:`ngpca.online.online_step`'s ``rank_floor``).
 
     Returns
     -------
@@ -79,10 +82,11 @@ def online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor: float, r
         Mean winner reconstruction error over these steps.
     """
     return _online_steps(*_arguments(P, order, eps_t, rho_t, centers, W, lam, v_res, floor,
-                                     ranking, cutoff))
+                                     ranking, cutoff, rank_floor))
 
 
-def _arguments(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking, cutoff):
+def _arguments(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking, cutoff,
+               rank_floor):
     """The arguments of :func:`online_steps` checked and converted for the compiled loop."""
     if ranking not in RANKINGS:
         raise ValueError(f"ranking must be one of {list(RANKINGS)}; got {ranking!r}")
@@ -95,11 +99,13 @@ def _arguments(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking, c
         np.ascontiguousarray(eps_t, dtype=np.float64),
         np.ascontiguousarray(rho_t, dtype=np.float64),
         centers, W, lam, v_res, float(floor), RANKINGS.index(ranking), bool(cutoff),
+        float(rank_floor),
     )
 
 
 @njit(cache=True)
-def _online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking, cutoff):
+def _online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking, cutoff,
+                  rank_floor):
     """The loop of :func:`online_steps`; ``ranking`` is the index of its name in RANKINGS.
 
     Besides the state, each unit keeps what its ranking distance needs and what changes
@@ -130,11 +136,12 @@ def _online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking
     volume = ranking == _VOLUME
     total = 0.0
     for k in range(order.shape[0]):
-        level = _deviations(P[order[k]], C, Wt, v, cache, volume, cutoff, xi, y, residual,
-                            dist, scratch)
+        truncated = _truncation(eps_t[k], rank_floor)
+        level = max(_deviations(P[order[k]], C, Wt, v, cache, volume, cutoff, xi, y,
+                                residual, dist, scratch), truncated)
         n = _rank_weights(eps_t[k], rho_t[k], level, alpha)
         if 2 * n > m:  # skipping fewer than half the units saves less than it costs
-            n = _rank_weights(eps_t[k], rho_t[k], -1.0, alpha)
+            n = _rank_weights(eps_t[k], rho_t[k], truncated, alpha)
         _select(dist, n, top, buffer, keys)
         total += residual[top[0]]
         if n == m:
@@ -321,6 +328,12 @@ def _cutoff_bound(centre, eigen, variance, q):
     ``min lambda |w| / |xi|^2`` and ``v / |xi|^2`` (``centre``, ``eigen``, ``variance``)."""
     return min(2.0**-54, 2.0**-55 * np.sqrt(centre), 2.0**-57 / q * eigen,
                2.0**-56 * min(variance, 1.0))
+
+
+@njit(cache=True, inline="always")
+def _truncation(eps, rank_floor):
+    """The rank weight at and below which ``rank_floor`` skips a unit (-1: none)."""
+    return rank_floor * eps if rank_floor > 0.0 else -1.0
 
 
 @njit(cache=True)

@@ -16,6 +16,7 @@ from ._validation import (
     check_magnitude,
     choice,
     decay_pair,
+    non_negative_float,
     positive_float,
     positive_int,
 )
@@ -75,6 +76,13 @@ class NGPCA:
         Neighbourhood range of eq. 1, decayed exponentially from start to end.
     ranking : {"volume", "potential"}, default="volume"
         Rank units by the volume-normalised distance (eq. 6) or by the potential (eq. 2).
+    rank_floor : float, default=0.0
+        Online solver: leave the units of rank ``r >= 1`` whose neighbourhood weight
+        ``exp(-r / rho)`` of eq. 1 is at most this as they are, a truncated neighbourhood.
+        0 is eq. 1 itself (the compiled loop still skips the units whose update cannot
+        change a double, bit for bit). ``1e-6`` leaves out steps of less than a millionth
+        of the winner's: the learned kinematics (160 units, d = 10, q = 7) then trains in
+        0.6 of the time to the same accuracy (:mod:`app.arm.learned_kinematics`).
     min_variance : float or None, default=None
         Floor on every eigenvalue and on ``sigma^2``, in squared data units. ``None`` uses
         ``1e-9`` times the data's mean variance, which only keeps the model finite; a larger
@@ -132,6 +140,7 @@ class NGPCA:
         eps: tuple[float, float] = (0.5, 0.001),
         rho: tuple[float, float] = (2.0, 0.01),
         ranking: str = "volume",
+        rank_floor: float = 0.0,
         min_variance: float | None = None,
         solver: str = "online",
         backend: str = "numba",
@@ -145,6 +154,7 @@ class NGPCA:
         self.eps = eps
         self.rho = rho
         self.ranking = ranking
+        self.rank_floor = rank_floor
         self.min_variance = min_variance
         self.solver = solver
         self.backend = backend
@@ -178,6 +188,8 @@ class NGPCA:
         if not all(0 < e <= 1 for e in eps):
             raise ValueError(f"eps values must lie in (0, 1]; got {self.eps!r}")
         choice(self.ranking, "ranking", online.RANKINGS)
+        if not non_negative_float(self.rank_floor, "rank_floor") < 1.0:
+            raise ValueError(f"rank_floor must lie in [0, 1); got {self.rank_floor!r}")
         choice(self.solver, "solver", SOLVERS)
         choice(self.backend, "backend", BACKENDS)
         if self.min_variance is not None:
@@ -561,7 +573,7 @@ def _fit_online(model: NGPCA, P, state, rng, callback, floor: float, publish):
     while step < n_iter:
         stop = min(step + model.callback_every, n_iter)
         error = online_steps(P, order[step:stop], eps_t[step:stop], rho_t[step:stop], centers, W,
-                             lam, v_res, floor, model.ranking)
+                             lam, v_res, floor, model.ranking, rank_floor=model.rank_floor)
         step = stop
         history.append((step, error))
         publish(state, step, history)

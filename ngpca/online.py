@@ -144,13 +144,16 @@ def rrlsa_step(W: np.ndarray, lam: np.ndarray, xi: np.ndarray, alpha: np.ndarray
     W[:] = np.take_along_axis(W_new, order[:, None, :], axis=2)
 
 
-def online_step(x, centers, W, lam, v_res, eps: float, rho: float, floor: float, ranking: str):
+def online_step(x, centers, W, lam, v_res, eps: float, rho: float, floor: float, ranking: str,
+                rank_floor: float = 0.0):
     """One training step of NGPCA on pattern ``x`` of shape (d,); the state is updated in place.
 
     Ranking by eq. 6 (``ranking="volume"``) or eq. 2 (``"potential"``), weights
     ``alpha_j = eps exp(-r_j / rho)`` (eq. 1), then for every unit: centre (eq. 1), RRLSA
     (eq. 5) and residual variance ``v_res += alpha (xi^T xi - y^T y - v_res)`` (eq. 4 as
-    corrected: the reconstruction error), all from the same ``xi = x - c_j(t)``.
+    corrected: the reconstruction error), all from the same ``xi = x - c_j(t)``. With a
+    ``rank_floor`` above 0, the units of rank ``r >= 1`` whose ``exp(-r / rho)`` is at most it
+    are left as they are (a truncated neighbourhood, :class:`~ngpca.NGPCA`'s ``rank_floor``).
 
     Returns
     -------
@@ -169,14 +172,27 @@ def online_step(x, centers, W, lam, v_res, eps: float, rho: float, floor: float,
     alpha = eps * np.exp(-r / rho)
     y = np.einsum("md,mdq->mq", xi, W)
     residual = np.maximum(np.einsum("md,md->m", xi, xi) - np.einsum("mq,mq->m", y, y), 0.0)
+    if rank_floor > 0:
+        keep = (r == 0) | (np.exp(-r / rho) > rank_floor)
+        parts = [a[keep] for a in (centers, W, lam, v_res)]
+        _update(*parts, xi[keep], alpha[keep], residual[keep], floor)
+        centers[keep], W[keep], lam[keep], v_res[keep] = parts
+    else:
+        _update(centers, W, lam, v_res, xi, alpha, residual, floor)
+    return float(residual[r == 0][0])
+
+
+def _update(centers, W, lam, v_res, xi, alpha, residual, floor: float) -> None:
+    """Eq. 1, 5 and 4 of :func:`online_step` on the units given, in place."""
+    d, q = W.shape[1:]
     centers += alpha[:, None] * xi
     rrlsa_step(W, lam, xi, alpha, floor)
     v_res += alpha * (residual - v_res)
     np.maximum(v_res, floor * (d - q), out=v_res)
-    return float(residual[r == 0][0])
 
 
-def online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor: float, ranking: str):
+def online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor: float, ranking: str,
+                 rank_floor: float = 0.0):
     """Run ``online_step`` for the patterns ``P[order]`` with per-step ``eps_t`` and ``rho_t``.
 
     Returns
@@ -186,7 +202,8 @@ def online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor: float, r
     """
     total = 0.0
     for k, i in enumerate(order):
-        total += online_step(P[i], centers, W, lam, v_res, eps_t[k], rho_t[k], floor, ranking)
+        total += online_step(P[i], centers, W, lam, v_res, eps_t[k], rho_t[k], floor, ranking,
+                             rank_floor)
     return total / max(len(order), 1)
 
 

@@ -22,15 +22,16 @@ from .test_kernel import anisotropic_patterns, schedules
 SHAPES = _fused_codegen.SHAPES
 
 
-def assert_same_steps(P, state, order, eps_t, rho_t, floor, ranking, cutoff=True):
+def assert_same_steps(P, state, order, eps_t, rho_t, floor, ranking, cutoff=True,
+                      rank_floor=0.0):
     """Run the generic and the fused loop on copies of ``state``; they must agree exactly."""
     generic = [a.copy() for a in state]
     fused = [a.copy() for a in state]
     args = (P, order, eps_t, rho_t)
     code = RANKINGS.index(ranking)
-    error = _online_kernel._online_steps(*args, *generic, floor, code, cutoff)
+    error = _online_kernel._online_steps(*args, *generic, floor, code, cutoff, rank_floor)
     fused_steps = _online_fused.fused_loop(*state[1].shape[1:])._online_steps
-    error_fused = fused_steps(*args, *fused, floor, code, cutoff)
+    error_fused = fused_steps(*args, *fused, floor, code, cutoff, rank_floor)
     assert error_fused == error
     for got, want in zip(fused, generic, strict=True):
         assert_array_equal(got, want)
@@ -63,16 +64,16 @@ def test_the_entry_point_runs_the_fused_loop(shape, monkeypatch):
 
 @pytest.mark.parametrize("m", [1, 3, 20, 37])
 @pytest.mark.parametrize("ranking", RANKINGS)
-@pytest.mark.parametrize("cutoff", [True, False])
+@pytest.mark.parametrize(("cutoff", "rank_floor"), [(True, 0.0), (False, 0.0), (True, 1e-6)])
 @pytest.mark.parametrize("shape", SHAPES)
-def test_fused_equals_generic_over_a_full_schedule(shape, m, ranking, cutoff):
+def test_fused_equals_generic_over_a_full_schedule(shape, m, ranking, cutoff, rank_floor):
     d, q = shape
     rng = np.random.default_rng(m)
     P = anisotropic_patterns(rng, 300, d)
     state = online.initial_units(P, m, q, rng)
     order = rng.integers(0, len(P), 3000)
     eps_t, rho_t = schedules(3000)
-    assert_same_steps(P, state, order, eps_t, rho_t, 1e-9, ranking, cutoff)
+    assert_same_steps(P, state, order, eps_t, rho_t, 1e-9, ranking, cutoff, rank_floor)
 
 
 @settings(max_examples=30, deadline=None)

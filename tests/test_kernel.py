@@ -43,15 +43,16 @@ def schedules(n_steps: int, eps=(0.5, 0.001), rho=(2.0, 0.01)):
     return online.Schedule(*eps, n_steps)(t), online.Schedule(*rho, n_steps)(t)
 
 
-def run_both(P, state, order, eps_t, rho_t, chunks, floor, ranking, cutoff=True):
+def run_both(P, state, order, eps_t, rho_t, chunks, floor, ranking, cutoff=True, rank_floor=0.0):
     """Run reference and kernel on copies of ``state`` chunk by chunk, comparing as they go."""
     reference = [a.copy() for a in state]
     compiled = [a.copy() for a in state]
     bounds = np.cumsum([0, *chunks])
     for start, stop in zip(bounds[:-1], bounds[1:], strict=True):
         args = (P, order[start:stop], eps_t[start:stop], rho_t[start:stop])
-        error_ref = online.online_steps(*args, *reference, floor, ranking)
-        error = _online_fused.online_steps(*args, *compiled, floor, ranking, cutoff=cutoff)
+        error_ref = online.online_steps(*args, *reference, floor, ranking, rank_floor)
+        error = _online_fused.online_steps(*args, *compiled, floor, ranking, cutoff=cutoff,
+                                           rank_floor=rank_floor)
         assert error == pytest.approx(error_ref, rel=RTOL, abs=1e-300)
         for got, want in zip(compiled, reference, strict=True):
             assert_close(got, want)
@@ -88,6 +89,24 @@ def test_kernel_equals_reference_over_a_full_schedule(ranking, q, cutoff):
     order = rng.integers(0, len(P), 3000)
     eps_t, rho_t = schedules(3000)
     run_both(P, state, order, eps_t, rho_t, [1, 7, 92, 900, 2000], 1e-9, ranking, cutoff)
+
+
+@pytest.mark.parametrize("cutoff", [True, False])
+@pytest.mark.parametrize("ranking", online.RANKINGS)
+@pytest.mark.parametrize("shape", [(6, 2), (10, 7)])  # the fused loop, the generic one
+def test_a_rank_floor_truncates_the_kernel_as_the_reference(shape, ranking, cutoff):
+    d, q = shape
+    rng = np.random.default_rng(d)
+    P = anisotropic_patterns(rng, 500, d)
+    state = online.initial_units(P, 20, q, rng)
+    order = rng.integers(0, len(P), 3000)
+    eps_t, rho_t = schedules(3000)
+    truncated = run_both(P, state, order, eps_t, rho_t, [1, 99, 2900], 1e-9, ranking, cutoff,
+                         rank_floor=1e-3)
+    whole = [a.copy() for a in state]
+    _online_fused.online_steps(P, order, eps_t, rho_t, *whole, 1e-9, ranking)
+    # the floor leaves out updates the untruncated step makes (early, rho = 2: ranks 14-19)
+    assert np.abs(truncated[0] - whole[0]).max() > 1e-6
 
 
 def test_equal_distances_are_ranked_by_unit_index():
