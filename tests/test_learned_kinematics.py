@@ -96,3 +96,17 @@ def test_inverse_is_a_solution_within_the_limits_not_the_training_pose(held_out)
     assert np.all(q >= ARM.lower) and np.all(q <= ARM.upper)
     assert np.median(np.linalg.norm(ARM.fk(q) - x, axis=1)) < 5e-3
     assert np.median(np.abs(q - held_out[:200]).max(axis=1)) > 0.05
+
+
+def test_the_rank_floor_leaves_the_accuracy_as_it_was(errors, held_out):
+    """The default rank floor (1e-4) leaves out the updates of less than a ten-thousandth of
+    the winner's step. Trained without it, the same 160 units are as accurate. Measured at
+    these 30 000 steps (seed 0): FK 2.34 / IK 1.89 mm with it, 2.32 / 1.87 without, and
+    2.39 / 2.03 with a floor of 0.1, which cuts the neighbourhood itself (the winner alone
+    from rho = 0.43 on): IK 9 % worse. At 300 000 steps (seeds 0-4), FK 1.35-1.38 mm with
+    the default floor against 1.37-1.38 without."""
+    fk, ik = errors[160]
+    whole = kinematics_errors(fit_kinematics(ARM, n_units=160, n_iter=TRAIN_STEPS,
+                                             rank_floor=0.0), ARM, held_out)
+    assert abs(fk.mean() / whole[0].mean() - 1) < 0.05
+    assert abs(ik.mean() / whole[1].mean() - 1) < 0.05

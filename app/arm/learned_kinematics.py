@@ -54,6 +54,25 @@ gave IK 4.6-7.8 mm). Five times the patterns cost 0.2 s to draw and no training 
 then a rho start of 0.5 keeps the accuracy while the steps update far fewer units (the
 exact cut-off updates about ``37 rho`` ranks). 10 and 40 units are as accurate as before
 with them (FK 3.23-3.27 and 2.02-2.08 mm).
+
+The rank floor (NGPCA's ``rank_floor``, a truncated neighbourhood): ranks whose weight
+``exp(-r / rho)`` is at most it are not updated. The exact cut-off still updates a mean of 7.3
+units a step (down to ``2^-54`` of the winner's weight); a unit's update costs 0.6-1.2 us, and
+these steps move it by less than 1e-4 of the winner's step. Same seeds and configurations,
+each row against the untruncated one in the same session (which took 4.2-4.3 s there):
+
+==========  ================  ================  ===========
+rank floor  FK                IK                time
+==========  ================  ================  ===========
+0           1.37-1.38         1.09-1.18         1
+1e-6        1.34-1.38         1.10-1.21         0.68-0.74
+1e-4        1.35-1.37         1.13-1.28         0.60-0.64
+1e-3        1.36-1.41         1.15-1.20         0.58-0.61
+==========  ================  ================  ===========
+
+No floor can go below 0.55: training that updates the winner alone took 0.55 of the time,
+the cost of ranking every unit and of the winner's update, which no floor changes. 1e-4
+keeps the FK error 0.08 mm or more below the 1.45 mm target on every seed.
 """
 
 from __future__ import annotations
@@ -72,8 +91,9 @@ from ngpca import NGPCA
 JOINT_BOX = 0.3
 #: NGPCA parameters of :func:`fit_kinematics` unless overridden; ``n_components`` defaults
 #: to the arm's number of joints, the manifold's dimension (chosen by measurement, above).
-#: 300 000 steps train 160 units to convergence; the rho schedule is measured above.
-KINEMATICS_DEFAULTS = {"n_iter": 300_000, "rho": (0.5, 0.01)}
+#: 300 000 steps train 160 units to convergence; the rho schedule and the rank floor are
+#: measured above.
+KINEMATICS_DEFAULTS = {"n_iter": 300_000, "rho": (0.5, 0.01), "rank_floor": 1e-4}
 #: Training patterns :func:`fit_kinematics` draws unless told (measured above).
 KINEMATICS_SAMPLES = 100_000
 
