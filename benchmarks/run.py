@@ -237,12 +237,14 @@ def main_table(P: np.ndarray) -> list[str]:
 
 
 def kinematics_table() -> list[str]:
-    """The 160-unit learned kinematics trained for 300,000 steps: time and errors."""
+    """The 160-unit learned kinematics trained for 300,000 steps: time (the best of three
+    trainings, which give the same model) and errors."""
     arm = Arm.load()
     fit_kinematics(arm, n_units=160, n_iter=2_000)  # compile
-    start = time.perf_counter()
-    learned = fit_kinematics(arm, n_units=160, n_iter=300_000, callback_every=15_000)
-    seconds = time.perf_counter() - start
+    trained = []
+    seconds = best_time(lambda: trained.append(
+        fit_kinematics(arm, n_units=160, n_iter=300_000, callback_every=15_000)), repeats=3)
+    learned = trained[-1]
     q_test = kinematics_patterns(arm, 2000, np.random.default_rng([0, 3]))[:, :arm.n_joints]
     fk, ik = kinematics_errors(learned, arm, q_test)
     return [

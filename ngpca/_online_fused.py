@@ -27,6 +27,11 @@ a second array, updates those and writes them back, or (fewer than ``_SCALAR``) 
 them one by one with the same code. The logarithm and exponential of the log volume, which
 LLVM cannot vectorise, run afterwards in a scalar loop.
 
+For the shapes of :data:`ngpca._fused_codegen.RANKED_SHAPES` (d = 10, q = 7: the learned
+kinematics) only the distance pass is generated, and :func:`_ranked_steps` runs it over a
+blocked copy of the state beside the generic loop's updates, packing the units it updated
+back into the copy: the same result again, bit for bit.
+
 One loop per shape: the functions of the loop below are templates, which :func:`_driver`
 compiles once per shape with that shape's generated module (``kernels``) and sizes (``D``,
 ``Q``, ``BLOCK``, ``STATE``) as numba globals, that is as constants of the compiled code.
@@ -56,7 +61,9 @@ from ._online_kernel import (
     _select,
     _to_unit_last,
     _truncation,
+    _update_leading,
     _update_unit,
+    _update_work,
 )
 
 # The templates read the generated ``kernels`` and the sizes of one shape as globals:
@@ -72,12 +79,15 @@ _DRIVERS: dict[tuple[int, int], types.SimpleNamespace] = {}  # (d, q) -> compile
 def online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor: float, ranking: str,
                  cutoff: bool = True, rank_floor: float = 0.0):
     """:func:`ngpca._online_kernel.online_steps` (the same parameters and result), by the
-    fused loop where ``W`` has the shape (m, d, q) of a generated module."""
+    fused loop where ``W`` has the shape (m, d, q) of a generated module (or the generic
+    updates beside its distance pass, :func:`_ranked_steps`)."""
     arguments = _arguments(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking,
                            cutoff, rank_floor)
     d, q = W.shape[1:]
     if (d, q) in _fused_codegen.SHAPES:
         return fused_loop(d, q)._online_steps(*arguments)
+    if (d, q) in _fused_codegen.RANKED_SHAPES:
+        return fused_loop(d, q)._ranked_steps(*arguments)
     return _online_kernel._online_steps(*arguments)
 
 
@@ -86,7 +96,9 @@ def fused_loop(d: int, q: int) -> types.SimpleNamespace:
 
     Built on the first call for a shape and kept; compiled (or loaded from numba's cache)
     on their first call. ``_online_steps`` among them is
-    :func:`ngpca._online_kernel._online_steps` for that shape (the same arguments).
+    :func:`ngpca._online_kernel._online_steps` for that shape (the same arguments), and so
+    is ``_ranked_steps``, the only one a shape of
+    :data:`~ngpca._fused_codegen.RANKED_SHAPES` has the kernels for.
     """
     if (d, q) not in _DRIVERS:
         name = _fused_codegen.module_path(d, q).stem
@@ -229,6 +241,62 @@ def _cutoff_level(A, m):
         eigen = min(eigen, A[o + (kernels.CACHE + 4) * LANES] * s)
         variance = min(variance, A[o + kernels.V * LANES] * s)
     return _cutoff_bound(centre, eigen, variance, Q)
+
+
+@_template()
+def _ranked_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking, cutoff,
+                  rank_floor):
+    """:func:`ngpca._online_kernel._online_steps` with the distances of the generated pass
+    (``kernels.deviations`` over a blocked copy of the state) and the updates of the generic
+    loop, for shapes whose generated updates take too long to compile (the same result)."""
+    m = W.shape[0]
+    C, Wt, L = _to_unit_last(centers, W, lam)
+    v = v_res.copy()
+    v_floor = floor * (D - Q)
+    cache = np.empty((5 + Q, m))
+    _refresh(C, Wt, L, v, v_floor, cache, m)
+    n_blocks = (m + LANES - 1) // LANES
+    A = np.zeros(n_blocks * BLOCK)
+    for unit in range(n_blocks * LANES):  # the lanes past the last unit copy it
+        _pack(C, Wt, L, v, cache, min(unit, m - 1), A, unit)
+    xi = np.empty((D, m))
+    y = np.empty((Q, m))
+    residual = np.empty(m)
+    dist = np.empty(m)
+    top = np.empty(m, np.int64)
+    buffer = np.empty(m, np.int64)
+    keys = np.empty(2 * m)
+    alpha = np.empty(m)
+    W_new = np.empty((Q, D, m))
+    work = _update_work(m, D, Q)
+    volume = ranking == _VOLUME
+    total = 0.0
+    for k in range(order.shape[0]):
+        x = P[order[k]]
+        truncated = _truncation(eps_t[k], rank_floor)
+        kernels.deviations(x, A, n_blocks, volume)
+        for j in range(m):
+            dist[j] = A[_offset(j) + kernels.DIST * LANES]
+        level = max(_cutoff_level(A, m) if cutoff else -1.0, truncated)
+        n = _rank_weights(eps_t[k], rho_t[k], level, alpha)
+        if 2 * n > m:  # skipping fewer than half the units saves less than it costs
+            n = _rank_weights(eps_t[k], rho_t[k], truncated, alpha)
+        _select(dist, n, top, buffer, keys)
+        total += A[_offset(top[0]) + kernels.RESIDUAL * LANES]
+        for r in range(n):  # the deviations the updates read, as _deviations writes them
+            j, o = top[r], _offset(top[r])
+            for i in range(D):
+                xi[i, j] = x[i] - C[i, j]
+            for l in range(Q):
+                y[l, j] = A[o + (kernels.Y + l) * LANES]
+            residual[j] = A[o + kernels.RESIDUAL * LANES]
+        Wt, W_new = _update_leading(n, top, alpha, C, Wt, L, v, xi, y, residual, cache, floor,
+                                    v_floor, W_new, work)
+        for r in range(n):
+            _pack(C, Wt, L, v, cache, top[r], A, top[r])
+    _from_unit_last(C, Wt, L, centers, W, lam)
+    v_res[:] = v
+    return total / max(order.shape[0], 1)
 
 
 @_template()

@@ -127,12 +127,9 @@ def _online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking
     buffer = np.empty(m, np.int64)
     keys = np.empty(2 * m)
     alpha = np.empty(m)
-    unit_alpha = np.empty(m)
-    scratch = np.empty((3 * d + 2, m))
     W_new = np.empty((q, d, m))
-    block = (np.empty((d, m)), np.empty((q, d, m)), np.empty((q, m)), np.empty(m),
-             np.empty((d, m)), np.empty((q, m)), np.empty(m), np.empty((5 + q, m)))
-    bC, bW, bL, bv, bxi, by, bres, bcache = block
+    work = _update_work(m, d, q)
+    scratch = work[1]
     volume = ranking == _VOLUME
     total = 0.0
     for k in range(order.shape[0]):
@@ -144,26 +141,51 @@ def _online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking
             n = _rank_weights(eps_t[k], rho_t[k], truncated, alpha)
         _select(dist, n, top, buffer, keys)
         total += residual[top[0]]
-        if n == m:
-            for r in range(m):
-                unit_alpha[top[r]] = alpha[r]
-            _update(C, Wt, L, v, xi, y, residual, unit_alpha, m, floor, v_floor, W_new,
-                    scratch)
-            Wt, W_new = W_new, Wt
-            _refresh(C, Wt, L, v, v_floor, cache, m)
-        elif n < _SCALAR:
-            for r in range(n):
-                _update_unit(top[r], C, Wt, L, v, xi, y, residual, alpha[r], floor, v_floor,
-                             W_new, scratch)
-                _refresh_unit(top[r], C, Wt, L, v, v_floor, cache)
-        else:
-            _gather(top, n, C, Wt, L, v, xi, y, residual, bC, bW, bL, bv, bxi, by, bres)
-            _update(bC, bW, bL, bv, bxi, by, bres, alpha, n, floor, v_floor, W_new, scratch)
-            _refresh(bC, W_new, bL, bv, v_floor, bcache, n)
-            _scatter(top, n, bC, W_new, bL, bv, bcache, C, Wt, L, v, cache)
+        Wt, W_new = _update_leading(n, top, alpha, C, Wt, L, v, xi, y, residual, cache, floor,
+                                    v_floor, W_new, work)
     _from_unit_last(C, Wt, L, centers, W, lam)
     v_res[:] = v
     return total / max(order.shape[0], 1)
+
+
+@njit(cache=True)
+def _update_work(m, d, q):
+    """The workspace of :func:`_update_leading` for ``m`` units of shape (d, q): learning
+    rates by unit, scratch, and the block arrays of ``C``, ``Wt``, ``L``, ``v_res``, ``xi``,
+    ``y``, ``residual`` and the cache."""
+    return (np.empty(m), np.empty((3 * d + 2, m)),
+            (np.empty((d, m)), np.empty((q, d, m)), np.empty((q, m)), np.empty(m),
+             np.empty((d, m)), np.empty((q, m)), np.empty(m), np.empty((5 + q, m))))
+
+
+@njit(cache=True)
+def _update_leading(n, top, alpha, C, Wt, L, v, xi, y, residual, cache, floor, v_floor, W_new,
+                    work):
+    """Eq. 1, 5 and 4 on the units of the ``n`` leading ranks ``top[:n]`` with learning rates
+    ``alpha[:n]``, and their cached terms: all units in place, fewer than ``_SCALAR`` one by
+    one, others gathered into blocks and scattered back. ``xi``, ``y`` and ``residual`` hold
+    those units' deviations (:func:`_deviations`). Returns the arrays of the eigenvectors
+    and of the spare ``W_new`` (swapped where every unit was updated).
+    """
+    unit_alpha, scratch, (bC, bW, bL, bv, bxi, by, bres, bcache) = work
+    m = C.shape[1]
+    if n == m:
+        for r in range(m):
+            unit_alpha[top[r]] = alpha[r]
+        _update(C, Wt, L, v, xi, y, residual, unit_alpha, m, floor, v_floor, W_new, scratch)
+        _refresh(C, W_new, L, v, v_floor, cache, m)
+        return W_new, Wt
+    if n < _SCALAR:
+        for r in range(n):
+            _update_unit(top[r], C, Wt, L, v, xi, y, residual, alpha[r], floor, v_floor,
+                         W_new, scratch)
+            _refresh_unit(top[r], C, Wt, L, v, v_floor, cache)
+        return Wt, W_new
+    _gather(top, n, C, Wt, L, v, xi, y, residual, bC, bW, bL, bv, bxi, by, bres)
+    _update(bC, bW, bL, bv, bxi, by, bres, alpha, n, floor, v_floor, W_new, scratch)
+    _refresh(bC, W_new, bL, bv, v_floor, bcache, n)
+    _scatter(top, n, bC, W_new, bL, bv, bcache, C, Wt, L, v, cache)
+    return Wt, W_new
 
 
 @njit(cache=True)

@@ -20,31 +20,47 @@ from ngpca.online import RANKINGS
 from .test_kernel import anisotropic_patterns, schedules
 
 SHAPES = _fused_codegen.SHAPES
+RANKED = _fused_codegen.RANKED_SHAPES
 
 
 def assert_same_steps(P, state, order, eps_t, rho_t, floor, ranking, cutoff=True,
-                      rank_floor=0.0):
-    """Run the generic and the fused loop on copies of ``state``; they must agree exactly."""
+                      rank_floor=0.0, loop="_online_steps"):
+    """Run the generic and the fused ``loop`` on copies of ``state``; they must agree
+    exactly."""
     generic = [a.copy() for a in state]
     fused = [a.copy() for a in state]
     args = (P, order, eps_t, rho_t)
     code = RANKINGS.index(ranking)
     error = _online_kernel._online_steps(*args, *generic, floor, code, cutoff, rank_floor)
-    fused_steps = _online_fused.fused_loop(*state[1].shape[1:])._online_steps
+    fused_steps = getattr(_online_fused.fused_loop(*state[1].shape[1:]), loop)
     error_fused = fused_steps(*args, *fused, floor, code, cutoff, rank_floor)
     assert error_fused == error
     for got, want in zip(fused, generic, strict=True):
         assert_array_equal(got, want)
 
 
-@pytest.mark.parametrize("shape", SHAPES)
-def test_generated_kernels_are_up_to_date(shape):
-    assert _fused_codegen.module_path(*shape).read_text() == _fused_codegen.module_source(*shape)
+@pytest.mark.parametrize(("shape", "updates"), [(s, True) for s in SHAPES]
+                         + [(s, False) for s in RANKED])
+def test_generated_kernels_are_up_to_date(shape, updates):
+    assert (_fused_codegen.module_path(*shape).read_text()
+            == _fused_codegen.module_source(*shape, updates=updates))
 
 
 def test_every_generated_module_is_a_shape():
     generated = sorted(_fused_codegen.module_path(6, 2).parent.glob("_online_fused_d*q*.py"))
-    assert generated == sorted(_fused_codegen.module_path(*shape) for shape in SHAPES)
+    assert generated == sorted(_fused_codegen.module_path(*shape) for shape in SHAPES + RANKED)
+
+
+def test_the_entry_point_runs_the_distance_pass_of_a_ranked_shape(monkeypatch):
+    called = []
+    monkeypatch.setattr(_online_kernel, "_online_steps", lambda *a: called.append(a) or 0.0)
+    rng = np.random.default_rng(0)
+    for (d, q), generic in ((RANKED[0], False), ((RANKED[0][0], RANKED[0][1] - 1), True)):
+        P = anisotropic_patterns(rng, 30, d)
+        state = online.initial_units(P, 5, q, rng)
+        _online_fused.online_steps(P, np.array([0]), np.array([0.1]), np.array([1.0]),
+                                   *state, 1e-9, "volume")
+        assert len(called) == generic
 
 
 @pytest.mark.parametrize("shape", SHAPES)
@@ -74,6 +90,35 @@ def test_fused_equals_generic_over_a_full_schedule(shape, m, ranking, cutoff, ra
     order = rng.integers(0, len(P), 3000)
     eps_t, rho_t = schedules(3000)
     assert_same_steps(P, state, order, eps_t, rho_t, 1e-9, ranking, cutoff, rank_floor)
+
+
+@pytest.mark.parametrize("m", [1, 5, 40, 160])
+@pytest.mark.parametrize("ranking", RANKINGS)
+@pytest.mark.parametrize(("cutoff", "rank_floor"), [(True, 0.0), (False, 0.0), (True, 1e-4)])
+@pytest.mark.parametrize("shape", RANKED)
+def test_ranked_equals_generic_over_a_full_schedule(shape, m, ranking, cutoff, rank_floor):
+    d, q = shape
+    rng = np.random.default_rng(m)
+    P = anisotropic_patterns(rng, 500, d)
+    state = online.initial_units(P, m, q, rng)
+    order = rng.integers(0, len(P), 3000)
+    eps_t, rho_t = schedules(3000, rho=(0.5, 0.01))
+    assert_same_steps(P, state, order, eps_t, rho_t, 1e-9, ranking, cutoff, rank_floor,
+                      loop="_ranked_steps")
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), m=st.integers(1, 45), n_steps=st.integers(1, 300),
+       ranking=st.sampled_from(RANKINGS))
+def test_ranked_equals_generic_on_random_runs(seed, m, n_steps, ranking):
+    d, q = RANKED[0]
+    rng = np.random.default_rng(seed)
+    P = anisotropic_patterns(rng, 100, d)
+    state = online.initial_units(P, m, q, rng)
+    order = rng.integers(0, len(P), n_steps)
+    eps_t = rng.uniform(0.0, 0.6, n_steps)
+    rho_t = np.exp(rng.uniform(np.log(0.01), np.log(20.0), n_steps))
+    assert_same_steps(P, state, order, eps_t, rho_t, 1e-9, ranking, loop="_ranked_steps")
 
 
 @settings(max_examples=30, deadline=None)
