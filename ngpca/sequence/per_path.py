@@ -69,7 +69,6 @@ def fit_each_path(paths: Sequence[np.ndarray], units: Sequence[int], params: dic
     done: list[NGPCA] = []
     recorded: list[Snapshots] = []
     offset = 0
-    stopped = False
     for Y, k, n_iter in zip(paths, units, steps, strict=True):
         recorder = SnapshotRecorder(max(2, MAX_SNAPSHOTS // len(paths)))
 
@@ -86,8 +85,7 @@ def fit_each_path(paths: Sequence[np.ndarray], units: Sequence[int], params: dic
         done.append(model)
         recorded.append(recorder.snapshots())
         offset += model.n_iter_
-        stopped = model.n_iter_ < n_iter
-        if stopped:
+        if model.n_iter_ < n_iter:  # the callback stopped training
             break
     model = merged(done, params, offset, total_steps, metadata)
     return model, merged_snapshots(done, recorded)
