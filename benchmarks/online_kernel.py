@@ -1,12 +1,15 @@
 """The generic and the fused online training loops, side by side in one process, per shape.
 
 Run as ``python -m benchmarks.online_kernel`` from the repository root. For each shape with
-a fused loop (``ngpca._fused_codegen.SHAPES``) both loops train from the same fresh state
-with the schedule of :func:`benchmarks.run.online_schedule` (eps 0.5 -> 0.001, rho 2.0 ->
-0.01), alternating generic and fused runs so that a busy machine slows both alike; each
-rate is the best of five. The fused loop must end in the generic loop's state bit for bit.
-The patterns: the 999 square pairs (d = 6) and windows of 4 points of the same square
-(d = 12, 30 units as :func:`ngpca.sequence.fit_sequence` trains on the app's square).
+a fused loop (``ngpca._fused_codegen.SHAPES``) or a generated distance pass
+(``RANKED_SHAPES``) both loops train from the same fresh state with the schedule of
+:func:`benchmarks.run.online_schedule` (eps 0.5 -> 0.001, rho 2.0 -> 0.01; for the learned
+kinematics its own defaults), alternating generic and fused runs so that a busy machine
+slows both alike; each rate is the best of five. The fused loop must end in the generic
+loop's state bit for bit. The patterns: the 999 square pairs (d = 6), windows of 4 points of
+the same square (d = 12, 30 units as :func:`ngpca.sequence.fit_sequence` trains on the
+app's square) and the arm's configurations with their positions (d = 10, q = 7, 160 units,
+:mod:`app.arm.learned_kinematics`).
 """
 
 from __future__ import annotations
@@ -15,7 +18,9 @@ import time
 
 import numpy as np
 
-from ngpca import _online_fused, _online_kernel
+from app.arm.kinematics import Arm
+from app.arm.learned_kinematics import KINEMATICS_DEFAULTS, KINEMATICS_SAMPLES, kinematics_patterns
+from ngpca import _fused_codegen, _online_fused, _online_kernel, online
 from ngpca.datasets import make_demonstration
 from ngpca.online import RANKINGS
 from ngpca.sequence import windows
@@ -31,16 +36,31 @@ def square_windows(n_windows: int, window: int = 4) -> np.ndarray:
     return windows(X, window)
 
 
-def rates(P: np.ndarray, m: int, q: int, n_steps: int, repeats: int = 5):
-    """Patterns per second of the generic and the fused loop; and whether they agree."""
+def arm_patterns() -> np.ndarray:
+    """The learned kinematics' training patterns, scaled into the unit cube as it scales
+    them."""
+    P = kinematics_patterns(Arm.load(), KINEMATICS_SAMPLES, np.random.default_rng([0, 0]))
+    return (P - P.min(axis=0)) / (P.max(axis=0) - P.min(axis=0))
+
+
+def rates(P: np.ndarray, m: int, q: int, n_steps: int, rho=None, rank_floor: float = 0.0,
+          repeats: int = 5):
+    """Patterns per second of the generic and the fused loop; and whether they agree.
+    ``rho`` (start, end) replaces the schedule's."""
     order, eps_t, rho_t, floor, start = online_schedule(P, m, q, n_steps)
-    loops = (_online_kernel._online_steps, _online_fused.fused_loop(P.shape[1], q)._online_steps)
+    if rho is not None:
+        rho_t = online.Schedule(*rho, n_steps)(np.arange(n_steps))
+    fused = _online_fused.fused_loop(P.shape[1], q)
+    loop = (fused._ranked_steps if (P.shape[1], q) in _fused_codegen.RANKED_SHAPES
+            else fused._online_steps)
+    loops = (_online_kernel._online_steps, loop)
     best, states = [np.inf, np.inf], [None, None]
     for repeat in range(repeats + 1):  # the first round compiles (or loads the cache)
         for which, steps in enumerate(loops):
             state = [a.copy() for a in start]
             begin = time.perf_counter()
-            steps(P, order, eps_t, rho_t, *state, floor, RANKINGS.index("volume"), True)
+            steps(P, order, eps_t, rho_t, *state, floor, RANKINGS.index("volume"), True,
+                  rank_floor)
             if repeat:
                 best[which] = min(best[which], time.perf_counter() - begin)
             states[which] = state
@@ -50,15 +70,18 @@ def rates(P: np.ndarray, m: int, q: int, n_steps: int, repeats: int = 5):
 
 def main() -> None:
     pairs, windows_4 = square_pairs(999), square_windows(997)
-    cases = (  # (patterns, q, units, steps)
-        (pairs, 2, 20, 200_000), (pairs, 2, 160, 50_000),
-        (windows_4, 2, 30, 20_000), (windows_4, 2, 30, 200_000),
+    kinematics = {"rho": KINEMATICS_DEFAULTS["rho"],
+                  "rank_floor": KINEMATICS_DEFAULTS["rank_floor"]}
+    cases = (  # (patterns, q, units, steps, schedule)
+        (pairs, 2, 20, 200_000, {}), (pairs, 2, 160, 50_000, {}),
+        (windows_4, 2, 30, 20_000, {}), (windows_4, 2, 30, 200_000, {}),
+        (arm_patterns(), 7, 160, 300_000, kinematics),
     )
     print("| d | q | m | steps | generic, patterns/s | fused, patterns/s | fused / generic "
           "| bit for bit |")
     print("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |")
-    for P, q, m, n_steps in cases:
-        generic, fused, same = rates(P, m, q, n_steps)
+    for P, q, m, n_steps, schedule in cases:
+        generic, fused, same = rates(P, m, q, n_steps, **schedule)
         print(f"| {P.shape[1]} | {q} | {m} | {n_steps:,} | {generic:,.0f} | {fused:,.0f} "
               f"| {fused / generic:.2f} | {same} |", flush=True)
 

@@ -38,7 +38,8 @@ SHAPES = (
 # 80 s to compile (50 s update_blocks, 28 s update_one); the distance pass compiles in
 # seconds and takes 1.8 us for 160 units instead of 4.2 us (the generic pass keeps ``y`` in
 # memory: three loads and a store per multiply-add). 160 units, 300,000 steps at the
-# kinematics' defaults: 1.31-1.39 s instead of 1.77 s, the same model bit for bit.
+# kinematics' defaults: 1.46 s instead of 1.89 s (benchmarks/online_kernel.py), the same model
+# bit for bit.
 RANKED_SHAPES = (
     (10, 7),
 )

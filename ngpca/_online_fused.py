@@ -244,6 +244,24 @@ def _cutoff_level(A, m):
 
 
 @_template()
+def _rank(x, A, m, n_blocks, volume, cutoff, eps, rho, rank_floor, dist, alpha, top, buffer,
+          keys):
+    """One step's ranking: the distances of every unit (``kernels.deviations``), the rank
+    weights above the cut-off (and the rank floor) into ``alpha``, the ``n`` leading ranks
+    into ``top``. Returns ``n``."""
+    kernels.deviations(x, A, n_blocks, volume)
+    for j in range(m):
+        dist[j] = A[_offset(j) + kernels.DIST * LANES]
+    truncated = _truncation(eps, rank_floor)
+    level = max(_cutoff_level(A, m) if cutoff else -1.0, truncated)
+    n = _rank_weights(eps, rho, level, alpha)
+    if 2 * n > m:  # skipping fewer than half the units saves less than it costs
+        n = _rank_weights(eps, rho, truncated, alpha)
+    _select(dist, n, top, buffer, keys)
+    return n
+
+
+@_template()
 def _ranked_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking, cutoff,
                   rank_floor):
     """:func:`ngpca._online_kernel._online_steps` with the distances of the generated pass
@@ -273,15 +291,8 @@ def _ranked_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking
     total = 0.0
     for k in range(order.shape[0]):
         x = P[order[k]]
-        truncated = _truncation(eps_t[k], rank_floor)
-        kernels.deviations(x, A, n_blocks, volume)
-        for j in range(m):
-            dist[j] = A[_offset(j) + kernels.DIST * LANES]
-        level = max(_cutoff_level(A, m) if cutoff else -1.0, truncated)
-        n = _rank_weights(eps_t[k], rho_t[k], level, alpha)
-        if 2 * n > m:  # skipping fewer than half the units saves less than it costs
-            n = _rank_weights(eps_t[k], rho_t[k], truncated, alpha)
-        _select(dist, n, top, buffer, keys)
+        n = _rank(x, A, m, n_blocks, volume, cutoff, eps_t[k], rho_t[k], rank_floor, dist,
+                  alpha, top, buffer, keys)
         total += A[_offset(top[0]) + kernels.RESIDUAL * LANES]
         for r in range(n):  # the deviations the updates read, as _deviations writes them
             j, o = top[r], _offset(top[r])
@@ -327,15 +338,8 @@ def _online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking
     total = 0.0
     for k in range(order.shape[0]):
         x = P[order[k]]
-        kernels.deviations(x, A, n_blocks, volume)
-        for j in range(m):
-            dist[j] = A[_offset(j) + kernels.DIST * LANES]
-        truncated = _truncation(eps_t[k], rank_floor)
-        level = max(_cutoff_level(A, m) if cutoff else -1.0, truncated)
-        n = _rank_weights(eps_t[k], rho_t[k], level, alpha)
-        if 2 * n > m:  # skipping fewer than half the units saves less than it costs
-            n = _rank_weights(eps_t[k], rho_t[k], truncated, alpha)
-        _select(dist, n, top, buffer, keys)
+        n = _rank(x, A, m, n_blocks, volume, cutoff, eps_t[k], rho_t[k], rank_floor, dist,
+                  alpha, top, buffer, keys)
         total += A[_offset(top[0]) + kernels.RESIDUAL * LANES]
         if n == m:
             for r in range(m):
