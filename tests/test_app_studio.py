@@ -93,6 +93,17 @@ def test_an_unverified_model_is_shown_with_a_warning(studio):
     assert studio.session.model_file.exists()  # saved all the same
 
 
+def test_stopping_the_work_waits_for_the_training_and_its_model(studio):
+    # the server stops, or the scene is cleared for another arm, right after stop_work:
+    # nothing may still draw then
+    studio.panel.iterations.value = 2_000_000
+    studio.training.start(studio.panel.training_setup())
+    wait_until(lambda: studio.panel.progress.value > 0.2, what="some training progress")
+    studio.stop_work()
+    assert not studio.training.running
+    assert studio.state.learned is not None and 0 < studio.state.learned.model.n_iter_
+
+
 def test_stop_training_leaves_a_usable_model(studio):
     studio.panel.iterations.value = 2_000_000
     studio.training.start(studio.panel.training_setup())

@@ -106,11 +106,13 @@ class Studio:
         return self.ctx.q
 
     def stop_work(self) -> None:
-        """Stop playback, recording and training (the model so far is kept)."""
+        """Stop playback, recording and training (the model so far is kept), and wait for
+        them: nothing draws into the scene after this returns (the server may then stop or
+        the scene be cleared for another arm)."""
         self.playback.pause()
         self.recording.stop()
         self.replay.stop()
-        self.training.stop()
+        self.training.stop(wait=True)
 
     def stop(self) -> None:
         """Stop the work, then the server."""

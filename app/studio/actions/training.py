@@ -102,9 +102,10 @@ class Training:
         """Say why the Train folder's settings cannot be used (nothing starts)."""
         self.ctx.notify(client, "Training settings refused", reason, error=True)
 
-    def stop(self) -> None:
-        """Stop training; the model as learned so far is kept."""
-        self._worker.stop()
+    def stop(self, wait: bool = False) -> None:
+        """Stop training; the model as learned so far is kept (and shown, with ``wait``,
+        before this returns)."""
+        self._worker.stop(wait=wait)
 
     def adopt(self, model: NGPCA, trained_on: list[str]) -> None:
         """Make ``model`` the learned one and save it.
