@@ -101,7 +101,7 @@ def test_stopping_the_work_waits_for_the_training_and_its_model(studio):
     wait_until(lambda: studio.panel.progress.value > 0.2, what="some training progress")
     studio.stop_work()
     assert not studio.training.running
-    assert studio.state.learned is not None and 0 < studio.state.learned.model.n_iter_
+    assert studio.state.learned is not None and studio.state.learned.model.n_iter_ > 0
 
 
 def test_stop_training_leaves_a_usable_model(studio):

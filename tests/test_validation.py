@@ -38,6 +38,10 @@ def test_bad_training_data(P, message):
     ({"solver": "magic"}, "solver"),
     ({"backend": "cuda"}, "backend"),
     ({"min_variance": -1.0}, "min_variance"),
+    ({"rank_floor": -1e-6}, "rank_floor"),
+    ({"rank_floor": 1.0}, "rank_floor must lie in \\[0, 1\\)"),
+    ({"rank_floor": float("nan")}, "rank_floor"),
+    ({"rank_floor": "1e-4"}, "rank_floor"),
 ])
 def test_bad_parameters(params, message):
     with pytest.raises(ValueError, match=message):
