@@ -104,7 +104,7 @@ def test_the_rank_floor_leaves_the_accuracy_as_it_was(errors, held_out):
     these 30 000 steps (seed 0): FK 2.34 / IK 1.89 mm with it, 2.32 / 1.87 without, and
     2.39 / 2.03 with a floor of 0.1, which cuts the neighbourhood itself (the winner alone
     from rho = 0.43 on): IK 9 % worse. At 300 000 steps (seeds 0-4), FK 1.35-1.38 mm with
-    the default floor against 1.37-1.38 without."""
+    the default floor against 1.37-1.38 without (seeds 0-2)."""
     fk, ik = errors[160]
     whole = kinematics_errors(fit_kinematics(ARM, n_units=160, n_iter=TRAIN_STEPS,
                                              rank_floor=0.0), ARM, held_out)
