@@ -55,12 +55,10 @@ from ._online_kernel import (
     _arguments,
     _cutoff_bound,
     _from_unit_last,
-    _rank_weights,
+    _leading_ranks,
     _refresh,
     _refresh_unit,
-    _select,
     _to_unit_last,
-    _truncation,
     _update_leading,
     _update_unit,
     _update_work,
@@ -244,6 +242,23 @@ def _cutoff_level(A, m):
 
 
 @_template()
+def _blocked_state(centers, W, lam, v_res, floor):
+    """The state in the unit-last arrays of :mod:`ngpca._online_kernel` (``C``, ``Wt``,
+    ``L``, ``v_res``) with its cache, and packed into the blocks of ``A`` (the lanes past
+    the last unit copy it)."""
+    m = W.shape[0]
+    C, Wt, L = _to_unit_last(centers, W, lam)
+    v = v_res.copy()
+    cache = np.empty((5 + Q, m))
+    _refresh(C, Wt, L, v, floor * (D - Q), cache, m)
+    n_blocks = (m + LANES - 1) // LANES
+    A = np.zeros(n_blocks * BLOCK)
+    for unit in range(n_blocks * LANES):
+        _pack(C, Wt, L, v, cache, min(unit, m - 1), A, unit)
+    return C, Wt, L, v, cache, A
+
+
+@_template()
 def _rank(x, A, m, n_blocks, volume, cutoff, eps, rho, rank_floor, dist, alpha, top, buffer,
           keys):
     """One step's ranking: the distances of every unit (``kernels.deviations``), the rank
@@ -252,13 +267,8 @@ def _rank(x, A, m, n_blocks, volume, cutoff, eps, rho, rank_floor, dist, alpha, 
     kernels.deviations(x, A, n_blocks, volume)
     for j in range(m):
         dist[j] = A[_offset(j) + kernels.DIST * LANES]
-    truncated = _truncation(eps, rank_floor)
-    level = max(_cutoff_level(A, m) if cutoff else -1.0, truncated)
-    n = _rank_weights(eps, rho, level, alpha)
-    if 2 * n > m:  # skipping fewer than half the units saves less than it costs
-        n = _rank_weights(eps, rho, truncated, alpha)
-    _select(dist, n, top, buffer, keys)
-    return n
+    level = _cutoff_level(A, m) if cutoff else -1.0
+    return _leading_ranks(eps, rho, level, rank_floor, dist, alpha, top, buffer, keys)
 
 
 @_template()
@@ -268,15 +278,9 @@ def _ranked_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking
     (``kernels.deviations`` over a blocked copy of the state) and the updates of the generic
     loop, for shapes whose generated updates take too long to compile (the same result)."""
     m = W.shape[0]
-    C, Wt, L = _to_unit_last(centers, W, lam)
-    v = v_res.copy()
+    C, Wt, L, v, cache, A = _blocked_state(centers, W, lam, v_res, floor)
     v_floor = floor * (D - Q)
-    cache = np.empty((5 + Q, m))
-    _refresh(C, Wt, L, v, v_floor, cache, m)
-    n_blocks = (m + LANES - 1) // LANES
-    A = np.zeros(n_blocks * BLOCK)
-    for unit in range(n_blocks * LANES):  # the lanes past the last unit copy it
-        _pack(C, Wt, L, v, cache, min(unit, m - 1), A, unit)
+    n_blocks = A.shape[0] // BLOCK
     xi = np.empty((D, m))
     y = np.empty((Q, m))
     residual = np.empty(m)
@@ -316,15 +320,9 @@ def _online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking
     """:func:`ngpca._online_kernel._online_steps` for units of shape (``D``, ``Q``) (the same
     arguments)."""
     m = W.shape[0]
-    C, Wt, L = _to_unit_last(centers, W, lam)
-    v = v_res.copy()
+    C, Wt, L, v, cache, A = _blocked_state(centers, W, lam, v_res, floor)
     v_floor = floor * (D - Q)
-    cache = np.empty((5 + Q, m))
-    _refresh(C, Wt, L, v, v_floor, cache, m)
-    n_blocks = (m + LANES - 1) // LANES
-    A = np.zeros(n_blocks * BLOCK)
-    for unit in range(n_blocks * LANES):  # the lanes past the last unit copy it
-        _pack(C, Wt, L, v, cache, min(unit, m - 1), A, unit)
+    n_blocks = A.shape[0] // BLOCK
     gathered = A.copy()
     work = (np.empty((D, 1)), np.empty((Q, D, 1)), np.empty((Q, 1)), np.empty(1),
             np.empty((5 + Q, 1)), np.empty((D, 1)), np.empty((Q, 1)), np.empty(1),

@@ -133,13 +133,10 @@ def _online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking
     volume = ranking == _VOLUME
     total = 0.0
     for k in range(order.shape[0]):
-        truncated = _truncation(eps_t[k], rank_floor)
-        level = max(_deviations(P[order[k]], C, Wt, v, cache, volume, cutoff, xi, y,
-                                residual, dist, scratch), truncated)
-        n = _rank_weights(eps_t[k], rho_t[k], level, alpha)
-        if 2 * n > m:  # skipping fewer than half the units saves less than it costs
-            n = _rank_weights(eps_t[k], rho_t[k], truncated, alpha)
-        _select(dist, n, top, buffer, keys)
+        level = _deviations(P[order[k]], C, Wt, v, cache, volume, cutoff, xi, y, residual,
+                            dist, scratch)
+        n = _leading_ranks(eps_t[k], rho_t[k], level, rank_floor, dist, alpha, top, buffer,
+                           keys)
         total += residual[top[0]]
         Wt, W_new = _update_leading(n, top, alpha, C, Wt, L, v, xi, y, residual, cache, floor,
                                     v_floor, W_new, work)
@@ -352,10 +349,17 @@ def _cutoff_bound(centre, eigen, variance, q):
                2.0**-56 * min(variance, 1.0))
 
 
-@njit(cache=True, inline="always")
-def _truncation(eps, rank_floor):
-    """The rank weight at and below which ``rank_floor`` skips a unit (-1: none)."""
-    return rank_floor * eps if rank_floor > 0.0 else -1.0
+@njit(cache=True)
+def _leading_ranks(eps, rho, level, rank_floor, dist, alpha, top, buffer, keys):
+    """The ranks a step updates, from the cut-off ``level`` (-1 for none) and the
+    ``rank_floor``: their weights into ``alpha`` (:func:`_rank_weights`), the units of the
+    ``n`` leading ranks of ``dist`` into ``top`` (:func:`_select`). Returns ``n``."""
+    truncated = rank_floor * eps if rank_floor > 0.0 else -1.0  # the floor's level
+    n = _rank_weights(eps, rho, max(level, truncated), alpha)
+    if 2 * n > dist.shape[0]:  # skipping fewer than half the units saves less than it costs
+        n = _rank_weights(eps, rho, truncated, alpha)
+    _select(dist, n, top, buffer, keys)
+    return n
 
 
 @njit(cache=True)
