@@ -19,11 +19,11 @@ from .._validation import as_patterns, non_negative_float, positive_int
 from ..limits import MAX_SMOOTHING
 from ..model import NGPCA
 from ..preprocess import Preprocessing, prepare_timed
-from .carried import SnapshotRecorder, Snapshots, carry
+from .carried import carry
 from .loops import arc_length, first_loop, loop_end, mean_loop, total_turning
 from .metadata import SequenceMetadata
 from .patterns import SAMPLE_PERIOD, windows
-from .per_path import fit_each_path
+from .per_path import fit_each_path, fit_recorded
 
 #: NGPCA parameters of :func:`fit_sequence` unless overridden; chosen by measurement on noisy
 #: 10 cm squares, circles and figure eights (see the README's "Choosing the defaults").
@@ -384,8 +384,8 @@ def fit_prepared(paths: Sequence[np.ndarray], path_times: Sequence[np.ndarray], 
         preprocessing=None if preprocessing is None else preprocessing.to_dict(),
         n_demonstrations=len(paths), demonstrations=tuple(names))
     if len(paths) == 1:
-        model, snapshots = _fit_one(windows(paths[0], settings.window), settled,
-                                    meta.to_dict(), callback)
+        model, snapshots = fit_recorded(windows(paths[0], settings.window), settled,
+                                        meta.to_dict(), callback)
     else:
         units = unit_shares(paths, spacing, int(settled["n_units"]), settings.window)
         model, snapshots = fit_each_path(paths, units, settled, settings.window,
@@ -394,22 +394,6 @@ def fit_prepared(paths: Sequence[np.ndarray], path_times: Sequence[np.ndarray], 
                                                   settings.window)).to_dict()
     carry(model, paths, snapshots)
     return model
-
-
-def _fit_one(P: np.ndarray, params: dict, metadata: dict, callback
-             ) -> tuple[NGPCA, Snapshots | None]:
-    """One :class:`NGPCA` fit on ``P`` with its training snapshots (``metadata`` set from
-    the first callback on)."""
-    recorder = SnapshotRecorder()
-
-    def recording(step: int, fitted: NGPCA):
-        recorder.record(step, fitted)
-        return None if callback is None else callback(step, fitted)
-
-    model = NGPCA(**params)
-    model.metadata_ = metadata
-    model.fit(P, callback=recording)
-    return model, recorder.snapshots()
 
 
 def fit_sequence(X, settings: SequenceSettings = SequenceSettings(), callback=None,

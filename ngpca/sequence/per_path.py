@@ -70,25 +70,40 @@ def fit_each_path(paths: Sequence[np.ndarray], units: Sequence[int], params: dic
     recorded: list[Snapshots] = []
     offset = 0
     for Y, k, n_iter in zip(paths, units, steps, strict=True):
-        recorder = SnapshotRecorder(max(2, MAX_SNAPSHOTS // len(paths)))
 
-        def watch(step: int, model: NGPCA, _recorder=recorder, _offset=offset) -> bool:
-            _recorder.record(step, model)
+        def watch(step: int, model: NGPCA, _offset=offset) -> bool:
             if callback is None:
                 return False
             view = merged(done + [model], params, _offset + step, total_steps, metadata)
             return bool(callback(_offset + step, view))
 
-        model = NGPCA(**{**params, "n_units": int(k), "n_iter": n_iter})
-        model.metadata_ = metadata
-        model.fit(windows(Y, window), callback=watch)
+        model, snapshots = fit_recorded(windows(Y, window),
+                                        {**params, "n_units": int(k), "n_iter": n_iter},
+                                        metadata, watch, max(2, MAX_SNAPSHOTS // len(paths)))
         done.append(model)
-        recorded.append(recorder.snapshots())
+        recorded.append(snapshots)
         offset += model.n_iter_
         if model.n_iter_ < n_iter:  # the callback stopped training
             break
     model = merged(done, params, offset, total_steps, metadata)
     return model, merged_snapshots(done, recorded)
+
+
+def fit_recorded(P: np.ndarray, params: dict, metadata: dict, callback: Callback | None = None,
+                 limit: int = MAX_SNAPSHOTS) -> tuple[NGPCA, Snapshots | None]:
+    """One :class:`NGPCA` fit on ``P`` with at most ``limit`` training snapshots
+    (:class:`~ngpca.sequence.carried.SnapshotRecorder`); ``metadata`` is the model's from
+    the first callback on."""
+    recorder = SnapshotRecorder(limit)
+
+    def recording(step: int, fitted: NGPCA):
+        recorder.record(step, fitted)
+        return None if callback is None else callback(step, fitted)
+
+    model = NGPCA(**params)
+    model.metadata_ = metadata
+    model.fit(P, callback=recording)
+    return model, recorder.snapshots()
 
 
 def merged(models: Sequence[NGPCA], params: dict, steps: int, n_iter: int, metadata: dict
