@@ -15,7 +15,6 @@ from ngpca.sequence import (
     SEQUENCE_DEFAULTS,
     SequenceMetadata,
     SequenceSettings,
-    carried_paths,
     distance_to_path,
     fit_demonstrations,
     learned_paths,
@@ -32,6 +31,7 @@ from ngpca.sequence.fitting import (
     timed_paths,
     unit_shares,
 )
+from tests.helpers import train_together
 
 _, SQUARE, _ = make_demonstration("square", n_samples=600, seed=0)
 _, CIRCLE, _ = make_demonstration("circle", n_samples=600, size=0.06, seed=1,
@@ -126,13 +126,7 @@ def test_an_open_path_beside_a_closed_one_rests_at_its_ends(seed):
     report = verify(model, demos, times=times)
     arc_checks = [c for c in report.checks if c.demonstration == 1]
     assert len(arc_checks) == 2 and all(c.problem == "" for c in arc_checks), report.lines()
-    circle_windows, arc_windows = (windows(Y, model.metadata_["window"])
-                                   for Y in carried_paths(model))
-    together = NGPCA(**model.get_params()).fit(np.vstack([circle_windows,
-                                                          np.tile(arc_windows, (4, 1))]))
-    model.set_fitted(together.centers_, together.components_, together.eigenvalues_,
-                     together.sigma2_, variance_floor=together.variance_floor_,
-                     metadata=model.metadata_)
+    train_together(model, [1, 4])
     report = verify(model, demos, times=times)
     assert any(c.problem for c in report.checks if c.demonstration == 1)
 

@@ -15,13 +15,11 @@ from ngpca.datasets import make_demonstration, plane_embedding, shape_curve
 from ngpca.sequence import (
     SequenceMetadata,
     SequenceSettings,
-    carried_paths,
     fit_demonstrations,
     fit_sequence,
     fit_verified,
     rollout,
     verify,
-    windows,
 )
 from ngpca.sequence.fitting import preprocessing_of, timed_paths
 from ngpca.sequence.loops import mean_loop
@@ -35,6 +33,7 @@ from ngpca.sequence.verify import (
     speed_correlation,
     wrong_way_fraction,
 )
+from tests.helpers import train_together
 
 _, EIGHT, _ = make_demonstration("figure_eight", seed=31)
 
@@ -270,14 +269,7 @@ def test_an_open_path_that_circles_about_its_end_instead_of_resting_is_caught():
     demos, times = [circle, eight, arc], [tc, te, ta]
     model = fit_demonstrations(demos, SequenceSettings(sigma_floor=0.75), times=times,
                                n_units=124, n_iter=82_666)
-    window = model.metadata_["window"]
-    circle_windows, eight_windows, arc_windows = (windows(Y, window)
-                                                  for Y in carried_paths(model))
-    together = NGPCA(**model.get_params()).fit(
-        np.vstack([circle_windows, eight_windows, np.tile(arc_windows, (4, 1))]))
-    model.set_fitted(together.centers_, together.components_, together.eigenvalues_,
-                     together.sigma2_, variance_floor=together.variance_floor_,
-                     n_iter=together.n_iter_, metadata=model.metadata_)
+    train_together(model, [1, 1, 4])
     report = verify(model, demos, times=times)
     for reverse, end in ((False, "end"), (True, "start")):
         rest = rollout(model, arc[0] if not reverse else arc[-1], 300, reverse=reverse)
