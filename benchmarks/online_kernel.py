@@ -19,7 +19,7 @@ import time
 import numpy as np
 
 from app.arm.kinematics import Arm
-from app.arm.learned_kinematics import KINEMATICS_DEFAULTS, KINEMATICS_SAMPLES, kinematics_patterns
+from app.arm.learned_kinematics import KINEMATICS_DEFAULTS, training_patterns
 from ngpca import _fused_codegen, _online_fused, _online_kernel, online
 from ngpca.datasets import make_demonstration
 from ngpca.online import RANKINGS
@@ -34,13 +34,6 @@ def square_windows(n_windows: int, window: int = 4) -> np.ndarray:
     _, X, _ = make_demonstration("square", n_samples=n_samples, laps=4.0 * n_samples / 1000,
                                  seed=0)
     return windows(X, window)
-
-
-def arm_patterns() -> np.ndarray:
-    """The learned kinematics' training patterns, scaled into the unit cube as it scales
-    them."""
-    P = kinematics_patterns(Arm.load(), KINEMATICS_SAMPLES, np.random.default_rng([0, 0]))
-    return (P - P.min(axis=0)) / (P.max(axis=0) - P.min(axis=0))
 
 
 def rates(P: np.ndarray, m: int, q: int, n_steps: int, rho=None, rank_floor: float = 0.0,
@@ -75,7 +68,7 @@ def main() -> None:
     cases = (  # (patterns, q, units, steps, schedule)
         (pairs, 2, 20, 200_000, {}), (pairs, 2, 160, 50_000, {}),
         (windows_4, 2, 30, 20_000, {}), (windows_4, 2, 30, 200_000, {}),
-        (arm_patterns(), 7, 160, 300_000, kinematics),
+        (training_patterns(Arm.load())[0], 7, 160, 300_000, kinematics),
     )
     print("| d | q | m | steps | generic, patterns/s | fused, patterns/s | fused / generic "
           "| bit for bit |")

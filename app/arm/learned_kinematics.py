@@ -220,14 +220,29 @@ def fit_kinematics(arm: Arm, n_units: int = 40, n_samples: int = KINEMATICS_SAMP
     -------
     LearnedKinematics
     """
+    U, offset, scale = training_patterns(arm, n_samples, seed)
+    params = {"n_components": arm.n_joints, **KINEMATICS_DEFAULTS, "n_units": n_units,
+              "seed": seed, **ngpca_params}
+    model = NGPCA(**params).fit(U, callback=callback)
+    return LearnedKinematics(model, offset, scale, arm.lower.copy(), arm.upper.copy())
+
+
+def training_patterns(arm: Arm, n_samples: int = KINEMATICS_SAMPLES, seed: int = 0
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """What :func:`fit_kinematics` trains on: :func:`kinematics_patterns` of ``seed``, scaled
+    into the unit cube.
+
+    Returns
+    -------
+    U : ndarray, shape (n_samples, n_joints + 3)
+        ``(p - offset) / scale``.
+    offset, scale : ndarray, shape (n_joints + 3,)
+    """
     P = kinematics_patterns(arm, n_samples, np.random.default_rng([seed, 0]))
     offset = P.min(axis=0)
     spread = P.max(axis=0) - offset
     scale = np.where(spread > 0, spread, 1.0)  # a joint held by equal limits does not vary
-    params = {"n_components": arm.n_joints, **KINEMATICS_DEFAULTS, "n_units": n_units,
-              "seed": seed, **ngpca_params}
-    model = NGPCA(**params).fit((P - offset) / scale, callback=callback)
-    return LearnedKinematics(model, offset, scale, arm.lower.copy(), arm.upper.copy())
+    return (P - offset) / scale, offset, scale
 
 
 def kinematics_errors(learned: LearnedKinematics, arm: Arm, q) -> tuple[np.ndarray, np.ndarray]:
