@@ -349,7 +349,7 @@ def _cutoff_bound(centre, eigen, variance, q):
                2.0**-56 * min(variance, 1.0))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _leading_ranks(eps, rho, level, rank_floor, dist, alpha, top, buffer, keys):
     """The ranks a step updates, from the cut-off ``level`` (-1 for none) and the
     ``rank_floor``: their weights into ``alpha`` (:func:`_rank_weights`), the units of the
