@@ -12,6 +12,8 @@ from __future__ import annotations
 import argparse
 import time
 
+import numpy as np
+
 from ngpca.datasets import OPEN_SHAPES, make_demonstration
 from ngpca.sequence import SequenceSettings, fit_verified
 
@@ -22,14 +24,17 @@ MIXES = (("circle", "arc"), ("figure_eight", "arc"), ("circle", "figure_eight", 
 NOISES = (0.002, 0.004)
 
 
-def mix_demonstrations(mix, noise: float, seed: int):
-    """The demonstrations of ``mix`` (its samples and their times), each shape at its place."""
+def mix_demonstrations(mix, noise: float, seed: int, size: float = 0.06):
+    """The demonstrations of ``mix`` (its samples and their times), each shape ``size`` across
+    at its place (:data:`PLACES` for 6 cm shapes, their offsets from the first scaled with
+    ``size``)."""
     demos, times = [], []
     for k, shape in enumerate(mix):
+        center = np.add(PLACES[0], np.subtract(PLACES[k], PLACES[0]) * size / 0.06)
         shown_once = shape in OPEN_SHAPES
         t, X, _ = make_demonstration(shape, n_samples=300 if shown_once else 1000,
-                                     laps=1.0 if shown_once else 4.0, size=0.06, noise=noise,
-                                     seed=10 * seed + k, center=PLACES[k])
+                                     laps=1.0 if shown_once else 4.0, size=size, noise=noise,
+                                     seed=10 * seed + k, center=center)
         demos.append(X)
         times.append(t)
     return demos, times
@@ -38,12 +43,13 @@ def mix_demonstrations(mix, noise: float, seed: int):
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--seeds", type=int, nargs="+", default=[101, 102])
+    parser.add_argument("--size", type=float, default=0.06)
     args = parser.parse_args()
     verified = total = 0
     for mix in MIXES:
         for noise in NOISES:
             for seed in args.seeds:
-                demos, times = mix_demonstrations(mix, noise, seed)
+                demos, times = mix_demonstrations(mix, noise, seed, args.size)
                 rungs: list[str] = []
                 start = time.perf_counter()
                 model, report = fit_verified(demos, SequenceSettings(), times=times,

@@ -223,9 +223,9 @@ def classes_table(seeds, shapes=()) -> None:
                 timing = (f"{np.mean(corr):.2f} (lowest {min(corr):.2f}) "
                           f"| {min(means):.2f}-{max(means):.2f}")
             verified = sum(r["verified"] for r in runs)
-            moved, started = (sum(r["on_path"][k] for r in runs) for k in (0, 1))
+            moved, tried = (sum(r["on_path"][k] for r in runs) for k in (0, 1))
             print(f"| {label} | {shape} | {noise * 1000:.0f} mm | {fwd}/{len(runs)} / "
-                  f"{rev}/{len(runs)} | {moved}/{started} | {back}/{total} | {medians} "
+                  f"{rev}/{len(runs)} | {moved}/{tried} | {back}/{total} | {medians} "
                   f"| {verified}/{len(runs)} | {timing} |", flush=True)
             for r in runs:
                 for problem in r["problems"]:
@@ -237,7 +237,7 @@ def classes_table(seeds, shapes=()) -> None:
             totals["far_total"] += total
             totals["steps_1000"] += [n for r in runs for n in r["steps"][1000]]
             totals["moved"] += moved
-            totals["started"] += started
+            totals["started"] += tried
     print(f"\nright way {totals['right']}/{totals['cases']}; on-path starts move on "
           f"{totals['moved']}/{totals['started']}; far starts back "
           f"{totals['far']}/{totals['far_total']} "

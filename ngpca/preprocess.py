@@ -18,6 +18,17 @@ from scipy.spatial import ConvexHull, QhullError
 from ._validation import as_patterns, check_magnitude, finite_float, positive_float
 from .limits import MAX_PATTERNS, MAX_SMOOTHING
 
+#: The spacing :class:`Preprocessing` picks is at least this many times the noise the
+#: smoothing leaves in each prepared point (the hand's noise per sample,
+#: :func:`sample_noise`, times the smoothing's :func:`smoothing_gain`). A step that is not
+#: well above the noise of its points teaches the model to stand still (see above): 6 cm
+#: squares, circles, figure eights and arcs at 4 mm of hand noise, resampled at 1/30 of their
+#: extent (2.0-2.9 mm, 1.9-2.7 times that noise), verified on the first rung 10 times in 40
+#: (seeds 201-210; most far starts did not come back), and after the whole ladder 35 times;
+#: with the spacing at least 3 times the noise 29 and 40, at 3.5 times 35 and 40. At 10 cm
+#: and 6 mm of noise (seeds 201-208) 9, 21 and 28 of 32 on the first rung. A 10 cm shape at
+#: 4 mm keeps its 1/30 (3.3 mm against 3.2 mm at 3 times).
+NOISE_SPACING = 3.0
 #: How much wider than ``smoothing`` the Gaussian weights of :func:`smooth` are at a path's
 #: two ends (growing linearly over the last ``4 sigma`` samples).
 END_WIDENING = 3.0
@@ -37,7 +48,9 @@ class Preprocessing:
         (:data:`ngpca.sequence.fitting.CLOSED_SMOOTHING`).
     spacing : float or None
         Distance between resampled points along the path, metres; ``None`` picks
-        ``extent / points_per_extent``.
+        ``extent / points_per_extent``, or :data:`NOISE_SPACING` times the noise the
+        smoothing leaves in a point where that is larger (a noisy demonstration of a small
+        shape).
     points_per_extent : float
         Used when ``spacing`` is None: resampled points per maximum dimension of the path.
     """
@@ -109,6 +122,39 @@ def _largest_distance(V: np.ndarray) -> float:
         d2 = norms[start : start + 512, None] + norms[None, :] - 2.0 * block @ V.T
         largest = max(largest, float(d2.max()))
     return float(np.sqrt(max(largest, 0.0)))
+
+
+def sample_noise(X: np.ndarray) -> float:
+    """The hand's noise per sample and coordinate, metres: a robust standard deviation of the
+    second differences ``x[i+1] - 2 x[i] + x[i-1]``, which for independent noise of standard
+    deviation ``s`` have ``6 s^2`` variance and on a densely sampled smooth path hardly any
+    of the motion (a 6 cm circle sampled 250 times a lap: 0.02 mm against 10 mm at 4 mm of
+    noise). Noise that wanders slowly is not seen; a clean recording gives about 0."""
+    second = np.diff(np.asarray(X, dtype=float), n=2, axis=0)
+    if len(second) == 0:
+        return 0.0
+    return float(np.median(np.abs(second)) / (0.6745 * np.sqrt(6.0)))
+
+
+def smoothing_gain(sigma: float, twicing: bool = False) -> float:
+    """How much of independent per-sample noise :func:`smooth` (or :func:`smooth_twiced`)
+    leaves away from the ends: the root of the sum of its squared weights."""
+    if sigma <= 0:
+        return 1.0
+    half = int(np.ceil(8.0 * sigma)) + 1
+    impulse = np.zeros(2 * half + 1)
+    impulse[half] = 1.0
+    weights = gaussian_filter1d(impulse, sigma)
+    if twicing:
+        weights = 2.0 * weights - gaussian_filter1d(weights, sigma)
+    return float(np.sqrt((weights**2).sum()))
+
+
+def noise_spacing(X: np.ndarray, sigma: float, twicing: bool = False) -> float:
+    """The least spacing :class:`Preprocessing` resamples the demonstration ``X`` at after a
+    smoothing of ``sigma`` samples (twiced or not): :data:`NOISE_SPACING` times the noise the
+    smoothing leaves in each point."""
+    return NOISE_SPACING * sample_noise(X) * smoothing_gain(sigma, twicing)
 
 
 def smooth(X: np.ndarray, sigma: float) -> np.ndarray:
@@ -264,7 +310,8 @@ def prepare_timed(X, t, settings: Preprocessing | None = Preprocessing(), twicin
     if not np.ptp(X, axis=0).any():
         raise ValueError("the demonstration does not move: all samples are the same point")
     Y = (smooth_twiced if twicing else smooth)(X, settings.smoothing)
-    spacing = settings.spacing or extent(Y) / settings.points_per_extent
+    spacing = settings.spacing or max(extent(Y) / settings.points_per_extent,
+                                      noise_spacing(X, settings.smoothing, twicing))
     if not spacing > 0:
         raise ValueError("the demonstration hardly moves: its smoothed samples are all the "
                          "same point")

@@ -12,12 +12,15 @@ from scipy.ndimage import gaussian_filter1d
 from ngpca.datasets import make_demonstration, true_path
 from ngpca.preprocess import (
     END_WIDENING,
+    NOISE_SPACING,
     Preprocessing,
     extent,
     prepare,
     resample,
+    sample_noise,
     smooth,
     smooth_twiced,
+    smoothing_gain,
 )
 from ngpca.sequence import distance_to_path
 
@@ -149,3 +152,30 @@ def test_twicing_keeps_1_44_times_the_noise_variance():
     inside = slice(1000, -1000)
     ratio = smooth_twiced(noise, 4.0)[inside].var() / smooth(noise, 4.0)[inside].var()
     assert ratio == pytest.approx((2 - 4 / np.sqrt(6) + 1 / (2 * np.sqrt(2))) / 0.5, rel=0.02)
+
+
+@pytest.mark.parametrize("shape", ["circle", "figure_eight", "arc"])
+@pytest.mark.parametrize("noise", [0.001, 0.004])
+def test_the_sample_noise_is_the_planted_hand_noise(shape, noise):
+    t, X, clean = make_demonstration(shape, n_samples=1000, size=0.06, noise=noise, seed=3)
+    assert sample_noise(X) == pytest.approx(noise, rel=0.1)
+    assert sample_noise(clean) < 0.02 * noise
+
+
+@pytest.mark.parametrize("sigma", [2.0, 5.6])
+@pytest.mark.parametrize("twicing", [False, True])
+def test_the_smoothing_gain_is_what_the_smoothing_leaves_of_white_noise(sigma, twicing):
+    noise = np.random.default_rng(11).normal(size=(400_000, 1))
+    smoothed = (smooth_twiced if twicing else smooth)(noise, sigma)[1000:-1000]
+    assert smoothing_gain(sigma, twicing) == pytest.approx(smoothed.std(), rel=0.01)
+    assert smoothing_gain(0.0) == 1.0
+
+
+def test_a_noisy_small_path_is_resampled_at_a_spacing_above_its_noise():
+    # a 6 cm circle at 4 mm: 1/30 of its extent is 2 mm, about twice the smoothed noise
+    t, X, clean = make_demonstration("circle", size=0.06, noise=0.004, seed=5)
+    Y, spacing = prepare(X)
+    assert spacing == pytest.approx(NOISE_SPACING * 0.004 * smoothing_gain(4.0), rel=0.1)
+    assert spacing > 1.4 * extent(smooth(X, 4.0)) / 30
+    # the same circle drawn cleanly keeps its 1/30
+    assert prepare(clean)[1] == pytest.approx(extent(smooth(clean, 4.0)) / 30)

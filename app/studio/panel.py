@@ -199,8 +199,10 @@ class StudioPanel:
                                                settings.preprocessing is not None)
             self.smoothing = gui.add_number("Smoothing (samples)", prep.smoothing, min=0.0,
                                             step=0.5)
-            self.points_per_extent = gui.add_number("Points per extent",
-                                                    prep.points_per_extent, min=2.0, step=1.0)
+            self.points_per_extent = gui.add_number(
+                "Points per extent", prep.points_per_extent, min=2.0, step=1.0,
+                hint="Resampled points per largest dimension; fewer on a noisy demonstration, "
+                     "whose steps stay 3 times the noise its smoothed points keep.")
             self.window = gui.add_number("Window k", settings.window, min=2, max=6, step=1,
                                          hint="Points per pattern; 2 is the paper's pairs.")
             self.sigma_floor = gui.add_number("σ floor (× spacing)", settings.sigma_floor,

@@ -1,11 +1,11 @@
 """Learning a motion from one demonstration or several: settings, patterns and the fit.
 
 Several demonstrations are prepared with one common spacing (the smallest of their own, so
-every pattern's step is the same length) and turned into windows each on its own (no window
-spans two demonstrations: eq. 12 per path). Each path's units are trained on its own windows,
-as many as it would get alone, and merged into one model (:mod:`~ngpca.sequence.per_path`).
-The start point of a reproduction then decides which learned path it falls into (the
-paper's Fig. 6).
+every pattern's step is the same length, but above every one's noise) and turned into
+windows each on its own (no window spans two demonstrations: eq. 12 per path). Each path's
+units are trained on its own windows, as many as it would get alone, and merged into one
+model (:mod:`~ngpca.sequence.per_path`). The start point of a reproduction then decides
+which learned path it falls into (the paper's Fig. 6).
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ import numpy as np
 from .._validation import as_patterns, non_negative_float, positive_int
 from ..limits import MAX_SMOOTHING
 from ..model import NGPCA
-from ..preprocess import Preprocessing, prepare_timed
+from ..preprocess import Preprocessing, noise_spacing, prepare_timed
 from .carried import carry
 from .loops import arc_length, first_loop, loop_end, mean_loop, total_turning
 from .metadata import SequenceMetadata
@@ -116,19 +116,41 @@ def prepare_demonstration(X, t, preprocessing: Preprocessing | None
     """:func:`~ngpca.preprocess.prepare_timed`, with a path that closes no loop smoothed
     :data:`OPEN_SMOOTHING` times wider and one that does twiced :data:`CLOSED_SMOOTHING`
     times wider (see there for the arguments and results)."""
-    Y, times, spacing = prepare_timed(X, t, preprocessing)
     if preprocessing is None or preprocessing.smoothing == 0:
-        return Y, times, spacing
+        return prepare_timed(X, t, preprocessing)
+    wider, closed = demonstration_smoothing(X, t, preprocessing)
+    return prepare_timed(X, t, wider, twicing=closed)
+
+
+def demonstration_smoothing(X, t, preprocessing: Preprocessing) -> tuple[Preprocessing, bool]:
+    """The preprocessing :func:`prepare_demonstration` gives a demonstration, and whether it
+    closes a loop (then it is twiced)."""
+    Y, _, spacing = prepare_timed(X, t, preprocessing)
     closed = loop_end(Y, spacing) is not None
     factor = CLOSED_SMOOTHING if closed else OPEN_SMOOTHING
     wider = replace(preprocessing, smoothing=min(factor * preprocessing.smoothing, MAX_SMOOTHING))
-    return prepare_timed(X, t, wider, twicing=closed)
+    return wider, closed
+
+
+def least_spacing(X: np.ndarray, t, preprocessing: Preprocessing) -> float:
+    """The least spacing the noise of demonstration ``X`` allows
+    (:func:`~ngpca.preprocess.noise_spacing`) after the smoothing
+    :func:`prepare_demonstration` gives it."""
+    if preprocessing.smoothing == 0:
+        return noise_spacing(X, 0.0)
+    wider, closed = demonstration_smoothing(X, t, preprocessing)
+    return noise_spacing(X, wider.smoothing, closed)
 
 
 def timed_paths(demos: Sequence, preprocessing: Preprocessing | None, times: Sequence = ()
                 ) -> tuple[list[np.ndarray], list[np.ndarray], float]:
     """The paths a model learns from demonstrations, with one common spacing, and the time
     the demonstration passed each of their points.
+
+    Unless the preprocessing sets it, the common spacing is the smallest of the
+    demonstrations' own, but no less than any one's noise allows (:func:`least_spacing`):
+    beside a closed shape shown four times, an arc shown once is smoothed wider and its own
+    spacing can lie below the closed shape's noise floor.
 
     Parameters
     ----------
@@ -179,7 +201,10 @@ def timed_paths(demos: Sequence, preprocessing: Preprocessing | None, times: Seq
         if preprocessing is None:
             return ([Y for Y, _, _ in first], [t for _, t, _ in first],
                     float(np.median([s for _, _, s in first])))
-        spacing = min(s for _, _, s in first)
+        # the smallest of their own, but above the noise of every one
+        spacing = max(min(s for _, _, s in first),
+                      *(least_spacing(X, t, preprocessing)
+                        for X, t in zip(demos, times, strict=True)))
     else:
         spacing = preprocessing.spacing
     prepared = each(replace(preprocessing, spacing=spacing), first)
