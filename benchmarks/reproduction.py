@@ -166,17 +166,34 @@ def speed_match(clean, t, result, path, bins: int = 40) -> tuple[float, float]:
     return float(np.corrcoef(shown[ok], reproduced[ok])[0, 1]), float(ratio)
 
 
-def judge(shape: str, speed_ratio: float, noise: float, seed: int, directions) -> dict:
-    """Train one held-out demonstration and judge it against the planted path."""
+def isolated_point(loop: np.ndarray, apart: float = 0.1) -> int:
+    """The index of the point of a closed ``loop`` farthest from every part of the loop more
+    than ``apart`` of its length away along it: a start away from any crossing. Started at
+    rest on a crossing a model may rightly take either branch (a trefoil 6 cm across, started
+    5 % along, lies 2 mm from its other branch there)."""
+    S = arc_length(np.r_[loop, loop[:1]])
+    total, S = S[-1], S[:-1]
+    tried = np.arange(0, len(loop), max(1, len(loop) // 400))
+    along = np.abs(S[tried, None] - S[None, :])
+    along = np.minimum(along, total - along)
+    distance = np.linalg.norm(loop[tried, None] - loop[None], axis=2)
+    gap = np.where(along > apart * total, distance, np.inf).min(axis=1)
+    return int(tried[np.argmax(gap)])
+
+
+def judge(shape: str, speed_ratio: float, noise: float, seed: int, directions,
+          size: float = 0.10) -> dict:
+    """Train one held-out demonstration, ``size`` across, and judge it against the planted
+    path."""
     is_open = shape in OPEN_SHAPES
     t, X, clean = make_demonstration(shape, n_samples=300 if is_open else 1000, noise=noise,
-                                     seed=seed, speed_ratio=speed_ratio,
+                                     seed=seed, speed_ratio=speed_ratio, size=size,
                                      speed_cycles=4 if shape == "square" else 1)
     model, report = fit_verified([X], times=[t])
     spacing = SequenceMetadata.from_dict(model.metadata_).spacing
-    path = true_path(shape)
-    if not is_open:  # start 5 % in: at a crossing (the eights' phase 0) either way is right
-        path = np.roll(path, -len(path) // 20, axis=0)
+    path = true_path(shape, size=size)
+    if not is_open:  # from rest at a crossing either branch is right: start away from one
+        path = np.roll(path, -isolated_point(path), axis=0)
     track = PathTrack(path if is_open else np.r_[path, path[:1]], not is_open, spacing)
     checks = [check_direction(model, track, spacing, reverse, TOLERANCE)
               for reverse in (False, True)]
@@ -193,9 +210,9 @@ def judge(shape: str, speed_ratio: float, noise: float, seed: int, directions) -
             "timing": timing, "on_path": (tried - len(stalls), tried)}
 
 
-def classes_table(seeds, shapes=()) -> None:
+def classes_table(seeds, shapes=(), size: float = 0.10) -> None:
     """The table of the README: one row per class and noise level (only ``shapes`` if
-    given)."""
+    given), the shapes ``size`` across."""
     directions = np.random.default_rng(0).normal(size=(8, 3))
     started = time.perf_counter()
     print("| class | shape | noise | right way fwd / rev | on-path starts move on | far starts "
@@ -208,7 +225,7 @@ def classes_table(seeds, shapes=()) -> None:
         if shapes and shape not in shapes:
             continue
         for noise in NOISES:
-            runs = [judge(shape, speed_ratio, noise, seed, directions) for seed in seeds]
+            runs = [judge(shape, speed_ratio, noise, seed, directions, size) for seed in seeds]
             fwd = sum(r["right_way"][0] for r in runs)
             rev = sum(r["right_way"][1] for r in runs)
             back = sum(len(s) for r in runs for s in r["steps"].values())
@@ -281,13 +298,16 @@ def main() -> None:
                         help="only the rows of these shapes (e.g. circle arc)")
     parser.add_argument("--seeds", nargs="+", type=int, default=HELD_OUT,
                         help=f"held-out seeds (default {' '.join(map(str, HELD_OUT))})")
+    parser.add_argument("--size", type=float, default=0.10,
+                        help="how large the shapes are, metres (default 0.10; the classes' "
+                             "distances between branches scale with it)")
     parser.add_argument("--settings", action="store_true",
                         help="the older comparison of settings instead")
     args = parser.parse_args()
     if args.settings:
         settings_table()
     else:
-        classes_table(args.seeds[:1] if args.quick else args.seeds, args.classes)
+        classes_table(args.seeds[:1] if args.quick else args.seeds, args.classes, args.size)
 
 
 if __name__ == "__main__":

@@ -215,14 +215,19 @@ def _local_linear_head(X: np.ndarray, sigma: float, head: int, fallback: np.ndar
 
 
 def resample(X: np.ndarray, spacing: float) -> np.ndarray:
-    """Points at a constant arc-length ``spacing`` along the polyline ``X`` (N, D)."""
+    """Points at a constant arc-length spacing along the polyline ``X`` (N, D), from its
+    start to its end (see :func:`resample_timed`)."""
     return resample_timed(X, np.arange(len(X), dtype=float), spacing)[0]
 
 
 def resample_timed(X: np.ndarray, t: np.ndarray, spacing: float
                    ) -> tuple[np.ndarray, np.ndarray]:
-    """Points at a constant arc-length ``spacing`` along the polyline ``X`` (N, D), each with
-    the time the demonstration passed it (``t`` interpolated along the arc length).
+    """Points at a constant arc-length spacing along the polyline ``X`` (N, D), from its
+    start to its end, each with the time the demonstration passed it (``t`` interpolated
+    along the arc length).
+
+    The spacing is ``spacing`` stretched or shrunk to a whole number of steps along the
+    path: by at most half a step over the whole path (1 % at 50 steps).
 
     Returns
     -------
@@ -242,7 +247,9 @@ def resample_timed(X: np.ndarray, t: np.ndarray, spacing: float
                          f"{s[-1] / spacing:.3g} points; at most {MAX_PATTERNS} are allowed "
                          "(choose a larger spacing)")
     keep = np.r_[True, seg > 0]
-    targets = np.arange(0.0, s[-1], spacing)
+    # a whole number of steps, so the last point is the path's end (an open path's
+    # reproduction stops where the hand did, not up to a step short of it)
+    targets = np.linspace(0.0, s[-1], max(2, round(s[-1] / spacing)) + 1)
     Y = np.column_stack([np.interp(targets, s[keep], X[keep, k]) for k in range(X.shape[1])])
     # a pause leaves several samples at one arc length: its time goes to the step after it
     return Y, np.interp(targets, s[keep], np.asarray(t, dtype=float)[keep])

@@ -47,9 +47,13 @@ def test_resampled_points_are_evenly_spaced_on_the_path():
     a = np.linspace(0, 1.5 * np.pi, 50) ** 1.5  # uneven speed along an arc
     X = np.c_[np.cos(a), np.sin(a)]
     Y = resample(X, 0.05)
+    length = np.linalg.norm(np.diff(X, axis=0), axis=1).sum()
     steps = np.linalg.norm(np.diff(Y, axis=0), axis=1)
-    assert np.all(steps <= 0.05 + 1e-12) and np.median(steps) > 0.049
+    n = round(length / 0.05)  # a whole number of steps: both ends kept
+    assert len(Y) == n + 1 and abs(length / n - 0.05) <= 0.05 / (2 * n)
+    assert np.all(steps <= length / n + 1e-12) and np.median(steps) > 0.98 * length / n
     assert distance_to_path(Y, X).max() < 1e-12
+    np.testing.assert_allclose(Y[[0, -1]], X[[0, -1]], atol=1e-12)
 
 
 def test_smoothing_brings_a_noisy_demonstration_close_to_the_planted_path():

@@ -17,6 +17,7 @@ from ngpca.sequence import (
     SequenceSettings,
     distance_to_path,
     fit_demonstrations,
+    fit_sequence,
     learned_paths,
     prepared_paths,
     rollout,
@@ -28,6 +29,8 @@ from ngpca.sequence.fitting import (
     CLOSED_SMOOTHING,
     OPEN_SMOOTHING,
     capacity,
+    least_spacing,
+    prepare_demonstration,
     timed_paths,
     unit_shares,
 )
@@ -214,3 +217,34 @@ def test_a_path_shown_once_is_smoothed_wider_and_lies_nearer_its_planted_curve()
     arc = make_demonstration("arc", n_samples=300, seed=1)[1]
     (Y,), _, spacing = timed_paths([arc], Preprocessing(smoothing=0.0))
     assert_allclose(Y, prepare(arc, Preprocessing(smoothing=0.0, spacing=spacing))[0])
+
+
+def test_several_demonstrations_share_the_smallest_spacing_above_every_ones_noise():
+    # an arc shown once is smoothed wider than a circle shown four times, so its own spacing
+    # can lie below what the circle's noise allows; clean, the smallest own spacing is kept
+    t1, circle, clean_circle = make_demonstration("circle", size=0.06, noise=0.004, seed=8)
+    t2, arc, clean_arc = make_demonstration("arc", n_samples=300, size=0.06, noise=0.004,
+                                            seed=9, center=(0.25, 0.16, 0.20))
+    own = [prepare_demonstration(X, t, Preprocessing())[2] for X, t in ((circle, t1), (arc, t2))]
+    floor = least_spacing(circle, t1, Preprocessing())
+    assert own[1] < floor <= own[0]
+    assert timed_paths([circle, arc], Preprocessing(), [t1, t2])[2] == pytest.approx(floor)
+    clean = [prepare_demonstration(X, t, Preprocessing())[2]
+             for X, t in ((clean_circle, t1), (clean_arc, t2))]
+    assert timed_paths([clean_circle, clean_arc], Preprocessing(), [t1, t2])[2] == \
+        pytest.approx(min(clean))
+
+
+@pytest.mark.parametrize("turn", [0.9, 1.2, 1.3])
+def test_an_open_path_is_reproduced_to_its_end_as_to_its_start(turn):
+    # resampled to a whole number of steps, a clean arc's end is kept as its start is:
+    # stepping from the start, the last point used to lie up to a step short of the end
+    a = np.linspace(0, turn * np.pi, 300)
+    clean = np.c_[0.25 + 0 * a, 0.06 * np.cos(a), 0.2 + 0.06 * np.sin(a)]
+    model = fit_sequence(clean)
+    spacing = SequenceMetadata.from_dict(model.metadata_).spacing
+    end = rollout(model, clean[0], 200).positions[-1]
+    start = rollout(model, clean[-1], 200, reverse=True).positions[-1]
+    to_end, to_start = (np.linalg.norm(p - q) / spacing
+                        for p, q in ((end, clean[-1]), (start, clean[0])))
+    assert to_end < 0.35 and to_end == pytest.approx(to_start, abs=0.02)

@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ngpca import NGPCA
+from ngpca import NGPCA, preprocess
 from ngpca.datasets import make_demonstration, plane_embedding, shape_curve
 from ngpca.sequence import (
     SequenceMetadata,
@@ -21,7 +21,7 @@ from ngpca.sequence import (
     rollout,
     verify,
 )
-from ngpca.sequence.fitting import preprocessing_of, timed_paths
+from ngpca.sequence.fitting import fit_prepared, preprocessing_of, timed_paths
 from ngpca.sequence.loops import mean_loop
 from ngpca.sequence.verify import (
     APPROACH_STEPS,
@@ -31,6 +31,7 @@ from ngpca.sequence.verify import (
     VerificationReport,
     far_directions,
     speed_correlation,
+    verify_prepared,
     wrong_way_fraction,
 )
 from tests.helpers import train_together
@@ -295,8 +296,11 @@ def test_the_ladder_retries_until_a_rung_verifies():
     model, report = fit_verified([EIGHT], n_units=8, n_iter=6000,
                                  on_retry=lambda rung, why: retries.append((rung, why)))
     assert report.passed
-    # each rung climbed was announced with why the last model was not kept
-    assert [rung for rung, _ in retries] == report.attempt.split(", ")
+    # each rung climbed was announced with why the last model was not kept (after the model
+    # kept, floor rungs may be tried for a quicker approach and not kept)
+    climbed = report.attempt.split(", ")
+    assert [rung for rung, _ in retries][: len(climbed)] == climbed
+    assert all(rung.startswith("a sigma floor") for rung, _ in retries[len(climbed):])
     assert retries[0][1].startswith("the model did not verify: ")
     assert retries[0][1].endswith(first.problems[0])
     # the rungs up to twice the units, longer windows if need be, then (a verified model's
@@ -402,3 +406,20 @@ def test_far_directions_are_distinct_nonzero_and_fit_the_space(dimension):
     corners = {tuple(np.sign(d[:3])) for d in directions if np.all(d[:3] != 0)}
     assert len(corners) == 2 ** min(dimension, 3)
     assert np.all(directions[:, 3:] == 0)
+
+
+def test_small_noisy_shapes_verify_as_trained_once_their_steps_stay_above_the_noise(monkeypatch):
+    # 6 cm circles and figure eights at 4 mm of hand noise: at 1/30 of their extent (2 mm)
+    # the step is about twice the noise a smoothed point keeps, and far starts do not come
+    # back; three times the noise (preprocess.NOISE_SPACING) gives steps of about 3.3 mm
+    verified, default = {}, preprocess.NOISE_SPACING
+    for floor in (default, 0.0):
+        monkeypatch.setattr(preprocess, "NOISE_SPACING", floor)
+        verified[floor] = 0
+        for shape in ("circle", "figure_eight"):
+            for seed in (301, 302, 303):
+                t, X, _ = make_demonstration(shape, size=0.06, noise=0.004, seed=seed)
+                paths, times, spacing = timed_paths([X], SequenceSettings().preprocessing, [t])
+                model = fit_prepared(paths, times, spacing)
+                verified[floor] += verify_prepared(model, paths, times, spacing).passed
+    assert verified[default] >= 4 and verified[0.0] <= 1

@@ -197,6 +197,9 @@ def test_two_tabs_share_one_studio(browser, page, studio):
 def test_six_demonstrations_trained_together_each_play_from_their_start(page, studio, tmp_path):
     from scipy.spatial import cKDTree
 
+    from ngpca.sequence import SequenceMetadata
+    from ngpca.sequence.loops import first_loop
+
     page.get_by_role("button", name="Remove", exact=True).click()  # the shipped square
     wait_until(lambda: not studio.state.demos, what="the square to be removed")
     files = six_demonstrations(tmp_path)
@@ -218,6 +221,8 @@ def test_six_demonstrations_trained_together_each_play_from_their_start(page, st
     studio.panel.speed.value = 4.0  # what is judged is where the steps go, not their pace
     wait_until(lambda: studio.playback.speed == 4.0, what="4x playback")
     trees = [cKDTree(path) for path in learned.paths]
+    spacing = SequenceMetadata.from_dict(learned.model.metadata_).spacing
+    laps = [first_loop(path, spacing)[0] for path in learned.paths]  # one lap: no lap jumps
     for index, reverse in ((0, False), (3, False), (5, True)):  # one shown the other way
         page.get_by_label("Demonstration", exact=True).click()
         page.get_by_role("option", name=f"{index + 1}. {files[index].name}").click()
@@ -232,12 +237,13 @@ def test_six_demonstrations_trained_together_each_play_from_their_start(page, st
                    studio.playback.player.steps > 60, timeout=60, what="60 steps")
         click(page, "Pause")
         played = np.array(studio.playback.player.positions)
-        own, position = trees[index].query(played)
+        own = trees[index].query(played)[0]
         others = min(tree.query(played)[0].min() for k, tree in enumerate(trees)
                      if k != index)
         assert np.median(own) < 1e-3 and own.max() < 3e-3 and others > 0.01
-        # the demonstrated way round: along the path forward, against it reversed
-        ahead = np.diff(position)
-        ahead = ahead[np.abs(ahead) < len(learned.paths[index]) // 2]  # not across the seam
+        # the demonstrated way round: along the lap forward, against it reversed (places on
+        # the lap, their steps wrapped across its seam)
+        n = len(laps[index])
+        ahead = (np.diff(cKDTree(laps[index]).query(played)[1]) + n // 2) % n - n // 2
         assert (np.median(ahead) < 0) == reverse and np.median(ahead) != 0
         page.get_by_text(f"on {files[index].name}").first.wait_for()
