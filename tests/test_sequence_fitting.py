@@ -27,6 +27,7 @@ from ngpca.sequence import (
 )
 from ngpca.sequence.fitting import (
     CLOSED_SMOOTHING,
+    MAX_COARSENING,
     OPEN_SMOOTHING,
     capacity,
     least_spacing,
@@ -64,9 +65,10 @@ def test_one_demonstration_is_the_estimator_on_its_windows():
     assert_allclose(paths[0], Y)
 
 
-def test_several_demonstrations_share_the_smallest_spacing():
+def test_several_demonstrations_share_one_spacing():
     paths, spacing = prepared_paths([SQUARE, CIRCLE], Preprocessing())
-    assert spacing == pytest.approx(min(prepare_closed(SQUARE)[1], prepare_closed(CIRCLE)[1]))
+    own = prepare_closed(SQUARE)[1], prepare_closed(CIRCLE)[1]
+    assert spacing == pytest.approx(min(max(own), MAX_COARSENING * min(own)))
     for Y in paths:
         assert_allclose(np.linalg.norm(np.diff(Y, axis=0), axis=1), spacing, rtol=0.05)
 
@@ -219,20 +221,27 @@ def test_a_path_shown_once_is_smoothed_wider_and_lies_nearer_its_planted_curve()
     assert_allclose(Y, prepare(arc, Preprocessing(smoothing=0.0, spacing=spacing))[0])
 
 
-def test_several_demonstrations_share_the_smallest_spacing_above_every_ones_noise():
-    # an arc shown once is smoothed wider than a circle shown four times, so its own spacing
-    # can lie below what the circle's noise allows; clean, the smallest own spacing is kept
-    t1, circle, clean_circle = make_demonstration("circle", size=0.06, noise=0.004, seed=8)
-    t2, arc, clean_arc = make_demonstration("arc", n_samples=300, size=0.06, noise=0.004,
-                                            seed=9, center=(0.25, 0.16, 0.20))
-    own = [prepare_demonstration(X, t, Preprocessing())[2] for X, t in ((circle, t1), (arc, t2))]
-    floor = least_spacing(circle, t1, Preprocessing())
-    assert own[1] < floor <= own[0]
-    assert timed_paths([circle, arc], Preprocessing(), [t1, t2])[2] == pytest.approx(floor)
-    clean = [prepare_demonstration(X, t, Preprocessing())[2]
-             for X, t in ((clean_circle, t1), (clean_arc, t2))]
-    assert timed_paths([clean_circle, clean_arc], Preprocessing(), [t1, t2])[2] == \
-        pytest.approx(min(clean))
+def test_several_demonstrations_share_the_largest_own_spacing_within_bounds():
+    def own(X, t):
+        return prepare_demonstration(X, t, Preprocessing())[2]
+
+    def common(*demos):
+        return timed_paths([X for X, _ in demos], Preprocessing(), [t for _, t in demos])[2]
+
+    t, _, circle = make_demonstration("circle", size=0.06, seed=8)
+    _, _, arc = make_demonstration("arc", n_samples=1000, size=0.05, seed=9,
+                                   center=(0.25, 0.16, 0.20))
+    _, _, small = make_demonstration("circle", size=0.02, seed=9, center=(0.25, 0.16, 0.20))
+    # clean: the larger of two own spacings, unless that is over MAX_COARSENING the smaller
+    assert own(arc, t) < own(circle, t) < MAX_COARSENING * own(arc, t)
+    assert common((circle, t), (arc, t)) == pytest.approx(own(circle, t))
+    assert own(circle, t) > MAX_COARSENING * own(small, t)
+    assert common((circle, t), (small, t)) == pytest.approx(MAX_COARSENING * own(small, t))
+    # never below what the noisiest allows: a noisy circle beside a small clean arc
+    t1, noisy, _ = make_demonstration("circle", size=0.06, noise=0.004, seed=8)
+    floor = least_spacing(noisy, t1, Preprocessing())
+    assert MAX_COARSENING * own(small, t) < floor <= own(noisy, t1)
+    assert common((noisy, t1), (small, t)) == pytest.approx(floor)
 
 
 @pytest.mark.parametrize("turn", [0.9, 1.2, 1.3])

@@ -1,11 +1,11 @@
 """Learning a motion from one demonstration or several: settings, patterns and the fit.
 
-Several demonstrations are prepared with one common spacing (the smallest of their own, so
-every pattern's step is the same length, but above every one's noise) and turned into
-windows each on its own (no window spans two demonstrations: eq. 12 per path). Each path's
-units are trained on its own windows, as many as it would get alone, and merged into one
-model (:mod:`~ngpca.sequence.per_path`). The start point of a reproduction then decides
-which learned path it falls into (the paper's Fig. 6).
+Several demonstrations are prepared with one common spacing (near each one's own, so every
+pattern's step is the same length: :func:`timed_paths`) and turned into windows each on its
+own (no window spans two demonstrations: eq. 12 per path). Each path's units are trained on
+its own windows, as many as it would get alone, and merged into one model
+(:mod:`~ngpca.sequence.per_path`). The start point of a reproduction then decides which
+learned path it falls into (the paper's Fig. 6).
 """
 
 from __future__ import annotations
@@ -68,6 +68,16 @@ OPEN_SMOOTHING = 1.5
 #: (100 arcs and s-curves each), and in the judge on seeds 41-63 two of 36 open models lost
 #: their end twiced, one plain.
 CLOSED_SMOOTHING = 1.4
+
+
+#: Several demonstrations share the largest of their own spacings, but at most this many
+#: times the smallest (:func:`timed_paths`). A path resampled finer than its own spacing
+#: learns its noise: a 6 cm square at 2 and 4 mm of hand noise (seeds 101-106), trained
+#: alone with ``fit_verified`` and judged against the planted square forward and reversed,
+#: went the right way 23 times in 24 at its own 2.8-3.2 mm and 19 at an arc's 2.0 mm beside
+#: it. Coarser costs little up to here: 6 cm arcs and s-curves (seeds 101-108, 2 and 4 mm)
+#: went the right way 62 times in 64 at their own spacing and at 1.45 times it, 48 at twice.
+MAX_COARSENING = 1.5
 
 
 @dataclass(frozen=True)
@@ -147,10 +157,11 @@ def timed_paths(demos: Sequence, preprocessing: Preprocessing | None, times: Seq
     """The paths a model learns from demonstrations, with one common spacing, and the time
     the demonstration passed each of their points.
 
-    Unless the preprocessing sets it, the common spacing is the smallest of the
-    demonstrations' own, but no less than any one's noise allows (:func:`least_spacing`):
-    beside a closed shape shown four times, an arc shown once is smoothed wider and its own
-    spacing can lie below the closed shape's noise floor.
+    Unless the preprocessing sets it, the common spacing is the largest of the
+    demonstrations' own, but at most :data:`MAX_COARSENING` times the smallest, and no less
+    than any one's noise allows (:func:`least_spacing`: beside a closed shape shown four
+    times, an arc shown once is smoothed wider and its own spacing can lie below the closed
+    shape's noise floor).
 
     Parameters
     ----------
@@ -201,8 +212,8 @@ def timed_paths(demos: Sequence, preprocessing: Preprocessing | None, times: Seq
         if preprocessing is None:
             return ([Y for Y, _, _ in first], [t for _, t, _ in first],
                     float(np.median([s for _, _, s in first])))
-        # the smallest of their own, but above the noise of every one
-        spacing = max(min(s for _, _, s in first),
+        own = [s for _, _, s in first]
+        spacing = max(min(max(own), MAX_COARSENING * min(own)),
                       *(least_spacing(X, t, preprocessing)
                         for X, t in zip(demos, times, strict=True)))
     else:
