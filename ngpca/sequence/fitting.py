@@ -159,9 +159,8 @@ def timed_paths(demos: Sequence, preprocessing: Preprocessing | None, times: Seq
 
     Unless the preprocessing sets it, the common spacing is the largest of the
     demonstrations' own, but at most :data:`MAX_COARSENING` times the smallest, and no less
-    than any one's noise allows (:func:`least_spacing`: beside a closed shape shown four
-    times, an arc shown once is smoothed wider and its own spacing can lie below the closed
-    shape's noise floor).
+    than any one's noise allows (:func:`least_spacing`: beside a noisy demonstration, a
+    small clean one's spacing, and 1.5 times it, can lie below the noisy one's floor).
 
     Parameters
     ----------
