@@ -212,9 +212,10 @@ def timed_paths(demos: Sequence, preprocessing: Preprocessing | None, times: Seq
             return ([Y for Y, _, _ in first], [t for _, t, _ in first],
                     float(np.median([s for _, _, s in first])))
         own = [s for _, _, s in first]
-        spacing = max(min(max(own), MAX_COARSENING * min(own)),
-                      *(least_spacing(X, t, preprocessing)
-                        for X, t in zip(demos, times, strict=True)))
+        spacing = min(max(own), MAX_COARSENING * min(own))
+        if len(demos) > 1:  # one demonstration's own spacing is above its noise already
+            spacing = max(spacing, *(least_spacing(X, t, preprocessing)
+                                     for X, t in zip(demos, times, strict=True)))
     else:
         spacing = preprocessing.spacing
     prepared = each(replace(preprocessing, spacing=spacing), first)
