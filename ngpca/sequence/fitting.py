@@ -126,10 +126,7 @@ def prepare_demonstration(X, t, preprocessing: Preprocessing | None
     """:func:`~ngpca.preprocess.prepare_timed`, with a path that closes no loop smoothed
     :data:`OPEN_SMOOTHING` times wider and one that does twiced :data:`CLOSED_SMOOTHING`
     times wider (see there for the arguments and results)."""
-    if preprocessing is None or preprocessing.smoothing == 0:
-        return prepare_timed(X, t, preprocessing)
-    wider, closed = demonstration_smoothing(X, t, preprocessing)
-    return prepare_timed(X, t, wider, twicing=closed)
+    return _prepared_and_floor(X, t, preprocessing)[0]
 
 
 def demonstration_smoothing(X, t, preprocessing: Preprocessing) -> tuple[Preprocessing, bool]:
@@ -146,10 +143,20 @@ def least_spacing(X: np.ndarray, t, preprocessing: Preprocessing) -> float:
     """The least spacing the noise of demonstration ``X`` allows
     (:func:`~ngpca.preprocess.noise_spacing`) after the smoothing
     :func:`prepare_demonstration` gives it."""
+    return _prepared_and_floor(X, t, preprocessing)[1]
+
+
+def _prepared_and_floor(X, t, preprocessing: Preprocessing | None
+                        ) -> tuple[tuple[np.ndarray, np.ndarray, float], float]:
+    """What :func:`prepare_demonstration` and :func:`least_spacing` return, from one look at
+    whether the demonstration closes a loop (0 for the least spacing of raw samples)."""
+    if preprocessing is None:
+        return prepare_timed(X, t, None), 0.0
     if preprocessing.smoothing == 0:
-        return noise_spacing(X, 0.0)
+        return prepare_timed(X, t, preprocessing), noise_spacing(X, 0.0)
     wider, closed = demonstration_smoothing(X, t, preprocessing)
-    return noise_spacing(X, wider.smoothing, closed)
+    return (prepare_timed(X, t, wider, twicing=closed),
+            noise_spacing(X, wider.smoothing, closed))
 
 
 def timed_paths(demos: Sequence, preprocessing: Preprocessing | None, times: Sequence = ()
@@ -192,15 +199,15 @@ def timed_paths(demos: Sequence, preprocessing: Preprocessing | None, times: Seq
                          f"demonstrations")
 
     def each(settings, done=()):
-        """Each demonstration prepared with ``settings``, or taken from ``done`` where that
-        was prepared at the same spacing."""
+        """Each demonstration prepared with ``settings`` (:func:`_prepared_and_floor`), or
+        taken from ``done`` where that was prepared at the same spacing."""
         prepared = []
         for k, (X, t) in enumerate(zip(demos, times, strict=True)):
-            if done and done[k][2] == settings.spacing:
+            if done and done[k][0][2] == settings.spacing:
                 prepared.append(done[k])
                 continue
             try:
-                prepared.append(prepare_demonstration(X, t, settings))
+                prepared.append(_prepared_and_floor(X, t, settings))
             except ValueError as exc:
                 raise ValueError(f"demonstration {k + 1}: {exc}") from None
         return prepared
@@ -209,17 +216,15 @@ def timed_paths(demos: Sequence, preprocessing: Preprocessing | None, times: Seq
     if preprocessing is None or preprocessing.spacing is None:
         first = each(preprocessing)
         if preprocessing is None:
-            return ([Y for Y, _, _ in first], [t for _, t, _ in first],
-                    float(np.median([s for _, _, s in first])))
-        own = [s for _, _, s in first]
-        spacing = min(max(own), MAX_COARSENING * min(own))
-        if len(demos) > 1:  # one demonstration's own spacing is above its noise already
-            spacing = max(spacing, *(least_spacing(X, t, preprocessing)
-                                     for X, t in zip(demos, times, strict=True)))
+            return ([Y for (Y, _, _), _ in first], [t for (_, t, _), _ in first],
+                    float(np.median([s for (_, _, s), _ in first])))
+        own = [s for (_, _, s), _ in first]
+        # the largest own spacing, within bounds, and above the noise of every one
+        spacing = max(min(max(own), MAX_COARSENING * min(own)), *(f for _, f in first))
     else:
         spacing = preprocessing.spacing
     prepared = each(replace(preprocessing, spacing=spacing), first)
-    return [Y for Y, _, _ in prepared], [t for _, t, _ in prepared], float(spacing)
+    return [Y for (Y, _, _), _ in prepared], [t for (_, t, _), _ in prepared], float(spacing)
 
 
 def prepared_paths(demos: Sequence, preprocessing: Preprocessing | None
