@@ -18,10 +18,10 @@ import time
 
 import numpy as np
 
-from benchmarks.reproduction import TOLERANCE, isolated_point
-from ngpca.datasets import OPEN_SHAPES, make_demonstration, true_path
+from benchmarks.reproduction import TOLERANCE, planted_track
+from ngpca.datasets import OPEN_SHAPES, make_demonstration
 from ngpca.sequence import SequenceMetadata, SequenceSettings, fit_verified
-from ngpca.sequence.verify import PathTrack, check_direction
+from ngpca.sequence.verify import check_direction
 
 #: Where each shape of a mix is centred, metres: side by side, the third above them.
 PLACES = ((0.25, -0.08, 0.20), (0.25, 0.08, 0.20), (0.25, 0.0, 0.34))
@@ -58,11 +58,7 @@ def right_ways(model, mix, size: float) -> int:
     spacing = SequenceMetadata.from_dict(model.metadata_).spacing
     right = 0
     for k, shape in enumerate(mix):
-        path = true_path(shape, size=size, center=place(k, size))
-        closed = shape not in OPEN_SHAPES
-        if closed:
-            path = np.roll(path, -isolated_point(path), axis=0)
-        track = PathTrack(np.r_[path, path[:1]] if closed else path, closed, spacing)
+        _, track = planted_track(shape, spacing, size=size, center=place(k, size))
         right += sum(not check_direction(model, track, spacing, reverse, TOLERANCE).problem
                      for reverse in (False, True))
     return right

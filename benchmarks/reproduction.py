@@ -181,6 +181,17 @@ def isolated_point(loop: np.ndarray, apart: float = 0.1) -> int:
     return int(tried[np.argmax(gap)])
 
 
+def planted_track(shape: str, spacing: float, **placement) -> tuple[np.ndarray, PathTrack]:
+    """The planted, noiseless path of ``shape`` (:func:`~ngpca.datasets.true_path` with
+    ``placement``), a closed one from its :func:`isolated_point` (from rest at a crossing
+    either branch is right), and its :class:`PathTrack`."""
+    path = true_path(shape, **placement)
+    closed = shape not in OPEN_SHAPES
+    if closed:
+        path = np.roll(path, -isolated_point(path), axis=0)
+    return path, PathTrack(np.r_[path, path[:1]] if closed else path, closed, spacing)
+
+
 def judge(shape: str, speed_ratio: float, noise: float, seed: int, directions,
           size: float = 0.10) -> dict:
     """Train one held-out demonstration, ``size`` across, and judge it against the planted
@@ -191,10 +202,7 @@ def judge(shape: str, speed_ratio: float, noise: float, seed: int, directions,
                                      speed_cycles=4 if shape == "square" else 1)
     model, report = fit_verified([X], times=[t])
     spacing = SequenceMetadata.from_dict(model.metadata_).spacing
-    path = true_path(shape, size=size)
-    if not is_open:  # from rest at a crossing either branch is right: start away from one
-        path = np.roll(path, -isolated_point(path), axis=0)
-    track = PathTrack(path if is_open else np.r_[path, path[:1]], not is_open, spacing)
+    path, track = planted_track(shape, spacing, size=size)
     checks = [check_direction(model, track, spacing, reverse, TOLERANCE)
               for reverse in (False, True)]
     steps = {ratio: [start_steps for direction in directions
