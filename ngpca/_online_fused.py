@@ -54,8 +54,10 @@ from ._online_kernel import (
     _VOLUME,
     _arguments,
     _cutoff_bound,
+    _deviation_work,
     _from_unit_last,
     _leading_ranks,
+    _ranking_work,
     _refresh,
     _refresh_unit,
     _to_unit_last,
@@ -281,15 +283,8 @@ def _ranked_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking
     C, Wt, L, v, cache, A = _blocked_state(centers, W, lam, v_res, floor)
     v_floor = floor * (D - Q)
     n_blocks = A.shape[0] // BLOCK
-    xi = np.empty((D, m))
-    y = np.empty((Q, m))
-    residual = np.empty(m)
-    dist = np.empty(m)
-    top = np.empty(m, np.int64)
-    buffer = np.empty(m, np.int64)
-    keys = np.empty(2 * m)
-    alpha = np.empty(m)
-    W_new = np.empty((Q, D, m))
+    xi, y, residual, W_new = _deviation_work(m, D, Q)
+    dist, top, buffer, keys, alpha = _ranking_work(m)
     work = _update_work(m, D, Q)
     volume = ranking == _VOLUME
     total = 0.0
@@ -327,11 +322,7 @@ def _online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking
     work = (np.empty((D, 1)), np.empty((Q, D, 1)), np.empty((Q, 1)), np.empty(1),
             np.empty((5 + Q, 1)), np.empty((D, 1)), np.empty((Q, 1)), np.empty(1),
             np.empty((Q, D, 1)), np.empty((3 * D + 2, 1)))
-    dist = np.empty(m)
-    top = np.empty(m, np.int64)
-    buffer = np.empty(m, np.int64)
-    keys = np.empty(2 * m)
-    alpha = np.empty(m)
+    dist, top, buffer, keys, alpha = _ranking_work(m)
     volume = ranking == _VOLUME
     total = 0.0
     for k in range(order.shape[0]):

@@ -119,15 +119,8 @@ def _online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking
     v_floor = floor * (d - q)
     cache = np.empty((5 + q, m))
     _refresh(C, Wt, L, v, v_floor, cache, m)
-    xi = np.empty((d, m))
-    y = np.empty((q, m))
-    residual = np.empty(m)
-    dist = np.empty(m)
-    top = np.empty(m, np.int64)
-    buffer = np.empty(m, np.int64)
-    keys = np.empty(2 * m)
-    alpha = np.empty(m)
-    W_new = np.empty((q, d, m))
+    xi, y, residual, W_new = _deviation_work(m, d, q)
+    dist, top, buffer, keys, alpha = _ranking_work(m)
     work = _update_work(m, d, q)
     scratch = work[1]
     volume = ranking == _VOLUME
@@ -143,6 +136,22 @@ def _online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking
     _from_unit_last(C, Wt, L, centers, W, lam)
     v_res[:] = v
     return total / max(order.shape[0], 1)
+
+
+@njit(cache=True, inline="always")
+def _deviation_work(m, d, q):
+    """The deviations of ``m`` units of shape (d, q) that a step's updates read, as
+    :func:`_deviations` writes them (``xi``, ``y``, ``residual``), and the spare
+    eigenvectors ``W_new`` of :func:`_update_leading`."""
+    return np.empty((d, m)), np.empty((q, m)), np.empty(m), np.empty((q, d, m))
+
+
+@njit(cache=True, inline="always")
+def _ranking_work(m):
+    """What a step's ranking of ``m`` units fills (:func:`_leading_ranks`): the distances,
+    the leading ranks and a buffer, the sort keys and the learning rates."""
+    return (np.empty(m), np.empty(m, np.int64), np.empty(m, np.int64), np.empty(2 * m),
+            np.empty(m))
 
 
 @njit(cache=True)
