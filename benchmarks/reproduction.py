@@ -23,6 +23,8 @@ the studio train it (:func:`fit_verified`) and then judged against the planted, 
 * timing: the correlation between the demonstrated and the reproduced speed at the same
   place (40 stretches of the path), and the reproduced over the demonstrated mean speed.
 
+``--approach`` prints Table 2 (steps from far starts to within E_th of the planted path)
+with the paper's completion everywhere and with the reproduction's support.
 ``--settings`` prints the older comparison of settings (the paper's raw pairs against the
 defaults) on seeds 11-13.
 """
@@ -31,6 +33,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from itertools import product
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -48,6 +51,7 @@ from ngpca.sequence import (
     steps_to_reach,
 )
 from ngpca.sequence.loops import arc_length
+from ngpca.sequence.reproduce import SUPPORT
 from ngpca.sequence.verify import (
     MAX_WRONG_WAY,
     REACHED,
@@ -192,17 +196,25 @@ def planted_track(shape: str, spacing: float, **placement) -> tuple[np.ndarray, 
     return path, PathTrack(np.r_[path, path[:1]] if closed else path, closed, spacing)
 
 
-def judge(shape: str, speed_ratio: float, noise: float, seed: int, directions,
-          size: float = 0.10) -> dict:
-    """Train one held-out demonstration, ``size`` across, and judge it against the planted
-    path."""
+def trained(shape: str, speed_ratio: float, noise: float, seed: int, size: float):
+    """One held-out demonstration of ``shape``, ``size`` across, trained as the CLI and the
+    studio train it: ``(t, X, clean)``, the model, its verification report, its spacing,
+    and the planted path and its track (:func:`planted_track`)."""
     is_open = shape in OPEN_SHAPES
     t, X, clean = make_demonstration(shape, n_samples=300 if is_open else 1000, noise=noise,
                                      seed=seed, speed_ratio=speed_ratio, size=size,
                                      speed_cycles=4 if shape == "square" else 1)
     model, report = fit_verified([X], times=[t])
     spacing = SequenceMetadata.from_dict(model.metadata_).spacing
-    path, track = planted_track(shape, spacing, size=size)
+    return (t, X, clean), model, report, spacing, *planted_track(shape, spacing, size=size)
+
+
+def judge(shape: str, speed_ratio: float, noise: float, seed: int, directions,
+          size: float = 0.10) -> dict:
+    """Train one held-out demonstration, ``size`` across, and judge it against the planted
+    path."""
+    (t, X, clean), model, report, spacing, path, track = trained(shape, speed_ratio, noise,
+                                                                 seed, size)
     checks = [check_direction(model, track, spacing, reverse, TOLERANCE)
               for reverse in (False, True)]
     steps = {ratio: [start_steps for direction in directions
@@ -271,6 +283,45 @@ def classes_table(seeds, shapes=(), size: float = 0.10) -> None:
           f"{time.perf_counter() - started:.0f} s")
 
 
+def approach_table(seeds, shapes=(), size: float = 0.10) -> None:
+    """Table 2 with and without the support: for every class and noise level, the median
+    steps from DDR 2, 10, 100, 1000 (8 directions) until the reproduction is within E_th
+    (eq. 19, ``REACHED`` spacings) of the planted path, with the paper's completion
+    everywhere (``support=None``) and with the default support
+    (:class:`~ngpca.sequence.Reproducer`), and how many starts did not get there in 200
+    steps."""
+    directions = np.random.default_rng(0).normal(size=(8, 3))
+    started = time.perf_counter()
+    print("| class | shape | noise | paper's completion: median steps at DDR "
+          + " / ".join(map(str, RATIOS)) + " (not reached) | with the support |")
+    print("| --- | --- | ---: | ---: | ---: |")
+    pooled = {None: [], SUPPORT: []}
+    for label, shape, speed_ratio in CASES:
+        if shapes and shape not in shapes:
+            continue
+        for noise in NOISES:
+            steps = {support: {ratio: [] for ratio in RATIOS} for support in pooled}
+            for seed in seeds:
+                _, model, _, spacing, path, _ = trained(shape, speed_ratio, noise, seed, size)
+                for support, ratio, direction in product(pooled, RATIOS, directions):
+                    positions = rollout(model, start_at_ddr(path, ratio, direction), 200,
+                                        support=support).positions
+                    steps[support][ratio].append(steps_to_reach(positions, path,
+                                                                REACHED * spacing))
+            cells = []
+            for support, per_ratio in steps.items():
+                missed = sum(n is None for v in per_ratio.values() for n in v)
+                pooled[support] += [n for n in per_ratio[1000] if n is not None]
+                cells.append(" / ".join(
+                    f"{np.median(r):.0f}" if (r := [n for n in v if n is not None]) else "-"
+                    for v in per_ratio.values()) + f" ({missed})")
+            print(f"| {label} | {shape} | {noise * 1000:.0f} mm | {cells[0]} | {cells[1]} |",
+                  flush=True)
+    print(f"\nmedian steps at DDR 1000: paper's completion {np.median(pooled[None]):.0f}, "
+          f"with the support {np.median(pooled[SUPPORT]):.0f}; the paper's Table 2: 13 / 18 "
+          f"/ 24 / 36; seeds {tuple(seeds)}; {time.perf_counter() - started:.0f} s")
+
+
 def settings_table() -> None:
     """The older comparison: the paper's raw pairs and other settings against the defaults."""
     directions = np.random.default_rng(0).normal(size=(8, 3))
@@ -311,11 +362,17 @@ def main() -> None:
                              "distances between branches scale with it)")
     parser.add_argument("--settings", action="store_true",
                         help="the older comparison of settings instead")
+    parser.add_argument("--approach", action="store_true",
+                        help="Table 2 (steps from far starts) with the paper's completion "
+                             "and with the support instead")
     args = parser.parse_args()
+    seeds = args.seeds[:1] if args.quick else args.seeds
     if args.settings:
         settings_table()
+    elif args.approach:
+        approach_table(seeds, args.classes, args.size)
     else:
-        classes_table(args.seeds[:1] if args.quick else args.seeds, args.classes, args.size)
+        classes_table(seeds, args.classes, args.size)
 
 
 if __name__ == "__main__":

@@ -170,7 +170,29 @@ def complete_one(p, packed, s):
 
 
 @njit(cache=True)
-def complete_gated(p, packed, s, packed_current, s_current, start, stop, threshold):
+def pull_in(z, packed, d, s, winner, energy, limit):
+    """A completion ``z`` (d,) of unit ``winner`` of ``packed``, with the winner's potential
+    ``energy``, moved in place to the edge of the unit's support: where the known part's
+    squared Mahalanobis distance (``energy`` less the unit's log term) ``m2`` exceeds
+    ``limit``, ``z = c + sqrt(limit / m2) (z - c)``.
+
+    The completion is affine in the offset, ``z(p) - c = (I + M A)(p - c)``, so this is the
+    completion of ``p`` pulled towards ``c`` onto the ``limit`` contour
+    (:meth:`ngpca.sequence.Reproducer`'s ``support``). An infinite ``limit`` keeps ``z``.
+    """
+    m = _units(packed, d, s)
+    _, _, o_log, _, _, _, _ = _offsets(m, d, s)
+    m2 = energy - packed[o_log + winner]
+    if m2 > limit:
+        alpha = np.sqrt(limit / m2)
+        for i in range(d):
+            c = packed[winner * d + i]
+            z[i] = c + alpha * (z[i] - c)
+
+
+@njit(cache=True)
+def complete_gated(p, packed, s, packed_current, s_current, start, stop, threshold, limit,
+                   limit_current):
     """Two completions of eq. 9-11, 15 in one compiled call, and a test between them.
 
     The completion of ``p`` with the recall ``packed``, and the completion of
@@ -178,7 +200,8 @@ def complete_gated(p, packed, s, packed_current, s_current, start, stop, thresho
     ``packed_current`` (both as :func:`pack`, of the same units). Where the winners'
     potentials differ by more than ``threshold`` (``not E - E_current <= threshold``) the
     second is returned, else the first: :meth:`ngpca.sequence.Reproducer.predict`'s memory
-    test. Each completion is :func:`complete_one`'s.
+    test. Each completion is :func:`complete_one`'s, then :func:`pull_in` to ``limit`` (the
+    first) or ``limit_current`` (the second).
 
     Returns
     -------
@@ -190,13 +213,14 @@ def complete_gated(p, packed, s, packed_current, s_current, start, stop, thresho
     m = _units(packed, d, s)
     Z = np.empty((1, d))
     winner = _gated(p, packed, s, packed_current, s_current, start, stop, threshold,
-                    np.empty(d), Z[0], np.empty(m), np.empty((d - min(s, s_current), m)))
+                    limit, limit_current, np.empty(d), Z[0], np.empty(m),
+                    np.empty((d - min(s, s_current), m)))
     return Z[0], winner
 
 
 @njit(cache=True)
-def _gated(p, packed, s, packed_current, s_current, start, stop, threshold, p_current, z,
-           energy, V):
+def _gated(p, packed, s, packed_current, s_current, start, stop, threshold, limit,
+           limit_current, p_current, z, energy, V):
     """:func:`complete_gated` into ``z`` (d,); returns the winner. ``p_current`` (d,),
     ``energy`` (m,) and ``V`` (d - min(s, s_current), m) are scratch space."""
     d = p.shape[0]
@@ -209,14 +233,18 @@ def _gated(p, packed, s, packed_current, s_current, start, stop, threshold, p_cu
                                                   energy, V)
     if not energy_memory - energy_current <= threshold:
         _complete_packed(p_current, packed_current, d, s_current, winner_current, z)
+        pull_in(z, packed_current, d, s_current, winner_current, energy_current,
+                limit_current)
         return winner_current
     _complete_packed(p, packed, d, s, winner, z)
+    pull_in(z, packed, d, s, winner, energy_memory, limit)
     return winner
 
 
 @njit(cache=True)
-def rollout_steps(p, packed, s, packed_current, s_current, start, stop, threshold, known_start,
-                  known_stop, free_start, reverse, offset, factors, positions, targets, winners):
+def rollout_steps(p, packed, s, packed_current, s_current, start, stop, threshold, limit,
+                  limit_current, known_start, known_stop, free_start, reverse, offset, factors,
+                  positions, targets, winners):
     """Closed-loop steps of a reproduction (Fig. 2) with the identity plant, all compiled:
     :meth:`ngpca.sequence.Reproducer.predict`, the plant, then ``observe``, per step.
 
@@ -224,9 +252,9 @@ def rollout_steps(p, packed, s, packed_current, s_current, start, stop, threshol
     ----------
     p : ndarray, shape (d,)
         The reproducer's offset of eq. 9 (the memory in the known slots), updated in place.
-    packed, s, packed_current, s_current, start, stop, threshold
+    packed, s, packed_current, s_current, start, stop, threshold, limit, limit_current
         As :func:`complete_gated`; ``packed_current`` empty for a window of two points,
-        whose step is :func:`complete_one`.
+        whose step is :func:`complete_one` and :func:`pull_in` to ``limit``.
     known_start, known_stop, free_start : int
         Where the memory and the predicted point lie in the pattern.
     reverse : bool
@@ -257,10 +285,11 @@ def rollout_steps(p, packed, s, packed_current, s_current, start, stop, threshol
     for i in range(targets.shape[0]):
         if gated:
             winner = _gated(p, packed, s, packed_current, s_current, start, stop, threshold,
-                            p_current, z, energy, V)
+                            limit, limit_current, p_current, z, energy, V)
         elif _finite(p):
-            winner = _winner_into(p, packed, d, s, energy, V)[0]
+            winner, energy_winner = _winner_into(p, packed, d, s, energy, V)
             _complete_packed(p, packed, d, s, winner, z)
+            pull_in(z, packed, d, s, winner, energy_winner, limit)
         else:
             winner = -1
         if winner < 0:

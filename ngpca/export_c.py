@@ -21,7 +21,10 @@ of known coordinates and ``pi = p - c`` (eq. 10), with ``S = sigma^2 I_q + U_K^T
 Both equal ConstrainedRecall's to rounding. ``S^-1`` is precomputed for the four ``K`` of a
 reproduction (forward, reversed, and the current point alone of the memory test of
 :class:`ngpca.sequence.Reproducer` in both directions); :c:func:`ngpca_complete` with any
-other mask solves the q x q system per unit (LDL^T, no square root). A step then costs
+other mask solves the q x q system per unit (LDL^T, no square root). A reproduction step
+pulls a point beyond the winner's support in to its contour as the Reproducer does (its
+default ``support``; the header has no switch for the paper's unbounded completion). A
+step then costs
 ``O(m d q)`` operations and the model ``m (d q + d + 2 + 4 q^2)`` numbers.
 """
 
@@ -117,7 +120,8 @@ def _tables(model: NGPCA) -> dict:
         arrays[f"sinv_{name}"] = np.linalg.inv(S)
     threshold = timing.memory_threshold if k > 2 else None
     return {"units": m, "dim": d, "point": D, "window": k, "components": q,
-            "threshold": threshold, "step_bounds": step_bounds, "arrays": arrays}
+            "threshold": threshold, "step_bounds": step_bounds, "arrays": arrays,
+            "support": timing.support, "limits": (timing.limit, timing.limit_current)}
 
 
 def _constraints(d: int, D: int, k: int) -> dict[str, np.ndarray]:
@@ -177,6 +181,14 @@ def _render(t: dict, float32: bool) -> str:
                  "   (k - 2) D degrees of freedom (ngpca.sequence.Reproducer). */\n"
                  "#define NGPCA_MEMORY_THRESHOLD "
                  f"((ngpca_real){_literal(t['threshold'], float32)})\n") if memory else ""
+    limits = [("", t["limits"][0], "(k - 1) D")]
+    if memory:
+        limits.append(("_CURRENT", t["limits"][1], "D (the current point alone)"))
+    threshold += "".join(
+        f"/* Support of a step: chi-square {100 * t['support']:g} % with {dof} degrees of "
+        f"freedom\n   (ngpca.sequence.Reproducer's support). */\n"
+        f"#define NGPCA_SUPPORT_LIMIT{name} ((ngpca_real){_literal(value, float32)})\n"
+        for name, value, dof in limits)
     paced = t["step_bounds"] is not None
     if paced:
         threshold += ("/* A paced step is timed as if at least NGPCA_MIN_STEP and at most "
@@ -190,7 +202,7 @@ def _render(t: dict, float32: bool) -> str:
         components=t["components"], real="float" if float32 else "double",
         precision="single" if float32 else "double", threshold=threshold, arrays=arrays,
         memory=_MEMORY_TEST if memory else "", shift=_SHIFT if memory else "",
-        sqrt=_SQRT if paced else "", step=_STEP_LENGTH if paced else "",
+        sqrt=_SQRT, pull_in=_PULL_IN, step=_STEP_LENGTH if paced else "",
         seconds=_PACED_SECONDS if paced else _UNIT_SECONDS)
     return text.replace("ZERO", "0.0f" if float32 else "0.0")
 
@@ -271,7 +283,22 @@ _MEMORY_TEST = """\
                                       : ngpca__sinv_current_forward, zc, &ec);
         if (!(e - ec <= NGPCA_MEMORY_THRESHOLD)) {
             winner = wc;
+            e = ec;
+            limit = NGPCA_SUPPORT_LIMIT_CURRENT;
             memcpy(z, zc, sizeof z);
+        }
+    }
+"""
+
+_PULL_IN = """\
+    {
+        /* Beyond the winner's support (its squared Mahalanobis distance over the known
+           coordinates above the limit), complete the point pulled in to the contour. */
+        const ngpca_real excess = e - ngpca__log_terms[winner];
+        if (excess > limit) {
+            const ngpca_real alpha = ngpca__sqrt(limit / excess);
+            const ngpca_real *c = ngpca__center + winner * NGPCA_DIM;
+            for (s = 0; s < NGPCA_DIM; ++s) z[s] = c[s] + alpha * (z[s] - c[s]);
         }
     }
 """
@@ -282,8 +309,9 @@ _TEMPLATE = """\
    static inline functions, no dynamic memory, no I/O. Include it in one translation unit.
 
    Recall (eq. 8-11, 15) in low-rank form: unit j is the Gaussian with centre c_j and
-   covariance sigma_j^2 I + U_j U_j^T. Reproduction (eq. 15-17, 21) with the memory test of
-   ngpca.sequence.Reproducer for windows longer than two points.
+   covariance sigma_j^2 I + U_j U_j^T. Reproduction (eq. 15-17, 21) as
+   ngpca.sequence.Reproducer's: the memory test for windows longer than two points, and a
+   point beyond the winner's support completed from the support's contour.
 
    Use, with the identity plant or a real one:
        ngpca_reproducer r;  ngpca_real next[NGPCA_POINT];
@@ -460,7 +488,7 @@ static inline void ngpca_reproducer_set_offset(ngpca_reproducer *r,
 /* The next point of the sequence (the previous one reversed, eq. 21); returns the winner. */
 static inline int ngpca_reproducer_predict(ngpca_reproducer *r, ngpca_real next[NGPCA_POINT])
 {{
-    ngpca_real p[NGPCA_DIM], z[NGPCA_DIM], e;
+    ngpca_real p[NGPCA_DIM], z[NGPCA_DIM], e, limit = NGPCA_SUPPORT_LIMIT;
     int s, winner;
     for (s = 0; s < NGPCA_DIM; ++s) p[s] = ZERO;
     for (s = 0; s < NGPCA_WINDOW - 1; ++s) {{  /* reversed, the newest point comes first */
@@ -469,7 +497,7 @@ static inline int ngpca_reproducer_predict(ngpca_reproducer *r, ngpca_real next[
     }}
     winner = ngpca__recall(p, r->reverse ? ngpca__known_reverse : ngpca__known_forward,
                            r->reverse ? ngpca__sinv_reverse : ngpca__sinv_forward, z, &e);
-{memory}{step}    for (s = 0; s < NGPCA_POINT; ++s)
+{memory}{pull_in}{step}    for (s = 0; s < NGPCA_POINT; ++s)
         next[s] = z[(r->reverse ? 0 : (NGPCA_WINDOW - 1) * NGPCA_POINT) + s] + r->offset[s];
     return winner;
 }}

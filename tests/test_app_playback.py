@@ -71,14 +71,29 @@ def test_the_arm_goes_where_the_model_says():
 
 
 def test_a_far_start_runs_open_loop_until_reachable_then_through_the_arm():
+    """The paper's completion everywhere: the far start comes back over many steps, out of
+    the arm's reach (the point itself fed back) until it is in reach."""
     start = start_at_ddr(PATH, 100.0, (1.0, 0.0, 1.0))
-    player = Player(MODEL, PATHS, ReachAwarePlant(ARM), start)
+    player = Player(MODEL, PATHS, ReachAwarePlant(ARM), start, support=None)
     assert player.out_of_reach
     first = player.step()
     assert first.out_of_reach and np.array_equal(first.measured, first.target)
     play(player, 60)
     assert not player.out_of_reach and player.reached_at is not None
     assert player.reached_at > 5 and player.distance < E_TH
+
+
+def test_a_far_start_comes_straight_back_into_the_arms_reach():
+    """With the support (the default) the first step from DDR 100 lands by the path, in
+    the arm's reach, and the arm then follows the path."""
+    start = start_at_ddr(PATH, 100.0, (1.0, 0.0, 1.0))
+    player = Player(MODEL, PATHS, ReachAwarePlant(ARM), start)
+    assert player.out_of_reach
+    first = player.step()
+    assert not first.out_of_reach and first.distance < 0.01
+    positions = play(player, 60)
+    assert player.reached_at is not None and player.reached_at <= 3
+    assert distance_to_path(positions[10:], PATH).max() < 2 * E_TH
 
 
 def test_feedback_noise_perturbs_but_keeps_the_motion_near_the_path():

@@ -415,16 +415,17 @@ def test_a_reproduction_started_on_the_selected_demonstration_follows_it(studio,
 
 
 def test_a_retry_is_shown_under_the_progress_bar(studio):
-    # the figure eight at the defaults comes back slowly from afar on the first rung
+    # six units cannot hold the figure eight: the first rung leaves the path
     studio.demos.load_sample("figure_eight")
+    studio.panel.units.value = 6
     statuses = []
     show = studio.ctx.view.show_progress
     studio.ctx.view.show_progress = lambda *args: (statuses.append(args[1]), show(*args))
     studio.training.start(studio.panel.training_setup())
     wait_until(lambda: studio.state.learned is not None and not studio.training.running,
-               what="training")
+               timeout=60, what="training")
     retried = [s for s in statuses if "Retrying with" in s]
-    assert retried and retried[0].startswith("Training 31 units: step")
-    assert "Retrying with a sigma floor of 0.675 spacings: the model verified, but its " \
-        "starts at DDR 1000 take a median of" in retried[0]
+    assert retried and retried[0].startswith("Training 6 units: step")
+    assert "Retrying with a sigma floor of 0.675 spacings: the model did not verify: " \
+        "demonstration 1 forward leaves the path" in retried[0]
     assert "Trained with a sigma floor of 0.675 spacings" in studio.panel.train_status.content

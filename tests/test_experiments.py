@@ -21,7 +21,14 @@ from app.experiments.sweeps import (
 from app.resources import sample_path
 from ngpca.io import load_demo
 from ngpca.preprocess import extent, prepare
-from ngpca.sequence import E_TH, SequenceSettings, distance_to_path, fit_sequence, rollout
+from ngpca.sequence import (
+    E_TH,
+    SUPPORT,
+    SequenceSettings,
+    distance_to_path,
+    fit_sequence,
+    rollout,
+)
 
 ARM = Arm.load()
 SQUARE = sample_path("square")
@@ -92,11 +99,15 @@ def test_far_start_comes_in_open_loop_then_follows_on_the_arm(square):
         return measured
 
     x0 = path.mean(axis=0) + np.array([0.0, 10.0, 10.0])  # DDR about 95
-    result = rollout(model, x0, 80, plant=step, noise=0.1, rng=np.random.default_rng(1))
-    outside = np.array(outside)
-    k = int(np.argmin(outside))  # the first step inside the reach
-    assert 0 < k < 40 and not outside[k:].any()
-    assert distance_to_path(arm_trajectory(x0, result)[-20:], path).max() < E_TH
+    for support, last_outside in ((None, range(2, 40)), (SUPPORT, [0])):
+        # the paper's completion everywhere comes back over tens of steps out of the arm's
+        # reach; pulled in to the support (the default) the first step is in reach
+        outside.clear()
+        result = rollout(model, x0, 80, plant=step, noise=0.1, rng=np.random.default_rng(1),
+                         support=support)
+        k = int(np.argmin(outside))  # the first step inside the reach
+        assert k in last_outside and not any(outside[k:]), support
+        assert distance_to_path(arm_trajectory(x0, result)[-20:], path).max() < E_TH
 
 
 # -- the closed loop under feedback noise (Fig. 7) ----------------------------------------
@@ -140,9 +151,10 @@ def test_coverage_counts_the_path_points_passed():
 
 
 def test_ddr_sweep_reaches_in_more_steps_from_farther_and_is_reproducible(square):
+    """The paper's completion everywhere (``support=None``): Table 2's trend."""
     model, path = square
     calls = []
-    kwargs = dict(ratios=(2, 10, 100), n_directions=3, n_steps=80, seed=4)
+    kwargs = dict(ratios=(2, 10, 100), n_directions=3, n_steps=80, seed=4, support=None)
     rows = ddr_sweep(model, path, progress=lambda done, total: calls.append((done, total)),
                      **kwargs)
     assert [(r["ddr"], r["noise"]) for r in rows] == [(d, e) for d in (2.0, 10.0, 100.0)
@@ -153,6 +165,12 @@ def test_ddr_sweep_reaches_in_more_steps_from_farther_and_is_reproducible(square
     assert steps[0] < steps[1] < steps[2]  # about log(distance) steps
     assert calls[-1] == (18, 18) and len(calls) == 18
     assert ddr_sweep(model, path, **kwargs) == rows
+
+
+def test_ddr_sweep_with_the_support_comes_straight_back_from_any_distance(square):
+    model, path = square
+    rows = ddr_sweep(model, path, ratios=(2, 100, 1000), n_directions=3, n_steps=80, seed=4)
+    assert all(r["reached"] == 1.0 and r["steps_max"] <= 3 for r in rows if r["noise"] == 0)
 
 
 def test_noise_sweep_rows(square):

@@ -150,6 +150,17 @@ def test_the_far_start_exercises_the_memory_test(trained):
     assert differ
 
 
+@pytest.mark.parametrize("name", list(MODELS))
+def test_the_far_start_exercises_the_pull_to_the_support(trained, name):
+    """The far start's first step is pulled in to the winner's support: the paper's
+    unbounded completion goes elsewhere (so the equivalence above covers the C pull)."""
+    model, X = trained[name]
+    x0 = start_at_ddr(X, 10.0, [1.0, 0.5, 0.3])
+    pulled = rollout(model, x0, 1).positions[1]
+    paper = rollout(model, x0, 1, support=None).positions[1]
+    assert np.linalg.norm(pulled - paper) > 0.1 * np.linalg.norm(paper - x0)
+
+
 def c_complete(exe: Path, P: np.ndarray, known: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """ngpca_complete on every row of ``P`` with masks ``known`` (n, d)."""
     text = "\n".join(" ".join([*(repr(float(v)) for v in p), *(str(int(k)) for k in mask)])

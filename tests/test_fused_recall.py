@@ -11,6 +11,7 @@ from dataclasses import fields
 import numpy as np
 import pytest
 from numpy.testing import assert_array_equal
+from scipy.stats import chi2
 
 from ngpca import NGPCA
 from ngpca.datasets import make_demonstration
@@ -57,6 +58,51 @@ def test_fused_step_equals_the_two_recall_reference(models, window, reverse, sta
             gate_used.add(_memory_failed(reference))
     if window > 2 and start == 2.0:
         assert gate_used == {True, False}  # both branches of the memory test were taken
+
+
+@pytest.mark.parametrize("reverse", [False, True])
+def test_a_point_beyond_the_support_is_completed_from_its_contour(models, reverse):
+    """Far from the path (5 m), the step is the winner's Gaussian conditional mean (eq. 10,
+    closed form) at the point pulled straight towards the unit's centre onto the chi-square
+    99.9 % contour of the known coordinates (scipy's quantile); with ``support=None`` it is
+    the conditional mean at the point itself (eq. 15)."""
+    fitted, X = models
+    model = fitted[2]
+    x0 = X[10] + 5.0 * np.array([1.0, -0.5, 0.3])
+    target, winner = Reproducer(model, x0, reverse).predict()
+    paper, paper_winner = Reproducer(model, x0, reverse, support=None).predict()
+    assert winner == paper_winner
+    c, W, lam, sigma2 = (a[winner] for a in model.recall_parameters())
+    C = (W * lam) @ W.T + sigma2 * (np.eye(6) - W @ W.T)
+    known, free = (slice(3, 6), slice(0, 3)) if reverse else (slice(0, 3), slice(3, 6))
+    gain = C[free, known] @ np.linalg.inv(C[known, known])
+    deviation = x0 - c[known]
+    m2 = deviation @ np.linalg.solve(C[known, known], deviation)
+    limit = chi2.ppf(0.999, 3)
+    assert m2 > 100 * limit
+    pulled = np.sqrt(limit / m2) * deviation
+    np.testing.assert_allclose(target, c[free] + gain @ pulled, rtol=1e-7, atol=1e-9)
+    np.testing.assert_allclose(paper, c[free] + gain @ deviation, rtol=1e-7, atol=1e-9)
+
+
+def test_a_point_inside_the_support_is_completed_as_the_paper_does(models):
+    """On the path every step is eq. 15's, bit for bit."""
+    fitted, X = models
+    for window, model in fitted.items():
+        pulled, paper = Reproducer(model, X[10]), Reproducer(model, X[10], support=None)
+        for _ in range(100):
+            z, winner = pulled.predict()
+            z_paper, winner_paper = paper.predict()
+            assert_array_equal(z, z_paper)
+            assert winner == winner_paper, window
+            pulled.observe(z)
+            paper.observe(z)
+
+
+@pytest.mark.parametrize("support", [0.0, 1.0, -0.5, "high", np.nan, True])
+def test_a_support_that_is_not_a_probability_is_refused(models, support):
+    with pytest.raises(ValueError, match="support must be a probability"):
+        Reproducer(models[0][2], models[1][0], support=support)
 
 
 def _memory_failed(reproducer: Reproducer) -> bool:

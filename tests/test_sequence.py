@@ -84,15 +84,29 @@ def test_far_starts_reach_the_path_within_1_mm_and_follow_it(learned, ratio):
         assert coverage(after, path) > 0.97, (shape, ratio)
 
 
-def test_far_starts_take_more_steps_the_farther_they_start(learned):
-    """Table 2's trend: steps grow with log(DDR) (the paper: 13, 18, 24, 36)."""
+def test_the_papers_far_starts_take_more_steps_the_farther_they_start(learned):
+    """Table 2's trend with the paper's completion everywhere (``support=None``): steps
+    grow with log(DDR) (the paper: 13, 18, 24, 36)."""
     _, model, path = learned
     mean_steps = []
     for ratio in (2, 1000):
-        steps = [steps_to_reach(rollout(model, start_at_ddr(path, ratio, d), 300).positions,
-                                path) for d in DIRECTIONS]
+        steps = [steps_to_reach(rollout(model, start_at_ddr(path, ratio, d), 300,
+                                        support=None).positions, path)
+                 for d in DIRECTIONS]
         mean_steps.append(np.mean(steps))
     assert mean_steps[1] > mean_steps[0] + 5
+
+
+def test_far_starts_pulled_to_the_support_come_back_as_quickly_from_any_distance(learned):
+    """With the default support a point beyond the winner's contour is completed from the
+    contour, so from DDR 1000 (a thousand extents away) the path is reached about as soon
+    as from DDR 2; the paper's completion takes five or more steps longer (above)."""
+    _, model, path = learned
+    for direction in DIRECTIONS:
+        near, far = (steps_to_reach(rollout(model, start_at_ddr(path, ratio, direction),
+                                            300).positions, path) for ratio in (2, 1000))
+        assert far is not None and near is not None
+        assert far <= near + 2 and far <= 6, (direction, near, far)
 
 
 def test_reproduction_keeps_going_round_under_feedback_noise(learned):

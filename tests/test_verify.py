@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ngpca import NGPCA, preprocess
-from ngpca.datasets import make_demonstration, plane_embedding, shape_curve
+from ngpca.datasets import make_demonstration, plane_embedding, shape_curve, true_path
 from ngpca.sequence import (
     SequenceMetadata,
     SequenceSettings,
@@ -19,6 +19,8 @@ from ngpca.sequence import (
     fit_sequence,
     fit_verified,
     rollout,
+    start_at_ddr,
+    steps_to_reach,
     verify,
 )
 from ngpca.sequence.fitting import fit_prepared, preprocessing_of, timed_paths
@@ -120,29 +122,34 @@ def test_a_planted_wrong_branch_is_caught():
                for c in report.checks)
 
 
-def test_distant_starts_that_crawl_back_are_caught():
-    # 24 long units at the default floor: the starts at DDR 2 and 10 all come back, but
-    # from DDR 1000 each step contracts so little that they need far more than Table 2's 36
-    # (slow is not wrong: the model still verifies, with a note)
-    report = verify(fit_sequence(EIGHT, n_units=24), [EIGHT])
-    assert report.passed and report.far_returned == report.far_total
-    assert report.approach_steps > APPROACH_STEPS and report.approach_slow
+def test_distant_starts_that_crawl_back_fail_the_verification():
+    check = DirectionCheck(0, False, True, 1.0, 0.0, 0.001, 8.0, 8.0, "")
+    report = VerificationReport((check,), 22, 22, approach_steps=52.0)
+    assert report.approach_slow and not report.passed
     assert report.summary().startswith(
-        f"Verified: follows the demonstration forward and reversed from "
-        f"{report.on_path_total} starts on the path; 22/22 far starts return; "
-        f"starts at DDR 1000 take a median of {report.approach_steps:g} steps to come back "
-        f"(the paper's Table 2: 36).")
+        "Not verified: starts at DDR 1000 take a median of 52 steps to come back (the paper's "
+        "Table 2: 36).")
+    assert VerificationReport((check,), 22, 22, approach_steps=36.0).passed
 
 
-def test_the_ladder_raises_the_floor_for_distant_starts_that_crawl_back():
-    # a steady square (no speed profile to lose) on 20 long units: 52 steps from DDR 1000
+def test_long_units_no_longer_make_distant_starts_crawl_back():
+    # 24 long units on the eight and 20 on a square at 4 mm: with the paper's completion
+    # everywhere each step from DDR 1000 contracts so little that the starts need far more
+    # than Table 2's 36 (seen: 52 on the square); pulled in to the support they are back in a
+    # step or two, and the square verifies as trained
+    model = fit_sequence(EIGHT, n_units=24)
+    report = verify(model, [EIGHT])
+    assert report.passed and report.approach_steps <= 3, report.lines()
+    directions = far_directions(3)
+    path = true_path("figure_eight")
+    paper = [steps_to_reach(rollout(model, start_at_ddr(path, 1000.0, d), 200,
+                                    support=None).positions, path, 0.003)
+             for d in directions]
+    assert np.median([np.inf if n is None else n for n in paper]) > APPROACH_STEPS
     _, square, _ = make_demonstration("square", seed=31, noise=0.004)
     model, report = fit_verified([square], n_units=20)
-    assert report.passed, report.lines()
-    assert report.attempt.startswith("a sigma floor of 0.675 spacings")
-    assert "twice the units" not in report.attempt  # only floors once a model verified
-    assert report.approach_steps <= APPROACH_STEPS and not report.approach_slow
-    assert SequenceMetadata.from_dict(model.metadata_).sigma_floor >= 0.75
+    assert report.passed and report.attempt == "", report.lines()
+    assert report.approach_steps <= 3
 
 
 def circle_track(n=400, radius=0.05):
@@ -208,46 +215,18 @@ def test_the_compiled_tracker_places_points_as_the_numpy_reference_does(seed, n,
         np.testing.assert_array_equal(got, expected)
 
 
-def report_with_speed(correlation):
-    check = DirectionCheck(0, False, True, 1.0, 0.0, 0.001, 8.0, 8.0, "", correlation)
-    return VerificationReport((check,), 8, 8, 20.0)
-
-
-def test_the_timing_guard_refuses_a_model_that_loses_the_speed_profile():
-    first = report_with_speed(0.85)
-    assert report_with_speed(0.84).timing_kept(first)
-    assert not report_with_speed(0.78).timing_kept(first)
-    assert report_with_speed(float("nan")).timing_kept(first)  # a steady speed: no profile
-    assert report_with_speed(1.0).timing_kept(report_with_speed(1.0))
-
-
-def test_the_timing_guard_allows_the_sampling_error_of_a_correlation_over_the_stretches():
-    # one standard error of Fisher's atanh(r) over 40 stretches: tanh(atanh(r) - 1/sqrt(37))
-    # is 0.9861 below r = 0.99 and 0.7197 below r = 0.79 (a noisy profile)
-    assert report_with_speed(0.987).timing_kept(report_with_speed(0.99))
-    assert not report_with_speed(0.985).timing_kept(report_with_speed(0.99))
-    assert report_with_speed(0.725).timing_kept(report_with_speed(0.79))
-    assert not report_with_speed(0.715).timing_kept(report_with_speed(0.79))
-
-
-def test_the_ladder_takes_a_quicker_floor_rung_that_keeps_the_speed_profile():
-    # speed varying 4x with the slowest at the corners: the floor rungs bring distant starts
-    # back sooner and, with paced steps, keep the corners' slowing down, so the ladder climbs
+def test_a_demonstration_slowing_at_its_corners_verifies_as_trained_with_its_timing():
+    # speed varying 4x with the slowest at the corners, at 4 mm: paced steps keep the
+    # corners' slowing down, and the first rung verifies (no floor rung blurs the profile)
     t, X, _ = make_demonstration("square", noise=0.004, seed=41, speed_ratio=4.0,
                                  speed_cycles=4)
     model, report = fit_verified([X], times=[t])
-    assert report.passed and "a sigma floor of 0.675 spacings" in report.attempt
-    assert not report.approach_slow
-    first = verify(fit_sequence(X, t=t), [X], [t])
-    assert first.approach_slow and report.timing_kept(first)
-    # with one duration per unit the same model would lose the timing (the guard's refusal)
-    old = copy.deepcopy(model)
-    old.metadata_ = {**old.metadata_, "step_paces": [], "reverse_step_paces": []}
-    assert not verify(old, [X], [t]).timing_kept(first)
+    assert report.passed and report.attempt == "", report.lines()
+    assert report.speed_correlation > 0.9
 
 
 def test_a_floor_rung_never_lowers_the_floor():
-    _, floor_rung, _ = LADDER[1]
+    _, floor_rung = LADDER[1]
     settings, params = floor_rung(SequenceSettings(sigma_floor=1.2), {"min_variance": 1e-6,
                                                                       "n_units": 9}, {})
     assert settings.sigma_floor == 1.2 and params == {"n_units": 9}
@@ -289,24 +268,21 @@ def test_an_unverifiable_model_is_saved_marked_with_the_reason():
 
 
 def test_the_ladder_retries_until_a_rung_verifies():
-    # 8 units cannot hold the figure eight; the ladder climbs until a model verifies
-    first = verify(fit_sequence(EIGHT, n_units=8, n_iter=6000), [EIGHT])
+    # 6 units cannot hold the figure eight; the ladder climbs until a model verifies
+    first = verify(fit_sequence(EIGHT, n_units=6, n_iter=6000), [EIGHT])
     assert not first.passed
     retries = []
-    model, report = fit_verified([EIGHT], n_units=8, n_iter=6000,
+    model, report = fit_verified([EIGHT], n_units=6, n_iter=6000,
                                  on_retry=lambda rung, why: retries.append((rung, why)))
     assert report.passed
-    # each rung climbed was announced with why the last model was not kept (after the model
-    # kept, floor rungs may be tried for a quicker approach and not kept)
-    climbed = report.attempt.split(", ")
-    assert [rung for rung, _ in retries][: len(climbed)] == climbed
-    assert all(rung.startswith("a sigma floor") for rung, _ in retries[len(climbed):])
-    assert retries[0][1].startswith("the model did not verify: ")
+    # each rung climbed was announced with why the last model did not verify, and the
+    # climbing stopped at the first model that did
+    assert [rung for rung, _ in retries] == report.attempt.split(", ")
+    assert all(why.startswith("the model did not verify: ") for _, why in retries)
     assert retries[0][1].endswith(first.problems[0])
-    # the rungs up to twice the units, longer windows if need be, then (a verified model's
-    # approach being slow) only floor rungs, which keep the speed profile
-    assert report.attempt.startswith(", ".join(name for name, _, _ in LADDER[1:4]))
-    assert (model.n_units, model.n_iter) == (16, 12000)
+    # the rungs up to twice the units, longer windows if need be
+    assert report.attempt.startswith(", ".join(name for name, _ in LADDER[1:4]))
+    assert (model.n_units, model.n_iter) == (12, 12000)
     meta = SequenceMetadata.from_dict(model.metadata_)
     assert meta.window == (6 if "windows two points longer" in report.attempt else 4)
     floors = [float(name.split()[4]) for name in report.attempt.split(", ")
@@ -422,4 +398,4 @@ def test_small_noisy_shapes_verify_as_trained_once_their_steps_stay_above_the_no
                 paths, times, spacing = timed_paths([X], SequenceSettings().preprocessing, [t])
                 model = fit_prepared(paths, times, spacing)
                 verified[floor] += verify_prepared(model, paths, times, spacing).passed
-    assert verified[default] >= 4 and verified[0.0] <= 1
+    assert verified[default] >= 5 and verified[0.0] <= 3

@@ -48,6 +48,7 @@ from ngpca.io import atomic_write_bytes, check_output, load_demo
 from ngpca.preprocess import extent
 from ngpca.sequence import (
     E_TH,
+    SUPPORT,
     Rollout,
     coverage,
     distance_to_path,
@@ -91,13 +92,17 @@ def unit_directions(n: int, dim: int, rng: np.random.Generator) -> np.ndarray:
 
 def ddr_sweep(model: NGPCA, path, ratios: Sequence[float] = (2, 10, 100, 1000),
               n_directions: int = 8, noise: float = 0.1, arm: Arm | None = None, seed: int = 0,
-              n_steps: int = 300, progress: Progress | None = None) -> list[dict]:
+              n_steps: int = 300, progress: Progress | None = None,
+              support: float | None = SUPPORT) -> list[dict]:
     """Table 2 / Fig. 9: steps to reach the path from far starts, noiseless and noisy.
 
     For every ratio, ``n_directions`` start points at that DDR (eq. 20) in random directions
     (the same for every ratio, fixed by ``seed``) are reproduced forward for ``n_steps``
     steps, without feedback noise (the paper's ``n``) and with ``e = noise`` (``n10``,
-    eq. 18). A start reaches the path when the arm comes within E_th of it (eq. 19).
+    eq. 18). A start reaches the path when the arm comes within E_th of it (eq. 19). With
+    the reproduction's ``support`` (the default) a far start comes straight back, in a step
+    or two from any DDR; ``support=None`` is the paper's completion everywhere, whose steps
+    grow with the distance as Table 2's.
 
     Parameters
     ----------
@@ -117,6 +122,8 @@ def ddr_sweep(model: NGPCA, path, ratios: Sequence[float] = (2, 10, 100, 1000),
     n_steps : int
     progress : callable, optional
         ``progress(done, total)`` after every reproduction.
+    support : float or None
+        :class:`~ngpca.sequence.Reproducer`'s.
 
     Returns
     -------
@@ -137,7 +144,8 @@ def ddr_sweep(model: NGPCA, path, ratios: Sequence[float] = (2, 10, 100, 1000),
                 x0 = start_at_ddr(path, ratio, direction)
                 plant = None if arm is None else _CountingPlant(arm)
                 result = rollout(model, x0, n_steps, plant=plant, noise=e,
-                                 rng=np.random.default_rng([seed, 1, i, k, j]))
+                                 rng=np.random.default_rng([seed, 1, i, k, j]),
+                                 support=support)
                 steps.append(steps_to_reach(arm_trajectory(x0, result), path))
                 outside.append(0 if plant is None else plant.steps_outside)
                 done += 1

@@ -304,6 +304,11 @@ class StudioPanel:
                                          hint="The start DDR on a log scale (moves the box "
                                               "above).")
         self.start_dir = gui.add_vector3("Start direction", (1.0, 0.0, 1.0), step=0.1)
+        self.straight_back = gui.add_checkbox(
+            "Come straight back", True,
+            hint="On: a point beyond a unit's 99.9 % region is completed from the region's "
+                 "edge, so a far start comes back in a step or two. Off: the paper's "
+                 "completion everywhere (its Table 2: 13 to 36 steps from DDR 2 to 1000).")
         self.speed = gui.add_slider("Speed (× real time)", 0.25, 4.0, 0.25, 1.0,
                                     hint="1: each step moves at the speed the "
                                          "demonstration had there.")
@@ -354,6 +359,12 @@ class StudioPanel:
             far = self.start_from.value == START_FROM[0]
             self.ddr.disabled = self.ddr_slider.disabled = self.start_dir.disabled = not far
             start_changed(event)
+
+        @self.straight_back.on_update
+        def _(event: viser.GuiEvent) -> None:
+            if event.client is not None:
+                playback.set_straight_back(bool(self.straight_back.value))
+                playback.reset(event.client, keep_playing=True)
 
         for handle in (self.direction, self.start_dir):
             handle.on_update(start_changed)

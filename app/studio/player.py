@@ -5,7 +5,8 @@ one (eq. 15, 16-17 or 21) and the arm is commanded there through
 :class:`~app.arm.plant.ReachAwarePlant`: while the point lies outside the arm's reach - a start far
 from the learned path, large DDR (eq. 20) - the loop is open and the point itself is fed
 back; inside the reach the loop closes through IK, the feedback error of eq. 18 and forward
-kinematics.
+kinematics. With the reproduction's support (the default) a far start's first step already
+lands by the path; with the paper's completion everywhere it comes back over tens of steps.
 
 Eq. 18 perturbs only the feedback: the arm goes to the commanded point. The reproduced path
 (the trail) and its distance to the learned path (eq. 19) are therefore measured on the start
@@ -22,7 +23,7 @@ import numpy as np
 
 from app.arm.plant import ReachAwarePlant
 from ngpca import NGPCA
-from ngpca.sequence import E_TH, SAMPLE_PERIOD, Reproducer, distance_to_path
+from ngpca.sequence import E_TH, SAMPLE_PERIOD, SUPPORT, Reproducer, distance_to_path
 
 KEEP = 5000  # positions of a reproduction kept for the trail
 
@@ -73,6 +74,10 @@ class Player:
     offset : array-like, shape (3,), optional
         ``P_d`` of eq. 13: the motion is reproduced moved by this translation (``paths`` and
         ``start`` are then the moved ones).
+    support : float or None
+        :class:`~ngpca.sequence.reproduce.Reproducer`'s: a point beyond the winner's
+        chi-square contour is completed from the contour (a far start comes straight back);
+        ``None`` for the paper's completion everywhere.
 
     Attributes
     ----------
@@ -98,7 +103,8 @@ class Player:
     """
 
     def __init__(self, model: NGPCA, paths: Sequence[np.ndarray], plant: ReachAwarePlant,
-                 start, reverse: bool = False, noise: float = 0.0, rng=None, offset=None):
+                 start, reverse: bool = False, noise: float = 0.0, rng=None, offset=None,
+                 support: float | None = SUPPORT):
         self.model = model
         self.paths = list(paths)
         self.plant = plant
@@ -106,7 +112,8 @@ class Player:
         self.noise = noise
         self.rng = np.random.default_rng(rng)
         start = np.asarray(start, dtype=float)
-        self._reproducer = Reproducer(model, start, self.reverse, offset=offset)
+        self._reproducer = Reproducer(model, start, self.reverse, offset=offset,
+                                      support=support)
         self.positions: deque[np.ndarray] = deque([start.copy()], maxlen=KEEP)
         self.steps = 0
         self.last_duration = SAMPLE_PERIOD

@@ -42,11 +42,11 @@ from .patterns import (
     window_of,
     windows,
 )
-from .reproduce import Plant, Reproducer, Rollout, identity_plant, next_point, rollout
+from .reproduce import SUPPORT, Plant, Reproducer, Rollout, identity_plant, next_point, rollout
 from .verify import VerificationReport, fit_verified, verify
 
 __all__ = [
-    "E_TH", "SAMPLE_PERIOD", "SEQUENCE_DEFAULTS", "Plant", "Reproducer", "Rollout",
+    "E_TH", "SAMPLE_PERIOD", "SEQUENCE_DEFAULTS", "SUPPORT", "Plant", "Reproducer", "Rollout",
     "SequenceMetadata",
     "SequenceSettings", "Snapshots", "VerificationReport", "capacity", "carried_paths",
     "carried_snapshots", "coverage", "ddr", "distance_to_path", "fit_demonstrations",

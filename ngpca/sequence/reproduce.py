@@ -19,7 +19,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from .._validation import as_points, non_negative_float, positive_int
+from .._validation import as_points, finite_float, non_negative_float, positive_int
 from ..limits import MAX_STEPS
 from ..model import NGPCA
 from .metadata import SequenceMetadata
@@ -33,6 +33,9 @@ Plant = Callable[[np.ndarray, float, np.random.Generator], np.ndarray]
 #: start, where no speed was shown) takes at most two demonstrated steps' time, so the
 #: approach keeps about the pace of steps it had with one duration per unit.
 MIN_STEP, MAX_STEP = 0.25, 2.0
+#: The default ``support`` of :class:`Reproducer`: a step from a point beyond the winner's
+#: 99.9 % contour completes the point pulled in to that contour.
+SUPPORT = 0.999
 
 
 def identity_plant(target: np.ndarray, noise: float = 0.0, rng=None) -> np.ndarray:
@@ -60,6 +63,18 @@ class Reproducer:
     completes the whole window from the current point alone (the same model, another
     ``M``, eq. 9).
 
+    A unit's completion (eq. 10) is a linear regression learned inside the unit; far outside
+    it (a start at a large DDR) the regression extrapolates, and the winner is the unit
+    whose principal axis the far point lies nearest, which carries most of the distance
+    into the next step: the paper's steps grow with the distance (Table 2), and on 4 mm
+    circles 10 cm across from DDR 1000 a seed took anywhere from 13 to 63 steps. With
+    ``support``, a point whose squared Mahalanobis distance to the winner (over the known
+    coordinates, eq. 8 less the unit's log term) exceeds the chi-square quantile
+    ``support`` is completed as if it lay on that contour, pulled straight towards the
+    unit's centre (:func:`ngpca._kernel.pull_in`): the model predicts no farther than
+    its data reach, and a far start comes to the path in a step or two. Inside the
+    contour, where every on-path step lies, the completion is eq. 15's.
+
     Parameters
     ----------
     model : NGPCA
@@ -74,10 +89,15 @@ class Reproducer:
     offset : array-like, shape (D,), optional
         ``P_d`` of eq. 13: where the plant's frame lies in the model's (zero by default).
         ``x0``, :meth:`observe` and :meth:`predict` are in the plant's frame.
+    support : float or None
+        Probability in (0, 1) of the chi-square contour beyond which a point is pulled in
+        (with as many degrees of freedom as known coordinates); ``None`` for the paper's
+        completion everywhere.
     """
 
     def __init__(self, model: NGPCA, x0, reverse: bool = False,
-                 memory_threshold: float | None = None, offset=None):
+                 memory_threshold: float | None = None, offset=None,
+                 support: float | None = SUPPORT):
         self.model = model
         self.point = point_dim(model)
         self.offset = as_offset(offset, self.point)
@@ -97,8 +117,12 @@ class Reproducer:
             self._recall_current = model.recall(np.eye(d)[:, np.r_[0:current.start,
                                                                     current.stop:d]])
             if memory_threshold is None:
-                memory_threshold = _memory_quantile((self.window - 2) * D)
+                memory_threshold = chi2_quantile((self.window - 2) * D)
         self.memory_threshold = memory_threshold
+        self.support = None if support is None else _probability(support, "support")
+        self.limit, self.limit_current = (
+            (np.inf, np.inf) if support is None
+            else (chi2_quantile(d - M.shape[1], support), chi2_quantile(D, support)))
         self._durations, self._paces = _timing(meta, len(model.centers_), self.reverse)
         self.min_step = MIN_STEP * (meta.spacing or 0.0)
         self.max_step = MAX_STEP * (meta.spacing or 0.0)
@@ -106,6 +130,7 @@ class Reproducer:
 
         self._complete_gated = _kernel.complete_gated
         self._rollout_steps = _kernel.rollout_steps
+        self._pull_in = _kernel.pull_in
         self.reset(x0)
 
     def reset(self, x0) -> None:
@@ -127,11 +152,14 @@ class Reproducer:
             z, winner = self._complete_gated(
                 self._p, self._recall.packed, self.point, self._recall_current.packed,
                 self._p.shape[0] - self.point, self._current_slice.start,
-                self._current_slice.stop, self.memory_threshold)
+                self._current_slice.stop, self.memory_threshold, self.limit,
+                self.limit_current)
             if winner < 0:
                 raise ValueError("the observed positions must be finite")
         else:
-            z, winner = self._recall.complete_one(self._p)
+            z, winner, energy = self._recall.complete_one_with_energy(self._p)
+            self._pull_in(z, self._recall.packed, len(z), self.point, winner, energy,
+                          self.limit)
         self._last_step = (self.recent[-1], z[self._free_slice])
         return z[self._free_slice] + self.offset, winner
 
@@ -166,9 +194,9 @@ class Reproducer:
         if self.window > 2:
             current = (self._recall_current.packed, self._p.shape[0] - D,
                        self._current_slice.start, self._current_slice.stop,
-                       float(self.memory_threshold))
+                       float(self.memory_threshold), self.limit, self.limit_current)
         else:
-            current = (np.empty(0), 0, 0, 0, 0.0)
+            current = (np.empty(0), 0, 0, 0, 0.0, self.limit, np.inf)
         before = self.recent[-1]
         done = self._rollout_steps(
             self._p, self._recall.packed, D, *current, self._known_slice.start,
@@ -185,21 +213,27 @@ class Reproducer:
         return targets, positions, winners
 
     def predict_reference(self) -> tuple[np.ndarray, int]:
-        """:meth:`predict` with two separate recalls and the memory test in Python (the
-        reference the compiled step is tested against)."""
+        """:meth:`predict` with two separate recalls, the memory test and the pull to the
+        support in Python (the reference the compiled step is tested against)."""
         memory = list(self.recent)
         if self.reverse:
             memory.reverse()  # newest first: they come later in the demonstrated order
         p = np.zeros_like(self._p)
         p[self._known_slice] = np.concatenate(memory)
-        z, winner, energy = self._recall.complete_one_with_energy(p)
+        recall, limit = self._recall, self.limit
+        z, winner, energy = recall.complete_one_with_energy(p)
         if self.window > 2:
             p_current = np.zeros_like(p)
             p_current[self._current_slice] = p[self._current_slice]
             z_current, winner_current, energy_current = (
                 self._recall_current.complete_one_with_energy(p_current))
             if not energy - energy_current <= self.memory_threshold:
-                z, winner = z_current, winner_current
+                z, winner, energy = z_current, winner_current, energy_current
+                recall, limit = self._recall_current, self.limit_current
+        excess = energy - recall.log_terms[winner]
+        if excess > limit:
+            center = recall.centers[winner]
+            z = center + np.sqrt(limit / excess) * (z - center)
         self._last_step = (self.recent[-1], z[self._free_slice])
         return z[self._free_slice] + self.offset, winner
 
@@ -248,13 +282,22 @@ class Reproducer:
             self._p[known.stop - D : known.stop] = x
 
 
-@lru_cache(maxsize=16)
-def _memory_quantile(dof: int) -> float:
-    """The 99.9 % quantile of chi-square with ``dof`` degrees of freedom: the default
-    ``memory_threshold`` of :class:`Reproducer` (kept: scipy's quantile costs 0.1 ms)."""
+@lru_cache(maxsize=64)
+def chi2_quantile(dof: int, probability: float = 0.999) -> float:
+    """The ``probability`` quantile of chi-square with ``dof`` degrees of freedom: the
+    default ``memory_threshold`` of :class:`Reproducer` (99.9 %) and its support's limits
+    (kept: scipy's quantile costs 0.1 ms)."""
     from scipy.stats import chi2
 
-    return float(chi2.ppf(0.999, dof))
+    return float(chi2.ppf(probability, dof))
+
+
+def _probability(value, name: str) -> float:
+    """``value`` as a float strictly between 0 and 1; ``ValueError`` naming ``name`` if not."""
+    expected = "a probability strictly between 0 and 1, or None"
+    if not 0.0 < finite_float(value, name, expected) < 1.0:
+        raise ValueError(f"{name} must be {expected}; got {value!r}")
+    return float(value)
 
 
 def _timing(meta: SequenceMetadata, m: int, reverse: bool
@@ -334,7 +377,8 @@ class Rollout:
 
 
 def rollout(model: NGPCA, x0, n_steps: int, reverse: bool = False, plant: Plant | None = None,
-            noise: float = 0.0, rng=None, offset=None) -> Rollout:
+            noise: float = 0.0, rng=None, offset=None, support: float | None = SUPPORT
+            ) -> Rollout:
     """Reproduce the learned sequence in a closed loop (Fig. 2).
 
     At every step the model predicts the next point (eq. 15), the ``plant`` moves there and
@@ -357,6 +401,9 @@ def rollout(model: NGPCA, x0, n_steps: int, reverse: bool = False, plant: Plant 
     offset : array-like, shape (D,), optional
         ``P_d`` of eq. 13: reproduce the motion moved by this translation; ``x0``, the plant
         and the returned points are in the moved frame.
+    support : float or None
+        :class:`Reproducer`'s: a point beyond the winner's chi-square ``support`` contour is
+        completed from that contour; ``None`` for the paper's completion everywhere.
 
     Returns
     -------
@@ -368,7 +415,7 @@ def rollout(model: NGPCA, x0, n_steps: int, reverse: bool = False, plant: Plant 
     if rng is not None and not isinstance(rng, np.random.Generator):
         positive_int(rng, "rng (a seed)", minimum=0)
     rng = np.random.default_rng(rng)
-    reproducer = Reproducer(model, x0, reverse, offset=offset)
+    reproducer = Reproducer(model, x0, reverse, offset=offset, support=support)
     D = reproducer.point
     positions = np.empty((n_steps + 1, D))
     positions[0] = reproducer.recent[-1] + reproducer.offset

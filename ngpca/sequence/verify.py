@@ -66,23 +66,17 @@ REST_STEPS, REST_WANDER = 10, 1.0
 ON_PATH_EVERY, ON_PATH_STEPS, MOVES_ON = 1.0, 20, 5.0
 #: The approach check: starts at this DDR (eq. 20) in the ``FAR_DIRECTIONS`` must reach the
 #: path (eq. 19) and follow it in a median of at most ``APPROACH_STEPS`` steps, the paper's
-#: Table 2 (36 at DDR 1000). Far from the path the winner's affine map contracts by about
-#: ``(lambda - sigma^2) / (lambda + (k - 1) sigma^2)`` per step along its principal
-#: direction, so a few long thin units make every distant start crawl back.
+#: Table 2 (36 at DDR 1000). With the paper's completion everywhere the winner's affine map
+#: contracts by about ``(lambda - sigma^2) / (lambda + (k - 1) sigma^2)`` per step along its
+#: principal direction far from the path, so a few long thin units made every distant start
+#: crawl back; the reproduction's support (:class:`~ngpca.sequence.Reproducer`) brings them
+#: back in a step or two, and a model whose distant starts mostly do not come back fails.
 APPROACH_RATIO, APPROACH_STEPS = 1000.0, 36
 #: The speed profile is compared over this many stretches of equal length along the path ...
 SPEED_STRETCHES = 40
 #: ... where the demonstrated speed varies (its coefficient of variation over the stretches
 #: at least this; a steady speed has no profile to follow).
 SPEED_VARIES = 0.2
-#: :func:`fit_verified` climbs on for a faster approach only to a model whose speed profile
-#: correlates with the demonstration's no worse than the first verified model's, within the
-#: sampling error of a correlation over ``SPEED_STRETCHES`` stretches: Fisher's
-#: ``atanh(r)`` has a standard error of ``1 / sqrt(n - 3)``, and the margin is one of it.
-#: The timing the person showed comes before the approach from afar. In correlation the
-#: margin is 0.004 at r = 0.99 and 0.07 at r = 0.8, where the profile is mostly noise.
-SPEED_MARGIN = 1.0 / np.sqrt(SPEED_STRETCHES - 3)
-_MOST_CORRELATED = 1.0 - 1e-12  # atanh(1) is inf
 
 
 @dataclass(frozen=True)
@@ -170,10 +164,10 @@ class VerificationReport:
 
     @property
     def passed(self) -> bool:
-        """Every direction check passed, every start on the path moved on and every far
-        start came back."""
+        """Every direction check passed, every start on the path moved on, every far start
+        came back and the distant ones did so within ``APPROACH_STEPS`` (median)."""
         return (all(not c.problem for c in self.checks) and not self.stalls
-                and self.far_returned == self.far_total)
+                and self.far_returned == self.far_total and not self.approach_slow)
 
     @property
     def problems(self) -> list[str]:
@@ -186,6 +180,10 @@ class VerificationReport:
         if self.far_returned < self.far_total:
             problems.append(f"{self.far_total - self.far_returned} of {self.far_total} "
                             f"far starts did not come back to the path")
+        if self.approach_slow:
+            problems.append(f"starts at DDR {APPROACH_RATIO:g} take a median of "
+                            f"{self.approach_steps:g} steps to come back (the paper's Table 2: "
+                            f"{APPROACH_STEPS})")
         return problems
 
     @property
@@ -194,25 +192,6 @@ class VerificationReport:
         measured = [c.speed_correlation for c in self.checks
                     if np.isfinite(c.speed_correlation)]
         return min(measured) if measured else float("nan")
-
-    def timing_kept(self, other: VerificationReport) -> bool:
-        """Whether this model's speed profile follows the demonstration's at most
-        ``SPEED_MARGIN`` (in Fisher's ``atanh`` of the correlation) worse than ``other``'s
-        does (or either has none)."""
-        mine, theirs = self.speed_correlation, other.speed_correlation
-        if not (np.isfinite(mine) and np.isfinite(theirs)):
-            return True
-        fisher = np.arctanh(np.clip([mine, theirs], -_MOST_CORRELATED, _MOST_CORRELATED))
-        return bool(fisher[0] >= fisher[1] - SPEED_MARGIN)
-
-    @property
-    def approach_note(self) -> str:
-        """When the approach is slow: how slow, in one plain sentence (else empty). Slow is
-        not wrong: :func:`fit_verified` climbs on for it, but keeps a model that passed."""
-        if not self.approach_slow:
-            return ""
-        return (f"starts at DDR {APPROACH_RATIO:g} take a median of {self.approach_steps:g} "
-                f"steps to come back (the paper's Table 2: {APPROACH_STEPS})")
 
     def summary(self) -> str:
         """One line: verified or not, why, and the timing."""
@@ -224,8 +203,6 @@ class VerificationReport:
                     + (f" from {self.on_path_total} starts on the path"
                        if self.on_path_total else "")
                     + f"; {self.far_returned}/{self.far_total} far starts return")
-            if self.approach_note:
-                text += f"; {self.approach_note}"
         else:
             text = "Not verified: " + "; ".join(self.problems)
             if self.shared:
@@ -659,65 +636,38 @@ def _floor(sigma_floor: float) -> Callable:
 
 
 #: What :func:`fit_verified` tries, in order, until the model verifies, each rung on top of the
-#: one before: the settings as given, sigma floors of 0.675 and 0.75 spacings (far starts that
-#: crawl back or do not come back: the contraction per step far away falls as sigma grows
-#: against the longest units' lambda), twice the units and steps (a long or complicated path),
-#: windows two points longer (a longer memory for crossings), floors of 0.825 and 0.9 spacings
-#: (a trefoil at 4 mm of noise came back from DDR 1000 in 30-37 steps at 0.825, 47-52 at 0.75,
-#: and took another branch at 0.9). A floor never goes down from the settings as given. The
-#: third entry says whether a rung is for a slow approach too: once a model has verified, only
-#: those are climbed. More units or longer windows change what the model learns of the path
-#: itself, and a model that verified against its noisy demonstration could then merge branches
-#: the first kept apart (at 4 mm of noise, twice the units merged an out-and-back's two legs).
-LADDER: tuple[tuple[str, Callable, bool], ...] = (
-    ("the settings as given", lambda settings, params, auto: (settings, params), True),
-    ("a sigma floor of 0.675 spacings", _floor(0.675), True),
-    ("a sigma floor of 0.75 spacings", _floor(0.75), True),
-    ("twice the units", _more_units, False),
+#: one before: the settings as given, sigma floors of 0.675 and 0.75 spacings (a wider floor
+#: makes each unit's completion pull harder towards its path), twice the units and steps (a
+#: long or complicated path), windows two points longer (a longer memory for crossings),
+#: floors of 0.825 and 0.9 spacings (a trefoil at 4 mm of noise took another branch at 0.9).
+#: A floor never goes down from the settings as given.
+LADDER: tuple[tuple[str, Callable], ...] = (
+    ("the settings as given", lambda settings, params, auto: (settings, params)),
+    ("a sigma floor of 0.675 spacings", _floor(0.675)),
+    ("a sigma floor of 0.75 spacings", _floor(0.75)),
+    ("twice the units", _more_units),
     ("windows two points longer",
-     lambda settings, params, auto: (replace(settings, window=settings.window + 2), params),
-     False),
-    ("a sigma floor of 0.825 spacings", _floor(0.825), True),
-    ("a sigma floor of 0.9 spacings", _floor(0.9), True),
+     lambda settings, params, auto: (replace(settings, window=settings.window + 2), params)),
+    ("a sigma floor of 0.825 spacings", _floor(0.825)),
+    ("a sigma floor of 0.9 spacings", _floor(0.9)),
 )
-
-
-def _quicker(report: VerificationReport, other: VerificationReport) -> bool:
-    """Whether ``report``'s distant starts come back in fewer steps than ``other``'s."""
-    mine = np.inf if report.approach_steps is None else report.approach_steps
-    theirs = np.inf if other.approach_steps is None else other.approach_steps
-    return mine < theirs
-
-
-def _why_climbed(report: VerificationReport, kept: bool) -> str:
-    """Why :func:`fit_verified` trains another rung after ``report``'s model, in plain
-    words."""
-    if not report.passed:
-        return f"the model did not verify: {report.problems[0]}"
-    if not kept:
-        return "the model lost the demonstrated speed profile"
-    return f"the model verified, but its {report.approach_note}"
 
 
 def fit_verified(demos: Sequence, settings: SequenceSettings | None = None,
                  callback=None, names: Sequence[str] = (), times: Sequence = (),
                  labels: Sequence[str] = (), on_retry=None,
                  **params) -> tuple[NGPCA, VerificationReport]:
-    """Train, verify, and climb :data:`LADDER` until the model verifies and its distant
-    starts come back within ``APPROACH_STEPS``, with its speed profile kept (no worse than
-    the first verified model's beyond the sampling error of the correlation,
-    :meth:`VerificationReport.timing_kept`).
+    """Train, verify, and climb :data:`LADDER` until the model verifies.
 
     Parameters are those of :func:`~ngpca.sequence.fitting.fit_demonstrations` (``settings``
     None: :class:`SequenceSettings`'s defaults), and ``labels``: how the report names the
     demonstrations (default ``names``). Demonstrations that run together the same way
     (:func:`~ngpca.sequence.overlap.shared_stretches`) are named in the report. A training
     stopped by ``callback`` is verified as it is, without retries. ``on_retry(rung, why)``,
-    if given, is called before each rung after the first with the rung's name and why the
-    last model was not kept, both plain text (what a progress display shows). When no rung is
-    verified, quick to come back and timed as well, the verified model with the quickest
-    approach among those that keep the timing is returned; when no rung verifies, the first
-    rung's model (the settings the user chose), marked unverified.
+    if given, is called before each rung after the first with the rung's name and the last
+    model's first problem, both plain text (what a progress display shows). When no rung
+    verifies, the first rung's model (the settings the user chose) is returned, marked
+    unverified.
 
     Returns
     -------
@@ -731,13 +681,11 @@ def fit_verified(demos: Sequence, settings: SequenceSettings | None = None,
             "most_units": max(1, sum(len(Y) - settings.window + 1 for Y in paths) // 2)}
     shared = tuple(stretch.describe(labels or names) for stretch in
                    shared_stretches(paths, spacing, settings.window))
-    first = first_verified = quickest = None
+    first = None
     rung_settings, rung_params = settings, dict(params)
     climbed: list[str] = []
     why = ""
-    for name, rung, for_approach in LADDER:
-        if first_verified is not None and not for_approach:
-            continue
+    for name, rung in LADDER:
         stopped = []
 
         def watch(step, model, _stopped=stopped):
@@ -756,16 +704,11 @@ def fit_verified(demos: Sequence, settings: SequenceSettings | None = None,
         report = replace(report, attempt=", ".join(climbed[1:]), shared=shared)
         if first is None:
             first = (model, report)
-        if report.passed and first_verified is None:
-            first_verified = (model, report)
-        kept = report.passed and report.timing_kept(first_verified[1])
-        if kept and (quickest is None or _quicker(report, quickest[1])):
-            quickest = (model, report)
-        if stopped or (kept and not report.approach_slow):
+        if stopped or report.passed:
             break
-        why = _why_climbed(report, kept)
+        why = f"the model did not verify: {report.problems[0]}"
     else:
-        model, report = quickest or first
+        model, report = first
     meta = SequenceMetadata.from_dict(model.metadata_)
     model.metadata_ = replace(meta, verified=report.passed,
                               verification=report.summary()).to_dict()

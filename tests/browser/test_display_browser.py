@@ -78,6 +78,9 @@ def test_the_ddr_box_shows_and_takes_the_ddr(page, studio):
 
 def test_dragging_the_arm_and_retraining_clear_the_old_reproduction(page, studio):
     train_in_browser(page, studio)
+    # the paper's completion: the far start stays out of reach for many steps
+    page.get_by_label("Come straight back", exact=True).uncheck()
+    wait_until(lambda: studio.playback.support is None, what="the paper's completion")
     box = page.get_by_label("Start DDR", exact=True)
     box.fill("5")  # beyond the arm's reach, but the stretched arm stays in view
     box.press("Enter")

@@ -135,9 +135,11 @@ def test_noise_and_ddr_sliders(page, studio):
     wait_until(lambda: studio.playback.player is not None and studio.playback.player.steps == 1,
                what="a step from DDR 1000")
     player = studio.playback.player
-    assert player.out_of_reach and player.noise == pytest.approx(0.05)
-    assert studio.scene.marker_shown
-    page.get_by_text("Open loop").wait_for()
+    assert np.linalg.norm(player.positions[0] - player.positions[1]) > 10.0  # 100 m away
+    # come straight back (the default): the first step lands by the path, in reach
+    assert not player.out_of_reach and player.noise == pytest.approx(0.05)
+    assert player.distance < 0.02
+    wait_until(lambda: not studio.scene.marker_shown, what="no out-of-reach marker")
 
 
 def test_a_bad_upload_is_refused_with_a_reason(page, studio, tmp_path):

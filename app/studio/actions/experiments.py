@@ -76,9 +76,13 @@ class Experiments:
             view.show_experiment(True, done / total,
                                   f"{LABELS[kind]}: {done} of {total} reproductions")
 
-        sweep = experiments.ddr_sweep if kind == "ddr" else experiments.noise_sweep
         try:
-            rows = sweep(model, path, arm=self.ctx.arm, progress=progress)
+            if kind == "ddr":  # as the Playback folder plays far starts
+                rows = experiments.ddr_sweep(model, path, arm=self.ctx.arm, progress=progress,
+                                             support=self.playback.support)
+            else:
+                rows = experiments.noise_sweep(model, path, arm=self.ctx.arm,
+                                               progress=progress)
         except _Stopped:
             view.show_experiment(False, 0.0, f"{LABELS[kind]} stopped.")
             return

@@ -10,7 +10,7 @@ from app.studio.document import holding_lock
 from app.studio.jobs import Worker, repeat
 from app.studio.player import Player, StepResult
 from app.studio.texts import playback_status
-from ngpca.sequence import SAMPLE_PERIOD, start_at_ddr
+from ngpca.sequence import SAMPLE_PERIOD, SUPPORT, start_at_ddr
 
 DEFAULT_DIRECTION = np.array([1.0, 0.0, 1.0])
 
@@ -32,6 +32,7 @@ class Playback:
         self.reverse = False
         self.on_path = False
         self.speed = 1.0
+        self.support: float | None = SUPPORT
         self.offset = np.zeros(3)
         self._worker = Worker("playback", ctx.background_error)
 
@@ -104,6 +105,13 @@ class Playback:
         duration = player.last_duration if player is not None else SAMPLE_PERIOD
         return duration / self.speed
 
+    def set_straight_back(self, on: bool) -> None:
+        """Whether a point beyond a unit's support is completed from the support's contour
+        (a far start comes straight back, the default) or by the paper's completion
+        everywhere, for the next reproduction (:meth:`reset` applies it)."""
+        with self.ctx.lock:
+            self.support = SUPPORT if on else None
+
     def set_noise(self, e: float) -> None:
         """Feedback error amplitude of eq. 18 for the running and later reproductions."""
         with self.ctx.lock:
@@ -172,7 +180,7 @@ class Playback:
         if learned is None:
             return None
         return Player(learned.model, self.moved_paths(), self.ctx.plant, self.start_point(),
-                      self.reverse, self.noise, offset=self.offset)
+                      self.reverse, self.noise, offset=self.offset, support=self.support)
 
     @holding_lock
     def _ensure_player(self, client: viser.ClientHandle | None) -> Player | None:
