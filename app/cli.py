@@ -11,6 +11,10 @@
 - ``experiment ddr|noise|kinematics``: the paper's experiments (Table 2, Fig. 7, kinematics);
 - ``serve``: the browser app with options.
 
+``reproduce`` and ``experiment`` take ``--paper-completion``: the paper's completion
+everywhere, far from the path too (by default a far start comes straight back,
+:class:`ngpca.sequence.Reproducer`'s ``support``).
+
 ``serve``, ``experiment`` and ``reproduce --through-arm`` take ``--urdf PATH`` (another robot
 than the MiniARM) with ``--ee-link NAME``, ``--home q1,...,qn`` and ``--package-path DIR``
 (:class:`app.arm.spec.ArmSpec`).
@@ -36,6 +40,7 @@ from ngpca.io import check_output, load_demo, save_demo
 from ngpca.preprocess import Preprocessing
 from ngpca.sequence import (
     SEQUENCE_DEFAULTS,
+    SUPPORT,
     SequenceSettings,
     fit_verified,
     rollout,
@@ -135,12 +140,12 @@ def cmd_reproduce(args) -> int:
     if args.through_arm:
         arm = arm_spec(args).load()
         t, X, Q = reproduce_through_arm(model, arm, args.start, args.steps, args.reverse,
-                                        args.noise, args.seed)
+                                        args.noise, args.seed, support=support(args))
         save_joint_trajectory(args.output, t, X, Q, arm.joint_names)
         print(f"wrote {args.output}: {len(t)} points, joints {', '.join(arm.joint_names)}")
         return 0
     result = rollout(model, args.start, args.steps, reverse=args.reverse, noise=args.noise,
-                     rng=args.seed, offset=args.offset)
+                     rng=args.seed, offset=args.offset, support=support(args))
     save_demo(args.output, result.times, result.positions)
     print(f"wrote {args.output}: {len(result.times)} points, {result.times[-1]:.1f} s")
     return 0
@@ -152,11 +157,25 @@ def cmd_export(args) -> int:
     return 0
 
 
+def support(args) -> float | None:
+    """The reproduction's support: the default, or None with ``--paper-completion``."""
+    return None if args.paper_completion else SUPPORT
+
+
+def add_completion_option(parser: argparse.ArgumentParser) -> None:
+    """``--paper-completion``: the paper's completion everywhere, far from the path too."""
+    parser.add_argument("--paper-completion", action="store_true",
+                        help="complete every step as the paper does (eq. 15), far from the "
+                             "path too; by default a point beyond a unit's 99.9 %% region is "
+                             "completed from the region's edge, so far starts come straight "
+                             "back")
+
+
 def cmd_experiment(args) -> int:
     from app.experiments.sweeps import run_experiment
 
     for path in run_experiment(args.name, args.demo, args.seed, args.out, args.quick,
-                               arm=arm_spec(args)):
+                               arm=arm_spec(args), support=support(args)):
         print(f"wrote {path}")
     return 0
 
@@ -222,6 +241,7 @@ def build_parser() -> argparse.ArgumentParser:
                            help="play through the arm (IK, joint limits, eq. 18 on the joints) "
                                 "and add one column per joint, radians")
     reproduce.add_argument("--seed", type=int, default=0)
+    add_completion_option(reproduce)
     reproduce.add_argument("-o", "--output", type=Path, required=True)
     add_arm_options(reproduce)
     reproduce.set_defaults(func=cmd_reproduce)
@@ -240,6 +260,7 @@ def build_parser() -> argparse.ArgumentParser:
     experiment.add_argument("--seed", type=int, default=0)
     experiment.add_argument("--out", type=Path, default=Path("results"))
     experiment.add_argument("--quick", action="store_true", help="a small, fast setting")
+    add_completion_option(experiment)
     add_arm_options(experiment)
     experiment.set_defaults(func=cmd_experiment)
 

@@ -36,6 +36,21 @@ def test_train_then_reproduce_forward_and_reverse(tmp_path, capsys):
         assert distance_to_path(X, path).max() < 0.004
 
 
+def test_a_far_start_comes_straight_back_unless_the_paper_completion_is_asked(tmp_path):
+    model_path = tmp_path / "square.npz"
+    assert main(["train", str(sample_path("square")), "-o", str(model_path)]) == 0
+    path = true_path("square")
+    first_steps = {}
+    for flag in ([], ["--paper-completion"]):
+        out = tmp_path / f"far{len(flag)}.csv"
+        assert main(["reproduce", str(model_path), "--steps", "60", "--start", "0.25,5,5",
+                     "-o", str(out), *flag]) == 0
+        X = load_demo(out)[1]
+        assert distance_to_path(X[-10:], path).max() < 0.004  # back on the square
+        first_steps[bool(flag)] = distance_to_path(X[1:2], path)[0]
+    assert first_steps[False] < 0.01 < 1.0 < first_steps[True]  # 7 m away at the start
+
+
 def test_raw_pairs_fail_verification_but_are_saved_and_marked(tmp_path, capsys):
     out = tmp_path / "m.npz"
     args = ["train", str(sample_path("square")), "-o", str(out), "--solver", "batch",

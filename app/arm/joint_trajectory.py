@@ -22,11 +22,11 @@ from app.arm.kinematics import MAX_JOINT_STEP, Arm
 from app.arm.plant import ReachAwarePlant
 from ngpca import NGPCA
 from ngpca.io import atomic_write_bytes
-from ngpca.sequence import Reproducer
+from ngpca.sequence import SUPPORT, Reproducer
 
 
 def reproduce_through_arm(model: NGPCA, arm: Arm, x0, n_steps: int, reverse: bool = False,
-                          noise: float = 0.0, rng=None):
+                          noise: float = 0.0, rng=None, support: float | None = SUPPORT):
     """Reproduce a motion through the arm and record the commanded joint values.
 
     Parameters
@@ -45,6 +45,8 @@ def reproduce_through_arm(model: NGPCA, arm: Arm, x0, n_steps: int, reverse: boo
         Feedback error amplitude ``e`` of eq. 18 on the joint angles, in [0, 1].
     rng : numpy Generator or int, optional
         Source of the feedback error.
+    support : float or None
+        :class:`~ngpca.sequence.Reproducer`'s (None: the paper's completion everywhere).
 
     Returns
     -------
@@ -69,7 +71,7 @@ def reproduce_through_arm(model: NGPCA, arm: Arm, x0, n_steps: int, reverse: boo
     if not (isinstance(noise, int | float) and 0.0 <= noise <= 1.0):
         raise ValueError(f"noise e must be a number in [0, 1] (eq. 18); got {noise!r}")
     rng = np.random.default_rng(rng)
-    reproducer = Reproducer(model, x0, reverse)
+    reproducer = Reproducer(model, x0, reverse, support=support)
     plant = ReachAwarePlant(arm)
     start = reproducer.recent[-1]
     closest = arm.ik(start, arm.home, tol=plant.reach_tol)

@@ -410,7 +410,7 @@ QUICK = {"ddr": {"ratios": (2, 100), "n_directions": 2, "n_steps": 60},
 
 
 def run_experiment(name: str, demo: Path | None, seed: int, out: Path, quick: bool = False,
-                   arm: ArmSpec | None = None) -> list[Path]:
+                   arm: ArmSpec | None = None, support: float | None = SUPPORT) -> list[Path]:
     """Run one of the paper's experiments, print its table and write ``<name>.csv/.png``.
 
     ``ddr`` and ``noise`` learn ``demo`` with :func:`ngpca.sequence.fit_sequence`'s defaults
@@ -431,6 +431,9 @@ def run_experiment(name: str, demo: Path | None, seed: int, out: Path, quick: bo
         A small setting (few directions, steps, units) that still runs end to end.
     arm : ArmSpec, optional
         The robot; default the MiniARM.
+    support : float or None
+        The reproduction's support in ``ddr`` (:func:`ddr_sweep`; None: the paper's
+        completion everywhere, Table 2's steps).
 
     Returns
     -------
@@ -465,6 +468,8 @@ def run_experiment(name: str, demo: Path | None, seed: int, out: Path, quick: bo
         path = learned_paths(model, [X])[0]
         sweep, tabulate, draw = {"ddr": (ddr_sweep, ddr_table, ddr_figure),
                                  "noise": (noise_sweep, noise_table, noise_figure)}[name]
+        if name == "ddr":
+            settings = {**settings, "support": support}
         rows = sweep(model, path, arm=arm, seed=seed, progress=progress, **settings)
         table, png = tabulate(rows), draw(rows)
     print(table)

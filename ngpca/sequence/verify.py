@@ -249,8 +249,9 @@ class VerificationReport:
         lines.append(f"  far starts (DDR {', '.join(f'{r:g}' for r in FAR_RATIOS)}): "
                      f"{self.far_returned}/{self.far_total} came back and followed")
         if self.approach_steps is not None:
+            steps = "step" if self.approach_steps == 1 else "steps"
             lines.append(f"  starts at DDR {APPROACH_RATIO:g}: back in a median of "
-                         f"{self.approach_steps:g} steps (at most {APPROACH_STEPS})")
+                         f"{self.approach_steps:g} {steps} (at most {APPROACH_STEPS})")
         return lines
 
 
