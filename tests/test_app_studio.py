@@ -426,6 +426,6 @@ def test_a_retry_is_shown_under_the_progress_bar(studio):
                timeout=60, what="training")
     retried = [s for s in statuses if "Retrying with" in s]
     assert retried and retried[0].startswith("Training 6 units: step")
-    assert "Retrying with a sigma floor of 0.675 spacings: the model did not verify: " \
+    assert "Retrying with a sigma floor of 0.825 spacings: the model did not verify: " \
         "demonstration 1 forward leaves the path" in retried[0]
-    assert "Trained with a sigma floor of 0.675 spacings" in studio.panel.train_status.content
+    assert "Trained with a sigma floor of 0.825 spacings" in studio.panel.train_status.content

@@ -232,6 +232,17 @@ def test_a_floor_rung_never_lowers_the_floor():
     assert settings.sigma_floor == 1.2 and params == {"n_units": 9}
 
 
+def test_a_rung_that_changes_nothing_is_not_trained_again():
+    # a floor of 0.85 already holds the ladder's first three floor rungs: six units on the
+    # eight climb from the settings as given straight to twice the units
+    retries = []
+    _, report = fit_verified([EIGHT], SequenceSettings(sigma_floor=0.85), n_units=6,
+                             n_iter=6000, on_retry=lambda rung, why: retries.append(rung))
+    assert retries[0] == "twice the units" and "0.675" not in report.attempt
+    assert all(not rung.startswith(("a sigma floor of 0.7", "a sigma floor of 0.8"))
+               for rung in retries)
+
+
 def test_open_paths_stop_at_their_end_and_start():
     arc = open_arc()
     report = verify(fit_sequence(arc), [arc])
@@ -280,8 +291,9 @@ def test_the_ladder_retries_until_a_rung_verifies():
     assert [rung for rung, _ in retries] == report.attempt.split(", ")
     assert all(why.startswith("the model did not verify: ") for _, why in retries)
     assert retries[0][1].endswith(first.problems[0])
-    # the rungs up to twice the units, longer windows if need be
-    assert report.attempt.startswith(", ".join(name for name, _ in LADDER[1:4]))
+    # from the default floor of 0.75 the 0.675 and 0.75 rungs change nothing: the 0.825
+    # floor, then twice the units
+    assert report.attempt.startswith(", ".join(name for name, _ in LADDER[3:5]))
     assert (model.n_units, model.n_iter) == (12, 12000)
     meta = SequenceMetadata.from_dict(model.metadata_)
     assert meta.window == (6 if "windows two points longer" in report.attempt else 4)
@@ -289,8 +301,7 @@ def test_the_ladder_retries_until_a_rung_verifies():
               if name.startswith("a sigma floor of")]
     assert meta.sigma_floor == max(floors)
     assert meta.verified is True and (
-        "Trained with a sigma floor of 0.675 spacings, a sigma floor of 0.75 spacings, twice "
-        "the units" in meta.verification)
+        "Trained with a sigma floor of 0.825 spacings, twice the units" in meta.verification)
 
 
 def test_a_stopped_training_is_verified_as_it_is():
@@ -386,9 +397,11 @@ def test_far_directions_are_distinct_nonzero_and_fit_the_space(dimension):
 
 def test_small_noisy_shapes_verify_as_trained_once_their_steps_stay_above_the_noise(monkeypatch):
     # 6 cm circles and figure eights at 4 mm of hand noise: at 1/30 of their extent (2 mm)
-    # the step is about twice the noise a smoothed point keeps, and far starts do not come
-    # back; three times the noise (preprocess.NOISE_SPACING) gives steps of about 3.3 mm
+    # the step is about twice the noise a smoothed point keeps, and at the floor of 0.6 the
+    # model learns to stand still; three times the noise (preprocess.NOISE_SPACING) gives
+    # steps of about 3.3 mm (at the default floor of 0.75 the six verify 6 and 4 times)
     verified, default = {}, preprocess.NOISE_SPACING
+    settings = SequenceSettings(sigma_floor=0.6)
     for floor in (default, 0.0):
         monkeypatch.setattr(preprocess, "NOISE_SPACING", floor)
         verified[floor] = 0
@@ -396,6 +409,6 @@ def test_small_noisy_shapes_verify_as_trained_once_their_steps_stay_above_the_no
             for seed in (301, 302, 303):
                 t, X, _ = make_demonstration(shape, size=0.06, noise=0.004, seed=seed)
                 paths, times, spacing = timed_paths([X], SequenceSettings().preprocessing, [t])
-                model = fit_prepared(paths, times, spacing)
+                model = fit_prepared(paths, times, spacing, settings)
                 verified[floor] += verify_prepared(model, paths, times, spacing).passed
-    assert verified[default] >= 5 and verified[0.0] <= 3
+    assert verified[default] >= 5 and verified[0.0] <= 2

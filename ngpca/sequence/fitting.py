@@ -92,21 +92,24 @@ class SequenceSettings:
         Points per pattern; 2 is the paper's pairs (eq. 12). Four points give the state a
         memory of three, enough to keep a figure eight going the demonstrated way round
         each lobe at its crossing.
-    sigma_floor : float, default=0.6
+    sigma_floor : float, default=0.75
         Floor on every unit's minor standard deviation, as a multiple of the resampled
         spacing (0: only the numerical floor). On a clean path the residual variance
         collapses, units become thin lines and recall slides off their ends; a floor near
-        the spacing keeps every unit attracting (far starts come back in about
-        ``log(distance)`` steps) while the step ``x_{i+1} - x_i`` stays large enough that
-        the completion has no fixed point inside a unit. Measured with the other defaults
-        (``benchmarks/reproduction.py``): at 0.4 some far starts no longer come back, at 1.4
-        the reproduction starts losing its way at corners and the figure eight's crossing;
-        0.6 sits between with far starts taking Table 2-like step counts.
+        the spacing keeps every unit attracting while the step ``x_{i+1} - x_i`` stays large
+        enough that the completion has no fixed point inside a unit. Measured with the
+        other defaults (``benchmarks/reproduction.py``): at 0.4 some far starts no longer
+        come back, at 1.4 the reproduction starts losing its way at corners and the figure
+        eight's crossing. At 4 mm of hand noise 0.75 follows the planted path closer than
+        0.6 (every class, seeds 51-53 and 61-63: farthest a mean 2.28 and 2.50 mm from it
+        against 2.52 and 2.80 mm); at 2 mm both 1.3 mm. 0.6 was the default while far
+        starts came back with the paper's completion everywhere, where it gave Table 2-like
+        step counts; the reproduction's support made those a step or two at any floor.
     """
 
     preprocessing: Preprocessing | None = Preprocessing()
     window: int = 4
-    sigma_floor: float = 0.6
+    sigma_floor: float = 0.75
 
     def __post_init__(self):
         positive_int(self.window, "window", minimum=2)

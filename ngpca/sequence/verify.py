@@ -637,19 +637,22 @@ def _floor(sigma_floor: float) -> Callable:
 
 
 #: What :func:`fit_verified` tries, in order, until the model verifies, each rung on top of the
-#: one before: the settings as given, sigma floors of 0.675 and 0.75 spacings (a wider floor
-#: makes each unit's completion pull harder towards its path), twice the units and steps (a
-#: long or complicated path), windows two points longer (a longer memory for crossings),
-#: floors of 0.825 and 0.9 spacings (a trefoil at 4 mm of noise took another branch at 0.9).
-#: A floor never goes down from the settings as given.
+#: one before: the settings as given, sigma floors of 0.675, 0.75 and 0.825 spacings (a wider
+#: floor makes each unit's completion pull harder towards its path), twice the units and
+#: steps (a long or complicated path), windows two points longer (a longer memory for
+#: crossings), a floor of 0.9 spacings (a trefoil at 4 mm of noise took another branch at
+#: 0.9). A floor never goes down from the settings as given, and a rung that changes nothing
+#: is skipped (from the default floor of 0.75 the first retry is 0.825). The floors come
+#: before more units or longer windows, which change what the model learns of the path
+#: itself: at 4 mm of noise twice the units merged an out-and-back's two legs 6 mm apart.
 LADDER: tuple[tuple[str, Callable], ...] = (
     ("the settings as given", lambda settings, params, auto: (settings, params)),
     ("a sigma floor of 0.675 spacings", _floor(0.675)),
     ("a sigma floor of 0.75 spacings", _floor(0.75)),
+    ("a sigma floor of 0.825 spacings", _floor(0.825)),
     ("twice the units", _more_units),
     ("windows two points longer",
      lambda settings, params, auto: (replace(settings, window=settings.window + 2), params)),
-    ("a sigma floor of 0.825 spacings", _floor(0.825)),
     ("a sigma floor of 0.9 spacings", _floor(0.9)),
 )
 
@@ -695,9 +698,12 @@ def fit_verified(demos: Sequence, settings: SequenceSettings | None = None,
                 _stopped.append(step)
             return stop
 
+        climbed_to = rung(rung_settings, rung_params, auto)
+        if climbed and climbed_to == (rung_settings, rung_params):
+            continue  # the settings already hold this rung (a floor as high or higher)
         if climbed and on_retry is not None:
             on_retry(name, why)
-        rung_settings, rung_params = rung(rung_settings, rung_params, auto)
+        rung_settings, rung_params = climbed_to
         model = fit_prepared(paths, path_times, spacing, rung_settings, watch, names,
                              **rung_params)
         report = verify_prepared(model, paths, path_times, spacing)
