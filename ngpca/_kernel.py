@@ -169,7 +169,7 @@ def complete_one(p, packed, s):
     return Z[0], winner, energy
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def pull_in(z, packed, d, s, winner, energy, limit):
     """A completion ``z`` (d,) of unit ``winner`` of ``packed``, with the winner's potential
     ``energy``, moved in place to the edge of the unit's support: where the known part's
