@@ -150,7 +150,7 @@ def test_capacity_follows_the_distinct_path_length():
 
 
 def test_capacity_follows_how_far_the_path_turns():
-    # a trefoil's heading turns through two full turns a loop (4 pi): 40 units at 18 degrees
+    # a trefoil's heading turns through two full turns a loop (4 pi): 52 units at 14 degrees
     # each, more than its length asks for (the same loop with the noise averaged out)
     _, X, _ = make_demonstration("trefoil", noise=0.0)
     paths, _, spacing = timed_paths([X], Preprocessing())

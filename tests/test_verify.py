@@ -77,7 +77,10 @@ def with_a_rest_unit(model, x, size):
 
 
 def test_a_planted_fixed_point_in_the_middle_of_the_path_is_caught():
-    model = fit_sequence(EIGHT, SequenceSettings(sigma_floor=0.75))
+    # a model on which the runs from the demonstration's start pass the planted rest unit
+    # (31 units, 20,666 steps; on some other trainings they stop at it, and the direction
+    # checks then catch it on their own)
+    model = fit_sequence(EIGHT, SequenceSettings(sigma_floor=0.75), n_units=31, n_iter=20666)
     (path,), _, spacing = timed_paths([EIGHT], preprocessing_of(model))
     loop, _, _ = mean_loop(path, spacing)  # what the checks follow
     place = len(loop) // 6

@@ -36,17 +36,17 @@ SEQUENCE_DEFAULTS = {"n_units": 30, "n_components": 2, "n_iter": 20_000}
 #: Prepared points per unit that :func:`capacity` keeps (the defaults' ratio on a square).
 POINTS_PER_UNIT = 4.0
 #: The most a unit's stretch of the distinct motion turns, radians, that :func:`capacity`
-#: keeps: 18 degrees, so 20 units a full turn (a circle or a square stays at the defaults'
-#: 30 units; a trefoil, whose heading turns through 2 full turns in one loop, gets 41-44).
-#: Each unit is one local linear model of the windows (eq. 1-7), which bend with the path:
-#: by length alone a trefoil got 35 units, and at 4 mm of hand noise its lobes came back up to
-#: 4.3 mm inside the planted curve. Measured by ``benchmarks/reproduction.py``'s judge on
-#: 3-D trefoils of seeds 64-83 (held out; with the verification's 11 far-start directions):
-#: at 4 mm of noise 625/640 far starts back with a median of 38 steps from DDR 1000 by
-#: length, 640/640 and 33 steps with the turning; at 2 mm 629/640 and 35 steps against
-#: 640/640 and 32. At 15 degrees a figure eight at 4 mm of noise got 39-43 units and lost a
-#: quarter of the far starts on one seed of 20.
-TURNING_PER_UNIT = np.radians(18.0)
+#: keeps: 14 degrees, so about 26 units a full turn (a circle or a square stays at the
+#: defaults' 30 units; a trefoil, whose heading turns through 2 full turns in one loop, gets
+#: 52-55). Each unit is one local linear model of the windows (eq. 1-7), which bend with the
+#: path: by length alone a trefoil got 35 units, and at 4 mm of hand noise its lobes came back
+#: up to 4.3 mm inside the planted curve. Measured by ``benchmarks/reproduction.py`` on every
+#: class, seeds 41-43, 51-53, 61-63 and 71-73: 527/528 cases the right way within 4 mm of the
+#: planted path at 14 degrees against 525/528 at 18 (two trefoils at 4 mm, 4.0-4.3 mm off),
+#: 99.4 % of far starts back against 99.5 %. Two rounds ago, with the paper's completion
+#: everywhere, 15 degrees lost a quarter of a figure eight's far starts on one seed of 20;
+#: the reproduction's support brings far starts straight back.
+TURNING_PER_UNIT = np.radians(14.0)
 
 #: An open path (shown once: no loop closes) is smoothed this many times wider than the
 #: settings say. A closed motion is shown several times and the model learns the mean of its

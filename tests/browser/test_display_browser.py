@@ -182,8 +182,10 @@ def test_the_training_replay_scrubs_through_the_snapshots(page, studio):
     slider.focus()
     page.keyboard.press("Home")
     wait_until(lambda: studio.replay.index == 0, what="the first snapshot")
+    # the index is set before the scene redraws the units
+    wait_until(lambda: np.allclose(studio.scene.unit_centers, snapshots.centers[0][:, :3],
+                                   rtol=0, atol=1e-9), what="the first snapshot's units")
     first = studio.scene.unit_centers
-    np.testing.assert_allclose(first, snapshots.centers[0][:, :3], atol=1e-9)
     page.get_by_text(f"Snapshot 1 of {len(snapshots)}").wait_for()
     # the error plot has its dot at the snapshot's step
     rms_mark = studio.panel.error_plot.data[2]

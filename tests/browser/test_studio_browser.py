@@ -137,8 +137,10 @@ def test_noise_and_ddr_sliders(page, studio):
     player = studio.playback.player
     assert np.linalg.norm(player.positions[0] - player.positions[1]) > 10.0  # 100 m away
     # come straight back (the default): the first step lands by the path, in reach
-    assert not player.out_of_reach and player.noise == pytest.approx(0.05)
-    assert player.distance < 0.02
+    assert player.noise == pytest.approx(0.05)
+    # the step count goes up before the step's distance and reach are set
+    wait_until(lambda: player.distance < 0.02 and not player.out_of_reach,
+               what="the first step by the path, in reach")
     wait_until(lambda: not studio.scene.marker_shown, what="no out-of-reach marker")
 
 
