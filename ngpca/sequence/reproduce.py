@@ -121,8 +121,8 @@ class Reproducer:
         self.memory_threshold = memory_threshold
         self.support = None if support is None else _probability(support, "support")
         self.limit, self.limit_current = (
-            (np.inf, np.inf) if support is None
-            else (chi2_quantile(d - M.shape[1], support), chi2_quantile(D, support)))
+            (np.inf, np.inf) if self.support is None
+            else (chi2_quantile(d - M.shape[1], self.support), chi2_quantile(D, self.support)))
         self._durations, self._paces = _timing(meta, len(model.centers_), self.reverse)
         self.min_step = MIN_STEP * (meta.spacing or 0.0)
         self.max_step = MAX_STEP * (meta.spacing or 0.0)

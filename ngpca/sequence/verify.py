@@ -690,6 +690,9 @@ def fit_verified(demos: Sequence, settings: SequenceSettings | None = None,
     climbed: list[str] = []
     why = ""
     for name, rung in LADDER:
+        climbed_to = rung(rung_settings, rung_params, auto)
+        if climbed and climbed_to == (rung_settings, rung_params):
+            continue  # the settings already hold this rung (a floor as high or higher)
         stopped = []
 
         def watch(step, model, _stopped=stopped):
@@ -698,9 +701,6 @@ def fit_verified(demos: Sequence, settings: SequenceSettings | None = None,
                 _stopped.append(step)
             return stop
 
-        climbed_to = rung(rung_settings, rung_params, auto)
-        if climbed and climbed_to == (rung_settings, rung_params):
-            continue  # the settings already hold this rung (a floor as high or higher)
         if climbed and on_retry is not None:
             on_retry(name, why)
         rung_settings, rung_params = climbed_to

@@ -76,13 +76,11 @@ class Experiments:
             view.show_experiment(True, done / total,
                                   f"{LABELS[kind]}: {done} of {total} reproductions")
 
+        sweep = experiments.ddr_sweep if kind == "ddr" else experiments.noise_sweep
+        # far starts as the Playback folder plays them
+        options = {"support": self.playback.support} if kind == "ddr" else {}
         try:
-            if kind == "ddr":  # as the Playback folder plays far starts
-                rows = experiments.ddr_sweep(model, path, arm=self.ctx.arm, progress=progress,
-                                             support=self.playback.support)
-            else:
-                rows = experiments.noise_sweep(model, path, arm=self.ctx.arm,
-                                               progress=progress)
+            rows = sweep(model, path, arm=self.ctx.arm, progress=progress, **options)
         except _Stopped:
             view.show_experiment(False, 0.0, f"{LABELS[kind]} stopped.")
             return
