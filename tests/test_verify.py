@@ -133,6 +133,8 @@ def test_distant_starts_that_crawl_back_fail_the_verification():
         "Not verified: starts at DDR 1000 take a median of 52 steps to come back (the paper's "
         "Table 2: 36).")
     assert VerificationReport((check,), 22, 22, approach_steps=36.0).passed
+    lost = VerificationReport((check,), 22, 22, approach_steps=float("inf"))
+    assert not lost.passed and lost.problems == ["most starts at DDR 1000 do not come back"]
 
 
 def test_long_units_no_longer_make_distant_starts_crawl_back():

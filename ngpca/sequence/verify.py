@@ -180,10 +180,12 @@ class VerificationReport:
         if self.far_returned < self.far_total:
             problems.append(f"{self.far_total - self.far_returned} of {self.far_total} "
                             f"far starts did not come back to the path")
-        if self.approach_slow:
+        if self.approach_slow and np.isfinite(self.approach_steps):
             problems.append(f"starts at DDR {APPROACH_RATIO:g} take a median of "
                             f"{self.approach_steps:g} steps to come back (the paper's Table 2: "
                             f"{APPROACH_STEPS})")
+        elif self.approach_slow:
+            problems.append(f"most starts at DDR {APPROACH_RATIO:g} do not come back")
         return problems
 
     @property
