@@ -98,15 +98,27 @@ def test_inverse_is_a_solution_within_the_limits_not_the_training_pose(held_out)
     assert np.median(np.abs(q - held_out[:200]).max(axis=1)) > 0.05
 
 
+@pytest.mark.slow
 def test_the_rank_floor_leaves_the_accuracy_as_it_was(errors, held_out):
     """The default rank floor (1e-4) leaves out the updates of less than a ten-thousandth of
-    the winner's step. Trained without it, the same 160 units are as accurate. Measured at
-    these 30 000 steps (seed 0): FK 2.34 / IK 1.89 mm with it, 2.32 / 1.87 without, and
-    2.39 / 2.03 with a floor of 0.1, which cuts the neighbourhood itself (the winner alone
-    from rho = 0.43 on): IK 9 % worse. At 300 000 steps (seeds 0-4), FK 1.35-1.38 mm with
-    the default floor against 1.37-1.38 without (seeds 0-2)."""
-    fk, ik = errors[160]
-    whole = kinematics_errors(fit_kinematics(ARM, n_units=160, n_iter=TRAIN_STEPS,
-                                             rank_floor=0.0), ARM, held_out)
-    assert abs(fk.mean() / whole[0].mean() - 1) < 0.05
-    assert abs(ik.mean() / whole[1].mean() - 1) < 0.05
+    the winner's step; trained without it, the same 160 units are as accurate. One-sided:
+    only a floor that costs accuracy is wrong.
+
+    A single seed cannot show it: at these 30 000 steps the ratio of mean errors with and
+    without the floor spreads over 0.96-1.06 (FK) and 0.95-1.12 (IK) across seeds 0-5 (an
+    AMD EPYC, AVX2), both sides of 1 (on one host, seed 0 gave IK 1.889 against 1.998 mm,
+    on another 1.89 against 1.87). The mean over seeds 0-2 narrows it to 1.01 (FK) and
+    1.04 (IK); its spread over seed sets is about 0.04, so the bound 1.10 is more than two of
+    those above the measurement. Even a floor of 0.5, the winner alone from the first step,
+    costs only 1.04 / 1.07 at 30 000 steps: the bound catches a floor that breaks training
+    (updates lost or misapplied), the bit-level contract is in ``tests/test_cutoff.py``."""
+    with_floor = [errors[160]] + [
+        kinematics_errors(fit_kinematics(ARM, n_units=160, n_iter=TRAIN_STEPS, seed=s),
+                          ARM, held_out) for s in (1, 2)]
+    without = [kinematics_errors(fit_kinematics(ARM, n_units=160, n_iter=TRAIN_STEPS,
+                                                seed=s, rank_floor=0.0), ARM, held_out)
+               for s in (0, 1, 2)]
+    for part, name in ((0, "FK"), (1, "IK")):
+        ratio = (np.mean([e[part].mean() for e in with_floor])
+                 / np.mean([e[part].mean() for e in without]))
+        assert ratio < 1.10, f"{name} error with the rank floor is {ratio:.3f} times that without"
