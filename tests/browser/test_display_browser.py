@@ -8,10 +8,15 @@ import pytest
 
 from app.resources import load_sample
 from ngpca.sequence import distance_to_path, fit_demonstrations
-from tests.helpers import wait_until
-
-from .conftest import canvas_pixels, client_of, project, settled_camera
-from .test_studio_browser import click, train_in_browser
+from tests.helpers.browser import (
+    canvas_pixels,
+    click,
+    client_of,
+    project,
+    settled_camera,
+    train_in_browser,
+)
+from tests.helpers.waiting import wait_until
 
 pytestmark = pytest.mark.browser
 

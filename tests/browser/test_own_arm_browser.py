@@ -9,9 +9,11 @@ import pytest
 
 from app.arm.spec import ArmSpec
 from app.studio.server import start
-from tests.helpers import robots_dir, wait_until
+from tests.helpers.browser import canvas_pixels, settled_camera
+from tests.helpers.files import robots_dir
+from tests.helpers.waiting import wait_trained, wait_until
 
-from .conftest import VIEWPORT, canvas_pixels, settled_camera
+from .conftest import VIEWPORT
 
 pytestmark = pytest.mark.browser
 
@@ -37,8 +39,7 @@ def test_train_and_play_on_a_panda(browser, panda_studio):
         # the Panda's white and grey meshes stand out of the light background
         assert (np.abs(pixels.astype(int) - pixels[5, 5].astype(int)).sum(-1) > 60).sum() > 2000
         page.get_by_role("button", name="Train", exact=True).click()
-        wait_until(lambda: studio.state.learned is not None and not studio.training.running,
-                   timeout=60, what="training on the Panda")
+        wait_trained(studio)
         page.get_by_role("button", name="Play", exact=True).click()
         wait_until(lambda: studio.playback.player is not None
                    and studio.playback.player.reached_at is not None

@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.helpers import six_demonstrations, wait_until
-
-from .conftest import canvas_pixels, project, settled_camera
+from tests.helpers.browser import canvas_pixels, click, project, settled_camera, train_in_browser
+from tests.helpers.files import six_demonstrations
+from tests.helpers.waiting import wait_until
 
 pytestmark = pytest.mark.browser
 
@@ -41,17 +41,6 @@ def test_dragging_the_gizmo_moves_the_arm(page, studio):
     np.testing.assert_allclose(studio.scene.gizmo.position, after, atol=2e-3)
 
 
-def click(page, name: str) -> None:
-    page.get_by_role("button", name=name, exact=True).click()
-
-
-def train_in_browser(page, studio) -> None:
-    click(page, "Train")
-    bar = page.get_by_role("progressbar").first
-    # the progress bar fills once per rung of the verification ladder: wait for the last
-    wait_until(lambda: bar.get_attribute("aria-valuenow") == "100" and
-               studio.state.learned is not None and not studio.training.running,
-               timeout=90, what="training to finish")
 
 
 def test_recording_a_short_demonstration(page, studio):

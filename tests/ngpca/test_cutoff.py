@@ -17,8 +17,7 @@ from hypothesis import strategies as st
 from numpy.testing import assert_array_equal
 
 from ngpca import _online_kernel, online
-
-from .test_kernel import anisotropic_patterns, schedules
+from tests.helpers.patterns import anisotropic_patterns, schedules
 
 ULPS = 4  # the untruncated re-normalisation moves an eigenvalue by up to about 3 ulps
 

@@ -17,10 +17,10 @@ from app.resources import sample_path
 from ngpca.export_c import MAX_COMPONENTS, MAX_DIM, export_header, write_header
 from ngpca.io import load_demo
 from ngpca.sequence import Reproducer, SequenceSettings, fit_sequence, rollout, start_at_ddr
-from tests.helpers import random_model
+from tests.helpers.files import REPO
+from tests.helpers.models import random_model
 
-ROOT = Path(__file__).resolve().parents[1]
-HARNESS = ROOT / "tests" / "c" / "harness.c"
+HARNESS = REPO / "tests" / "c" / "harness.c"
 CFLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic"]
 N_STEPS = 1000
 TOLERANCE = {False: 1e-9, True: 1e-4}  # metres per coordinate, double and --float32

@@ -16,8 +16,7 @@ from numpy.testing import assert_array_equal
 
 from ngpca import _fused_codegen, _online_fused, _online_kernel, online
 from ngpca.online import RANKINGS
-
-from .test_kernel import anisotropic_patterns, schedules
+from tests.helpers.patterns import anisotropic_patterns, schedules
 
 SHAPES = _fused_codegen.SHAPES
 RANKED = _fused_codegen.RANKED_SHAPES

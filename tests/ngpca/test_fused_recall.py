@@ -24,8 +24,7 @@ from ngpca.sequence import (
     identity_plant,
     rollout,
 )
-
-from .helpers import random_model
+from tests.helpers.models import random_model
 
 
 @pytest.fixture(scope="module")

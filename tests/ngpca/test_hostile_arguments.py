@@ -17,8 +17,7 @@ from ngpca.sequence import (
     rollout,
     windows,
 )
-
-from .helpers import random_model
+from tests.helpers.models import random_model
 
 BAD = [None, "abc", {}, [[1, 2], [3]], np.zeros((2, 2, 2)), [np.nan] * 4, [1e308] * 4,
        np.zeros(0), object(), [1j] * 4, np.array(["a"] * 4), True, -1, 1e300]

@@ -19,8 +19,7 @@ from ngpca import NGPCA
 from ngpca.io import MODEL_MEMBERS, parse_json
 from ngpca.limits import MAX_JSON_DEPTH
 from ngpca.sequence import fit_sequence, rollout
-
-from .helpers import random_model
+from tests.helpers.models import random_model
 
 SOURCE = "crafted.npz"
 

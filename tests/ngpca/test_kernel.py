@@ -21,6 +21,7 @@ from numpy.testing import assert_allclose, assert_array_equal
 
 from ngpca import _online_fused, online
 from ngpca.recall import ConstrainedRecall, mask_constraint
+from tests.helpers.patterns import anisotropic_patterns, schedules
 
 RTOL = 1e-9
 
@@ -31,16 +32,6 @@ def assert_close(actual, desired):
     assert_allclose(actual, desired, rtol=RTOL, atol=1e-12 * float(np.abs(desired).max()))
 
 
-def anisotropic_patterns(rng, n: int, d: int) -> np.ndarray:
-    """Random patterns with per-dimension scales from 1 down to 0.01, rotated."""
-    rotation = np.linalg.qr(rng.standard_normal((d, d)))[0]
-    return (rng.standard_normal((n, d)) * np.geomspace(1.0, 0.01, d)) @ rotation + 0.3
-
-
-def schedules(n_steps: int, eps=(0.5, 0.001), rho=(2.0, 0.01)):
-    """Per-step eps and rho of eq. 1, as the estimator builds them."""
-    t = np.arange(n_steps)
-    return online.Schedule(*eps, n_steps)(t), online.Schedule(*rho, n_steps)(t)
 
 
 def run_both(P, state, order, eps_t, rho_t, chunks, floor, ranking, cutoff=True, rank_floor=0.0):

@@ -19,8 +19,7 @@ from ngpca.io import (
     load_demo,
     save_demo,
 )
-
-from .helpers import random_model
+from tests.helpers.models import random_model
 
 
 @settings(max_examples=30, deadline=None)

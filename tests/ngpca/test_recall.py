@@ -9,8 +9,7 @@ from hypothesis import strategies as st
 from scipy.optimize import minimize
 
 from ngpca.potentials import potential
-
-from .helpers import random_model, unit_covariance
+from tests.helpers.models import random_model, unit_covariance
 
 
 def brute_force_completion(model, p, M):

@@ -19,8 +19,8 @@ from ngpca import NGPCA
 from ngpca.datasets import true_path
 from ngpca.io import load_demo
 from ngpca.sequence import SequenceMetadata, distance_to_path, fit_sequence
+from tests.helpers.files import REPO
 
-ROOT = Path(__file__).resolve().parents[1]
 ARM = Arm.load()
 
 
@@ -32,7 +32,7 @@ def urdf() -> yourdfpy.URDF:
 @pytest.fixture(scope="module")
 def eight(tmp_path_factory) -> tuple[Path, np.ndarray]:
     """The figure-eight sample's default model, saved, and the demonstration."""
-    _, X = load_demo(ROOT / "static" / "figure_eight.csv")
+    _, X = load_demo(REPO / "static" / "figure_eight.csv")
     path = tmp_path_factory.mktemp("model") / "eight.npz"
     fit_sequence(X).save(path)
     return path, X
@@ -94,7 +94,7 @@ def test_noise_is_on_the_joints_and_seeded(eight):
 
 
 def shifted_model(shift) -> tuple[object, np.ndarray]:
-    _, X = load_demo(ROOT / "static" / "square.csv")
+    _, X = load_demo(REPO / "static" / "square.csv")
     X = X + np.asarray(shift)
     return fit_sequence(X, n_iter=5000), X
 

@@ -8,15 +8,13 @@ import pytest
 from app.arm.kinematics import Arm
 from app.arm.plant import ReachAwarePlant
 from app.cli import main
-from app.resources import load_sample
 from ngpca.io import load_demo
-from ngpca.sequence import carried_paths, distance_to_path, fit_sequence, rollout
+from ngpca.sequence import carried_paths, distance_to_path, rollout
 
 
 @pytest.fixture(scope="module")
-def square():
-    model = fit_sequence(load_sample("square")[1])
-    return model, carried_paths(model)[0]
+def square(trained_square):
+    return trained_square, carried_paths(trained_square)[0]
 
 
 @pytest.mark.parametrize("reverse", [False, True])

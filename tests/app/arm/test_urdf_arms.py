@@ -34,7 +34,7 @@ from app.resources import SAMPLES, load_sample
 from app.studio.uploads import check_path
 from ngpca.sequence import SequenceMetadata
 from ngpca.sequence.verify import REACHED
-from tests.helpers import robots_dir
+from tests.helpers.files import robots_dir
 
 L1, L2, L3 = 0.3, 0.2, 0.1
 LIMIT = '<limit lower="{lo}" upper="{hi}" effort="1" velocity="1"/>'

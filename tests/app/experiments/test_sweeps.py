@@ -26,7 +26,6 @@ from ngpca.sequence import (
     SUPPORT,
     SequenceSettings,
     distance_to_path,
-    fit_sequence,
     rollout,
 )
 
@@ -36,10 +35,10 @@ SHOULDER = np.array([0.0, 0.0, 0.15])  # joint 2; the tip reaches about 0.45 m f
 
 
 @pytest.fixture(scope="module")
-def square():
+def square(trained_square):
     """The shipped square learned with fit_sequence's defaults, and its learned path."""
     _, X = load_demo(SQUARE)
-    return fit_sequence(X), prepare(X, SequenceSettings().preprocessing)[0]
+    return trained_square, prepare(X, SequenceSettings().preprocessing)[0]
 
 
 # -- ReachAwarePlant ---------------------------------------------------------------------

@@ -9,18 +9,6 @@ import pytest
 from app.studio.panel import ddr_from_slider, slider_from_ddr
 from app.studio.server import start
 from app.studio.texts import length, placement_status
-from tests.helpers import wait_until
-
-
-@pytest.fixture
-def trained(tmp_path):
-    studio = start(port=0, data_dir=tmp_path / "data")
-    studio.panel.iterations.value = 3000
-    studio.training.start(studio.panel.training_setup())
-    wait_until(lambda: studio.state.learned is not None and not studio.training.running,
-               what="training")
-    yield studio
-    studio.stop()
 
 
 @pytest.mark.parametrize(("metres", "text"), [(0.00041, "0.41 mm"), (0.0999, "99.90 mm"),
@@ -36,20 +24,20 @@ def test_the_ddr_slider_is_log10_of_the_ddr():
     assert slider_from_ddr(1e6) == 3.0 and slider_from_ddr(0.0) == -1.0
 
 
-def test_a_path_moved_out_of_reach_is_marked_before_playing(trained):
-    trained.relocation.move_to([0.0, 0.05, 0.03])
-    assert trained.scene.ghost_shown and trained.scene.unreachable_shown == 0
-    assert "reaches all of it" in trained.panel.place_status.content
-    trained.relocation.move_to([0.0, 0.0, 0.45])  # far above the arm
-    path = trained.state.learned.paths[0]
-    assert trained.scene.unreachable_shown == len(path) - 1
+def test_a_path_moved_out_of_reach_is_marked_before_playing(trained_studio):
+    trained_studio.relocation.move_to([0.0, 0.05, 0.03])
+    assert trained_studio.scene.ghost_shown and trained_studio.scene.unreachable_shown == 0
+    assert "reaches all of it" in trained_studio.panel.place_status.content
+    trained_studio.relocation.move_to([0.0, 0.0, 0.45])  # far above the arm
+    path = trained_studio.state.learned.paths[0]
+    assert trained_studio.scene.unreachable_shown == len(path) - 1
     assert "100% of the moved path is out of the arm's reach" in \
-        trained.panel.place_status.content
-    np.testing.assert_allclose(trained.playback.reference_path(), path + [0.0, 0.0, 0.45])
-    trained.relocation.move_to(np.zeros(3))
-    assert not trained.scene.ghost_shown and not np.any(trained.playback.offset)
+        trained_studio.panel.place_status.content
+    np.testing.assert_allclose(trained_studio.playback.reference_path(), path + [0.0, 0.0, 0.45])
+    trained_studio.relocation.move_to(np.zeros(3))
+    assert not trained_studio.scene.ghost_shown and not np.any(trained_studio.playback.offset)
     with pytest.raises(ValueError, match="offset P_d"):
-        trained.relocation.move_to([np.nan, 0.0, 0.0])
+        trained_studio.relocation.move_to([np.nan, 0.0, 0.0])
 
 
 def test_placement_status_wording():
@@ -58,22 +46,22 @@ def test_placement_status_wording():
     assert "25% of the moved path" in placement_status([0.01, 0.0, 0.0], 0.25)
 
 
-def test_the_replay_redraws_a_snapshot_and_play_ends_on_the_trained_units(trained):
-    snapshots = trained.replay.snapshots()
+def test_the_replay_redraws_a_snapshot_and_play_ends_on_the_trained_units(trained_studio):
+    snapshots = trained_studio.replay.snapshots()
     assert len(snapshots) >= 2
-    trained.replay.show(0)
-    np.testing.assert_allclose(trained.scene.unit_centers, snapshots.centers[0][:, :3])
-    assert trained.panel.replay_slider.value == 1
-    trained.replay.show_trained()
-    np.testing.assert_allclose(trained.scene.unit_centers,
-                               trained.state.learned.model.centers_[:, :3], atol=1e-5)
+    trained_studio.replay.show(0)
+    np.testing.assert_allclose(trained_studio.scene.unit_centers, snapshots.centers[0][:, :3])
+    assert trained_studio.panel.replay_slider.value == 1
+    trained_studio.replay.show_trained()
+    np.testing.assert_allclose(trained_studio.scene.unit_centers,
+                               trained_studio.state.learned.model.centers_[:, :3], atol=1e-5)
 
 
-def test_a_restart_keeps_the_models_own_paths(tmp_path, trained):
-    own = [p.copy() for p in trained.state.learned.paths]
-    data_dir = trained.session.data_dir
-    trained.demos.clear()  # the demonstration it learned is gone
-    trained.stop()
+def test_a_restart_keeps_the_models_own_paths(tmp_path, trained_studio):
+    own = [p.copy() for p in trained_studio.state.learned.paths]
+    data_dir = trained_studio.session.data_dir
+    trained_studio.demos.clear()  # the demonstration it learned is gone
+    trained_studio.stop()
     again = start(port=0, data_dir=data_dir)
     try:
         paths = again.state.learned.paths

@@ -12,22 +12,12 @@ from app.studio.data_dir import Session
 from app.studio.document import Demonstration
 from app.studio.server import start
 from app.studio.upload_toasts import UploadToasts
-from tests.helpers import wait_until
+from tests.helpers.waiting import wait_trained, wait_until
 
 
 def _square() -> Demonstration:
     t, X = load_sample("square")
     return Demonstration(name="my take", t=t, X=X, kind="recording")
-
-
-@pytest.fixture
-def studio(tmp_path):
-    running = start(port=0, data_dir=tmp_path / "data")
-    told = []
-    running.ctx.notify = lambda client, title, body, error=False: told.append((title, body))
-    running.told = told
-    yield running
-    running.stop()
 
 
 def _saved_data_dir(path) -> Session:
@@ -139,8 +129,7 @@ def test_removing_what_the_model_learned_from_is_said(studio):
     studio.demos.keep(_square())
     studio.panel.iterations.value = 2000
     studio.training.start(studio.panel.training_setup())
-    wait_until(lambda: studio.state.learned is not None and not studio.training.running,
-               what="training")
+    wait_trained(studio)
     studio.demos.undo_recording()
     assert "trained on 'my take'" in studio.told[-1][1]
     assert "no longer kept" in studio.panel.demo_info.content

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 
-import numpy as np
 from numpy.testing import assert_allclose
 
 from app.studio.data_dir import Session, default_data_dir
@@ -105,5 +104,8 @@ def test_default_data_dir_follows_xdg(monkeypatch, tmp_path):
     monkeypatch.setenv("XDG_DATA_HOME", str(tmp_path))
     assert default_data_dir() == tmp_path / "ngpca-studio"
     monkeypatch.delenv("XDG_DATA_HOME")
-    assert default_data_dir().name == "ngpca-studio"
-    assert np.all([part != "" for part in default_data_dir().parts])
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    # the XDG base directory specification's default for an unset XDG_DATA_HOME
+    assert default_data_dir() == tmp_path / "home" / ".local" / "share" / "ngpca-studio"
+    monkeypatch.setenv("XDG_DATA_HOME", "")  # set but empty counts as unset
+    assert default_data_dir() == tmp_path / "home" / ".local" / "share" / "ngpca-studio"

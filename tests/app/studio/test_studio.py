@@ -11,26 +11,8 @@ import pytest
 
 from app.studio.server import PortBusyError, start
 from ngpca.io import demo_to_csv
-from tests.helpers import six_demonstrations, wait_until
-
-
-@pytest.fixture
-def data_dir(tmp_path):
-    return tmp_path / "data"
-
-
-@pytest.fixture
-def studio(data_dir):
-    running = start(port=0, data_dir=data_dir)
-    yield running
-    running.stop()
-
-
-def train_quickly(studio, iterations: int = 3000) -> None:
-    studio.panel.iterations.value = iterations
-    studio.training.start(studio.panel.training_setup())
-    wait_until(lambda: studio.state.learned is not None and not studio.training.running,
-               what="training")
+from tests.helpers.files import six_demonstrations
+from tests.helpers.waiting import train_quickly, wait_trained, wait_until
 
 
 def test_a_new_data_dir_starts_on_the_square_sample(studio):
@@ -109,8 +91,7 @@ def test_stop_training_leaves_a_usable_model(studio):
     studio.training.start(studio.panel.training_setup())
     wait_until(lambda: studio.panel.progress.value > 0.5, what="some training progress")
     studio.training.stop()
-    wait_until(lambda: studio.state.learned is not None and not studio.training.running,
-               what="training to stop")
+    wait_trained(studio)
     model = studio.state.learned.model
     assert 0 < model.n_iter_ < 2_000_000
     assert studio.session.model_file.exists()
@@ -422,8 +403,7 @@ def test_a_retry_is_shown_under_the_progress_bar(studio):
     show = studio.ctx.view.show_progress
     studio.ctx.view.show_progress = lambda *args: (statuses.append(args[1]), show(*args))
     studio.training.start(studio.panel.training_setup())
-    wait_until(lambda: studio.state.learned is not None and not studio.training.running,
-               timeout=60, what="training")
+    wait_trained(studio)
     retried = [s for s in statuses if "Retrying with" in s]
     assert retried and retried[0].startswith("Training 6 units: step")
     assert "Retrying with a sigma floor of 0.825 spacings: the model did not verify: " \

@@ -19,7 +19,7 @@ from ngpca.sequence import (
     start_on,
 )
 from ngpca.sequence.carried import MAX_SNAPSHOTS, SnapshotRecorder, Snapshots, carry
-from tests.helpers import random_model
+from tests.helpers.models import random_model
 
 
 @pytest.fixture(scope="module")

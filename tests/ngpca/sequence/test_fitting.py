@@ -35,7 +35,7 @@ from ngpca.sequence.fitting import (
     timed_paths,
     unit_shares,
 )
-from tests.helpers import train_together
+from tests.helpers.models import train_together
 
 _, SQUARE, _ = make_demonstration("square", n_samples=600, seed=0)
 _, CIRCLE, _ = make_demonstration("circle", n_samples=600, size=0.06, seed=1,

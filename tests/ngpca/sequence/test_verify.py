@@ -36,7 +36,7 @@ from ngpca.sequence.verify import (
     verify_prepared,
     wrong_way_fraction,
 )
-from tests.helpers import train_together
+from tests.helpers.models import train_together
 
 _, EIGHT, _ = make_demonstration("figure_eight", seed=31)
 
