@@ -184,7 +184,7 @@ def cmd_serve(args) -> int:
     from app.studio.server import serve
 
     serve(host=args.host, port=args.port, data_dir=args.data_dir, demo=args.demo,
-          arm=arm_spec(args))
+          arm=arm_spec(args), token="" if args.no_token else None)
     return 0
 
 
@@ -272,7 +272,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _add_serve_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--host", default="127.0.0.1")
+    parser.add_argument("--host", default="127.0.0.1",
+                        help="address to listen on (default 127.0.0.1; a network address "
+                             "needs the access token, which is on unless --no-token)")
+    parser.add_argument("--no-token", action="store_true",
+                        help="no access token in the address (loopback --host only; the "
+                             "Origin and Host checks stay)")
     parser.add_argument("--port", type=int, default=8080)
     parser.add_argument("--data-dir", type=Path, default=None,
                         help="where recordings and models are kept "

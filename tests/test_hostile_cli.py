@@ -93,9 +93,10 @@ def test_unbounded_training_requests_are_refused(tmp_path, capsys, extra, messag
 @pytest.mark.parametrize(("extra", "message"), [
     (["--port", "99999"], "--port must be a TCP port"),
     (["--port", "-5"], "--port must be a TCP port"),
-    (["--host", "8.8.8.8"], "--host must be localhost or a loopback"),
-    (["--host", "0.0.0.0"], "--host must be localhost or a loopback"),
-    (["--host", "example.org"], "--host must be localhost or a loopback"),
+    (["--host", "8.8.8.8", "--no-token"], "--host must be localhost or a loopback"),
+    (["--host", "0.0.0.0", "--no-token"], "--host must be localhost or a loopback"),
+    (["--host", "example.org", "--no-token"], "--host must be localhost or a loopback"),
+    (["--host", "8.8.8.8"], "cannot listen on 8.8.8.8:8080"),
 ])
 def test_bad_server_addresses_are_refused(tmp_path, capsys, extra, message):
     _fails(["serve", "--data-dir", tmp_path, *extra], capsys, message)

@@ -7,7 +7,6 @@ blocking (tests start one in-process on ``port=0``).
 from __future__ import annotations
 
 import errno
-import ipaddress
 import socket
 import threading
 from pathlib import Path
@@ -18,6 +17,7 @@ from app.arm.kinematics import Arm
 from app.arm.spec import ArmSpec, arm_data_dir
 from app.studio.app import Studio
 from app.studio.data_dir import Session, default_data_dir
+from app.studio.security import AccessGate, gate_on, gated, install, is_loopback, register
 
 
 class PortBusyError(ValueError):
@@ -27,26 +27,27 @@ class PortBusyError(ValueError):
     """
 
 
-def check_address(host: str, port: int) -> None:
-    """Refuse an address the studio does not serve on: it binds to this machine only.
+def check_address(host: str, port: int, token: str | None = None) -> None:
+    """Refuse an address the studio does not serve on.
+
+    Parameters
+    ----------
+    host, port : str, int
+    token : str or None
+        The access token in force (None: a random one will be); ``""``: none.
 
     Raises
     ------
     ValueError
-        If ``port`` is not in 0..65535 or ``host`` is not ``localhost`` or a loopback
-        address (127.0.0.0/8, ::1): the studio has no login, so it never listens on a
-        network.
+        If ``port`` is not in 0..65535, or ``host`` is not ``localhost`` or a loopback
+        address (127.0.0.0/8, ::1) while no token is in force: without the token anyone on
+        the network could drive the studio.
     """
     if isinstance(port, bool) or not isinstance(port, int) or not 0 <= port <= 65535:
         raise ValueError(f"--port must be a TCP port 0..65535 (0: any free port); got {port!r}")
-    try:
-        loopback = host == "localhost" or ipaddress.ip_address(host).is_loopback
-    except ValueError:
-        loopback = False
-    if not loopback:
+    if token == "" and not is_loopback(host):
         raise ValueError(f"--host must be localhost or a loopback address such as 127.0.0.1 or "
-                         f"::1 (the studio has no login and serves this machine only); got "
-                         f"{host!r}")
+                         f"::1 when the access token is off (--no-token); got {host!r}")
 
 
 def check_port(host: str, port: int) -> None:
@@ -84,7 +85,7 @@ def warm_up() -> None:
 
 def start(host: str = "127.0.0.1", port: int = 8080, data_dir: Path | None = None,
           demo: Path | None = None, fast_render: bool = False,
-          arm: ArmSpec | None = None) -> Studio:
+          arm: ArmSpec | None = None, token: str | None = None) -> Studio:
     """Start the studio without blocking.
 
     Parameters
@@ -100,6 +101,9 @@ def start(host: str = "127.0.0.1", port: int = 8080, data_dir: Path | None = Non
     arm : ArmSpec, optional
         The robot (``--urdf`` and friends); default the MiniARM. Another robot's work is
         kept in its own folder of the data directory (:func:`arm_data_dir`).
+    token : str, optional
+        The access token every browser must present (:mod:`app.studio.security`); default
+        a fresh random one; ``""``: none (loopback only). Open :func:`url_of`.
 
     Returns
     -------
@@ -113,8 +117,10 @@ def start(host: str = "127.0.0.1", port: int = 8080, data_dir: Path | None = Non
         If ``data_dir`` cannot be created, the robot cannot be loaded, or ``demo`` cannot be
         read or the arm cannot follow it.
     """
-    check_address(host, port)
+    check_address(host, port, token)
     check_port(host, port)
+    install()
+    gate = AccessGate(host, token)
     spec = arm if arm is not None else ArmSpec()
     loaded = spec.load()
     base = Path(data_dir) if data_dir is not None else default_data_dir()
@@ -124,6 +130,11 @@ def start(host: str = "127.0.0.1", port: int = 8080, data_dir: Path | None = Non
         server.stop()
         raise PortBusyError(f"port {port} on {host} was taken while starting; choose "
                             "another --port")
+    register(gate, server.get_port())
+    if not gated(server.get_port()):
+        server.stop()
+        raise RuntimeError("the studio's access check could not be put into viser's server "
+                           "(has viser changed how it serves?); not serving without it")
     try:
         studio = StudioHost(server, base, fast_render).open(loaded, demo)
     except BaseException:
@@ -131,6 +142,14 @@ def start(host: str = "127.0.0.1", port: int = 8080, data_dir: Path | None = Non
         raise
     threading.Thread(target=warm_up, name="numba-warm-up", daemon=True).start()
     return studio
+
+
+def url_of(server: viser.ViserServer) -> str:
+    """The address to open for the studio on ``server``, with its access token."""
+    gate = gate_on(server.get_port())
+    if gate is None:
+        raise ValueError(f"no studio is served on port {server.get_port()}")
+    return gate.url()
 
 
 def _make_data_dir(data_dir: Path) -> None:
@@ -195,8 +214,9 @@ class StudioHost:
 
 
 def serve(host: str = "127.0.0.1", port: int = 8080, data_dir: Path | None = None,
-          demo: Path | None = None, arm: ArmSpec | None = None) -> None:
-    """Run NGPCA Studio until interrupted; prints the address to open.
+          demo: Path | None = None, arm: ArmSpec | None = None,
+          token: str | None = None) -> None:
+    """Run NGPCA Studio until interrupted; prints the address to open (with the token).
 
     Raises
     ------
@@ -205,9 +225,8 @@ def serve(host: str = "127.0.0.1", port: int = 8080, data_dir: Path | None = Non
     ValueError
         If ``demo`` cannot be read or the arm cannot follow it.
     """
-    studio = start(host, port, data_dir, demo, arm=arm)
-    shown = f"[{host}]" if ":" in host else host
-    print(f"NGPCA Studio: open http://{shown}:{studio.server.get_port()} "
+    studio = start(host, port, data_dir, demo, arm=arm, token=token)
+    print(f"NGPCA Studio: open {url_of(studio.server)} "
           f"(data in {studio.session.data_dir})", flush=True)
     print(f"arm: {studio.arm.path.name}, end effector {studio.arm.ee_link!r}, "
           f"{studio.arm.n_joints} joints", flush=True)

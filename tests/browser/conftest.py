@@ -16,7 +16,7 @@ import pytest
 import viser.transforms as vtf
 
 from app.studio.app import Studio
-from app.studio.server import start
+from app.studio.server import start, url_of
 from tests.helpers import wait_until
 
 CHROMIUM = Path("/usr/bin/chromium")
@@ -48,7 +48,7 @@ def studio(tmp_path) -> Iterator[Studio]:
 def page(browser, studio):
     context = browser.new_context(viewport=VIEWPORT)
     tab = context.new_page()
-    tab.goto(f"http://127.0.0.1:{studio.server.get_port()}")
+    tab.goto(url_of(studio.server))
     tab.get_by_role("button", name="Train", exact=True).wait_for(timeout=30_000)
     yield tab
     context.close()

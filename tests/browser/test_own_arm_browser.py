@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from app.arm.spec import ArmSpec
-from app.studio.server import start
+from app.studio.server import start, url_of
 from tests.helpers import robots_dir, wait_until
 
 from .conftest import VIEWPORT, canvas_pixels, settled_camera
@@ -30,7 +30,7 @@ def test_train_and_play_on_a_panda(browser, panda_studio):
     context = browser.new_context(viewport=VIEWPORT)
     page = context.new_page()
     try:
-        page.goto(f"http://127.0.0.1:{studio.server.get_port()}")
+        page.goto(url_of(studio.server))
         page.get_by_role("button", name="Train", exact=True).wait_for(timeout=30_000)
         settled_camera(studio)
         pixels = canvas_pixels(page)
