@@ -27,6 +27,11 @@ from pathlib import Path
 import numpy as np
 import yourdfpy
 
+from ngpca.files import read_regular_file
+
+#: Largest URDF file read, bytes: published robots' URDFs are under 1 MB.
+MAX_URDF_BYTES = 16 * 2**20
+
 MOVING_TYPES = ("revolute", "continuous", "prismatic")
 
 
@@ -120,14 +125,10 @@ def choose_ee_link(urdf: yourdfpy.URDF) -> str:
     for joint in urdf.robot.joints:
         children.setdefault(joint.parent, []).append(joint)
 
-    depth: dict[str, int] = {}
+    depth = _moving_depths(urdf.base_link, children)
 
     def moving_depth(link: str) -> int:
-        """Most moving joints on a path from ``link`` down to a leaf."""
-        if link not in depth:
-            depth[link] = max((int(_moving(j)) + moving_depth(j.child)
-                               for j in children.get(link, [])), default=0)
-        return depth[link]
+        return depth.get(link, 0)
 
     if moving_depth(urdf.base_link) == 0:
         raise ValueError("the robot has no actuated chain: none of its joints is revolute, "
@@ -141,6 +142,28 @@ def choose_ee_link(urdf: yourdfpy.URDF) -> str:
             break
         link = leaders[0].child
     return _farthest_fixed_descendant(link, children)
+
+
+def _moving_depths(base: str, children: dict[str, list]) -> dict[str, int]:
+    """For each link below ``base``, the most moving joints on a path from it down to a leaf.
+
+    Iterative (a 2,000-joint chain would exceed Python's recursion limit); each link is
+    finished after all its children.
+    """
+    depth: dict[str, int] = {}
+    stack, seen = [base], {base}
+    order = []
+    while stack:
+        link = stack.pop()
+        order.append(link)
+        for joint in children.get(link, []):
+            if joint.child not in seen:
+                seen.add(joint.child)
+                stack.append(joint.child)
+    for link in reversed(order):
+        depth[link] = max((int(_moving(j)) + depth.get(j.child, 0)
+                           for j in children.get(link, [])), default=0)
+    return depth
 
 
 def _farthest_fixed_descendant(link: str, children: dict[str, list]) -> str:
@@ -168,10 +191,12 @@ def check_tree(path: Path) -> None:
     Raises
     ------
     ValueError
-        If the file is not XML, or a link is the child of two joints.
+        If the file is larger than :data:`MAX_URDF_BYTES` or not XML, a link is the child of
+        two joints, or joints form a loop.
     """
+    text = read_regular_file(path, "URDF", MAX_URDF_BYTES)
     try:
-        root = ET.parse(path).getroot()
+        root = ET.fromstring(text)
     except ET.ParseError as exc:
         raise ValueError(f"could not parse URDF {path}: not valid XML ({exc})") from None
     parent_of: dict[str, str] = {}
@@ -185,6 +210,27 @@ def check_tree(path: Path) -> None:
                              f"({parent_of[link]!r} and {name!r}); the robot is not a tree, "
                              "so there is no single chain to the end effector")
         parent_of[link] = name
+    _refuse_loops(path, {j.find("child").get("link"): (j.get("name"), j.find("parent").get("link"))
+                         for j in root.iter("joint")
+                         if j.find("child") is not None and j.find("parent") is not None})
+
+
+def _refuse_loops(path: Path, up: dict[str, tuple[str, str]]) -> None:
+    """Raise if following the parents from some link comes back to it, naming the joints of
+    the loop (``up``: link -> (joint name, parent link))."""
+    done: set[str] = set()
+    for start in up:
+        trail: dict[str, int] = {}
+        link = start
+        while link in up and link not in done and link not in trail:
+            trail[link] = len(trail)
+            link = up[link][1]
+        if link in trail:
+            loop = list(trail)[trail[link]:]
+            joints = ", ".join(repr(up[member][0]) for member in loop)
+            raise ValueError(f"{path}: the joints {joints} form a loop (links "
+                             f"{' -> '.join(loop + [link])}); a URDF robot is a tree")
+        done.update(trail)
 
 
 def chain_joints(urdf: yourdfpy.URDF, ee_link: str) -> list:

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 import yourdfpy
 
-from app.arm.chain import build_chain, chain_joints, check_tree, choose_ee_link
+from app.arm.chain import MOVING_TYPES, build_chain, chain_joints, check_tree, choose_ee_link
 from app.resources import miniarm_urdf
 
 _log = logging.getLogger(__name__)
@@ -46,6 +46,9 @@ _STALL_PROGRESS = 1e-4  # ... by this fraction of its error (or tol / 100)
 # Configurations per pass of the chain's products: a larger batch's temporaries fall out of
 # the CPU's cache (100,000 configurations at once took 1.27 s, in passes of 2,048 0.2 s).
 _FRAMES_CHUNK = 2048
+#: Most moving joints on the chain to the end effector: arms have 3 to 10 and snake robots a
+#: few tens; each IK iteration costs O(n) 4x4 products and the scene one node per link.
+MAX_CHAIN_JOINTS = 100
 
 
 @dataclass
@@ -134,6 +137,9 @@ class Arm:
         The file ``urdf`` came from, for the scene's meshes.
     package_paths : sequence of path-like
         Folders searched for ``package://`` meshes (:mod:`app.arm.meshes`).
+    mesh_folder : pathlib.Path, optional
+        An uploaded robot's own folder: its meshes are read only from there
+        (:mod:`app.arm.mesh_paths`).
 
     Attributes
     ----------
@@ -147,10 +153,12 @@ class Arm:
     base_link, ee_link : str
     path : pathlib.Path or None
     package_paths : tuple of pathlib.Path
+    mesh_folder : pathlib.Path or None
     """
 
     def __init__(self, urdf: yourdfpy.URDF, ee_link: str | None = None, home=None,
-                 path: pathlib.Path | None = None, package_paths=()) -> None:
+                 path: pathlib.Path | None = None, package_paths=(),
+                 mesh_folder: pathlib.Path | None = None) -> None:
         self.urdf = urdf
         self.base_link: str = urdf.base_link
         if ee_link is None:
@@ -158,7 +166,12 @@ class Arm:
             _log.info("end effector: %r, the tip of the longest actuated chain of %s "
                       "(choose another with --ee-link)", ee_link, path or "the robot")
         self.ee_link: str = ee_link
-        spec = build_chain(urdf, chain_joints(urdf, ee_link))
+        joints = chain_joints(urdf, ee_link)
+        moving = sum(joint.type in MOVING_TYPES for joint in joints)
+        if moving > MAX_CHAIN_JOINTS:
+            raise ValueError(f"the chain to {ee_link!r} has {moving:,} moving joints; at most "
+                             f"{MAX_CHAIN_JOINTS} are supported")
+        spec = build_chain(urdf, joints)
         self.joint_names, self.lower, self.upper = spec.joint_names, spec.lower, spec.upper
         self.prismatic, self._chain = spec.prismatic, spec.chain
         bounded = np.isfinite(self.lower) & np.isfinite(self.upper)
@@ -170,6 +183,7 @@ class Arm:
                              f"[{self.lower}, {self.upper}] of {self.joint_names}")
         self.path = path
         self.package_paths = tuple(pathlib.Path(p) for p in package_paths)
+        self.mesh_folder = mesh_folder
 
     @property
     def is_miniarm(self) -> bool:
@@ -178,7 +192,7 @@ class Arm:
 
     @classmethod
     def load(cls, path: str | pathlib.Path | None = None, ee_link: str | None = None,
-             home=None, package_paths=()) -> Arm:
+             home=None, package_paths=(), mesh_folder: pathlib.Path | None = None) -> Arm:
         """Parse a URDF file with yourdfpy (meshes are not read here; see
         :mod:`app.arm.meshes`).
 
@@ -186,7 +200,7 @@ class Arm:
         ----------
         path : path-like, optional
             The URDF; default the shipped MiniARM, whose default home is :data:`HOME`.
-        ee_link, home, package_paths
+        ee_link, home, package_paths, mesh_folder
             As for :class:`Arm`.
 
         Raises
@@ -208,7 +222,8 @@ class Arm:
         if home is None and _is_miniarm(path):
             home = HOME
         try:
-            return cls(urdf, ee_link, home, path=path, package_paths=package_paths)
+            return cls(urdf, ee_link, home, path=path, package_paths=package_paths,
+                       mesh_folder=mesh_folder)
         except ValueError as exc:
             raise ValueError(f"{path}: {exc}") from None
 

@@ -1,25 +1,19 @@
 """A robot's meshes found the way ROS users expect, for the studio's 3-D view.
 
-A URDF's ``<mesh filename=...>`` is resolved as follows:
-
-* ``package://NAME/rest`` is looked up in a folder called ``NAME`` among the folders above
-  the URDF file, then in each given package path (the folder itself if it is called ``NAME``,
-  else ``NAME`` inside it or one level further down), then likewise in each folder of
-  ``ROS_PACKAGE_PATH``;
-* ``file:///abs/path`` and absolute paths are taken as they are;
-* any other path is relative to the URDF's folder.
+A URDF's ``<mesh filename=...>`` is resolved by :func:`app.arm.mesh_paths.resolve_mesh`,
+inside the robot's package folders only (a reference pointing outside them refuses the
+robot, naming it).
 
 STL, OBJ and Collada (DAE, through pycollada) meshes are read with trimesh. A visual mesh
-that cannot be found or read is replaced by the link's collision geometry (when that can be
-shown) or else by a small sphere, and the replacements are logged as one warning; the robot
-is always shown.
+that cannot be found or read (or is larger than :data:`~app.arm.mesh_paths.MAX_MESH_BYTES`)
+is replaced by the link's collision geometry (when that can be shown) or else by a small
+sphere, and the replacements are logged as one warning.
 """
 
 from __future__ import annotations
 
 import copy
 import logging
-import os
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,56 +21,21 @@ from pathlib import Path
 import trimesh
 import yourdfpy
 
+from app.arm.mesh_paths import MAX_MESH_BYTES, resolve_mesh
+
 _log = logging.getLogger(__name__)
 
 PROXY_RADIUS = 0.02  # metres, the sphere shown for a link whose meshes cannot be shown
 
 
-def ros_package_path() -> list[Path]:
-    """The folders of ``ROS_PACKAGE_PATH`` (``os.pathsep``-separated), in order."""
-    return [Path(p) for p in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if p]
-
-
-def _package_in(root: Path, name: str) -> Path | None:
-    """The folder of package ``name`` in or at the search path ``root``, else None."""
-    if root.name == name and root.is_dir():
-        return root
-    for candidate in (root / name, *sorted(root.glob(f"*/{name}"))):
-        if candidate.is_dir():
-            return candidate
-    return None
-
-
-def find_package(name: str, urdf_dir: Path, package_paths: Sequence[Path] = ()) -> Path | None:
-    """The folder of ROS package ``name``: a folder of that name above ``urdf_dir``, else in
-    ``package_paths``, else in ``ROS_PACKAGE_PATH``; None if none has it."""
-    for folder in (urdf_dir, *urdf_dir.parents):
-        if folder.name == name:
-            return folder
-    for root in (*package_paths, *ros_package_path()):
-        found = _package_in(Path(root), name)
-        if found is not None:
-            return found
-    return None
-
-
-def resolve_mesh(filename: str, urdf_dir: Path, package_paths: Sequence[Path] = ()) -> Path | None:
-    """The file a URDF mesh reference names (see the module docstring); None if it is not
-    found. A package-relative or relative path that does not exist gives None as well."""
-    if filename.startswith("package://"):
-        name, _, rest = filename[len("package://"):].partition("/")
-        package = find_package(name, urdf_dir, package_paths)
-        path = None if package is None else package / rest
-    elif filename.startswith("file://"):
-        path = Path(filename[len("file://"):])
-    else:
-        path = Path(filename) if os.path.isabs(filename) else urdf_dir / filename
-    return path if path is not None and path.is_file() else None
-
-
 def _readable(path: Path) -> bool:
-    """Whether trimesh reads ``path`` into a mesh with at least one face."""
+    """Whether trimesh reads ``path`` into a mesh with at least one face (a file larger
+    than :data:`MAX_MESH_BYTES` is not read)."""
     try:
+        if path.stat().st_size > MAX_MESH_BYTES:
+            _log.warning("%s is %.0f MB; meshes larger than %d MB are not read", path,
+                         path.stat().st_size / 2**20, MAX_MESH_BYTES // 2**20)
+            return False
         mesh = trimesh.load(str(path), force="mesh")
     except Exception:  # trimesh raises many kinds on a broken or unsupported file
         return False
@@ -103,14 +62,16 @@ class VisualRobot:
 class _Resolver:
     """Resolves and checks mesh references once each."""
 
-    def __init__(self, urdf_dir: Path, package_paths: Sequence[Path]):
+    def __init__(self, urdf_dir: Path, package_paths: Sequence[Path],
+                 confine: Path | None = None):
         self.urdf_dir, self.package_paths = urdf_dir, tuple(package_paths)
+        self.confine = confine
         self._seen: dict[str, Path | None] = {}
 
     def __call__(self, filename: str) -> Path | None:
         """The readable file ``filename`` refers to, or None."""
         if filename not in self._seen:
-            path = resolve_mesh(filename, self.urdf_dir, self.package_paths)
+            path = resolve_mesh(filename, self.urdf_dir, self.package_paths, self.confine)
             self._seen[filename] = path if path is not None and _readable(path) else None
         return self._seen[filename]
 
@@ -144,7 +105,8 @@ def _replacement(link, visual, resolver: _Resolver) -> tuple[list, str]:
                             material=visual.material)], "a sphere"
 
 
-def visual_robot(path: Path, package_paths: Iterable[Path] = ()) -> VisualRobot:
+def visual_robot(path: Path, package_paths: Iterable[Path] = (),
+                 confine: Path | None = None) -> VisualRobot:
     """Load a URDF for display, resolving its meshes and replacing those that fail.
 
     Parameters
@@ -153,6 +115,8 @@ def visual_robot(path: Path, package_paths: Iterable[Path] = ()) -> VisualRobot:
         The URDF file.
     package_paths : iterable of Path
         Extra folders searched for ``package://`` references (``--package-path``).
+    confine : Path, optional
+        An uploaded robot's own folder: its meshes are read only from there.
 
     Returns
     -------
@@ -161,14 +125,16 @@ def visual_robot(path: Path, package_paths: Iterable[Path] = ()) -> VisualRobot:
     Raises
     ------
     ValueError
-        If the file does not parse (meshes never raise).
+        If the file does not parse, or a mesh reference points outside the robot's package
+        folders (:class:`~app.arm.mesh_paths.MeshOutsideError`); meshes that are missing or
+        cannot be read are replaced.
     """
     path = Path(path)
     try:
         robot = yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False).robot
     except Exception as exc:  # yourdfpy raises many kinds on a malformed file
         raise ValueError(f"could not parse URDF {path}: {exc}") from None
-    resolver = _Resolver(path.parent, [Path(p) for p in package_paths])
+    resolver = _Resolver(path.parent, [Path(p) for p in package_paths], confine)
     replaced = []
     for link in robot.links:
         visuals = []

@@ -82,11 +82,15 @@ def install_robot(data_dir: Path, name: str, content: bytes) -> Path:
     return target / urdfs[0].relative_to(partial)
 
 
+def package_folder(urdf: Path, data_dir: Path) -> Path:
+    """The folder an uploaded ``urdf`` was unpacked into (its meshes must stay inside)."""
+    folder = robots_dir(data_dir)
+    return folder / Path(urdf).relative_to(folder).parts[0]
+
+
 def remove_robot(urdf: Path, data_dir: Path) -> None:
     """Delete the package folder an uploaded ``urdf`` was unpacked into."""
-    folder = robots_dir(data_dir).resolve()
-    package = Path(urdf).resolve().relative_to(folder).parts[0]
-    shutil.rmtree(folder / package, ignore_errors=True)
+    shutil.rmtree(package_folder(urdf, data_dir), ignore_errors=True)
 
 
 def _free_name(folder: Path, stem: str) -> Path:

@@ -107,7 +107,7 @@ class StudioScene:
             scene.configure_default_lights(enabled=True, cast_shadow=False)
         scene.add_grid("/floor", width=1.0, height=1.0, plane="xy", cell_size=0.05,
                        section_size=0.25, shadow_opacity=0.2)
-        visual = visual_robot(arm.path or miniarm_urdf(), arm.package_paths)
+        visual = visual_robot(arm.path or miniarm_urdf(), arm.package_paths, arm.mesh_folder)
         self.replaced_meshes = visual.replaced
         self.robot = ViserUrdf(server, urdf_or_path=visual.urdf, root_node_name="/arm")
         self._joint_order, self._others = _display_order(arm, visual.urdf,

@@ -10,7 +10,13 @@ import viser
 
 from app.arm.spec import ArmSpec
 from app.studio.context import StudioContext
-from app.studio.robot_files import find_urdfs, install_robot, remove_robot, robots_dir
+from app.studio.robot_files import (
+    find_urdfs,
+    install_robot,
+    package_folder,
+    remove_robot,
+    robots_dir,
+)
 
 MINIARM = "MiniARM (built in)"
 
@@ -62,21 +68,27 @@ class Robots:
                             f"{exc}", error=True)
             return
         try:
-            ArmSpec(urdf=urdf).load()
-        except ValueError as exc:
+            self.uploaded(urdf).load()
+        except BaseException as exc:  # whatever the failure, a robot that does not load goes
             remove_robot(urdf, self.data_dir)
+            if not isinstance(exc, ValueError):
+                raise
             self.ctx.notify(client, "Robot refused", str(exc), error=True)
             return
         self.ctx.view.show_robots(self.choices(), self.current())
         self.ctx.notify(client, "Robot kept", f"{urdf.name}: choose it under Arm and press "
                         f"Use this arm.")
 
+    def uploaded(self, urdf: Path) -> ArmSpec:
+        """The arm of a kept robot: its meshes only from its own folder."""
+        return ArmSpec(urdf=urdf, mesh_folder=package_folder(urdf, self.data_dir))
+
     def use(self, choice: str, client: viser.ClientHandle | None = None) -> None:
         """Rebuild the studio on the chosen arm (its work is kept in its own folder)."""
         if self._switch is None or choice == self.current():
             return
-        spec = ArmSpec() if choice == MINIARM else \
-            ArmSpec(urdf=robots_dir(self.data_dir) / choice)
+        spec = ArmSpec() if choice == MINIARM else self.uploaded(robots_dir(self.data_dir)
+                                                                 / choice)
 
         def switch() -> None:
             try:
