@@ -60,8 +60,6 @@ def find_package(name: str, urdf_dir: Path, package_paths: Sequence[Path] = (),
     """The folder of ROS package ``name``: a folder of that name above ``urdf_dir``, else in
     ``package_paths``, else in ``ROS_PACKAGE_PATH``; None if none has it. With ``confine``,
     only folders inside it are looked at (and ``ROS_PACKAGE_PATH`` is not)."""
-    if not name or name in (".", ".."):
-        return None
     for folder in (urdf_dir, *urdf_dir.parents):
         if confine is not None and not _lexically_inside(folder, confine):
             break
@@ -122,6 +120,10 @@ def resolve_mesh(filename: str, urdf_dir: Path, package_paths: Sequence[Path] = 
                                                    *ros_package_path()]
     if filename.startswith("package://"):
         name, _, rest = filename[len("package://"):].partition("/")
+        if name in ("", ".", "..") or "\\" in name:
+            raise MeshOutsideError(f"mesh {filename!r} names no package ({name!r} is not a "
+                                   "package name); meshes are read only inside the robot's "
+                                   "package folders")
         package = find_package(name, urdf_dir, package_paths, confine)
         if package is None:
             return None
