@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from app.arm.joint_trajectory import reproduce_through_arm, save_joint_trajectory
+from app.arm.mesh_paths import robot_files
 from app.arm.spec import ArmSpec
 from app.experiments.progress import slow_start_notice, stderr_progress
 from app.resources import SAMPLES, sample_path
@@ -131,7 +132,8 @@ def cmd_train(args) -> int:
 
 
 def cmd_reproduce(args) -> int:
-    check_output(args.output, inputs=[args.model])
+    robot = robot_files(args.urdf, args.package_path) if args.through_arm else []
+    check_output(args.output, inputs=[args.model, *robot])
     model = NGPCA.load(args.model)
     sequence_point_dim(model, str(args.model))
     if args.start_on is not None:
@@ -152,6 +154,7 @@ def cmd_reproduce(args) -> int:
 
 
 def cmd_export(args) -> int:
+    check_output(args.output, inputs=[args.model])
     write_header(NGPCA.load(args.model), args.output, float32=args.float32)
     print(f"wrote {args.output}")
     return 0
@@ -174,6 +177,11 @@ def add_completion_option(parser: argparse.ArgumentParser) -> None:
 def cmd_experiment(args) -> int:
     from app.experiments.sweeps import run_experiment
 
+    if args.out.is_dir():  # else run_experiment creates it (and nothing in it is an input)
+        inputs = [path for path in (args.demo,) if path is not None]
+        inputs += robot_files(args.urdf, args.package_path)
+        for written in (args.out / f"{args.name}.csv", args.out / f"{args.name}.png"):
+            check_output(written, inputs=inputs)
     for path in run_experiment(args.name, args.demo, args.seed, args.out, args.quick,
                                arm=arm_spec(args), support=support(args)):
         print(f"wrote {path}")

@@ -31,6 +31,8 @@ from pathlib import Path
 
 import yourdfpy
 
+from app.arm.chain import check_tree
+
 #: Meshes larger than this are not read (a 1 GiB sparse STL would cost GBs of memory);
 #: published arms' largest meshes are a few tens of MB.
 MAX_MESH_BYTES = 128 * 2**20
@@ -164,3 +166,30 @@ def check_mesh_references(urdf_path: Path, package_paths: Sequence[Path] = (),
             mesh = element.geometry.mesh if element.geometry is not None else None
             if mesh is not None and mesh.filename:
                 resolve_mesh(mesh.filename, Path(urdf_path).parent, package_paths, confine)
+
+
+def robot_files(urdf_path: Path | None, package_paths: Sequence[Path] = ()) -> list[Path]:
+    """The files a robot is read from: its URDF and every mesh file it names that exists
+    inside its package folders (what a command's output must never overwrite). Empty for
+    the MiniARM (``None``); only the URDF if it cannot be parsed (loading it refuses it)."""
+    if urdf_path is None:
+        return []
+    files = [Path(urdf_path)]
+    try:
+        check_tree(Path(urdf_path))  # size-checked before yourdfpy reads it
+        robot = yourdfpy.URDF.load(str(urdf_path), build_scene_graph=False,
+                                   load_meshes=False).robot
+    except Exception:  # yourdfpy raises many kinds on a malformed file
+        return files
+    for link in robot.links:
+        for element in (*link.visuals, *link.collisions):
+            mesh = element.geometry.mesh if element.geometry is not None else None
+            if mesh is None or not mesh.filename:
+                continue
+            try:
+                found = resolve_mesh(mesh.filename, Path(urdf_path).parent, package_paths)
+            except MeshOutsideError:
+                continue
+            if found is not None:
+                files.append(found)
+    return files
