@@ -11,7 +11,9 @@ Layout of the data directory::
 Every file is written atomically (temporary file + rename, :func:`ngpca.io.atomic_write_bytes`),
 so a crash or a closed tab loses at most the step in progress, never a file. Reading is
 forgiving: a missing file is skipped and a damaged one moved aside (renamed, never deleted);
-both are reported in :attr:`Restored.problems`.
+both are reported in :attr:`Restored.problems`. Files inside the data directory are never read
+through a symbolic link (a link to ``/etc/passwd`` would show its first line in the problem
+reported): a link there is moved aside as damage, unread.
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ from ngpca.io import (
 SESSION_FORMAT = "ngpca-studio-session"
 SESSION_VERSION = 1
 MAX_SESSION_BYTES = 2**20  # the index lists keys and names only: a few kB
+MAX_KEY_CHARS = 64  # the studio's keys are 12 hex digits; a file name may have 255 bytes
 
 
 def default_data_dir() -> Path:
@@ -138,11 +141,20 @@ class Session:
         damaged, the demonstration files it listed are recovered from ``demos/``.
         """
         out = Restored()
-        if self.session_file.exists() or self.session_file.is_symlink():
+        if self.demo_dir.is_symlink():
+            out.problems.append(self._link_moved(self.demo_dir, "The demonstrations folder"))
+        if self.session_file.is_symlink():
+            out.problems.append(self._link_moved(self.session_file, "The session index") +
+                                " The saved demonstrations are recovered from their files.")
+            self._recover_demos(out)
+        elif self.session_file.exists():
             self._restore_demos(out)
         elif self.demo_dir.is_dir():
             self._recover_demos(out)
-        if self.model_file.exists() or self.model_file.is_symlink():
+        if self.model_file.is_symlink():
+            out.problems.append(self._link_moved(self.model_file, "The saved model") +
+                                " Starting without a model.")
+        elif self.model_file.exists():
             try:
                 out.model = model_from_upload(read_file_bytes(self.model_file, "saved model"),
                                               str(self.model_file))
@@ -154,12 +166,18 @@ class Session:
             out.trained_on = []
         return out
 
+    def _link_moved(self, path: Path, what: str) -> str:
+        """Move a symbolic link aside unread; the sentence saying so."""
+        return (f"{what} {path} is a symbolic link; files in the data directory are never "
+                f"read through links: {self._move_aside(path)}")
+
     def _move_aside(self, path: Path) -> str:
-        """Rename a damaged file to ``NAME.damaged-TIMESTAMP``; a sentence saying where."""
+        """Rename a damaged file (or a link, not its target) to ``NAME.damaged-TIMESTAMP``;
+        a sentence saying where."""
         stamp = time.strftime("%Y%m%d-%H%M%S")
         target = path.with_name(f"{path.name}.damaged-{stamp}")
         for n in range(2, 100):
-            if not target.exists():
+            if not os.path.lexists(target):
                 break
             target = path.with_name(f"{path.name}.damaged-{stamp}-{n}")
         try:
@@ -188,7 +206,7 @@ class Session:
                 if not isinstance(entry, dict):
                     raise ValueError(f"bad entry {entry!r}"[:200])
                 key, name, kind = str(entry["key"]), str(entry["name"]), str(entry["kind"])
-                if kind not in KINDS or not key.isalnum():
+                if kind not in KINDS or not key.isalnum() or len(key) > MAX_KEY_CHARS:
                     raise ValueError(f"bad entry {entry!r}"[:200])
             except (KeyError, ValueError) as exc:
                 out.problems.append(f"A saved demonstration was skipped: {exc}")
@@ -203,10 +221,13 @@ class Session:
 
     def _restore_demo(self, out: Restored, key: str, name: str, kind: str) -> None:
         path = self.demo_dir / f"{key}.csv"
+        if path.is_symlink():
+            out.problems.append(self._link_moved(path, f"The saved demonstration {name!r}"))
+            return
         try:
             t, X = load_demo(path)
         except ValueError as exc:
-            moved = self._move_aside(path) if path.exists() else "the file is missing."
+            moved = self._move_aside(path) if os.path.lexists(path) else "the file is missing."
             out.problems.append(f"The saved demonstration {name!r} could not be read ({exc}); "
                                 f"{moved}")
             return
@@ -214,11 +235,11 @@ class Session:
 
     def _recover_demos(self, out: Restored) -> None:
         """Keep every readable ``demos/*.csv`` (oldest first) when the index is lost."""
-        if not self.demo_dir.is_dir():
+        if self.demo_dir.is_symlink() or not self.demo_dir.is_dir():
             return
-        paths = sorted(self.demo_dir.glob("*.csv"), key=lambda p: p.stat().st_mtime)
+        paths = sorted(self.demo_dir.glob("*.csv"), key=lambda p: p.lstat().st_mtime)
         for path in paths:
-            if path.stem.isalnum():
+            if path.stem.isalnum() and len(path.stem) <= MAX_KEY_CHARS:
                 self._restore_demo(out, path.stem, f"recovered {path.stem[:6]}", "file")
         if out.demos:
             out.active = len(out.demos) - 1

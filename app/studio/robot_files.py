@@ -10,6 +10,7 @@ interrupted upload leaves nothing behind.
 from __future__ import annotations
 
 import io
+import os
 import re
 import shutil
 import stat
@@ -31,12 +32,27 @@ def robots_dir(data_dir: Path) -> Path:
 
 def find_urdfs(data_dir: Path) -> list[Path]:
     """The URDF files kept under the data directory's robot folder, sorted (at most
-    :data:`MAX_LISTED`)."""
+    :data:`MAX_LISTED`).
+
+    Symbolic links are not followed (a link to ``/`` would walk the whole disk) and hidden
+    folders (partial uploads) are skipped; at most :data:`MAX_PACKAGE_FILES` entries per
+    kept robot are looked at.
+    """
     folder = robots_dir(data_dir)
-    if not folder.is_dir():
+    if folder.is_symlink() or not folder.is_dir():
         return []
-    found = (p for p in folder.glob("*/**/*.urdf")
-             if p.is_file() and not any(part.startswith(".") for part in p.parts[-3:]))
+    found = []
+    for package in sorted(os.scandir(folder), key=lambda entry: entry.name):
+        if package.name.startswith(".") or not package.is_dir(follow_symlinks=False):
+            continue
+        seen = 0
+        for parent, folders, names in os.walk(package.path, followlinks=False):
+            folders[:] = [name for name in folders if not name.startswith(".")]
+            seen += len(folders) + len(names)
+            found.extend(Path(parent, name) for name in names if name.endswith(".urdf")
+                         and not os.path.islink(os.path.join(parent, name)))
+            if seen > MAX_PACKAGE_FILES:
+                break
     return sorted(found)[:MAX_LISTED]
 
 
