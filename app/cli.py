@@ -38,6 +38,7 @@ from app.resources import SAMPLES, sample_path
 from ngpca import NGPCA
 from ngpca.export_c import write_header
 from ngpca.io import check_output, load_demo, save_demo
+from ngpca.messages import short_numbers
 from ngpca.preprocess import Preprocessing
 from ngpca.sequence import (
     SEQUENCE_DEFAULTS,
@@ -362,7 +363,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return func(args)
     except ValueError as exc:
-        print(f"ngpca-studio: error: {exc}", file=sys.stderr)
+        print(f"ngpca-studio: error: {short_numbers(str(exc))}", file=sys.stderr)
         return 2
     except OSError as exc:  # a file system failure no check foresaw (e.g. a disk removed)
         print(f"ngpca-studio: error: {exc.filename or 'a file'}: {exc.strerror or exc}",

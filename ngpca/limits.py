@@ -48,6 +48,16 @@ MAX_ITERATIONS = 10_000_000
 #: paper's period) already flattens any demonstrated motion.
 MAX_SMOOTHING = 1000.0
 
+#: Least nonzero smoothing, samples: a Gaussian of 0.01 samples gives the neighbours a weight
+#: of exp(-5000), none at all, and below ~1e-154 its variance underflows to 0 (a division by
+#: zero in scipy's kernel).
+MIN_SMOOTHING = 0.01
+
+#: Bounds on a nonzero ``sigma_floor``, in resampled spacings: at 1.4 the reproduction
+#: already loses its way at corners; below 0.001 the floor is under the numerical one, and
+#: ``(sigma_floor * spacing) ** 2`` overflows near 1e150.
+MIN_SIGMA_FLOOR, MAX_SIGMA_FLOOR = 0.001, 100.0
+
 #: Most training patterns after preprocessing: a path resampled finer than this would take
 #: hours to train and gigabytes to hold (``--spacing`` far below the path's length).
 MAX_PATTERNS = 1_000_000

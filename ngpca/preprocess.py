@@ -16,7 +16,8 @@ from scipy.ndimage import gaussian_filter1d
 from scipy.spatial import ConvexHull, QhullError
 
 from ._validation import as_patterns, check_magnitude, finite_float, positive_float
-from .limits import MAX_PATTERNS, MAX_SMOOTHING
+from .limits import MAX_PATTERNS, MAX_SMOOTHING, MIN_SMOOTHING
+from .messages import number
 
 #: The spacing :class:`Preprocessing` picks is at least this many times the noise the
 #: smoothing leaves in each prepared point (the hand's noise per sample,
@@ -61,9 +62,10 @@ class Preprocessing:
 
     def __post_init__(self):
         smoothing = finite_float(self.smoothing, "smoothing")
-        if not 0 <= smoothing <= MAX_SMOOTHING:
-            raise ValueError(f"smoothing must lie in 0 .. {MAX_SMOOTHING:g} samples (a wider "
-                             f"kernel flattens any motion); got {self.smoothing!r}")
+        if not (smoothing == 0 or MIN_SMOOTHING <= smoothing <= MAX_SMOOTHING):
+            raise ValueError(f"smoothing must be 0 (none) or lie in {MIN_SMOOTHING:g} .. "
+                             f"{MAX_SMOOTHING:g} samples (a wider kernel flattens any motion, "
+                             f"a narrower one smooths nothing); got {self.smoothing:.3g}")
         if self.spacing is not None:
             positive_float(self.spacing, "spacing", "(a distance in metres) or None")
         if finite_float(self.points_per_extent, "points_per_extent") < 2:
@@ -238,8 +240,8 @@ def resample_timed(X: np.ndarray, t: np.ndarray, spacing: float
     seg = np.linalg.norm(np.diff(X, axis=0), axis=1)
     s = np.r_[0.0, np.cumsum(seg)]
     if s[-1] < 2 * spacing:
-        raise ValueError(f"the path is {s[-1] * 1000:.1f} mm long; at least two steps of "
-                         f"{spacing * 1000:.1f} mm are needed")
+        raise ValueError(f"the path is {number(s[-1] * 1000, 1)} mm long; at least two steps "
+                         f"of {number(spacing * 1000, 1)} mm are needed")
     if not np.isfinite(s[-1]):
         raise ValueError("the path's length overflows float64; use a larger unit of length")
     if s[-1] / spacing > MAX_PATTERNS:

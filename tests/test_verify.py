@@ -135,6 +135,8 @@ def test_distant_starts_that_crawl_back_fail_the_verification():
     assert VerificationReport((check,), 22, 22, approach_steps=36.0).passed
     lost = VerificationReport((check,), 22, 22, approach_steps=float("inf"))
     assert not lost.passed and lost.problems == ["most starts at DDR 1000 do not come back"]
+    assert not any("inf" in line for line in lost.lines())  # the per-check line too
+    assert "most do not come back" in lost.lines()[-1]
 
 
 def test_long_units_no_longer_make_distant_starts_crawl_back():

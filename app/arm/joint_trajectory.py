@@ -22,6 +22,7 @@ from app.arm.kinematics import MAX_JOINT_STEP, Arm
 from app.arm.plant import ReachAwarePlant
 from ngpca import NGPCA
 from ngpca.io import atomic_write_bytes
+from ngpca.messages import number
 from ngpca.sequence import SUPPORT, Reproducer
 
 
@@ -100,8 +101,8 @@ def _out_of_reach(what: str, point: np.ndarray, closest: np.ndarray) -> ValueErr
     """The error for a point (3,) the arm cannot reach; ``closest`` is its nearest pose's tip."""
     x, y, z = point
     gap = float(np.linalg.norm(closest - point))
-    return ValueError(f"{what} ({x:.4f}, {y:.4f}, {z:.4f}) m is out of the arm's reach: the "
-                      f"closest pose is {gap * 1000:.1f} mm away")
+    return ValueError(f"{what} ({number(x)}, {number(y)}, {number(z)}) m is out of the arm's "
+                      f"reach: the closest pose is {number(gap * 1000, 1)} mm away")
 
 
 def joint_trajectory_csv(t, X, Q, joint_names: Sequence[str]) -> str:

@@ -22,6 +22,7 @@ from app.studio.data_dir import Session
 from app.studio.document import OwnedLock, StudioState
 from app.studio.scene import StudioScene
 from app.studio.upload_toasts import UploadToasts
+from ngpca.messages import short_numbers
 
 
 class View(Protocol):
@@ -94,7 +95,7 @@ class StudioContext:
         """Tell one tab (or every tab, for ``client=None``) what happened."""
         clients = [client] if client is not None else list(self.server.get_clients().values())
         for c in clients:
-            c.add_notification(title, body, color="red" if error else "blue",
+            c.add_notification(title, short_numbers(body), color="red" if error else "blue",
                                auto_close_seconds=12.0 if error else 5.0)
 
     def saving(self, write: Callable, *args) -> None:

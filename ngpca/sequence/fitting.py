@@ -16,7 +16,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from .._validation import as_patterns, non_negative_float, positive_int
-from ..limits import MAX_SMOOTHING
+from ..limits import MAX_SIGMA_FLOOR, MAX_SMOOTHING, MIN_SIGMA_FLOOR
 from ..model import NGPCA
 from ..preprocess import Preprocessing, noise_spacing, prepare_timed
 from .carried import carry
@@ -113,7 +113,10 @@ class SequenceSettings:
 
     def __post_init__(self):
         positive_int(self.window, "window", minimum=2)
-        non_negative_float(self.sigma_floor, "sigma_floor")
+        floor = non_negative_float(self.sigma_floor, "sigma_floor")
+        if not (floor == 0 or MIN_SIGMA_FLOOR <= floor <= MAX_SIGMA_FLOOR):
+            raise ValueError(f"sigma_floor must be 0 (none) or lie in {MIN_SIGMA_FLOOR:g} .. "
+                             f"{MAX_SIGMA_FLOOR:g} resampled spacings; got {floor:.3g}")
         if self.preprocessing is not None and not isinstance(self.preprocessing, Preprocessing):
             raise ValueError(f"preprocessing must be a Preprocessing or None; got "
                              f"{self.preprocessing!r}"[:200])

@@ -250,7 +250,10 @@ class VerificationReport:
                          + "".join(f"\n    {stall}" for stall in self.stalls))
         lines.append(f"  far starts (DDR {', '.join(f'{r:g}' for r in FAR_RATIOS)}): "
                      f"{self.far_returned}/{self.far_total} came back and followed")
-        if self.approach_steps is not None:
+        if self.approach_steps is not None and not np.isfinite(self.approach_steps):
+            lines.append(f"  starts at DDR {APPROACH_RATIO:g}: most do not come back "
+                         f"(at most {APPROACH_STEPS} steps are allowed)")
+        elif self.approach_steps is not None:
             steps = "step" if self.approach_steps == 1 else "steps"
             lines.append(f"  starts at DDR {APPROACH_RATIO:g}: back in a median of "
                          f"{self.approach_steps:g} {steps} (at most {APPROACH_STEPS})")
