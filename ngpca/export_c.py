@@ -65,9 +65,13 @@ def export_header(model: NGPCA, float32: bool = False) -> str:
     Raises
     ------
     ValueError
-        If the model is not fitted, is not a sequence model or exceeds the limits.
+        If the model is not fitted, is not a sequence model or exceeds the limits; with
+        ``float32``, if a constant does not fit single precision (:func:`_check_single`).
     """
-    return _render(_tables(model), bool(float32))
+    tables = _tables(model)
+    if float32:
+        _check_single(tables)
+    return _render(tables, bool(float32))
 
 
 def write_header(model: NGPCA, path, float32: bool = False) -> None:
@@ -122,6 +126,44 @@ def _tables(model: NGPCA) -> dict:
     return {"units": m, "dim": d, "point": D, "window": k, "components": q,
             "threshold": threshold, "step_bounds": step_bounds, "arrays": arrays,
             "support": timing.support, "limits": (timing.limit, timing.limit_current)}
+
+
+#: The magnitudes a nonzero single-precision constant may have: normal floats (smaller ones
+#: lose digits or flush to zero; larger ones become inf, which is not a C literal). A
+#: length's square (the recall's distances, eq. 8) must fit as well.
+SINGLE_RANGE = (float(np.finfo(np.float32).tiny), float(np.finfo(np.float32).max))
+_LENGTHS = ("center", "basis")
+
+
+def _check_single(tables: dict) -> None:
+    """Refuse a model whose constants do not fit single precision, naming the range.
+
+    Raises
+    ------
+    ValueError
+        If a nonzero constant is below :data:`SINGLE_RANGE`'s normal floats (it would be
+        flushed to zero or lose digits; values under 2^-24 of their array's largest are
+        lost to rounding in any case) or above its largest (inf), or a length's square
+        overflows.
+    """
+    values = {name: np.abs(np.asarray(a, dtype=float)).reshape(-1)
+              for name, a in tables["arrays"].items() if np.asarray(a).dtype != np.uint8}
+    scalars = [tables["threshold"], *tables["limits"], *(tables["step_bounds"] or ())]
+    values["limits"] = np.abs(np.array([v for v in scalars if v is not None], dtype=float))
+    low, high = SINGLE_RANGE
+    for name, magnitudes in values.items():
+        nonzero = magnitudes[magnitudes > 0]
+        if not nonzero.size:
+            continue
+        top = np.sqrt(high) if name in _LENGTHS else high
+        largest = float(nonzero.max())
+        # below a 2^-24 of the array's largest, single precision drops a value anyway
+        smallest = float(nonzero[nonzero >= largest * 2.0**-24].min())
+        if smallest < low or largest > top:
+            raise ValueError(f"the model's {name} values span {smallest:.3g} .. {largest:.3g}; "
+                             f"single precision holds magnitudes {low:.3g} .. {top:.3g} "
+                             f"there: export in double (without --float32) or train the "
+                             f"model in other units of length")
 
 
 def _constraints(d: int, D: int, k: int) -> dict[str, np.ndarray]:
