@@ -37,6 +37,7 @@ from app.experiments.progress import slow_start_notice, stderr_progress
 from app.resources import SAMPLES, sample_path
 from ngpca import NGPCA
 from ngpca.export_c import write_header
+from ngpca.files import output_target
 from ngpca.io import check_output, load_demo, save_demo
 from ngpca.messages import short_numbers
 from ngpca.preprocess import Preprocessing
@@ -155,7 +156,8 @@ def cmd_reproduce(args) -> int:
 
 
 def cmd_export(args) -> int:
-    check_output(args.output, inputs=[args.model])
+    if output_target(args.output).parent.is_dir():  # else the write creates it: no input there
+        check_output(args.output, inputs=[args.model])
     write_header(NGPCA.load(args.model), args.output, float32=args.float32)
     print(f"wrote {args.output}")
     return 0
