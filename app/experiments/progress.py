@@ -14,17 +14,42 @@ Progress = Callable[[int, int], object]
 SLOW_START = 3.0
 
 
+#: Seconds between the lines of progress written where stderr is not a terminal (a pipe, a
+#: CI log, ``2> log``), as tqdm does: a line at the start, one every this often, and the last.
+LOG_EVERY = 5.0
+
+
+def _is_terminal(stream) -> bool:
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, ValueError, OSError):  # no isatty, or a closed stream
+        return False
+
+
 def stderr_progress(label: str) -> Progress:
-    """A ``progress(done, total)`` callback that draws a bar with the elapsed time on stderr."""
+    """A ``progress(done, total)`` callback that draws a bar with the elapsed time on stderr.
+
+    On a terminal the bar is redrawn in place; elsewhere (a pipe or a file) it is written as
+    a line at the first call, then at most every :data:`LOG_EVERY` seconds, and at the end.
+    """
     start = time.perf_counter()
+    last_line: float | None = None
 
     def progress(done: int, total: int) -> None:
+        nonlocal last_line
+        now = time.perf_counter()
         bar = "#" * int(30 * done / max(total, 1))
-        sys.stderr.write(f"\r{label} [{bar:<30}] {done}/{total}, "
-                         f"{time.perf_counter() - start:.1f} s")
-        if done >= total:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
+        text = f"{label} [{bar:<30}] {done}/{total}, {now - start:.1f} s"
+        finished = done >= total
+        stream = sys.stderr
+        if _is_terminal(stream):
+            stream.write("\r" + text + ("\n" if finished else ""))
+        elif finished or last_line is None or now - last_line >= LOG_EVERY:
+            stream.write(text + "\n")
+            last_line = now
+        else:
+            return
+        stream.flush()
 
     return progress
 
