@@ -6,7 +6,9 @@ blocking (tests start one in-process on ``port=0``).
 
 from __future__ import annotations
 
+import contextlib
 import errno
+import io
 import socket
 import threading
 from pathlib import Path
@@ -125,7 +127,9 @@ def start(host: str = "127.0.0.1", port: int = 8080, data_dir: Path | None = Non
     loaded = spec.load()
     base = Path(data_dir) if data_dir is not None else default_data_dir()
     _make_data_dir(arm_data_dir(base, loaded))
-    server = viser.ViserServer(host=host, port=port, label="NGPCA Studio", verbose=False)
+    # viser prints a banner with the address but not the token: only serve() prints it
+    with contextlib.redirect_stdout(io.StringIO()):
+        server = viser.ViserServer(host=host, port=port, label="NGPCA Studio", verbose=False)
     if port != 0 and server.get_port() != port:
         server.stop()
         raise PortBusyError(f"port {port} on {host} was taken while starting; choose "
