@@ -70,7 +70,7 @@ def test_unbounded_reproductions_are_refused(model_path, tmp_path, capsys, extra
 
 
 @pytest.mark.parametrize(("extra", "message"), [
-    (["--smoothing", "1e9"], "smoothing must lie in"),
+    (["--smoothing", "1e9"], "smoothing must be 0 (none) or lie in"),
     (["--smoothing", "nan"], "smoothing"),
     (["--spacing", "1e-7"], "at most 1000000 are allowed"),
     (["--spacing", "-1"], "spacing"),
