@@ -31,12 +31,15 @@ from pathlib import Path
 import numpy as np
 
 from app.arm.joint_trajectory import reproduce_through_arm, save_joint_trajectory
+from app.arm.mesh_paths import robot_files
 from app.arm.spec import ArmSpec
 from app.experiments.progress import slow_start_notice, stderr_progress
 from app.resources import SAMPLES, sample_path
 from ngpca import NGPCA
 from ngpca.export_c import write_header
+from ngpca.files import output_target
 from ngpca.io import check_output, load_demo, save_demo
+from ngpca.messages import short_numbers
 from ngpca.preprocess import Preprocessing
 from ngpca.sequence import (
     SEQUENCE_DEFAULTS,
@@ -131,7 +134,8 @@ def cmd_train(args) -> int:
 
 
 def cmd_reproduce(args) -> int:
-    check_output(args.output, inputs=[args.model])
+    robot = robot_files(args.urdf, args.package_path) if args.through_arm else []
+    check_output(args.output, inputs=[args.model, *robot])
     model = NGPCA.load(args.model)
     sequence_point_dim(model, str(args.model))
     if args.start_on is not None:
@@ -152,6 +156,8 @@ def cmd_reproduce(args) -> int:
 
 
 def cmd_export(args) -> int:
+    if output_target(args.output).parent.is_dir():  # else the write creates it: no input there
+        check_output(args.output, inputs=[args.model])
     write_header(NGPCA.load(args.model), args.output, float32=args.float32)
     print(f"wrote {args.output}")
     return 0
@@ -174,6 +180,11 @@ def add_completion_option(parser: argparse.ArgumentParser) -> None:
 def cmd_experiment(args) -> int:
     from app.experiments.sweeps import run_experiment
 
+    if args.out.is_dir():  # else run_experiment creates it (and nothing in it is an input)
+        inputs = [path for path in (args.demo,) if path is not None]
+        inputs += robot_files(args.urdf, args.package_path)
+        for written in (args.out / f"{args.name}.csv", args.out / f"{args.name}.png"):
+            check_output(written, inputs=inputs)
     for path in run_experiment(args.name, args.demo, args.seed, args.out, args.quick,
                                arm=arm_spec(args), support=support(args)):
         print(f"wrote {path}")
@@ -184,7 +195,7 @@ def cmd_serve(args) -> int:
     from app.studio.server import serve
 
     serve(host=args.host, port=args.port, data_dir=args.data_dir, demo=args.demo,
-          arm=arm_spec(args))
+          arm=arm_spec(args), token="" if args.no_token else None)
     return 0
 
 
@@ -272,7 +283,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _add_serve_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--host", default="127.0.0.1")
+    parser.add_argument("--host", default="127.0.0.1",
+                        help="address to listen on (default 127.0.0.1; a network address "
+                             "needs the access token, which is on unless --no-token)")
+    parser.add_argument("--no-token", action="store_true",
+                        help="no access token in the address (loopback --host only; the "
+                             "Origin and Host checks stay)")
     parser.add_argument("--port", type=int, default=8080)
     parser.add_argument("--data-dir", type=Path, default=None,
                         help="where recordings and models are kept "
@@ -349,7 +365,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return func(args)
     except ValueError as exc:
-        print(f"ngpca-studio: error: {exc}", file=sys.stderr)
+        print(f"ngpca-studio: error: {short_numbers(str(exc))}", file=sys.stderr)
         return 2
     except OSError as exc:  # a file system failure no check foresaw (e.g. a disk removed)
         print(f"ngpca-studio: error: {exc.filename or 'a file'}: {exc.strerror or exc}",
