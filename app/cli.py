@@ -6,7 +6,8 @@
   into one model (progress on the terminal);
 - ``reproduce MODEL.npz --steps N --start X,Y,Z [--reverse] [--offset DX,DY,DZ]
   [--through-arm] -o OUT.csv``: play it back in real time, optionally moved by the offset
-  ``P_d`` (eq. 13), through the arm with the joint trajectory;
+  ``P_d`` (eq. 13), through the arm with the joint trajectory; with ``--through-arm`` and
+  ``-o run.mcap``, ``run.db3`` or a folder, as a ROS 2 bag (:mod:`app.arm.ros_bag`);
 - ``export MODEL.npz -o model.h [--float32]``: the model as a C99 header (microcontrollers);
 - ``experiment ddr|noise|kinematics``: the paper's experiments (Table 2, Fig. 7, kinematics);
 - ``serve``: the browser app with options.
@@ -31,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from app.arm.joint_trajectory import reproduce_through_arm, save_joint_trajectory
+from app.arm.ros_bag import ArmRun, check_bag_output, check_ros_names, is_bag_output, save_bag
 from app.arm.spec import ArmSpec
 from app.experiments.progress import slow_start_notice, stderr_progress
 from app.resources import SAMPLES, sample_path
@@ -42,6 +44,7 @@ from ngpca.sequence import (
     SEQUENCE_DEFAULTS,
     SUPPORT,
     SequenceSettings,
+    carried_paths,
     fit_verified,
     rollout,
     sequence_point_dim,
@@ -131,6 +134,11 @@ def cmd_train(args) -> int:
 
 
 def cmd_reproduce(args) -> int:
+    bag = args.through_arm and is_bag_output(args.output)
+    if bag:
+        storage = check_bag_output(args.output)
+    elif args.output.suffix.lower() in (".mcap", ".db3"):
+        raise ValueError(f"{args.output}: a ROS 2 bag holds joint values; add --through-arm")
     check_output(args.output, inputs=[args.model])
     model = NGPCA.load(args.model)
     sequence_point_dim(model, str(args.model))
@@ -139,8 +147,16 @@ def cmd_reproduce(args) -> int:
             0.0 if args.offset is None else args.offset)
     if args.through_arm:
         arm = arm_spec(args).load()
+        if bag:
+            check_ros_names(arm)
         t, X, Q = reproduce_through_arm(model, arm, args.start, args.steps, args.reverse,
                                         args.noise, args.seed, support=support(args))
+        if bag:
+            save_bag(args.output, ArmRun(t, Q, arm, model, carried_paths(model), args.noise,
+                                         args.start, args.reverse, args.seed))
+            print(f"wrote {args.output}: a ROS 2 bag ({storage.name.lower()}), {len(t)} "
+                  f"points, {t[-1]:.1f} s, joints {', '.join(arm.joint_names)}")
+            return 0
         save_joint_trajectory(args.output, t, X, Q, arm.joint_names)
         print(f"wrote {args.output}: {len(t)} points, joints {', '.join(arm.joint_names)}")
         return 0
@@ -242,7 +258,9 @@ def build_parser() -> argparse.ArgumentParser:
                                 "and add one column per joint, radians")
     reproduce.add_argument("--seed", type=int, default=0)
     add_completion_option(reproduce)
-    reproduce.add_argument("-o", "--output", type=Path, required=True)
+    reproduce.add_argument("-o", "--output", type=Path, required=True,
+                           help="CSV; with --through-arm also a ROS 2 bag: .mcap (MCAP), "
+                                ".db3 (sqlite3) or a folder (no suffix, sqlite3)")
     add_arm_options(reproduce)
     reproduce.set_defaults(func=cmd_reproduce)
 
