@@ -314,8 +314,10 @@ def _write(bag: Path, run: ArmRun, storage: StoragePlugin, start_ns: int | None)
             for stamp, message in messages[topic]:
                 writer.write(connection, int(stamp),
                              TYPESTORE.serialize_cdr(message, msgtype))
-    finally:
-        writer.close()
+    except BaseException:
+        writer.abort()
+        raise
+    writer.close()
 
 
 # -- the messages ----------------------------------------------------------------------
