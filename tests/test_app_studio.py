@@ -302,6 +302,39 @@ def test_the_played_trajectory_downloads_as_joint_values_a_driver_can_take(studi
     assert np.all(table[:, 4:] >= arm.lower - 1e-12) and np.all(table[:, 4:] <= arm.upper + 1e-12)
 
 
+def test_the_played_trajectory_downloads_as_a_ros_bag_with_the_csv_values(studio, monkeypatch,
+                                                                          tmp_path):
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+
+    sent = {}
+    monkeypatch.setattr(studio.ctx, "send_file", lambda client, name, data: sent.update(
+        {name: data}))
+    studio.files.download_trajectory_bag(None)
+    assert not sent  # nothing played yet
+    train_quickly(studio)
+    studio.playback.set_start(0.0, (1.0, 0.0, 1.0), reverse=False)
+    studio.playback.reset()
+    for _ in range(12):
+        studio.playback.step()
+    studio.files.download_trajectory(None)
+    studio.files.download_trajectory_bag(None)
+    bag = tmp_path / "played.mcap"
+    bag.write_bytes(sent["ngpca_trajectory.mcap"])
+    _, *rows = sent["ngpca_trajectory.csv"].decode().splitlines()
+    table = np.array([[float(v) for v in row.split(",")] for row in rows])
+    types = get_typestore(Stores.ROS2_JAZZY)
+    with Reader(bag) as reader:
+        trajectory = [types.deserialize_cdr(raw, c.msgtype) for c, _, raw in reader.messages()
+                      if c.topic == "/joint_trajectory"][0]
+        units = [types.deserialize_cdr(raw, c.msgtype) for c, _, raw in reader.messages()
+                 if c.topic == "/ngpca/units"][0]
+    assert list(trajectory.joint_names) == studio.arm.joint_names
+    np.testing.assert_allclose([p.positions for p in trajectory.points], table[:, 4:],
+                               rtol=1e-9, atol=1e-12)
+    assert len(units.markers) == studio.state.learned.model.n_units
+
+
 def _zip(files: dict[str, bytes]) -> bytes:
     import io
     import zipfile

@@ -445,6 +445,10 @@ class StudioPanel:
         self.download_trajectory = gui.add_button(
             "Download played trajectory", icon=viser.Icon.DOWNLOAD,
             hint="t,x,y,z and one column per joint (radians), for a robot driver.")
+        self.download_trajectory_bag = gui.add_button(
+            "Download played trajectory (ROS 2 bag)", icon=viser.Icon.DOWNLOAD,
+            hint="MCAP: joint trajectory, joint states, tf, URDF, path and units, for "
+                 "ros2 bag play or Foxglove.")
         self.files_info = gui.add_markdown("")
         gui.add_markdown("**Arm**: the MiniARM or your own. Upload a `.urdf`, or a `.zip` of "
                          "a URDF with its mesh folders; each arm keeps its own work.")
@@ -470,6 +474,8 @@ class StudioPanel:
         self.download_demo.on_click(lambda e: files.download_demo(e.client))
         self.download_model.on_click(lambda e: files.download_model(e.client))
         self.download_trajectory.on_click(lambda e: files.download_trajectory(e.client))
+        self.download_trajectory_bag.on_click(
+            lambda e: files.download_trajectory_bag(e.client))
 
     def _connect_robots(self, actions: StudioActions) -> None:
         robots = actions.robots

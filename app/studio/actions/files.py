@@ -6,6 +6,7 @@ import numpy as np
 import viser
 
 from app.arm.joint_trajectory import joint_trajectory_csv
+from app.arm.ros_bag import ArmRun, bag_bytes
 from app.studio.actions.demos import Demonstrations
 from app.studio.actions.playback import Playback
 from app.studio.actions.training import Training
@@ -86,6 +87,26 @@ class Files:
             data = joint_trajectory_csv(np.array(player.times), arm.fk(Q), Q,
                                         arm.joint_names).encode()
         self.ctx.send_file(client, "ngpca_trajectory.csv", data)
+
+    def download_trajectory_bag(self, client: viser.ClientHandle | None) -> None:
+        """Send the reproduction just played as a ROS 2 bag in MCAP storage
+        (:mod:`app.arm.ros_bag`: joint trajectory, joint states, tf, the URDF, the path, the
+        demonstrations and the units), for ``ros2 bag play`` or Foxglove."""
+        with self.ctx.lock:
+            player = self.playback.player
+            if player is None or player.steps == 0:
+                self.ctx.notify(client, "Nothing played yet", "Press Play or Step first.",
+                                error=True)
+                return
+            run = ArmRun(np.array(player.times), np.array(player.joints), self.ctx.arm,
+                         player.model, player.paths, player.noise, player.positions[0],
+                         player.reverse, offset=self.playback.offset.copy())
+        try:
+            data = bag_bytes(run)
+        except ValueError as exc:
+            self.ctx.notify(client, "Cannot write a ROS bag", str(exc), error=True)
+            return
+        self.ctx.send_file(client, "ngpca_trajectory.mcap", data)
 
     def download_model(self, client: viser.ClientHandle | None) -> None:
         """Send the trained model as ``.npz`` to the tab that asked."""
