@@ -119,6 +119,26 @@ def test_play_forward_then_reverse(page, studio):
     click(page, "Step")
     wait_until(lambda: studio.playback.player.steps == steps + 1, what="one more step")
     assert page.get_by_text("Paused").is_visible()
+    # the run just played, as CSV and as a ROS 2 bag that rosbags' reader opens
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+
+    page.get_by_text("Files", exact=True).click()
+    with page.expect_download() as download:
+        click(page, "Download played trajectory")
+    rows = Path(download.value.path()).read_text().splitlines()[1:]
+    with page.expect_download() as download:
+        click(page, "Download played trajectory (ROS 2 bag)")
+    assert download.value.suggested_filename == "ngpca_trajectory.mcap"
+    bag = Path(download.value.path()).with_suffix(".mcap")
+    bag.write_bytes(Path(download.value.path()).read_bytes())
+    types = get_typestore(Stores.ROS2_JAZZY)
+    with Reader(bag) as reader:
+        states = [types.deserialize_cdr(raw, c.msgtype) for c, _, raw in reader.messages()
+                  if c.topic == "/joint_states"]
+    assert len(states) == len(rows) == steps + 2
+    np.testing.assert_allclose(states[-1].position, [float(v) for v in rows[-1].split(",")[4:]],
+                               rtol=1e-9, atol=1e-12)
 
 
 def test_noise_and_ddr_sliders(page, studio):
