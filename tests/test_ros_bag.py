@@ -356,3 +356,23 @@ def test_the_guide_reader_script_prints_the_bags_contents(square_model, tmp_path
     for topic, msgtype in EXPECTED_TOPICS.items():
         assert re.search(rf"{re.escape(topic)}\s+{re.escape(msgtype)}", result.stdout)
     assert "joint1" in result.stdout
+
+
+def test_a_run_a_robot_could_not_follow_is_refused(square_model):
+    """The writer checks the joint limits and the step limit itself (the studio's player
+    does not stop at a jump)."""
+    arm = Arm.load()
+    model = NGPCA.load(square_model[0])
+    Q = np.tile(arm.home, (4, 1))
+    t = np.arange(4) * 0.1
+    ros_bag.ArmRun(t, Q, arm, model)  # fine
+    jump = Q.copy()
+    jump[2:, 3] += MAX_JOINT_STEP + 0.01
+    with pytest.raises(ValueError, match="step 2 moves a joint by 0.31"):
+        ros_bag.ArmRun(t, jump, arm, model)
+    beyond = Q.copy()
+    beyond[1, 1] = arm.upper[1] + 1e-6
+    with pytest.raises(ValueError, match="step 1 puts joint 'joint2'"):
+        ros_bag.ArmRun(t, beyond, arm, model)
+    with pytest.raises(ValueError, match="increasing times"):
+        ros_bag.ArmRun(t[::-1], Q, arm, model)

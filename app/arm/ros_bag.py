@@ -65,7 +65,7 @@ from rosbags.typesys import Stores, get_typestore
 from scipy.spatial.transform import Rotation
 
 from app.arm.chain import MOVING_TYPES
-from app.arm.kinematics import Arm
+from app.arm.kinematics import MAX_JOINT_STEP, Arm
 from ngpca import NGPCA, __version__
 from ngpca.files import atomic_write_bytes, output_target
 from ngpca.sequence import SequenceMetadata
@@ -77,6 +77,8 @@ BAG_VERSION = 8
 #: Output suffixes and the storage each names ("" : a bag folder).
 STORAGES = {".mcap": StoragePlugin.MCAP, ".db3": StoragePlugin.SQLITE3,
             "": StoragePlugin.SQLITE3}
+#: Joint values this far beyond a limit (radians or metres) are rounding, not a violation.
+LIMIT_TOLERANCE = 1e-9
 #: Semi-axes of the units' ellipsoids in standard deviations (as the studio draws them).
 N_STD = 2.0
 #: Topics and their message types, in the order they are added to the bag.
@@ -115,7 +117,8 @@ class ArmRun:
     t : ndarray, shape (n,)
         Seconds from the start in the demonstrated real time (increasing).
     Q : ndarray, shape (n, arm.n_joints)
-        Commanded joint values, radians (metres for prismatic joints).
+        Commanded joint values, radians (metres for prismatic joints): within the joint
+        limits, no joint moving more than the IK's step limit from one row to the next.
     arm : Arm
     model : NGPCA
         The sequence model of 3-D points that was reproduced.
@@ -152,6 +155,17 @@ class ArmRun:
                              f"{t.shape} and {Q.shape}")
         if not (np.isfinite(t).all() and np.isfinite(Q).all()) or np.any(np.diff(t) <= 0):
             raise ValueError("a bag needs finite joint values and increasing times")
+        low, high = self.arm.lower - LIMIT_TOLERANCE, self.arm.upper + LIMIT_TOLERANCE
+        outside = np.less(Q, low) | np.greater(Q, high)
+        if outside.any():
+            i, k = np.argwhere(outside)[0]
+            raise ValueError(f"step {i} puts joint {self.arm.joint_names[k]!r} at {Q[i, k]:.4f}, "
+                             f"outside its limits [{self.arm.lower[k]}, {self.arm.upper[k]}]")
+        jumps = np.abs(np.diff(Q, axis=0)).max(axis=1, initial=0.0)
+        if len(jumps) and jumps.max() > MAX_JOINT_STEP:
+            i = int(np.argmax(jumps > MAX_JOINT_STEP)) + 1
+            raise ValueError(f"step {i} moves a joint by {jumps[i - 1]:.3f} rad, more than the "
+                             f"IK's step limit of {MAX_JOINT_STEP} rad: a robot would jump")
         object.__setattr__(self, "t", t)
         object.__setattr__(self, "Q", Q)
 
@@ -557,14 +571,15 @@ def unit_ellipsoids(model: NGPCA, n_std: float = N_STD
 
     Unit ``j`` is a Gaussian over a window of points with covariance
     ``C_j = W_j Lambda_j W_j^T + sigma_j^2 (I - W_j W_j^T)`` (the inverse of ``D_j``, eq. 11);
-    for a pairs model (eq. 12) its marginal over the current point ``x_i`` is the top-left
-    3 x 3 block. The ellipsoid has that block's eigenvectors as axes and ``n_std`` standard
-    deviations along each as semi-axes.
+    its marginal over the window's first point (``x_i`` of a pairs model, eq. 12) is the
+    top-left 3 x 3 block. The ellipsoid has that block's eigenvectors as axes and ``n_std``
+    standard deviations along each as semi-axes (:func:`app.studio.geometry.unit_geometry`
+    draws the same).
 
     Returns
     -------
     centers : ndarray, shape (m, 3)
-        ``c_j``'s current-point part, metres.
+        ``c_j``'s first-point part, metres.
     rotations : ndarray, shape (m, 4)
         The axes as quaternions (x, y, z, w).
     semi_axes : ndarray, shape (m, 3)

@@ -98,11 +98,12 @@ class Files:
                 self.ctx.notify(client, "Nothing played yet", "Press Play or Step first.",
                                 error=True)
                 return
-            run = ArmRun(np.array(player.times), np.array(player.joints), self.ctx.arm,
-                         player.model, player.paths, player.noise, player.positions[0],
-                         player.reverse, offset=self.playback.offset.copy())
-        try:
-            data = bag_bytes(run)
+            played = (np.array(player.times), np.array(player.joints), self.ctx.arm,
+                      player.model, player.paths, player.noise, player.positions[0].copy(),
+                      player.reverse)
+            offset = self.playback.offset.copy()
+        try:  # a run a robot could not follow, or names ROS would refuse
+            data = bag_bytes(ArmRun(*played, offset=offset))
         except ValueError as exc:
             self.ctx.notify(client, "Cannot write a ROS bag", str(exc), error=True)
             return
