@@ -376,3 +376,39 @@ def test_a_run_a_robot_could_not_follow_is_refused(square_model):
         ros_bag.ArmRun(t, beyond, arm, model)
     with pytest.raises(ValueError, match="increasing times"):
         ros_bag.ArmRun(t[::-1], Q, arm, model)
+
+
+@pytest.mark.slow
+def test_ctrl_c_at_any_moment_leaves_the_earlier_bag_or_a_whole_one(square_model, tmp_path):
+    """A real SIGINT to ``ngpca-studio reproduce`` at several moments of its run (the write
+    comes last): the output is the earlier file or a complete bag, and no temporary is left."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    path, start = square_model
+    out = tmp_path / "run.mcap"
+    command = [sys.executable, "-m", "app.cli", "reproduce", str(path), "--steps", "400",
+               "--start", start, "--through-arm", "-o", str(out)]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    began = time.monotonic()
+    subprocess.run(command, env=env, check=True, capture_output=True, timeout=300)
+    whole = time.monotonic() - began
+    outcomes = set()
+    for fraction in (0.5, 0.85, 0.95, 0.99):
+        out.write_bytes(b"the earlier bag")
+        process = subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL,
+                                   stderr=subprocess.DEVNULL)
+        time.sleep(whole * fraction)
+        process.send_signal(signal.SIGINT)
+        code = process.wait(timeout=300)
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["run.mcap"]
+        if out.read_bytes() == b"the earlier bag":
+            outcomes.add("earlier")
+            assert code in (130, -signal.SIGINT)  # main()'s exit, or still importing
+        else:
+            outcomes.add("whole")
+            assert len(read_with_mcap(out)["/joint_states"]) == 401
+    assert "earlier" in outcomes  # at least one interrupt came before the rename
+

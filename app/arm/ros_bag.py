@@ -5,33 +5,21 @@ joint trajectory of :func:`app.arm.joint_trajectory.reproduce_through_arm` as a 
 that ``ros2 bag play``, Foxglove and RViz read. The messages are serialised by ``rosbags``
 (pure Python; its typestore carries the ROS 2 message definitions). The topics:
 
-==========================  ====================================  =============================
-topic                       type                                  what
-==========================  ====================================  =============================
-``/joint_trajectory``       ``trajectory_msgs/msg/JointTrajectory``  the arm's actuated joints,
-                                                                  one point a step, in the
-                                                                  demonstrated real time; once
-``/joint_states``           ``sensor_msgs/msg/JointState``        every actuated joint of the
-                                                                  URDF, one message a step
-``/tf``                     ``tf2_msgs/msg/TFMessage``            every moving joint's
-                                                                  parent -> child transform,
-                                                                  one message a step
-``/tf_static``              ``tf2_msgs/msg/TFMessage``            the fixed joints; once
-``/robot_description``      ``std_msgs/msg/String``               the URDF; once
-``/ngpca/path``             ``nav_msgs/msg/Path``                 the reproduced end-effector
-                                                                  path (forward kinematics,
-                                                                  eq. 13); once
-``/ngpca/demonstrations``   ``visualization_msgs/msg/MarkerArray``  one line strip per learned
-                                                                  path; once
-``/ngpca/units``            ``visualization_msgs/msg/MarkerArray``  one sphere per unit, scaled
-                                                                  and turned to the ellipsoid
-                                                                  of its current-point
-                                                                  marginal; once
-``/ngpca/info``             ``std_msgs/msg/String``               JSON: noise ``e`` (eq. 18),
-                                                                  start, verification,
-                                                                  version; once (also the
-                                                                  bag's ``custom_data``)
-==========================  ====================================  =============================
+- ``/joint_trajectory`` (``trajectory_msgs/msg/JointTrajectory``, once): the arm's actuated
+  joints, one point a step, ``time_from_start`` in the demonstrated real time;
+- ``/joint_states`` (``sensor_msgs/msg/JointState``, one a step): every actuated joint of the
+  URDF;
+- ``/tf`` (``tf2_msgs/msg/TFMessage``, one a step): every moving joint's parent -> child
+  transform; ``/tf_static`` (once): the fixed joints';
+- ``/robot_description`` (``std_msgs/msg/String``, once): the URDF;
+- ``/ngpca/path`` (``nav_msgs/msg/Path``, once): the reproduced end-effector path (forward
+  kinematics, eq. 13);
+- ``/ngpca/demonstrations`` (``visualization_msgs/msg/MarkerArray``, once): one line strip per
+  learned path;
+- ``/ngpca/units`` (``visualization_msgs/msg/MarkerArray``, once): one sphere per unit, scaled
+  and turned to its ellipsoid (:func:`unit_ellipsoids`);
+- ``/ngpca/info`` (``std_msgs/msg/String``, once): JSON with the noise ``e`` (eq. 18), the
+  start, the verification verdict and the version (also the bag's ``custom_data``).
 
 The once-only topics are offered latched (transient local), as ``robot_state_publisher``
 offers ``/tf_static`` and ``/robot_description``, so a late subscriber of ``ros2 bag play``
@@ -58,8 +46,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability
-from rosbags.interfaces import QosTime as _QosTime
+from rosbags.interfaces import (
+    Qos,
+    QosDurability,
+    QosHistory,
+    QosLiveliness,
+    QosReliability,
+    QosTime,
+)
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 from scipy.spatial.transform import Rotation
@@ -100,12 +94,11 @@ _ONCE = ("/robot_description", "/tf_static", "/ngpca/info", "/ngpca/units",
 #: (``gains.<joint>.p``) and interface names (``<joint>/position``).
 _ROS_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
-_ZERO = _QosTime(sec=0, nsec=0)
-_INFINITE = _QosTime(sec=2147483647, nsec=4294967295)
+_DEFAULT = QosTime(sec=0, nsec=0)  # deadline, lifespan, lease: the middleware's default
 _LATCHED = Qos(QosHistory.KEEP_LAST, 1, QosReliability.RELIABLE, QosDurability.TRANSIENT_LOCAL,
-               _INFINITE, _INFINITE, QosLiveliness.AUTOMATIC, _INFINITE, False)
+               _DEFAULT, _DEFAULT, QosLiveliness.AUTOMATIC, _DEFAULT, False)
 _STREAMED = Qos(QosHistory.KEEP_LAST, 10, QosReliability.RELIABLE, QosDurability.VOLATILE,
-                _INFINITE, _INFINITE, QosLiveliness.AUTOMATIC, _INFINITE, False)
+                _DEFAULT, _DEFAULT, QosLiveliness.AUTOMATIC, _DEFAULT, False)
 
 
 @dataclass(frozen=True)
