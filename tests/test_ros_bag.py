@@ -412,3 +412,46 @@ def test_ctrl_c_at_any_moment_leaves_the_earlier_bag_or_a_whole_one(square_model
             assert len(read_with_mcap(out)["/joint_states"]) == 401
     assert "earlier" in outcomes  # at least one interrupt came before the rename
 
+
+
+@pytest.mark.parametrize("name", ["miniarm", "panda", "ur5", "kinova"])
+def test_tf_of_random_configurations_is_yourdfpys_forward_kinematics(name):
+    """Random configurations within the limits (continuous joints over two turns), mimic
+    and off-chain joints included: the transforms composed along the tree are yourdfpy's."""
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    file = {"kinova": "kinova_description/robots/kinova.urdf", **ARMS}[name]
+    urdf_path = miniarm_urdf() if file is None else robots_dir() / file
+    arm = Arm.load(urdf_path)
+    urdf = yourdfpy.URDF.load(str(urdf_path), load_meshes=False)
+    low = np.where(np.isfinite(arm.lower), arm.lower, -2 * np.pi)
+    high = np.where(np.isfinite(arm.upper), arm.upper, 2 * np.pi)
+
+    @settings(max_examples=15, deadline=None)
+    @given(st.integers(0, 2**32 - 1))
+    def check(seed):
+        Q = np.random.default_rng(seed).uniform(low, high, size=(3, arm.n_joints))
+        names, values = ros_bag.joint_values(arm, Q)
+        moving, fixed = ros_bag.link_transforms(arm, values)
+        for i in range(len(Q)):
+            urdf.update_cfg(dict(zip(names, values[i], strict=True)))
+            frames = [(p, c, moving.translations[i, k], moving.rotations[i, k])
+                      for k, (p, c) in enumerate(zip(moving.parents, moving.children,
+                                                     strict=True))]
+            frames += [(p, c, fixed.translations[0, k], fixed.rotations[0, k])
+                       for k, (p, c) in enumerate(zip(fixed.parents, fixed.children,
+                                                      strict=True))]
+            poses = {urdf.base_link: np.eye(4)}
+            for _ in frames:  # a tree is composed in at most as many passes as joints
+                for parent, child, p, q in frames:
+                    if parent in poses and child not in poses:
+                        T = np.eye(4)
+                        T[:3, :3], T[:3, 3] = Rotation.from_quat(q).as_matrix(), p
+                        poses[child] = poses[parent] @ T
+            assert len(poses) == len(urdf.link_map)
+            for link, pose in poses.items():
+                np.testing.assert_allclose(pose, urdf.get_transform(link, urdf.base_link),
+                                           atol=1e-10, err_msg=link)
+
+    check()
