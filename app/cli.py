@@ -32,7 +32,6 @@ from pathlib import Path
 import numpy as np
 
 from app.arm.joint_trajectory import reproduce_through_arm, save_joint_trajectory
-from app.arm.ros_bag import ArmRun, check_bag_output, check_ros_names, is_bag_output, save_bag
 from app.arm.spec import ArmSpec
 from app.experiments.progress import slow_start_notice, stderr_progress
 from app.resources import SAMPLES, sample_path
@@ -134,9 +133,11 @@ def cmd_train(args) -> int:
 
 
 def cmd_reproduce(args) -> int:
-    bag = args.through_arm and is_bag_output(args.output)
+    bag = args.through_arm and args.output.suffix.lower() != ".csv"  # any other: a ROS bag
     if bag:
-        storage = check_bag_output(args.output)
+        from app.arm import ros_bag  # rosbags only when a bag is written
+
+        storage = ros_bag.check_bag_output(args.output)
     elif args.output.suffix.lower() in (".mcap", ".db3"):
         raise ValueError(f"{args.output}: a ROS 2 bag holds joint values; add --through-arm")
     check_output(args.output, inputs=[args.model])
@@ -148,12 +149,13 @@ def cmd_reproduce(args) -> int:
     if args.through_arm:
         arm = arm_spec(args).load()
         if bag:
-            check_ros_names(arm)
+            ros_bag.check_ros_names(arm)
         t, X, Q = reproduce_through_arm(model, arm, args.start, args.steps, args.reverse,
                                         args.noise, args.seed, support=support(args))
         if bag:
-            save_bag(args.output, ArmRun(t, Q, arm, model, carried_paths(model), args.noise,
-                                         args.start, args.reverse, args.seed))
+            ros_bag.save_bag(args.output, ros_bag.ArmRun(
+                t, Q, arm, model, carried_paths(model), args.noise, args.start, args.reverse,
+                args.seed))
             print(f"wrote {args.output}: a ROS 2 bag ({storage.name.lower()}), {len(t)} "
                   f"points, {t[-1]:.1f} s, joints {', '.join(arm.joint_names)}")
             return 0

@@ -192,11 +192,6 @@ def bag_storage(path) -> StoragePlugin:
     return STORAGES[suffix]
 
 
-def is_bag_output(path) -> bool:
-    """Whether ``path`` asks for a bag (any suffix but ``.csv``)."""
-    return Path(path).suffix.lower() != ".csv"
-
-
 def check_bag_output(path) -> StoragePlugin:
     """Check before any work that a bag can be written at ``path``; its storage.
 

@@ -6,7 +6,6 @@ import numpy as np
 import viser
 
 from app.arm.joint_trajectory import joint_trajectory_csv
-from app.arm.ros_bag import ArmRun, bag_bytes
 from app.studio.actions.demos import Demonstrations
 from app.studio.actions.playback import Playback
 from app.studio.actions.training import Training
@@ -102,6 +101,8 @@ class Files:
                       player.model, player.paths, player.noise, player.positions[0].copy(),
                       player.reverse)
             offset = self.playback.offset.copy()
+        from app.arm.ros_bag import ArmRun, bag_bytes  # rosbags only when a bag is asked for
+
         try:  # a run a robot could not follow, or names ROS would refuse
             data = bag_bytes(ArmRun(*played, offset=offset))
         except ValueError as exc:
