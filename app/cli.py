@@ -6,7 +6,8 @@
   into one model (progress on the terminal);
 - ``reproduce MODEL.npz --steps N --start X,Y,Z [--reverse] [--offset DX,DY,DZ]
   [--through-arm] -o OUT.csv``: play it back in real time, optionally moved by the offset
-  ``P_d`` (eq. 13), through the arm with the joint trajectory;
+  ``P_d`` (eq. 13), through the arm with the joint trajectory; with ``--through-arm`` and
+  ``-o run.mcap``, ``run.db3`` or a folder, as a ROS 2 bag (:mod:`app.arm.ros_bag`);
 - ``export MODEL.npz -o model.h [--float32]``: the model as a C99 header (microcontrollers);
 - ``experiment ddr|noise|kinematics``: the paper's experiments (Table 2, Fig. 7, kinematics);
 - ``serve``: the browser app with options.
@@ -45,6 +46,7 @@ from ngpca.sequence import (
     SEQUENCE_DEFAULTS,
     SUPPORT,
     SequenceSettings,
+    carried_paths,
     fit_verified,
     rollout,
     sequence_point_dim,
@@ -135,6 +137,13 @@ def cmd_train(args) -> int:
 
 def cmd_reproduce(args) -> int:
     robot = robot_files(args.urdf, args.package_path) if args.through_arm else []
+    bag = args.through_arm and args.output.suffix.lower() != ".csv"  # any other: a ROS bag
+    if bag:
+        from app.arm import ros_bag  # rosbags only when a bag is written
+
+        storage = ros_bag.check_bag_output(args.output)
+    elif args.output.suffix.lower() in (".mcap", ".db3"):
+        raise ValueError(f"{args.output}: a ROS 2 bag holds joint values; add --through-arm")
     check_output(args.output, inputs=[args.model, *robot])
     model = NGPCA.load(args.model)
     sequence_point_dim(model, str(args.model))
@@ -143,8 +152,17 @@ def cmd_reproduce(args) -> int:
             0.0 if args.offset is None else args.offset)
     if args.through_arm:
         arm = arm_spec(args).load()
+        if bag:
+            ros_bag.check_ros_names(arm)
         t, X, Q = reproduce_through_arm(model, arm, args.start, args.steps, args.reverse,
                                         args.noise, args.seed, support=support(args))
+        if bag:
+            ros_bag.save_bag(args.output, ros_bag.ArmRun(
+                t, Q, arm, model, carried_paths(model), args.noise, args.start, args.reverse,
+                args.seed))
+            print(f"wrote {args.output}: a ROS 2 bag ({storage.name.lower()}), {len(t)} "
+                  f"points, {t[-1]:.1f} s, joints {', '.join(arm.joint_names)}")
+            return 0
         save_joint_trajectory(args.output, t, X, Q, arm.joint_names)
         print(f"wrote {args.output}: {len(t)} points, joints {', '.join(arm.joint_names)}")
         return 0
@@ -253,7 +271,9 @@ def build_parser() -> argparse.ArgumentParser:
                                 "and add one column per joint, radians")
     reproduce.add_argument("--seed", type=int, default=0)
     add_completion_option(reproduce)
-    reproduce.add_argument("-o", "--output", type=Path, required=True)
+    reproduce.add_argument("-o", "--output", type=Path, required=True,
+                           help="CSV; with --through-arm also a ROS 2 bag: .mcap (MCAP), "
+                                ".db3 (sqlite3) or a folder (no suffix, sqlite3)")
     add_arm_options(reproduce)
     reproduce.set_defaults(func=cmd_reproduce)
 
