@@ -1,57 +1,14 @@
 """The architecture as the code states it: imports run one way, ngpca <- arm <- experiments
-<- studio <- cli, with no cycles, and only the studio imports viser."""
+<- studio <- cli, with no cycles, and only the studio imports viser. The rule and the import
+reader live in ``scripts/layering.py``, which the documentation's Architecture page uses too."""
 
 from __future__ import annotations
 
-import ast
-from pathlib import Path
-
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
-# each layer may import only itself and the layers before it
-LAYERS = ["ngpca", "app.resources", "app.arm", "app.experiments", "app.studio", "app.cli"]
+from scripts.layering import LAYERS, ROOT, import_graph, imports, layer, module_name, sources
 
-
-def module_name(path: Path) -> str:
-    parts = list(path.relative_to(ROOT).with_suffix("").parts)
-    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
-
-
-def imports(path: Path) -> set[str]:
-    """Every module ``path`` imports, at any depth of the file (lazy imports included)."""
-    tree = ast.parse(path.read_text())
-    package = module_name(path) if path.name == "__init__.py" else \
-        module_name(path).rpartition(".")[0]
-    found = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Import):
-            found.update(alias.name for alias in node.names)
-        elif isinstance(node, ast.ImportFrom):
-            base = package.rsplit(".", node.level - 1)[0] if node.level > 1 else package
-            if not node.level:
-                base = node.module
-            elif node.module:
-                base = f"{base}.{node.module}"
-            # "from package import submodule" imports the submodule
-            submodules = [f"{base}.{a.name}" for a in node.names if is_module(f"{base}.{a.name}")]
-            found.update(submodules or [base])
-    return found
-
-
-def is_module(name: str) -> bool:
-    path = ROOT.joinpath(*name.split("."))
-    return path.with_suffix(".py").is_file() or (path / "__init__.py").is_file()
-
-
-def layer(module: str) -> int | None:
-    for i, prefix in enumerate(LAYERS):
-        if module == prefix or module.startswith(prefix + "."):
-            return i
-    return None
-
-
-SOURCES = sorted([*ROOT.glob("ngpca/**/*.py"), *ROOT.glob("app/**/*.py")])
+SOURCES = sources()
 
 
 @pytest.mark.parametrize("path", SOURCES, ids=lambda p: str(p.relative_to(ROOT)))
@@ -73,8 +30,7 @@ def test_only_the_studio_imports_viser(path):
 
 
 def test_there_are_no_import_cycles():
-    graph = {module_name(p): {t for t in imports(p) if layer(t) is not None}
-             for p in SOURCES}
+    graph = import_graph()
     # resolve "from package import name" to the module when name is a submodule
     state: dict[str, int] = {}
 
