@@ -40,6 +40,11 @@ html_static_path: list[str] = []
 
 # every cross-reference must resolve (the only exceptions are listed in nitpick_ignore)
 nitpicky = True
+# external objects a docstring names; without intersphinx (no network at build time) they
+# cannot resolve
+nitpick_ignore = [("py:mod", "importlib.resources"), ("py:func", "numpy.triu_indices"),
+                  ("py:class", "collections.abc.Callable"), ("py:class", "threading.Event"),
+                  ("py:class", "numpy.ndarray")]
 myst_enable_extensions = ["dollarmath", "colon_fence", "deflist"]
 myst_heading_anchors = 3
 

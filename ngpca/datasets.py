@@ -18,9 +18,14 @@ import numpy as np
 
 from .sequence.patterns import SAMPLE_PERIOD
 
+#: The paper's three closed shapes (its Fig. 3): the samples the studio ships.
 SHAPES = ("square", "circle", "figure_eight")
+#: Closed shapes that are harder to follow: crossings at a sharp angle, three crossings, a
+#: knot in 3-D, two legs 6 mm apart.
 HARD_SHAPES = ("narrow_eight", "trefoil", "trefoil_3d", "out_and_back")
+#: Paths that do not close: shown once, from one end to the other.
 OPEN_SHAPES = ("arc", "s_curve")
+#: Every shape :func:`make_demonstration` draws.
 ALL_SHAPES = SHAPES + HARD_SHAPES + OPEN_SHAPES
 #: Depth of the 3-D trefoil over its size: its branches cross 1.45 x this apart in depth.
 TREFOIL_DEPTH = 0.103

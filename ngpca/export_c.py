@@ -20,7 +20,7 @@ of known coordinates and ``pi = p - c`` (eq. 10), with ``S = sigma^2 I_q + U_K^T
 
 Both equal ConstrainedRecall's to rounding. ``S^-1`` is precomputed for the four ``K`` of a
 reproduction (forward, reversed, and the current point alone of the memory test of
-:class:`ngpca.sequence.Reproducer` in both directions); :c:func:`ngpca_complete` with any
+:class:`ngpca.sequence.Reproducer` in both directions); ``ngpca_complete()`` with any
 other mask solves the q x q system per unit (LDL^T, no square root). A reproduction step
 pulls a point beyond the winner's support in to its contour as the Reproducer does (its
 default ``support``; the header has no switch for the paper's unbounded completion). A
@@ -51,8 +51,8 @@ def export_header(model: NGPCA, float32: bool = False) -> str:
     Parameters
     ----------
     model : NGPCA
-        A fitted sequence model: ``metadata_["window"]`` set (as :func:`fit_sequence` and
-        :func:`fit_patterns` do), ``d <= MAX_DIM``, ``q <= MAX_COMPONENTS``.
+        A fitted sequence model: ``metadata_["window"]`` set (as :func:`~ngpca.sequence.fit_sequence` and
+        :func:`~ngpca.sequence.fit_demonstrations` do), ``d <= MAX_DIM``, ``q <= MAX_COMPONENTS``.
     float32 : bool
         ``typedef float ngpca_real`` and single-precision constants (for an FPU such as the
         Cortex-M4's, which has no double precision); double by default.

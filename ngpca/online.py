@@ -208,7 +208,7 @@ def online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor: float, r
 
 
 def fitted_arrays(state, floor: float):
-    """Copies of a training state as fitted attributes, for :meth:`NGPCA.set_fitted`.
+    """Copies of a training state as fitted attributes, for :meth:`ngpca.NGPCA.set_fitted`.
 
     Parameters
     ----------

@@ -33,7 +33,8 @@ from app.arm.chain import build_chain, chain_joints, check_tree, choose_ee_link
 from app.resources import miniarm_urdf
 
 _log = logging.getLogger(__name__)
-# Elbow up, forearm forward, pen pointing straight down: the tip at (0.25, 0, 0.20) m.
+#: The MiniARM's home, radians: elbow up, forearm forward, pen pointing straight down; the
+#: tip at (0.25, 0, 0.20) m.
 HOME = np.array([0.0, 0.4185, 0.0, 1.5083, 0.0, 1.2148, 0.0])
 
 _DAMPING = 1e-2  # lambda_0, the least damping of the least squares, metres

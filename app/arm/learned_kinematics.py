@@ -29,7 +29,7 @@ IK     14.4  6.2   4.0   1.83  1.81
 ``q = 7`` is the knee: an 8th component gains 1 % and costs a dimension of every unit.
 
 Number of units (q = 7, 100 000 steps, the same old defaults;
-:func:`app.experiments.kinematics_sweep`): FK mean
+:func:`app.experiments.sweeps.kinematics_sweep`): FK mean
 10.9, 3.4, 2.1, 1.7 mm and IK mean 10.2, 3.0, 1.8, 1.4 mm for 1, 10, 40 and 160 units. Each
 unit is a local linear model, so the error goes like the squared unit size, ``m^(-2/7)``
 (about 1.5 times less per 4 times the units); 160 units need more steps to converge

@@ -21,7 +21,7 @@ from pathlib import Path, PurePosixPath
 ROBOTS_FOLDER = "robots"
 MAX_PACKAGE_FILES = 5_000  # a robot description with its meshes has tens to hundreds
 MAX_PACKAGE_BYTES = 256 * 2**20  # unpacked; published arms with meshes are 1-60 MB
-MAX_LISTED = 100  # URDFs offered in the panel
+MAX_LISTED = 100  #: URDFs offered in the panel, at most
 
 
 def robots_dir(data_dir: Path) -> Path:

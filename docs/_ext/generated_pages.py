@@ -16,6 +16,8 @@ import sys
 from collections import Counter
 from pathlib import Path
 
+from sphinx.pycode import ModuleAnalyzer
+
 from scripts.layering import (
     LAYERS,
     ROOT,
@@ -41,10 +43,35 @@ def public_modules() -> list[str]:
                   and not any(part.startswith("_") for part in n.split(".")))
 
 
+def undocumented_constants(module: str) -> list[tuple[str, str]]:
+    """The public names a module assigns at its top level without a doc comment (autodoc
+    documents only those with one) and the source of their values, in the order of the
+    source."""
+    path = ROOT.joinpath(*module.split("."))
+    path = path / "__init__.py" if path.is_dir() else path.with_suffix(".py")
+    source = path.read_text()
+    found: dict[str, str] = {}
+    for node in ast.parse(source).body:
+        targets = node.targets if isinstance(node, ast.Assign) else \
+            [node.target] if isinstance(node, ast.AnnAssign) else []
+        for target in targets:
+            if isinstance(target, ast.Name) and not target.id.startswith("_") and \
+                    node.value is not None:
+                found.setdefault(target.id, " ".join(
+                    ast.get_source_segment(source, node.value).split()))
+    documented = {name for (_, name) in ModuleAnalyzer.for_module(module).find_attr_docs()}
+    return [(n, v) for n, v in found.items() if n not in documented and n != "__all__"]
+
+
 def api_page(module: str, modules: list[str]) -> str:
     """The reST page of one module: its docstring and members, then its submodules."""
     children = [m for m in modules if m.rpartition(".")[0] == module]
     lines = [module, "=" * len(module), "", f".. automodule:: {module}", ""]
+    for name, value in undocumented_constants(module):  # declared, not imported: no docstring
+        lines += [f".. py:data:: {name}", f"   :module: {module}"]
+        if len(value) <= 80:
+            lines.append(f"   :value: {value}")
+        lines.append("")
     if children:
         lines += [".. rubric:: Modules", "", ".. toctree::", "   :maxdepth: 1", ""]
         lines += [f"   {child}" for child in children]
@@ -99,7 +126,7 @@ def layers_page() -> str:
         cells = [str(edges[(i, j)]) if edges[(i, j)] else "" for j in range(len(LAYERS))]
         lines.append(f"| `{name}` | " + " | ".join(cells) + " |")
     for i, name in enumerate(LAYERS):
-        lines += ["", f"### `{name}`", "", "| module | what it holds | imports from the layers |",
+        lines += ["", f"## `{name}`", "", "| module | what it holds | imports from the layers |",
                   "| --- | --- | --- |"]
         for module in sorted(by_layer[i]):
             used = sorted({LAYERS[layer(t)] for t in graph[module] if t != module})

@@ -6,7 +6,9 @@ through a package that re-exports it (``ngpca.sequence.rollout``, ``ngpca.NGPCA`
 the name the module imported (``NGPCA`` in a module that did ``from ngpca import NGPCA``).
 When Sphinx finds no target, this looks the name up in the referring module (or imports it
 from its dotted path) and, if the object found is documented under its defining name,
-points the reference there. A name Python cannot find stays a broken reference.
+points the reference there. Private objects (a leading underscore anywhere in the name,
+such as the compiled kernels) are not in the reference: a reference to one that Python
+finds is shown as code, without a link. A name Python cannot find stays a broken reference.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ def lookup(name: str, module: str | None) -> object | None:
     candidates = []
     if module:
         candidates.append((module, parts))
-    candidates += [(".".join(parts[:i]), parts[i:]) for i in range(len(parts) - 1, 0, -1)]
+    candidates += [(".".join(parts[:i]), parts[i:]) for i in range(len(parts), 0, -1)]
     for base, rest in candidates:
         try:
             obj = importlib.import_module(base)
@@ -52,6 +54,25 @@ def defining_name(obj: object, name: str) -> str | None:
     return None
 
 
+def home_of(value: object, name: str, domain) -> str | None:
+    """The documented module constant called ``name`` that holds this very ``value``."""
+    for full in domain.objects:
+        head, _, last = full.rpartition(".")
+        if last == name and domain.objects[full].objtype == "data":
+            try:
+                if getattr(importlib.import_module(head), name) is value:
+                    return full
+            except (ImportError, AttributeError):
+                continue
+    return None
+
+
+def is_private(name: str) -> bool:
+    """Whether a dotted name passes through a private module or object."""
+    return any(part.startswith("_") and not part.startswith("__")
+               for part in name.split("."))
+
+
 def resolve(app, env, node, contnode):
     """The ``missing-reference`` event: the reference re-pointed at the defining name."""
     if node.get("refdomain") != "py":
@@ -64,9 +85,13 @@ def resolve(app, env, node, contnode):
     domain = env.get_domain("py")
     for scope in context:
         obj = lookup(target, scope)
+        if obj is None and module and target.startswith("_"):  # a lazily imported module
+            obj = lookup(f"{module.rpartition('.')[0]}.{target}", None)
         if obj is None:
             continue
         full = defining_name(obj, target)
+        if is_private(full or target):
+            return contnode
         if full is None:  # a constant or an attribute: its module's name for it
             head, _, last = target.rpartition(".")
             owner = lookup(head, scope) if head else importlib.import_module(scope)
@@ -75,6 +100,8 @@ def resolve(app, env, node, contnode):
             full = f"{owner_name}.{last}" if owner_name else None
         if full is None or full == target:
             continue
+        if full not in domain.objects:  # a constant imported from where it is defined
+            full = home_of(obj, full.rpartition(".")[2], domain) or full
         found = domain.resolve_any_xref(env, node["refdoc"], app.builder, full, node,
                                         contnode)
         for role, ref in found:

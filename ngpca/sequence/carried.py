@@ -26,7 +26,9 @@ from ..model import NGPCA
 from .metadata import SequenceMetadata
 
 PATH_PREFIX = "path_"
+#: A model carries its prepared paths only if it learned at most this many.
 MAX_PATHS = 32
+#: At most this many training snapshots are kept, for the replay of training.
 MAX_SNAPSHOTS = 100
 SNAPSHOT_FIELDS = ("centers", "components", "eigenvalues", "sigma2")
 

@@ -31,6 +31,7 @@ from .per_path import fit_each_path, fit_recorded
 #: caller sees and the snapshots a model carries (:mod:`ngpca.sequence.carried`).
 CALLBACKS = 100
 
+#: The estimator's settings when neither the caller nor :func:`capacity` chooses them.
 SEQUENCE_DEFAULTS = {"n_units": 30, "n_components": 2, "n_iter": 20_000}
 
 #: Prepared points per unit that :func:`capacity` keeps (the defaults' ratio on a square).

@@ -1,7 +1,7 @@
 """The Experiments folder: the paper's sweeps run in the background, plotted in the panel.
 
-The sweeps themselves are :func:`app.experiments.ddr_sweep` (Table 2, Fig. 9) and
-:func:`app.experiments.noise_sweep` (Fig. 7); this module runs them through the arm on the
+The sweeps themselves are :func:`app.experiments.sweeps.ddr_sweep` (Table 2, Fig. 9) and
+:func:`app.experiments.sweeps.noise_sweep` (Fig. 7); this module runs them through the arm on the
 studio's current model and learned path, shows their progress, table and plot, and keeps the
 results for download as CSV. ``app.experiments.sweeps`` (and matplotlib with it) is imported only
 when a sweep starts, so the server starts fast.
