@@ -93,6 +93,8 @@ def _demo_path(text: str) -> Path:
 
 
 def cmd_train(args) -> int:
+    """``ngpca-studio train``: learn the demonstrations into one model, verify it, save it;
+    exit 1 if it is unverified (unless ``--allow-unverified``)."""
     check_output(args.output, inputs=args.demos)
     loaded = [load_demo(path) for path in args.demos]
     preprocessing = None if args.raw else Preprocessing(smoothing=args.smoothing,
@@ -131,6 +133,8 @@ def cmd_train(args) -> int:
 
 
 def cmd_reproduce(args) -> int:
+    """``ngpca-studio reproduce``: play a model from a start (or through the arm) and write
+    the positions, with real times, as CSV."""
     check_output(args.output, inputs=[args.model])
     model = NGPCA.load(args.model)
     sequence_point_dim(model, str(args.model))
@@ -152,6 +156,7 @@ def cmd_reproduce(args) -> int:
 
 
 def cmd_export(args) -> int:
+    """``ngpca-studio export``: the model as a C99 header."""
     write_header(NGPCA.load(args.model), args.output, float32=args.float32)
     print(f"wrote {args.output}")
     return 0
@@ -172,6 +177,7 @@ def add_completion_option(parser: argparse.ArgumentParser) -> None:
 
 
 def cmd_experiment(args) -> int:
+    """``ngpca-studio experiment``: one of the paper's sweeps, its CSV and plot written."""
     from app.experiments.sweeps import run_experiment
 
     for path in run_experiment(args.name, args.demo, args.seed, args.out, args.quick,
@@ -181,6 +187,7 @@ def cmd_experiment(args) -> int:
 
 
 def cmd_serve(args) -> int:
+    """``ngpca-studio serve`` (and no command at all): the browser studio."""
     from app.studio.server import serve
 
     serve(host=args.host, port=args.port, data_dir=args.data_dir, demo=args.demo,
@@ -189,6 +196,7 @@ def cmd_serve(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``ngpca-studio`` argument parser with every subcommand."""
     parser = argparse.ArgumentParser(
         prog="ngpca-studio",
         description="Teach a simulated arm a motion and see what NGPCA learned. "
@@ -342,6 +350,8 @@ def arm_spec(args: argparse.Namespace) -> ArmSpec:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the command line on ``argv`` (default ``sys.argv[1:]``); returns the exit status
+    (2 with one line on stderr for bad input)."""
     _log_to_stderr()
     parser = build_parser()
     args = parser.parse_args(join_vector_values(sys.argv[1:] if argv is None else list(argv)))

@@ -34,10 +34,12 @@ from __future__ import annotations
 import argparse
 import time
 from itertools import product
+from pathlib import Path
 
 import numpy as np
 from scipy.spatial import cKDTree
 
+from benchmarks.markdown import markdown_copy
 from ngpca.datasets import OPEN_SHAPES, SHAPES, make_demonstration, true_path
 from ngpca.sequence import (
     SequenceMetadata,
@@ -350,6 +352,26 @@ def settings_table() -> None:
           f"the paper's Table 2: 13 / 18 / 24 / 36. Whole run {time.perf_counter() - start:.0f} s.")
 
 
+INTROS = {
+    "Reproduction, every class of motion": (
+        "Each class of motion at 2 mm and 4 mm of hand noise, on held-out seeds, trained as "
+        "the command line and the studio train it (`fit_verified`) and judged against the "
+        "planted, noiseless path: the right way forward and reversed, starts on the path "
+        "that move on, far starts at DDR 2, 10, 100 and 1000 in 8 directions that come back "
+        "within E_th (eq. 19, 20), and the reproduced speed against the demonstrated one. "
+        "The benchmark's docstring (`benchmarks/reproduction.py`) says exactly what each "
+        "column counts."),
+    "Far starts: Table 2": (
+        "The paper's Table 2 for every class: the median number of steps from far starts at "
+        "DDR 2, 10, 100 and 1000 (eq. 20, 8 directions) until the reproduction is within "
+        "E_th of the planted path (eq. 19), with the paper's completion everywhere and with "
+        "the reproduction's support (the default); in brackets the starts that did not get "
+        "there in 200 steps. The paper's Table 2: 13 / 18 / 24 / 36."),
+    "Settings compared": (
+        "The paper's raw pairs and other settings against the defaults, on seeds 11-13."),
+}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="one seed instead of three")
@@ -365,14 +387,18 @@ def main() -> None:
     parser.add_argument("--approach", action="store_true",
                         help="Table 2 (steps from far starts) with the paper's completion "
                              "and with the support instead")
+    parser.add_argument("--markdown", type=Path, metavar="PATH",
+                        help="also write the table as a Markdown page (the documentation's "
+                             "Results pages)")
     args = parser.parse_args()
     seeds = args.seeds[:1] if args.quick else args.seeds
-    if args.settings:
-        settings_table()
-    elif args.approach:
-        approach_table(seeds, args.classes, args.size)
-    else:
-        classes_table(seeds, args.classes, args.size)
+    table, title = ((settings_table, "Settings compared") if args.settings else
+                    (lambda: approach_table(seeds, args.classes, args.size),
+                     "Far starts: Table 2") if args.approach else
+                    (lambda: classes_table(seeds, args.classes, args.size),
+                     "Reproduction, every class of motion"))
+    with markdown_copy(args.markdown, title, INTROS[title]):
+        table()
 
 
 if __name__ == "__main__":

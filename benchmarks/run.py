@@ -13,10 +13,12 @@ two cores shared with other work: the load average is printed first.
 
 from __future__ import annotations
 
+import argparse
 import os
 import platform
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import numba
 import numpy as np
@@ -26,6 +28,7 @@ from sklearn.mixture import GaussianMixture
 from app.arm.kinematics import Arm
 from app.arm.learned_kinematics import fit_kinematics, kinematics_errors, kinematics_patterns
 from app.resources import sample_path
+from benchmarks.markdown import markdown_copy
 from ngpca import NGPCA, _online_fused, online
 from ngpca.datasets import make_demonstration
 from ngpca.io import load_demo
@@ -287,12 +290,28 @@ def warm_up(P: np.ndarray) -> None:
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--markdown", type=Path, metavar="PATH",
+                        help="also write the tables as a Markdown page (the documentation's "
+                             "Results pages)")
+    args = parser.parse_args()
+    with markdown_copy(args.markdown, "Speed against a Gaussian-mixture peer", INTRO):
+        tables()
+
+
+INTRO = ("Training and recall of this project against scikit-learn's "
+         "`GaussianMixture(20, full)` with Gaussian mixture regression as its recall, on the "
+         "pairs of a noisy 10 cm square (d = 6), the best of a few repeats after a warm-up "
+         "(numba's compile time excluded). The machine has two cores shared with other "
+         "work: the load average is part of every figure.")
+
+
+def tables() -> None:
+    """Print every table of the benchmark (a few minutes)."""
     start = time.perf_counter()
     load_before = os.getloadavg()[0]
     P = square_pairs(999)
     warm_up(P)
-    print("## NGPCA Studio benchmarks")
-    print()
     print(f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs; "
           f"python {platform.python_version()}, numpy {np.__version__}, "
           f"numba {numba.__version__}, scikit-learn {sklearn.__version__}")

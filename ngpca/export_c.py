@@ -51,8 +51,9 @@ def export_header(model: NGPCA, float32: bool = False) -> str:
     Parameters
     ----------
     model : NGPCA
-        A fitted sequence model: ``metadata_["window"]`` set (as :func:`~ngpca.sequence.fit_sequence` and
-        :func:`~ngpca.sequence.fit_demonstrations` do), ``d <= MAX_DIM``, ``q <= MAX_COMPONENTS``.
+        A fitted sequence model: ``metadata_["window"]`` set (as
+        :func:`~ngpca.sequence.fit_sequence` and :func:`~ngpca.sequence.fit_demonstrations`
+        do), ``d <= MAX_DIM``, ``q <= MAX_COMPONENTS``.
     float32 : bool
         ``typedef float ngpca_real`` and single-precision constants (for an FPU such as the
         Cortex-M4's, which has no double precision); double by default.

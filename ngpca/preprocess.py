@@ -70,6 +70,7 @@ class Preprocessing:
             raise ValueError(f"points_per_extent must be >= 2; got {self.points_per_extent!r}")
 
     def to_dict(self) -> dict:
+        """The settings as a plain dictionary (for a model's JSON metadata)."""
         return asdict(self)
 
 

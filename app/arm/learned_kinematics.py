@@ -147,6 +147,7 @@ class LearnedKinematics:
 
     @property
     def n_joints(self) -> int:
+        """How many joint values a configuration has."""
         return len(self.lower)
 
     def _complete(self, values, given: slice, wanted: slice) -> np.ndarray:

@@ -66,6 +66,7 @@ class Placement:
 
     @property
     def normal(self) -> np.ndarray:
+        """The plane's normal, ``u x v`` (3,)."""
         return np.cross(self.u, self.v)
 
     def grid(self, k: int = GRID) -> np.ndarray:

@@ -27,18 +27,29 @@ from app.studio.upload_toasts import UploadToasts
 class View(Protocol):
     """The panel's display side, as the controller parts use it."""
 
-    def show_demos(self, names: list[str], active: int | None, info: str) -> None: ...
-    def show_recording(self, points: int | None) -> None: ...
-    def show_training(self, running: bool) -> None: ...
-    def show_progress(self, fraction: float, status: str, history: np.ndarray) -> None: ...
-    def show_replay(self, index: int, count: int, step: int | None) -> None: ...
-    def show_playback(self, status: str) -> None: ...
-    def show_placement(self, status: str) -> None: ...
-    def show_files_info(self, text: str) -> None: ...
-    def show_robots(self, choices: list[str], current: str) -> None: ...
-    def show_experiment(self, running: bool, fraction: float, status: str) -> None: ...
+    def show_demos(self, names: list[str], active: int | None, info: str) -> None:
+        """The kept demonstrations' names, the selected one and a line about it."""
+    def show_recording(self, points: int | None) -> None:
+        """Recording on (with the points so far) or off (None)."""
+    def show_training(self, running: bool) -> None:
+        """Whether training runs (the Train and Stop buttons follow)."""
+    def show_progress(self, fraction: float, status: str, history: np.ndarray) -> None:
+        """Training's progress: the fraction done, a status line, the error plot."""
+    def show_replay(self, index: int, count: int, step: int | None) -> None:
+        """The replay of training at snapshot ``index`` of ``count`` (its step)."""
+    def show_playback(self, status: str) -> None:
+        """The reproduction's readout."""
+    def show_placement(self, status: str) -> None:
+        """Where the motion is played (eq. 13's P_d): a status line."""
+    def show_files_info(self, text: str) -> None:
+        """The Files folder's line about the model and the data directory."""
+    def show_robots(self, choices: list[str], current: str) -> None:
+        """The arms to choose from and the current one."""
+    def show_experiment(self, running: bool, fraction: float, status: str) -> None:
+        """An experiment's progress: running, the fraction done, a status line."""
     def show_experiment_plot(self, title: str, x: np.ndarray, series: dict,
-                             x_label: str, log_x: bool) -> None: ...
+                             x_label: str, log_x: bool) -> None:
+        """An experiment's result as a plot (one line per series)."""
 
 
 @dataclass

@@ -16,8 +16,6 @@ from __future__ import annotations
 import importlib
 import inspect
 
-from docutils import nodes
-
 
 def lookup(name: str, module: str | None) -> object | None:
     """The object ``name`` means in ``module`` (or, as a dotted path, anywhere); None."""

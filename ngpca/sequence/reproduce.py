@@ -78,7 +78,8 @@ class Reproducer:
     Parameters
     ----------
     model : NGPCA
-        Trained on windows of consecutive points (:func:`~ngpca.sequence.fit_sequence` or :func:`~ngpca.sequence.windows`).
+        Trained on windows of consecutive points (:func:`~ngpca.sequence.fit_sequence` or
+        :func:`~ngpca.sequence.windows`).
     x0 : array-like, shape (D,)
         Start point; the memory starts filled with it.
     reverse : bool
