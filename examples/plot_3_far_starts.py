@@ -36,10 +36,10 @@ for ax, support, name in zip(axes, (None, "default"), ("paper's completion", "wi
     for ratio, color in zip(ratios, plt.cm.viridis(np.linspace(0, 0.9, len(ratios))),
                             strict=True):
         steps = []
-        for direction in directions:
+        for i, direction in enumerate(directions):
             run = rollout(model, start_at_ddr(path, ratio, direction), 60, **options)
             ax.semilogy(distance_to_path(run.positions, path), color=color, lw=0.8,
-                        label=f"DDR {ratio}" if direction is directions[0] else None)
+                        label=f"DDR {ratio}" if i == 0 else None)
             steps.append(steps_to_reach(run.positions, path))
         print(f"{name}, DDR {ratio}: steps to within E_th {steps}")
     ax.axhline(1e-3, color="k", ls=":", lw=1)

@@ -3,9 +3,11 @@ A URDF of your own
 ==================
 
 Any serial arm described by a URDF works. Here a three-joint arm is written out as text and
-loaded with a home pose (its end effector is the tip of the longest actuated chain); the
-shipped circle is moved in front of it, learned, and played back through the arm: the result is a joint trajectory, one column per joint, ready for a robot
-driver (``ngpca-studio reproduce --through-arm`` writes the same as CSV).
+loaded with a home pose (its end effector is the tip of the longest actuated chain, on
+through a fixed joint to its tool frame); the shipped circle is moved in front of it,
+learned, and played back through the arm: the result is a joint trajectory, one column per
+joint, ready for a robot driver (``ngpca-studio reproduce --through-arm`` writes the same
+as CSV).
 """
 
 import tempfile

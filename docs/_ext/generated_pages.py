@@ -3,6 +3,8 @@
 * ``api/generated/MODULE.rst``: one page per public module of ``ngpca`` and ``app``, found
   by walking the source tree (a module that is added, moved or split documents itself;
   private modules, with a leading underscore, are left out), each with its submodules;
+* ``_generated/equations.md``: for each of the paper's equations, the public functions and
+  classes whose docstrings cite it (``eq. 10``, ``eqs. 8-11``, ``eq. 9, 16, 21``);
 * ``_generated/layers.md``: the import layers of ``scripts/layering.py`` (the rule that
   ``tests/test_layout.py`` enforces), every module of each layer with the first line of its
   docstring, and which layers it imports, all read from the source with :mod:`ast`.
@@ -135,6 +137,45 @@ def layers_page() -> str:
     return "\n".join(lines) + "\n"
 
 
+EQUATION = re.compile(r"\beqs?\.\s*((?:\d+\s*(?:[-–,]|and)?\s*)+)")
+
+
+def cited(doc: str) -> set[int]:
+    """The equation numbers a docstring cites: ``eq. 9-11, 15`` -> {9, 10, 11, 15}."""
+    found: set[int] = set()
+    for match in EQUATION.finditer(doc):
+        for part in re.split(r",|and", match.group(1)):
+            bounds = [int(n) for n in re.findall(r"\d+", part)]
+            if len(bounds) == 2 and bounds[0] < bounds[1] <= 21:
+                found.update(range(bounds[0], bounds[1] + 1))
+            found.update(n for n in bounds if 1 <= n <= 21)
+    return found
+
+
+def equations_page() -> str:
+    """Equation number -> the public definitions citing it, as a MyST table."""
+    citing: dict[int, list[str]] = {}
+    for module in public_modules():
+        path = ROOT.joinpath(*module.split("."))
+        path = path / "__init__.py" if path.is_dir() else path.with_suffix(".py")
+
+        def visit(body, prefix):
+            for node in body:
+                if isinstance(node, ast.ClassDef | ast.FunctionDef) and \
+                        not node.name.startswith("_"):
+                    for n in cited(ast.get_docstring(node) or ""):
+                        citing.setdefault(n, []).append(f"{prefix}{node.name}")
+                    if isinstance(node, ast.ClassDef):
+                        visit(node.body, f"{prefix}{node.name}.")
+
+        visit(ast.parse(path.read_text()).body, f"{module}.")
+    lines = ["| eq. | cited by (public functions and classes) |", "| ---: | --- |"]
+    for n in sorted(citing):
+        names = ", ".join(f"{{py:obj}}`~{name}`" for name in sorted(set(citing[n])))
+        lines.append(f"| {n} | {names} |")
+    return "\n".join(lines) + "\n"
+
+
 def write_if_changed(path: Path, text: str) -> None:
     """Write ``text`` unless the file already holds it (so Sphinx rebuilds only on change)."""
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -145,6 +186,7 @@ def write_if_changed(path: Path, text: str) -> None:
 def generate(app) -> None:  # noqa: ARG001 - Sphinx's event signature
     """Write the generated pages (the ``builder-inited`` event)."""
     write_if_changed(OUT / "layers.md", layers_page())
+    write_if_changed(OUT / "equations.md", equations_page())
     modules = public_modules()
     API.mkdir(parents=True, exist_ok=True)
     for stale in set(API.glob("*.rst")) - {API / f"{m}.rst" for m in modules}:
