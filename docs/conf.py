@@ -24,6 +24,7 @@ release = version = __import__("ngpca").__version__
 extensions = [
     "sphinx.ext.autodoc",
     "sphinx.ext.mathjax",
+    "sphinx-mathjax-offline",  # MathJax shipped with the site: the formulas show offline too
     "numpydoc",
     "myst_parser",
     "sphinx_gallery.gen_gallery",
