@@ -52,21 +52,6 @@ myst_heading_anchors = 3
 autodoc_default_options = {"members": True, "show-inheritance": True,
                            "member-order": "bysource", "undoc-members": True,
                            "ignore-module-all": True}  # each object once, where defined
-PROJECT = ("ngpca", "app")
-
-
-def skip_foreign(app, what, name, obj, skip, options):  # noqa: ARG001 - Sphinx's signature
-    """Leave out what a module imported from elsewhere (numpy's, scipy's classes)."""
-    module = getattr(obj, "__module__", None)
-    if isinstance(module, str) and what == "module" and \
-            module.partition(".")[0] not in PROJECT:
-        return True
-    return None
-
-
-def setup(app):
-    """Connect the member filter."""
-    app.connect("autodoc-skip-member", skip_foreign)
 autodoc_typehints = "none"  # the numpydoc sections say the types, with shapes
 numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False
@@ -82,3 +67,19 @@ sphinx_gallery_conf = {
     "image_scrapers": ("matplotlib",),
     "reset_modules": ("matplotlib",),
 }
+
+PROJECT = ("ngpca", "app")
+
+
+def skip_foreign(app, what, name, obj, skip, options):  # noqa: ARG001 - Sphinx's signature
+    """Leave out what a module imported from elsewhere (numpy's, scipy's classes)."""
+    module = getattr(obj, "__module__", None)
+    if isinstance(module, str) and what == "module" and \
+            module.partition(".")[0] not in PROJECT:
+        return True
+    return None
+
+
+def setup(app):
+    """Connect the member filter."""
+    app.connect("autodoc-skip-member", skip_foreign)

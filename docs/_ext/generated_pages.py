@@ -201,6 +201,6 @@ def setup(app):
     return {"parallel_read_safe": True, "parallel_write_safe": True, "version": "1"}
 
 
-if __name__ == "__main__":  # print the page, e.g. to check it by eye
+if __name__ == "__main__":  # print the pages, e.g. to check them by eye
     print(layers_page())
-    print(ROOT)
+    print(equations_page())
