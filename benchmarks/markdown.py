@@ -35,9 +35,12 @@ class _Tee(io.TextIOBase):
 
 def page(title: str, intro: str, printed: str, command: str, load: tuple[float, float]) -> str:
     """The Markdown page: ``printed`` (already Markdown tables and lines) under a header
-    that says what was run, when and where. Indented notes become a list."""
-    body = [f"- {line.strip()}" if line.startswith("    ") else line
-            for line in printed.rstrip().splitlines()]
+    that says what was run, when and where. Indented notes become a list at the end."""
+    lines = printed.rstrip().splitlines()
+    body = [line for line in lines if not line.startswith("    ")]
+    notes = [f"- {line.strip()}" for line in lines if line.startswith("    ")]
+    if notes:  # the indented notes printed under a table row, as a list after the tables
+        body += ["", "Problems seen:", "", *notes]
     when = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC")
     machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
     return "\n".join([
