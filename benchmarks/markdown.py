@@ -12,6 +12,7 @@ import datetime
 import io
 import os
 import platform
+import re
 import sys
 from collections.abc import Iterator
 from pathlib import Path
@@ -35,12 +36,18 @@ class _Tee(io.TextIOBase):
 
 def page(title: str, intro: str, printed: str, command: str, load: tuple[float, float]) -> str:
     """The Markdown page: ``printed`` (already Markdown tables and lines) under a header
-    that says what was run, when and where. Indented notes become a list at the end."""
+    that says what was run, when and where. Indented notes become a list at the end, and the
+    printed headings move under the page's title."""
     lines = printed.rstrip().splitlines()
     body = [line for line in lines if not line.startswith("    ")]
     notes = [f"- {line.strip()}" for line in lines if line.startswith("    ")]
     if notes:  # the indented notes printed under a table row, as a list after the tables
         body += ["", "Problems seen:", "", *notes]
+    levels = [len(m.group(1)) for line in body if (m := re.match(r"(#+) ", line))]
+    if levels:  # the printed headings go under the page's title
+        shift = 2 - min(levels)
+        body = [re.sub(r"^(#+) ", lambda m: "#" * (len(m.group(1)) + shift) + " ", line)
+                for line in body]
     when = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC")
     machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
     return "\n".join([

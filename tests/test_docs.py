@@ -41,11 +41,12 @@ def test_the_architecture_page_names_every_module_in_its_layer():
 def test_a_results_page_keeps_its_table_whole_and_says_how_it_was_made():
     from benchmarks.markdown import page
 
-    printed = ("| a | b |\n| --- | --- |\n| 1 | 2 |\n    square 2 mm: a problem\n| 3 | 4 |\n"
+    printed = ("### Part\n\n| a | b |\n| --- | --- |\n| 1 | 2 |\n    square 2 mm: a problem\n| 3 | 4 |\n"
                "\ntotal 2\n")
     text = page("Title", "What it measures.", printed, "python -m benchmarks.x", (1.5, 2.25))
     lines = text.splitlines()
     rows = [i for i, line in enumerate(lines) if line.startswith("|")]
     assert rows == list(range(rows[0], rows[0] + 4))  # no line breaks the table
     assert lines[-1] == "- square 2 mm: a problem"
+    assert "\n## Part\n" in text  # under the page's title
     assert "`python -m benchmarks.x`" in text and "1.50 before, 2.25 after" in text
