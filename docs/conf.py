@@ -46,8 +46,6 @@ nitpicky = True
 nitpick_ignore = [("py:mod", "importlib.resources"), ("py:func", "numpy.triu_indices"),
                   ("py:class", "collections.abc.Callable"), ("py:class", "threading.Event"),
                   ("py:class", "numpy.ndarray")]
-# the guide and the results pick up new pages by glob; a glob may match nothing yet
-suppress_warnings = ["toc.empty_glob"]
 myst_enable_extensions = ["dollarmath", "colon_fence", "deflist"]
 myst_heading_anchors = 3
 
