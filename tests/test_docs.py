@@ -41,8 +41,8 @@ def test_the_architecture_page_names_every_module_in_its_layer():
 def test_a_results_page_keeps_its_table_whole_and_says_how_it_was_made():
     from benchmarks.markdown import page
 
-    printed = ("### Part\n\n| a | b |\n| --- | --- |\n| 1 | 2 |\n    square 2 mm: a problem\n| 3 | 4 |\n"
-               "\ntotal 2\n")
+    printed = ("### Part\n\n| a | b |\n| --- | --- |\n| 1 | 2 |\n"
+               "    square 2 mm: a problem\n| 3 | 4 |\n\ntotal 2\n")
     text = page("Title", "What it measures.", printed, "python -m benchmarks.x", (1.5, 2.25))
     lines = text.splitlines()
     rows = [i for i, line in enumerate(lines) if line.startswith("|")]
