@@ -183,8 +183,9 @@ def write_if_changed(path: Path, text: str) -> None:
         path.write_text(text)
 
 
-def generate(app) -> None:  # noqa: ARG001 - Sphinx's event signature
-    """Write the generated pages (the ``builder-inited`` event)."""
+def generate(app, config) -> None:  # noqa: ARG001 - Sphinx's event signature
+    """Write the generated pages (the ``config-inited`` event: before Sphinx looks for the
+    documents, so that a module that went away takes its page with it)."""
     write_if_changed(OUT / "layers.md", layers_page())
     write_if_changed(OUT / "equations.md", equations_page())
     modules = public_modules()
@@ -197,7 +198,7 @@ def generate(app) -> None:  # noqa: ARG001 - Sphinx's event signature
 
 def setup(app):
     """Register the generator with Sphinx."""
-    app.connect("builder-inited", generate)
+    app.connect("config-inited", generate)
     return {"parallel_read_safe": True, "parallel_write_safe": True, "version": "1"}
 
 
