@@ -74,7 +74,7 @@ class AccessGate:
         The address the server listens on (``--host``).
     token : str or None
         The secret every browser must present; None: a fresh random one
-        (:func:`secrets.token_urlsafe`, 256 bits). An empty string turns the token off,
+        (``secrets.token_urlsafe(32)``, 256 bits). An empty string turns the token off,
         which only a loopback ``host`` allows.
 
     Raises
