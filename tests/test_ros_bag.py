@@ -368,7 +368,7 @@ def test_a_run_a_robot_could_not_follow_is_refused(square_model):
     ros_bag.ArmRun(t, Q, arm, model)  # fine
     jump = Q.copy()
     jump[2:, 3] += MAX_JOINT_STEP + 0.01
-    with pytest.raises(ValueError, match="step 2 moves a joint by 0.31"):
+    with pytest.raises(ValueError, match="step 2 moves joint 'joint4' by 0.310 in 0.100 s"):
         ros_bag.ArmRun(t, jump, arm, model)
     beyond = Q.copy()
     beyond[1, 1] = arm.upper[1] + 1e-6

@@ -154,11 +154,14 @@ class ArmRun:
             i, k = np.argwhere(outside)[0]
             raise ValueError(f"step {i} puts joint {self.arm.joint_names[k]!r} at {Q[i, k]:.4f}, "
                              f"outside its limits [{self.arm.lower[k]}, {self.arm.upper[k]}]")
-        jumps = np.abs(np.diff(Q, axis=0)).max(axis=1, initial=0.0)
-        if len(jumps) and jumps.max() > MAX_JOINT_STEP:
-            i = int(np.argmax(jumps > MAX_JOINT_STEP)) + 1
-            raise ValueError(f"step {i} moves a joint by {jumps[i - 1]:.3f} rad, more than the "
-                             f"IK's step limit of {MAX_JOINT_STEP} rad: a robot would jump")
+        jumps = np.abs(np.diff(Q, axis=0))
+        if jumps.size and jumps.max() > MAX_JOINT_STEP:
+            i, k = np.argwhere(jumps > MAX_JOINT_STEP)[0]
+            raise ValueError(f"step {i + 1} moves joint {self.arm.joint_names[k]!r} by "
+                             f"{jumps[i, k]:.3f} in {t[i + 1] - t[i]:.3f} s, more than the IK's "
+                             f"step limit of {MAX_JOINT_STEP}: a robot would jump there (a start "
+                             "far from the path, or the IK falling back to home); start on or "
+                             "nearer the path")
         object.__setattr__(self, "t", t)
         object.__setattr__(self, "Q", Q)
 

@@ -119,10 +119,17 @@ def test_play_forward_then_reverse(page, studio):
     click(page, "Step")
     wait_until(lambda: studio.playback.player.steps == steps + 1, what="one more step")
     assert page.get_by_text("Paused").is_visible()
-    # the run just played, as CSV and as a ROS 2 bag that rosbags' reader opens
+    # a run from the demonstration's start (a far start may make the IK jump, which a bag
+    # refuses), downloaded as CSV and as a ROS 2 bag that rosbags' reader opens
     from rosbags.rosbag2 import Reader
     from rosbags.typesys import Stores, get_typestore
 
+    page.get_by_label("Start from", exact=True).click()
+    page.get_by_role("option", name="the demonstration's start").click()
+    wait_until(lambda: studio.playback.on_path, what="the start on the path")
+    for k in range(1, 6):
+        click(page, "Step")
+        wait_until(lambda k=k: studio.playback.player.steps == k, what=f"step {k}")
     page.get_by_text("Files", exact=True).click()
     with page.expect_download() as download:
         click(page, "Download played trajectory")
@@ -136,7 +143,7 @@ def test_play_forward_then_reverse(page, studio):
     with Reader(bag) as reader:
         states = [types.deserialize_cdr(raw, c.msgtype) for c, _, raw in reader.messages()
                   if c.topic == "/joint_states"]
-    assert len(states) == len(rows) == steps + 2
+    assert len(states) == len(rows) == 6  # the start and five steps
     np.testing.assert_allclose(states[-1].position, [float(v) for v in rows[-1].split(",")[4:]],
                                rtol=1e-9, atol=1e-12)
 
