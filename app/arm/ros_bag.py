@@ -159,9 +159,9 @@ class ArmRun:
             i, k = np.argwhere(jumps > MAX_JOINT_STEP)[0]
             raise ValueError(f"step {i + 1} moves joint {self.arm.joint_names[k]!r} by "
                              f"{jumps[i, k]:.3f} in {t[i + 1] - t[i]:.3f} s, more than the IK's "
-                             f"step limit of {MAX_JOINT_STEP}: a robot would jump there (a start "
-                             "far from the path, or the IK falling back to home); start on or "
-                             "nearer the path")
+                             f"step limit of {MAX_JOINT_STEP}: a robot would jump there (a long "
+                             "step back from a start far from the path?); start on or nearer "
+                             "the path")
         object.__setattr__(self, "t", t)
         object.__setattr__(self, "Q", Q)
 

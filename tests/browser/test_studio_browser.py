@@ -119,8 +119,8 @@ def test_play_forward_then_reverse(page, studio):
     click(page, "Step")
     wait_until(lambda: studio.playback.player.steps == steps + 1, what="one more step")
     assert page.get_by_text("Paused").is_visible()
-    # a run from the demonstration's start (a far start may make the IK jump, which a bag
-    # refuses), downloaded as CSV and as a ROS 2 bag that rosbags' reader opens
+    # a run from the demonstration's start (the first step back from the far start turns a
+    # joint 1.4 rad, which a bag refuses), as CSV and as a ROS 2 bag rosbags' reader opens
     from rosbags.rosbag2 import Reader
     from rosbags.typesys import Stores, get_typestore
 
