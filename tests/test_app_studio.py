@@ -310,9 +310,16 @@ def test_the_played_trajectory_downloads_as_a_ros_bag_with_the_csv_values(studio
     sent = {}
     monkeypatch.setattr(studio.ctx, "send_file", lambda client, name, data: sent.update(
         {name: data}))
+    told = []
+    monkeypatch.setattr(studio.ctx, "notify", lambda client, title, body, error=False:
+                        told.append(body))
     studio.files.download_trajectory_bag(None)
-    assert not sent  # nothing played yet
+    assert not sent and told == ["Press Play or Step first."]  # nothing played yet
     train_quickly(studio)
+    studio.playback.reset()  # the default start, far from the path: the first step back
+    studio.playback.step()   # turns a joint further than a robot may in one step
+    studio.files.download_trajectory_bag(None)
+    assert not sent and "step 1 moves joint" in told[-1] and "Start from" in told[-1]
     studio.playback.set_start(0.0, (1.0, 0.0, 1.0), reverse=False)
     studio.playback.reset()
     for _ in range(12):

@@ -103,9 +103,16 @@ class Files:
             offset = self.playback.offset.copy()
         from app.arm.ros_bag import ArmRun, bag_bytes  # rosbags only when a bag is asked for
 
-        try:  # a run a robot could not follow, or names ROS would refuse
-            data = bag_bytes(ArmRun(*played, offset=offset))
-        except ValueError as exc:
+        try:
+            run = ArmRun(*played, offset=offset)
+        except ValueError as exc:  # a run a robot could not follow
+            self.ctx.notify(client, "Cannot write a ROS bag",
+                            f"{exc}. In Playback, set Start from to the demonstration's start "
+                            "(or a smaller DDR), Reset and play again.", error=True)
+            return
+        try:
+            data = bag_bytes(run)
+        except ValueError as exc:  # names ROS would refuse
             self.ctx.notify(client, "Cannot write a ROS bag", str(exc), error=True)
             return
         self.ctx.send_file(client, "ngpca_trajectory.mcap", data)
