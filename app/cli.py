@@ -9,7 +9,10 @@
   ``P_d`` (eq. 13), through the arm with the joint trajectory;
 - ``export MODEL.npz -o model.h [--float32]``: the model as a C99 header (microcontrollers);
 - ``experiment ddr|noise|kinematics``: the paper's experiments (Table 2, Fig. 7, kinematics);
-- ``serve``: the browser app with options.
+- ``serve``: the browser app with options. It prints the address to open, with an access
+  token (``?token=...``): only a browser that opened it may drive the studio, and only from
+  the studio's own origin (:mod:`app.studio.security`). ``--host`` may then name a network
+  address; ``--no-token`` turns the token off, for loopback only.
 
 ``reproduce`` and ``experiment`` take ``--paper-completion``: the paper's completion
 everywhere, far from the path too (by default a far start comes straight back,

@@ -152,4 +152,5 @@ def test_train_settings_beyond_a_limit_are_refused_with_a_notification(studio):
     studio.panel.smoothing.value = 5000.0
     studio.panel.start_training(studio.training)
     assert studio.told[-1][0] == "Training settings refused"
-    assert "smoothing must be 0 (none) or lie in" in studio.told[-1][1] and not studio.training.running
+    assert "smoothing must be 0 (none) or lie in" in studio.told[-1][1]
+    assert not studio.training.running

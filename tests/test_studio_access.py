@@ -209,3 +209,16 @@ def test_on_a_network_address_ip_literals_and_the_machines_names_are_served():
     assert not gate.host_allowed("rebind.evil.example:8080")
     assert not gate.host_allowed("192.168.1.5:8081")
     assert gate.url().startswith("http://127.0.0.1:8080/?token=")
+
+
+def test_without_the_token_origin_and_host_are_still_checked(tmp_path):
+    studio = start(port=0, data_dir=tmp_path / "data", fast_render=True, token="")
+    try:
+        port = studio.server.get_port()
+        assert url_of(studio.server) == f"http://127.0.0.1:{port}/"
+        assert status(port) == 200
+        assert status(port, origin=f"http://127.0.0.1:{port}", websocket=True) == 101
+        assert status(port, origin="http://evil.example", websocket=True) == 403
+        assert status(port, host=f"rebind.evil.example:{port}") == 403
+    finally:
+        studio.stop()
