@@ -36,6 +36,7 @@ from app.studio.data_dir import Session
 from app.studio.document import StudioState
 from app.studio.panel import StudioPanel
 from app.studio.scene import StudioScene, keep_camera_above_floor
+from app.studio.security import unregister
 
 
 class Studio:
@@ -115,8 +116,9 @@ class Studio:
         self.training.stop(wait=True)
 
     def stop(self) -> None:
-        """Stop the work, then the server."""
+        """Stop the work, then the server (and forget its access gate)."""
         self.stop_work()
+        unregister(self.server.get_port())
         self.server.stop()
 
     def _restore(self, demo: Path | None) -> None:

@@ -19,7 +19,15 @@ from app.arm.kinematics import Arm
 from app.arm.spec import ArmSpec, arm_data_dir
 from app.studio.app import Studio
 from app.studio.data_dir import Session, default_data_dir
-from app.studio.security import AccessGate, gate_on, gated, install, is_loopback, register
+from app.studio.security import (
+    AccessGate,
+    gate_on,
+    gated,
+    install,
+    is_loopback,
+    register,
+    unregister,
+)
 
 
 class PortBusyError(ValueError):
@@ -136,12 +144,14 @@ def start(host: str = "127.0.0.1", port: int = 8080, data_dir: Path | None = Non
                             "another --port")
     register(gate, server.get_port())
     if not gated(server.get_port()):
+        unregister(server.get_port())
         server.stop()
         raise RuntimeError("the studio's access check could not be put into viser's server "
                            "(has viser changed how it serves?); not serving without it")
     try:
         studio = StudioHost(server, base, fast_render).open(loaded, demo)
     except BaseException:
+        unregister(server.get_port())
         server.stop()
         raise
     threading.Thread(target=warm_up, name="numba-warm-up", daemon=True).start()
@@ -241,4 +251,5 @@ def serve(host: str = "127.0.0.1", port: int = 8080, data_dir: Path | None = Non
     except KeyboardInterrupt:
         pass
     finally:
+        unregister(studio.server.get_port())
         studio.server.stop()
