@@ -222,3 +222,14 @@ def test_without_the_token_origin_and_host_are_still_checked(tmp_path):
         assert status(port, host=f"rebind.evil.example:{port}") == 403
     finally:
         studio.stop()
+
+
+def test_the_studio_does_not_serve_if_its_gate_cannot_be_put_into_viser(tmp_path, monkeypatch):
+    import websockets.asyncio.server
+
+    from app.studio import security, server
+
+    monkeypatch.setattr(websockets.asyncio.server, "serve", security._original_serve)
+    monkeypatch.setattr(server, "install", lambda: None)  # as if viser served another way
+    with pytest.raises(RuntimeError, match="not serving without it"):
+        start(port=0, data_dir=tmp_path / "data", fast_render=True)
