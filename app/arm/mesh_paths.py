@@ -150,7 +150,7 @@ def resolve_mesh(filename: str, urdf_dir: Path, package_paths: Sequence[Path] = 
 
 def _outside(filename: str, path: Path, roots: Sequence[Path]) -> MeshOutsideError:
     where = ", ".join(str(root) for root in dict.fromkeys(roots)) or "nowhere"
-    return MeshOutsideError(f"mesh {filename!r} points to {os.path.normpath(path)}, outside "
+    return MeshOutsideError(f"mesh {filename!r} points to {os.path.abspath(path)}, outside "
                             f"the robot's package folders ({where}); meshes are read only "
                             "inside them")
 
