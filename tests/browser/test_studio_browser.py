@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from app.studio.server import url_of
 from tests.helpers import six_demonstrations, wait_until
 
 from .conftest import canvas_pixels, project, settled_camera
@@ -179,7 +180,7 @@ def test_noise_sweep_plots_and_downloads_its_results(page, studio):
 def test_two_tabs_share_one_studio(browser, page, studio):
     other = browser.new_page(viewport={"width": 1280, "height": 800})
     try:
-        other.goto(page.url)
+        other.goto(url_of(studio.server))  # its own browser context: no cookie yet
         other.get_by_role("button", name="Train", exact=True).wait_for(timeout=30_000)
         page.get_by_label("Sample", exact=True).click()
         page.get_by_role("option", name="Figure eight").click()
