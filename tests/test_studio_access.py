@@ -233,3 +233,16 @@ def test_the_studio_does_not_serve_if_its_gate_cannot_be_put_into_viser(tmp_path
     monkeypatch.setattr(server, "install", lambda: None)  # as if viser served another way
     with pytest.raises(RuntimeError, match="not serving without it"):
         start(port=0, data_dir=tmp_path / "data", fast_render=True)
+
+
+HEADER_TEXT = st.text(st.characters(min_codepoint=0x20, max_codepoint=0x7e), max_size=80)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=SHARED_FIXTURE)
+@given(host=HEADER_TEXT, origin=HEADER_TEXT, cookie=HEADER_TEXT, websocket=st.booleans())
+def test_garbage_headers_are_refused_and_the_studio_keeps_serving(studio, host, origin, cookie,
+                                                                  websocket):
+    port = studio.server.get_port()
+    assert status(port, host=host, origin=origin, cookie=cookie,
+                  websocket=websocket) in (400, 403)
+    assert status(port, cookie=cookie_of(studio)) == 200
