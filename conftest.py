@@ -11,8 +11,7 @@ import pytest
 from app.resources import load_sample
 from app.studio.app import Studio
 from app.studio.server import start
-from ngpca import NGPCA
-from ngpca.sequence import fit_sequence
+from ngpca.sequence import SequenceModel, fit_sequence
 from tests.helpers.waiting import train_quickly
 
 
@@ -52,6 +51,6 @@ def trained_studio(studio) -> Studio:
 
 
 @pytest.fixture(scope="session")
-def trained_square() -> NGPCA:
+def trained_square() -> SequenceModel:
     """The shipped square learned with ``fit_sequence``'s defaults (do not modify it)."""
     return fit_sequence(load_sample("square")[1])

@@ -41,11 +41,11 @@ from ngpca.preprocess import Preprocessing
 from ngpca.sequence import (
     SEQUENCE_DEFAULTS,
     SUPPORT,
+    SequenceModel,
     SequenceSettings,
     fit_verified,
     rollout,
     sequence_point_dim,
-    start_on,
 )
 
 #: Options whose value is a comma-separated vector, which may start with a minus sign.
@@ -120,8 +120,9 @@ def cmd_train(args) -> int:
                                            times=[t for t, _ in loaded], on_retry=retrying,
                                            **params)
     model.save(args.output)
-    print(f"saved {args.output}: {model.n_units} units, d={model.n_features_in_}, "
-          f"q={model.n_components}, {model.n_iter_} steps")
+    estimator = model.estimator
+    print(f"saved {args.output}: {estimator.n_units} units, d={estimator.n_features_in_}, "
+          f"q={estimator.n_components}, {estimator.n_iter_} steps")
     print("\n".join(verification.lines()))
     if not verification.passed and not args.allow_unverified:
         print("ngpca-studio: the model is saved but unverified (pass --allow-unverified to "
@@ -132,10 +133,10 @@ def cmd_train(args) -> int:
 
 def cmd_reproduce(args) -> int:
     check_output(args.output, inputs=[args.model])
-    model = NGPCA.load(args.model)
+    model = SequenceModel.load(args.model)
     sequence_point_dim(model, str(args.model))
     if args.start_on is not None:
-        args.start = start_on(model, args.start_on, args.reverse) + (
+        args.start = model.start_on(args.start_on, args.reverse) + (
             0.0 if args.offset is None else args.offset)
     if args.through_arm:
         arm = arm_spec(args).load()
@@ -152,7 +153,7 @@ def cmd_reproduce(args) -> int:
 
 
 def cmd_export(args) -> int:
-    write_header(NGPCA.load(args.model), args.output, float32=args.float32)
+    write_header(SequenceModel.load(args.model), args.output, float32=args.float32)
     print(f"wrote {args.output}")
     return 0
 

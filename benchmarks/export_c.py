@@ -27,7 +27,7 @@ import numpy as np
 
 from ngpca.export_c import export_header
 from ngpca.io import load_demo
-from ngpca.sequence import Reproducer, fit_sequence, window_of
+from ngpca.sequence import Reproducer, fit_sequence
 
 ROOT = Path(__file__).resolve().parents[1]
 HARNESS = ROOT / "tests" / "c" / "harness.c"
@@ -115,8 +115,9 @@ def main() -> None:
     _, X = load_demo(ROOT / "static" / "square.csv")
     model = fit_sequence(X)
     x0 = X[0]
-    print(f"default model: m = {model.n_units}, d = {model.n_features_in_}, "
-          f"q = {model.n_components}, window {window_of(model)}")
+    estimator = model.estimator
+    print(f"default model: m = {estimator.n_units}, d = {estimator.n_features_in_}, "
+          f"q = {estimator.n_components}, window {model.window}")
     py = python_us_per_step(model, x0)
     print(f"Python Reproducer: {py:.2f} us/step")
     arm = shutil.which("arm-none-eabi-gcc") is not None

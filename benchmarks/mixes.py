@@ -20,7 +20,7 @@ import numpy as np
 
 from benchmarks.reproduction import TOLERANCE, planted_track
 from ngpca.datasets import OPEN_SHAPES, make_demonstration
-from ngpca.sequence import SequenceMetadata, SequenceSettings, fit_verified
+from ngpca.sequence import SequenceSettings, fit_verified
 from ngpca.sequence.verify import check_direction
 
 #: Where each shape of a mix is centred, metres: side by side, the third above them.
@@ -55,7 +55,7 @@ def right_ways(model, mix, size: float) -> int:
     """How many of the ``2 len(mix)`` reproductions, forward and reversed from each planted
     shape's start, follow that shape the right way (a closed one from its point farthest from
     any other branch)."""
-    spacing = SequenceMetadata.from_dict(model.metadata_).spacing
+    spacing = model.metadata.spacing
     right = 0
     for k, shape in enumerate(mix):
         _, track = planted_track(shape, spacing, size=size, center=place(k, size))
@@ -85,7 +85,7 @@ def main() -> None:
                 right, directions = right + ways, directions + 2 * len(mix)
                 print(f"{' + '.join(mix)}, {noise * 1e3:.0f} mm, seed {seed}: "
                       f"{'verified' if ok else 'NOT verified'} after {len(rungs)} retries, "
-                      f"{model.n_units} units, {seconds:.1f} s; right way "
+                      f"{model.estimator.n_units} units, {seconds:.1f} s; right way "
                       f"{ways}/{2 * len(mix)}", flush=True)
     print(f"{verified}/{total} verified; {right}/{directions} paths the right way, forward "
           f"and reversed, against the planted shapes")

@@ -40,7 +40,6 @@ from scipy.spatial import cKDTree
 
 from ngpca.datasets import OPEN_SHAPES, SHAPES, make_demonstration, true_path
 from ngpca.sequence import (
-    SequenceMetadata,
     SequenceSettings,
     coverage,
     distance_to_path,
@@ -205,7 +204,7 @@ def trained(shape: str, speed_ratio: float, noise: float, seed: int, size: float
                                      seed=seed, speed_ratio=speed_ratio, size=size,
                                      speed_cycles=4 if shape == "square" else 1)
     model, report = fit_verified([X], times=[t])
-    spacing = SequenceMetadata.from_dict(model.metadata_).spacing
+    spacing = model.metadata.spacing
     return (t, X, clean), model, report, spacing, *planted_track(shape, spacing, size=size)
 
 
@@ -226,7 +225,7 @@ def judge(shape: str, speed_ratio: float, noise: float, seed: int, directions,
               if speed_ratio > 1 else (np.nan, np.nan))
     stalls, tried = on_path_stalls(model, track, spacing, TOLERANCE)
     return {"right_way": [not c.problem for c in checks], "problems": [c.problem for c in checks],
-            "steps": steps, "verified": report.passed, "units": model.n_units,
+            "steps": steps, "verified": report.passed, "units": model.estimator.n_units,
             "timing": timing, "on_path": (tried - len(stalls), tried)}
 
 

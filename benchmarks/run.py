@@ -174,7 +174,8 @@ def main_table(P: np.ndarray) -> list[str]:
 
     flops = online_flops(M_UNITS)
     recall_ops = recall_flops(M_UNITS, 2 * POINT, POINT)
-    default_d, default_m = default_model.n_features_in_, default_model.n_units
+    default_d = default_model.estimator.n_features_in_
+    default_m = default_model.estimator.n_units
     gated_ops = recall_flops(default_m, default_d, POINT) + recall_flops(
         default_m, default_d, default_d - POINT)
     return [

@@ -34,7 +34,7 @@ import numpy as np
 
 from .io import atomic_write_bytes
 from .model import NGPCA
-from .sequence import Reproducer, point_dim, step_constraint, window_of
+from .sequence import Reproducer, SequenceModel, as_sequence_model, step_constraint
 
 #: Largest pattern dimension ``d`` exported: a reproduction step keeps a few (d,) arrays on
 #: the stack (about ``6 d`` reals and ``d`` ints, 3.3 KB in double at the limit), which a
@@ -45,14 +45,15 @@ MAX_DIM = 64
 MAX_COMPONENTS = 8
 
 
-def export_header(model: NGPCA, float32: bool = False) -> str:
+def export_header(model: SequenceModel, float32: bool = False) -> str:
     """The C99 header of a sequence model.
 
     Parameters
     ----------
-    model : NGPCA
-        A fitted sequence model: ``metadata_["window"]`` set (as :func:`fit_sequence` and
-        :func:`fit_patterns` do), ``d <= MAX_DIM``, ``q <= MAX_COMPONENTS``.
+    model : SequenceModel
+        A fitted sequence model whose metadata records its window (as
+        :func:`~ngpca.sequence.fit_sequence` makes), ``d <= MAX_DIM``,
+        ``q <= MAX_COMPONENTS``.
     float32 : bool
         ``typedef float ngpca_real`` and single-precision constants (for an FPU such as the
         Cortex-M4's, which has no double precision); double by default.
@@ -70,35 +71,36 @@ def export_header(model: NGPCA, float32: bool = False) -> str:
     return _render(_tables(model), bool(float32))
 
 
-def write_header(model: NGPCA, path, float32: bool = False) -> None:
+def write_header(model: SequenceModel, path, float32: bool = False) -> None:
     """Write :func:`export_header` to ``path`` atomically (nothing is written on error)."""
     atomic_write_bytes(path, export_header(model, float32).encode("ascii"))
 
 
 # -- the numbers ------------------------------------------------------------------------
-def _check_exportable(model: NGPCA) -> tuple[int, int]:
+def _check_exportable(model: SequenceModel | NGPCA) -> tuple[int, int]:
     """Window ``k`` and point dimension ``D`` of an exportable model, else ValueError."""
-    model._check_fitted()
-    if "window" not in model.metadata_:
+    model = as_sequence_model(model)
+    if not model.records_metadata:
         raise ValueError("model is not a sequence model: its metadata has no 'window' "
                          "(train it with ngpca.sequence.fit_sequence)")
-    k, D = window_of(model), point_dim(model)
-    d, q = model.n_features_in_, model.n_components
+    k, D = model.window, model.point_dim
+    estimator = model.estimator
+    d, q = estimator.n_features_in_, estimator.n_components
     if d > MAX_DIM:
         raise ValueError(f"model dimension d={d} exceeds the export limit MAX_DIM={MAX_DIM}")
     if q > MAX_COMPONENTS:
         raise ValueError(f"model has q={q} components; the export limit is "
                          f"MAX_COMPONENTS={MAX_COMPONENTS}")
-    params = model.recall_parameters()
+    params = estimator.recall_parameters()
     if not all(np.isfinite(a).all() for a in params):
         raise ValueError("model parameters must be finite to export")
     return k, D
 
 
-def _tables(model: NGPCA) -> dict:
+def _tables(model: SequenceModel) -> dict:
     """Every constant of the header, computed in double."""
     k, D = _check_exportable(model)
-    centers, W, lam, sigma2 = model.recall_parameters()
+    centers, W, lam, sigma2 = as_sequence_model(model).estimator.recall_parameters()
     m, d, q = W.shape
     basis = W * np.sqrt(lam - sigma2[:, None])[:, None, :]  # U_j, (m, d, q)
     log_terms = np.log(lam).sum(axis=1) + (d - q) * np.log(sigma2)  # as ConstrainedRecall

@@ -1,7 +1,9 @@
 """Files: the ``.npz`` model container (no pickles, JSON metadata) and demonstrations as CSV.
 
 The estimator reads and writes its own state through the container
-(:meth:`ngpca.NGPCA.to_bytes`, :meth:`~ngpca.NGPCA.save`, :meth:`~ngpca.NGPCA.load`).
+(:meth:`ngpca.NGPCA.to_bytes`, :meth:`~ngpca.NGPCA.save`, :meth:`~ngpca.NGPCA.load`), and a
+sequence model its metadata and optional arrays beside it
+(:class:`ngpca.sequence.SequenceModel`).
 
 Files are read and written through :mod:`ngpca.files` (regular files only, size limits,
 atomic writes); its writing functions are re-exported here.
@@ -111,8 +113,8 @@ def unpack_model(data: bytes, source: str = "model file"
         The unit arrays ``centers_``, ``components_``, ``eigenvalues_``, ``sigma2_``,
         ``history_`` as float64.
     extras : dict of str to ndarray
-        The optional arrays, by name without :data:`EXTRA_PREFIX` (checked when the model
-        keeps them, :func:`check_extra`).
+        The optional arrays, by name without :data:`EXTRA_PREFIX`, as float64 (checked,
+        :func:`check_extra`).
 
     Raises
     ------
@@ -122,8 +124,13 @@ def unpack_model(data: bytes, source: str = "model file"
     """
     files = read_npz(data, MODEL_MEMBERS, source, families=[(EXTRA_MEMBER_NAME, EXTRA_MEMBER)])
     meta = check_model_meta(parse_json(str(files.pop("meta")), f"{source} metadata"), source)
-    extras = {name[len(EXTRA_PREFIX):]: files.pop(name) for name in list(files)
-              if name.startswith(EXTRA_PREFIX)}
+    extras: dict[str, np.ndarray] = {}
+    for name in [name for name in files if name.startswith(EXTRA_PREFIX)]:
+        short = name[len(EXTRA_PREFIX):]
+        try:
+            extras[short] = check_extra(short, files.pop(name), extras)
+        except ValueError as exc:
+            raise ValueError(f"{source}: {exc}") from None
     return meta, {name: value.astype(np.float64) for name, value in files.items()}, extras
 
 

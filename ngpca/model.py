@@ -21,14 +21,7 @@ from ._validation import (
     positive_int,
 )
 from .batch import fit_batch
-from .io import (
-    MODEL_ARRAYS,
-    atomic_write_bytes,
-    check_extra,
-    pack_model,
-    read_file_bytes,
-    unpack_model,
-)
+from .io import MODEL_ARRAYS, atomic_write_bytes, pack_model, read_file_bytes, unpack_model
 from .limits import (
     MAX_COORDINATE,
     MAX_DIMENSION,
@@ -111,13 +104,9 @@ class NGPCA:
         The floor applied to eigenvalues and ``sigma^2``.
     history_ : ndarray, shape (k, 2)
         ``(step, mean winner reconstruction error)`` at every callback point.
-    metadata_ : dict
-        Free JSON-serialisable information saved with the model (e.g. how sequence
-        patterns were built).
-    extras_ : dict of str to ndarray
-        Optional named numeric arrays saved with the model (e.g. the paths a sequence model
-        learned, :mod:`ngpca.sequence.carried`); set with :meth:`set_extra`, emptied by
-        :meth:`set_fitted` since they describe one fitted state.
+
+    A sequence model (:class:`ngpca.sequence.SequenceModel`) holds an estimator with what it
+    learned beside it: its metadata, paths and training snapshots.
 
     Examples
     --------
@@ -160,14 +149,27 @@ class NGPCA:
         self.backend = backend
         self.callback_every = callback_every
         self.seed = seed
-        self.metadata_: dict = {}
-        self.extras_: dict[str, np.ndarray] = {}
 
     # -- parameters ---------------------------------------------------------------------
     def get_params(self) -> dict:
         """The constructor's parameters as a dict (JSON-serialisable), read from its signature."""
-        names = [p for p in inspect.signature(type(self).__init__).parameters if p != "self"]
-        return {name: _jsonable(getattr(self, name)) for name in names}
+        return {name: _jsonable(getattr(self, name)) for name in _param_names(type(self))}
+
+    def set_params(self, **params) -> NGPCA:
+        """Set constructor parameters (checked when fitting); the fitted state is kept.
+
+        Raises
+        ------
+        ValueError
+            If a name is not a constructor parameter.
+        """
+        unknown = sorted(set(params) - set(_param_names(type(self))))
+        if unknown:
+            raise ValueError(f"unknown NGPCA parameter(s) {', '.join(unknown)}; expected some "
+                             f"of {', '.join(_param_names(type(self)))}")
+        for name, value in params.items():
+            setattr(self, name, value)
+        return self
 
     def _check_params(self, d: int) -> None:
         positive_int(self.n_units, "n_units", maximum=MAX_UNITS)
@@ -263,8 +265,7 @@ class NGPCA:
         return self
 
     def set_fitted(self, centers, components, eigenvalues, sigma2, *, variance_floor: float,
-                   n_iter: int = 0, history=None, metadata: dict | None = None,
-                   validate: bool = True) -> NGPCA:
+                   n_iter: int = 0, history=None, validate: bool = True) -> NGPCA:
         """Set the fitted state: the one way the trainers, the file loader and tests do it.
 
         Parameters
@@ -283,8 +284,6 @@ class NGPCA:
             Training steps (or epochs) run.
         history : array-like, shape (k, 2), optional
             ``(step, error)`` rows.
-        metadata : dict, optional
-            Replaces ``metadata_`` when given (e.g. a sequence model's window).
         validate : bool, default=True
             Refuse degenerate units (:func:`check_units`). Only the trainers pass False,
             for their snapshots during training; shapes and finiteness are always checked.
@@ -320,39 +319,15 @@ class NGPCA:
         history = _float_array([] if history is None else history, "history_")
         if history.size and (history.ndim != 2 or history.shape[1] != 2):
             raise ValueError(f"history_ must have shape (k, 2); got {history.shape}")
-        if metadata is not None and not isinstance(metadata, dict):
-            raise ValueError(f"metadata must be a dict; got {type(metadata).__name__}")
         for name, value in arrays.items():
             setattr(self, name, value)
         self.variance_floor_ = positive_float(variance_floor, "variance_floor")
         self.n_features_in_ = d
         self.n_iter_ = positive_int(n_iter, "n_iter", minimum=0)
         self.history_ = history.reshape(-1, 2)
-        if metadata is not None:
-            self.metadata_ = dict(metadata)
-        self.extras_ = {}
         self._recall_cache = _LastUsed()
         self._mask_cache = _LastUsed()
         return self
-
-    def set_extra(self, name: str, value) -> None:
-        """Keep a named numeric array with the fitted model; it is saved with it.
-
-        Parameters
-        ----------
-        name : str
-            Lower-case letters, digits and ``_``, starting with a letter (at most 40).
-        value : array-like
-            Finite numbers; stored as float64 (at most :data:`ngpca.io.EXTRA_MAX_BYTES` for
-            all extras together).
-
-        Raises
-        ------
-        ValueError
-            If the model is not fitted, or the name or the value is not acceptable.
-        """
-        self._check_fitted()
-        self.extras_[name] = check_extra(name, value, self.extras_)
 
     # -- recall -------------------------------------------------------------------------
     def _check_fitted(self) -> None:
@@ -460,25 +435,26 @@ class NGPCA:
         return solver.complete(x * keep)
 
     # -- files --------------------------------------------------------------------------
-    def to_bytes(self) -> bytes:
-        """The fitted model as ``.npz`` bytes (no pickles; JSON metadata, :mod:`ngpca.io`)."""
+    def to_container(self) -> tuple[dict, dict[str, np.ndarray]]:
+        """The fitted estimator as the model container's parts (:func:`ngpca.io.pack_model`):
+        its JSON fields (parameters, steps run, variance floor) and its unit arrays. A
+        sequence model adds its metadata and optional arrays to them."""
         self._check_fitted()
         meta = {"params": self.get_params(), "n_iter_": int(self.n_iter_),
-                "variance_floor_": float(self.variance_floor_), "metadata": self.metadata_}
-        return pack_model(meta, {name: np.asarray(getattr(self, name)) for name in MODEL_ARRAYS},
-                          self.extras_)
+                "variance_floor_": float(self.variance_floor_)}
+        return meta, {name: np.asarray(getattr(self, name)) for name in MODEL_ARRAYS}
 
     @classmethod
-    def from_bytes(cls, data: bytes, source: str = "model file") -> NGPCA:
-        """Read a model from bytes written by :meth:`to_bytes`.
+    def from_container(cls, meta: dict, arrays: dict[str, np.ndarray],
+                       source: str = "model file") -> NGPCA:
+        """The estimator of an opened container (:func:`ngpca.io.unpack_model`).
 
         Raises
         ------
         ValueError
-            If the bytes are not a model of this format version, or its parameters or
-            arrays are inconsistent or not finite; the message starts with ``source``.
+            If its parameters or arrays are inconsistent or not finite; the message starts
+            with ``source``.
         """
-        meta, arrays, extras = unpack_model(data, source)
         try:
             model = cls(**meta["params"])
         except TypeError as exc:
@@ -488,13 +464,30 @@ class NGPCA:
             model.set_fitted(arrays["centers_"], arrays["components_"], arrays["eigenvalues_"],
                              arrays["sigma2_"],
                              variance_floor=meta.get("variance_floor_", 1e-300),
-                             n_iter=meta.get("n_iter_", 0), history=arrays["history_"],
-                             metadata=meta.get("metadata", {}))
-            for name, value in extras.items():
-                model.set_extra(name, value)
+                             n_iter=meta.get("n_iter_", 0), history=arrays["history_"])
         except ValueError as exc:
             raise ValueError(f"{source}: {exc}") from None
         return model
+
+    def to_bytes(self) -> bytes:
+        """The fitted model as ``.npz`` bytes (no pickles; JSON metadata, :mod:`ngpca.io`)."""
+        meta, arrays = self.to_container()
+        return pack_model({**meta, "metadata": {}}, arrays)
+
+    @classmethod
+    def from_bytes(cls, data: bytes, source: str = "model file") -> NGPCA:
+        """Read the estimator from model bytes (:meth:`to_bytes`, or a sequence model's
+        file: :meth:`ngpca.sequence.SequenceModel.to_bytes`, whose metadata and optional
+        arrays are checked and left out).
+
+        Raises
+        ------
+        ValueError
+            If the bytes are not a model of this format version, or its parameters or
+            arrays are inconsistent or not finite; the message starts with ``source``.
+        """
+        meta, arrays, _ = unpack_model(data, source)
+        return cls.from_container(meta, arrays, source)
 
     def save(self, path) -> None:
         """Write the model to an ``.npz`` file atomically (temporary file, then rename)."""
@@ -640,6 +633,11 @@ def _float_array(value, name: str) -> np.ndarray:
         return np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{name} must be a numeric array: {exc}") from None
+
+
+def _param_names(cls) -> list[str]:
+    """The constructor's parameter names, from its signature."""
+    return [p for p in inspect.signature(cls.__init__).parameters if p != "self"]
 
 
 def _jsonable(value):

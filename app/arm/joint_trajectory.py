@@ -20,18 +20,17 @@ import numpy as np
 
 from app.arm.kinematics import MAX_JOINT_STEP, Arm
 from app.arm.plant import ReachAwarePlant
-from ngpca import NGPCA
 from ngpca.io import atomic_write_bytes
-from ngpca.sequence import SUPPORT, Reproducer
+from ngpca.sequence import SUPPORT, Reproducer, SequenceModel
 
 
-def reproduce_through_arm(model: NGPCA, arm: Arm, x0, n_steps: int, reverse: bool = False,
+def reproduce_through_arm(model: SequenceModel, arm: Arm, x0, n_steps: int, reverse: bool = False,
                           noise: float = 0.0, rng=None, support: float | None = SUPPORT):
     """Reproduce a motion through the arm and record the commanded joint values.
 
     Parameters
     ----------
-    model : NGPCA
+    model : SequenceModel
         A sequence model of 3-D points (:func:`ngpca.sequence.fit_sequence`).
     arm : Arm
         The arm that plays the motion.

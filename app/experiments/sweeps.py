@@ -43,13 +43,13 @@ from app.arm.spec import ArmSpec
 from app.arm.workspace import place_path, sample_placement
 from app.experiments.progress import Progress, stderr_progress
 from app.resources import is_sample, sample_path
-from ngpca import NGPCA
 from ngpca.io import atomic_write_bytes, check_output, load_demo
 from ngpca.preprocess import extent
 from ngpca.sequence import (
     E_TH,
     SUPPORT,
     Rollout,
+    SequenceModel,
     coverage,
     distance_to_path,
     fit_sequence,
@@ -90,7 +90,7 @@ def unit_directions(n: int, dim: int, rng: np.random.Generator) -> np.ndarray:
     return v / np.linalg.norm(v, axis=1, keepdims=True)
 
 
-def ddr_sweep(model: NGPCA, path, ratios: Sequence[float] = (2, 10, 100, 1000),
+def ddr_sweep(model: SequenceModel, path, ratios: Sequence[float] = (2, 10, 100, 1000),
               n_directions: int = 8, noise: float = 0.1, arm: Arm | None = None, seed: int = 0,
               n_steps: int = 300, progress: Progress | None = None,
               support: float | None = SUPPORT) -> list[dict]:
@@ -106,7 +106,7 @@ def ddr_sweep(model: NGPCA, path, ratios: Sequence[float] = (2, 10, 100, 1000),
 
     Parameters
     ----------
-    model : NGPCA
+    model : SequenceModel
         A sequence model (:func:`ngpca.sequence.fit_sequence`).
     path : array-like, shape (N, D)
         The learned path (:func:`ngpca.preprocess.prepare` of the demonstration).
@@ -166,7 +166,7 @@ def _steps_summary(steps: list[int | None]) -> dict:
             "reached": sum(s is not None for s in steps) / len(steps), "n_starts": len(steps)}
 
 
-def noise_sweep(model: NGPCA, path, levels: Sequence[float] = (0.0, 0.05, 0.1, 0.15),
+def noise_sweep(model: SequenceModel, path, levels: Sequence[float] = (0.0, 0.05, 0.1, 0.15),
                 arm: Arm | None = None, seed: int = 0, n_steps: int = 400,
                 progress: Progress | None = None) -> list[dict]:
     """Fig. 7: reproduction under feedback noise, forward (eq. 16-17) and reversed (eq. 21).
@@ -176,7 +176,7 @@ def noise_sweep(model: NGPCA, path, levels: Sequence[float] = (0.0, 0.05, 0.1, 0
 
     Parameters
     ----------
-    model : NGPCA
+    model : SequenceModel
     path : array-like, shape (N, D)
         The learned path.
     levels : sequence of float

@@ -124,8 +124,7 @@ class Studio:
         restored = self.session.restore()
         self.problems.extend(restored.problems)
         with self.state.lock:
-            self.state.demos = restored.demos
-            self.state.active = restored.active
+            self.state.reopen(restored.demos, restored.active)
             if demo is not None:
                 self.demos.open_file(Path(demo))
             elif not self.state.demos:

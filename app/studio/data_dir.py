@@ -24,7 +24,6 @@ from pathlib import Path
 
 from app.studio.document import KINDS, Demonstration
 from app.studio.uploads import model_from_upload
-from ngpca import NGPCA
 from ngpca.io import (
     atomic_write_bytes,
     demo_to_csv,
@@ -33,6 +32,7 @@ from ngpca.io import (
     read_file_bytes,
     read_regular_file,
 )
+from ngpca.sequence import SequenceModel
 
 SESSION_FORMAT = "ngpca-studio-session"
 SESSION_VERSION = 1
@@ -53,7 +53,7 @@ class Restored:
     ----------
     demos : list of Demonstration
     active : int or None
-    model : NGPCA or None
+    model : SequenceModel or None
     trained_on : list of str
         Keys of the demonstrations the model learned from.
     problems : list of str
@@ -62,7 +62,7 @@ class Restored:
 
     demos: list[Demonstration] = field(default_factory=list)
     active: int | None = None
-    model: NGPCA | None = None
+    model: SequenceModel | None = None
     trained_on: list[str] = field(default_factory=list)
     problems: list[str] = field(default_factory=list)
 
@@ -124,7 +124,7 @@ class Session:
                 self.removed_dir.mkdir(parents=True, exist_ok=True)
                 os.replace(path, self.removed_dir / path.name)
 
-    def save_model(self, model: NGPCA) -> None:
+    def save_model(self, model: SequenceModel) -> None:
         """Write the trained model (call :meth:`save` after it to record its sources)."""
         atomic_write_bytes(self.model_file, model.to_bytes())
 

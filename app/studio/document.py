@@ -17,8 +17,8 @@ from functools import cached_property
 
 import numpy as np
 
-from ngpca import NGPCA
 from ngpca.preprocess import extent
+from ngpca.sequence import SequenceModel
 
 KINDS = ("sample", "recording", "upload", "file")
 
@@ -114,7 +114,7 @@ class Learned:
 
     Attributes
     ----------
-    model : NGPCA
+    model : SequenceModel
     paths : list of ndarray, shape (N_k, 3)
         The prepared paths the patterns were built from (reproduction is measured
         against them, eq. 19).
@@ -123,7 +123,7 @@ class Learned:
         or empty: a model's own paths whose demonstrations are not known here.
     """
 
-    model: NGPCA
+    model: SequenceModel
     paths: list[np.ndarray]
     trained_on: list[str]
 
@@ -194,6 +194,14 @@ class StudioState:
             self.removed.append([(index, removed)])
             self._fix_active(index)
             return removed
+
+    def reopen(self, demos: list[Demonstration], active: int | None) -> None:
+        """Start from demonstrations reopened from the data directory, ``active`` selected
+        (None: none; out of range: the last one)."""
+        with self.lock:
+            self.demos = list(demos)
+            self.active = None if active is None or not self.demos else \
+                active if 0 <= active < len(self.demos) else len(self.demos) - 1
 
     def clear(self) -> list[Demonstration]:
         """Forget every demonstration (the model stays; recoverable); returns them."""

@@ -18,7 +18,6 @@ import trimesh
 import viser.transforms as vtf
 
 from ngpca import NGPCA
-from ngpca.sequence import point_dim
 
 N_STD = 2.0  # semi-axes in standard deviations of the marginal
 
@@ -63,23 +62,28 @@ def unit_covariances(model: NGPCA) -> np.ndarray:
     return inside + sigma2[:, None, None] * projector
 
 
-def unit_geometry(model: NGPCA, n_std: float = N_STD) -> UnitGeometry:
+def unit_geometry(model: NGPCA, n_std: float = N_STD, point: int = 3) -> UnitGeometry:
     """Ellipsoids of the current-state marginals and centre arrows of a sequence model.
 
     Parameters
     ----------
     model : NGPCA
-        A fitted sequence model with 3-D points (pattern ``(x_i, x_{i+1}, ...)``).
+        The fitted estimator of a sequence model (its own, or one in training) of windows
+        of ``point``-D points (pattern ``(x_i, x_{i+1}, ...)``).
     n_std : float
         Semi-axes in standard deviations.
+    point : int, default=3
+        Dimension ``D`` of a point (:attr:`ngpca.sequence.SequenceModel.point_dim`).
 
     Returns
     -------
     UnitGeometry
     """
-    D = point_dim(model)
-    if D != 3:
-        raise ValueError(f"the scene draws 3-D sequence models; this one has {D}-D points")
+    if point != 3:
+        raise ValueError(f"the scene draws 3-D sequence models; this one has {point}-D points")
+    if model.n_features_in_ % point or model.n_features_in_ < 2 * point:
+        raise ValueError(f"a model of dimension {model.n_features_in_} is not made of "
+                         f"windows of {point}-D points")
     marginal = unit_covariances(model)[:, :3, :3]
     values, vectors = np.linalg.eigh(marginal)
     # a proper rotation: flip the last axis where the eigenvector basis is left-handed

@@ -22,8 +22,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from app.arm.plant import ReachAwarePlant
-from ngpca import NGPCA
-from ngpca.sequence import E_TH, SAMPLE_PERIOD, SUPPORT, Reproducer, distance_to_path
+from ngpca.sequence import (
+    E_TH,
+    SAMPLE_PERIOD,
+    SUPPORT,
+    Reproducer,
+    SequenceModel,
+    distance_to_path,
+)
 
 KEEP = 5000  # positions of a reproduction kept for the trail
 
@@ -58,7 +64,7 @@ class Player:
 
     Parameters
     ----------
-    model : NGPCA
+    model : SequenceModel
         A sequence model of 3-D points.
     paths : sequence of ndarray, shape (N_k, 3)
         The learned paths, for the distance of eq. 19.
@@ -102,7 +108,7 @@ class Player:
         (:meth:`~ngpca.sequence.reproduce.Reproducer.duration`).
     """
 
-    def __init__(self, model: NGPCA, paths: Sequence[np.ndarray], plant: ReachAwarePlant,
+    def __init__(self, model: SequenceModel, paths: Sequence[np.ndarray], plant: ReachAwarePlant,
                  start, reverse: bool = False, noise: float = 0.0, rng=None, offset=None,
                  support: float | None = SUPPORT):
         self.model = model

@@ -8,9 +8,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from app.studio.player import Player
-from ngpca import NGPCA
 from ngpca.io import plural
-from ngpca.sequence import E_TH, SequenceMetadata
+from ngpca.sequence import E_TH, SequenceModel
 
 
 def length(metres: float) -> str:
@@ -40,18 +39,18 @@ def placement_status(offset, out_of_reach: float) -> str:
     return f"{line} The arm reaches all of it."
 
 
-def model_summary(model: NGPCA) -> str:
+def model_summary(model: SequenceModel) -> str:
     """Units, components and demonstrations of a model, in one line."""
-    demos = SequenceMetadata.from_dict(model.metadata_).n_demonstrations
-    return (f"{plural(len(model.centers_), 'unit')}, "
-            f"{plural(model.components_.shape[2], 'component')}, "
+    demos = model.metadata.n_demonstrations
+    return (f"{plural(len(model.estimator.centers_), 'unit')}, "
+            f"{plural(model.estimator.components_.shape[2], 'component')}, "
             f"{plural(demos, 'demonstration')}")
 
 
-def verification_status(model: NGPCA) -> str:
+def verification_status(model: SequenceModel) -> str:
     """The model's verification against its demonstrations (ngpca.sequence.verify), with a
     visible warning when it failed."""
-    meta = SequenceMetadata.from_dict(model.metadata_)
+    meta = model.metadata
     if meta.verified is None:
         return "Not checked against its demonstrations."
     if meta.verified:

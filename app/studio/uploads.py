@@ -10,10 +10,9 @@ import numpy as np
 
 from app.arm.kinematics import Arm
 from app.arm.reach import REACH_TOL, chained_ik
-from ngpca import NGPCA
 from ngpca.io import demo_from_bytes, plural
 from ngpca.preprocess import extent
-from ngpca.sequence import SAMPLE_PERIOD, sequence_point_dim
+from ngpca.sequence import SAMPLE_PERIOD, SequenceModel, sequence_point_dim
 
 MIN_POINTS = 10
 MIN_EXTENT = 0.005  # metres
@@ -72,9 +71,9 @@ def check_path(X: np.ndarray, source: str, arm: Arm) -> None:
                              "the arm can reach (metres in the arm's base frame, +z up)")
 
 
-def model_from_upload(content: bytes, source: str) -> NGPCA:
+def model_from_upload(content: bytes, source: str) -> SequenceModel:
     """Read and check an uploaded model: an ``.npz`` sequence model of 3-D points."""
-    model = NGPCA.from_bytes(content, source=source)
+    model = SequenceModel.from_bytes(content, source=source)
     D = sequence_point_dim(model, source)
     if D != 3:
         raise ValueError(f"{source} is a sequence model of {D}-D points; the arm needs 3-D "

@@ -5,13 +5,14 @@ forward or reversed from the same model (paper sections 3 and 5).
 * :mod:`~ngpca.sequence.fitting`: learning from one demonstration or several;
 * :mod:`~ngpca.sequence.reproduce`: the step-by-step reproduction and the closed loop (Fig. 2);
 * :mod:`~ngpca.sequence.metrics`: the paper's measures (eq. 19, 20);
+* :mod:`~ngpca.sequence.sequence_model`: the learned motion set as one object and its file;
 * :mod:`~ngpca.sequence.metadata`: what a sequence model records about its training;
 * :mod:`~ngpca.sequence.loops`: where a demonstration closes its first loop;
 * :mod:`~ngpca.sequence.verify`: training that checks itself against its demonstrations;
-* :mod:`~ngpca.sequence.carried`: the paths and training snapshots a model carries.
+* :mod:`~ngpca.sequence.carried`: snapshots of training, for a replay.
 """
 
-from .carried import Snapshots, carried_paths, carried_snapshots, start_on
+from .carried import Snapshots
 from .fitting import (
     SEQUENCE_DEFAULTS,
     SequenceSettings,
@@ -43,11 +44,19 @@ from .patterns import (
     windows,
 )
 from .reproduce import SUPPORT, Plant, Reproducer, Rollout, identity_plant, next_point, rollout
+from .sequence_model import (
+    Motion,
+    SequenceModel,
+    as_sequence_model,
+    carried_paths,
+    carried_snapshots,
+    start_on,
+)
 from .verify import VerificationReport, fit_verified, verify
 
 __all__ = [
-    "E_TH", "SAMPLE_PERIOD", "SEQUENCE_DEFAULTS", "SUPPORT", "Plant", "Reproducer", "Rollout",
-    "SequenceMetadata",
+    "E_TH", "SAMPLE_PERIOD", "SEQUENCE_DEFAULTS", "SUPPORT", "Motion", "Plant", "Reproducer",
+    "Rollout", "SequenceMetadata", "SequenceModel", "as_sequence_model",
     "SequenceSettings", "Snapshots", "VerificationReport", "capacity", "carried_paths",
     "carried_snapshots", "coverage", "ddr", "distance_to_path", "fit_demonstrations",
     "fit_sequence", "fit_verified", "identity_plant", "learned_paths", "next_point", "pairs",

@@ -19,11 +19,11 @@ from .._validation import as_patterns, non_negative_float, positive_int
 from ..limits import MAX_SMOOTHING
 from ..model import NGPCA
 from ..preprocess import Preprocessing, noise_spacing, prepare_timed
-from .carried import carry
 from .loops import arc_length, first_loop, loop_end, mean_loop, total_turning
 from .metadata import SequenceMetadata
 from .patterns import SAMPLE_PERIOD, windows
 from .per_path import fit_each_path, fit_recorded
+from .sequence_model import SequenceModel, as_sequence_model
 
 #: NGPCA parameters of :func:`fit_sequence` unless overridden; chosen by measurement on noisy
 #: 10 cm squares, circles and figure eights (see the README's "Choosing the defaults").
@@ -372,7 +372,7 @@ def _per_unit(winners: np.ndarray, numerator: np.ndarray, denominator: np.ndarra
 
 def fit_demonstrations(demos: Sequence, settings: SequenceSettings = SequenceSettings(),
                        callback=None, names: Sequence[str] = (), times: Sequence = (),
-                       **params) -> NGPCA:
+                       **params) -> SequenceModel:
     """Learn one model of one or several demonstrations, with their timing.
 
     This is the bare fit; :func:`~ngpca.sequence.verify.fit_verified` (what the CLI and the
@@ -384,7 +384,7 @@ def fit_demonstrations(demos: Sequence, settings: SequenceSettings = SequenceSet
         The demonstrated positions, each in order.
     settings : SequenceSettings
     callback : callable, optional
-        Passed to :meth:`NGPCA.fit`; returning True stops training.
+        Passed to :meth:`NGPCA.fit` (it sees the estimator); returning True stops training.
     names : sequence of str, optional
         The demonstrations' names, recorded in the metadata.
     times : sequence of array-like, shape (N_k,), optional
@@ -395,10 +395,9 @@ def fit_demonstrations(demos: Sequence, settings: SequenceSettings = SequenceSet
 
     Returns
     -------
-    NGPCA
-        Fitted; ``metadata_`` is a :class:`SequenceMetadata`'s dict, with the seconds per
-        step of each unit, and the model carries its prepared paths and snapshots of its
-        training (:mod:`ngpca.sequence.carried`).
+    SequenceModel
+        Fitted; its metadata records the seconds per step of each unit, and it keeps its
+        prepared paths (one path motion per demonstration) and snapshots of its training.
     """
     if isinstance(names, str) or not isinstance(names, Sequence) or not all(
             isinstance(name, str) for name in names):
@@ -409,7 +408,7 @@ def fit_demonstrations(demos: Sequence, settings: SequenceSettings = SequenceSet
 
 def fit_prepared(paths: Sequence[np.ndarray], path_times: Sequence[np.ndarray], spacing: float,
                  settings: SequenceSettings = SequenceSettings(), callback=None,
-                 names: Sequence[str] = (), **params) -> NGPCA:
+                 names: Sequence[str] = (), **params) -> SequenceModel:
     """:func:`fit_demonstrations` on paths already prepared by :func:`timed_paths`."""
     preprocessing = settings.preprocessing
     if preprocessing is not None:
@@ -428,32 +427,29 @@ def fit_prepared(paths: Sequence[np.ndarray], path_times: Sequence[np.ndarray], 
         preprocessing=None if preprocessing is None else preprocessing.to_dict(),
         n_demonstrations=len(paths), demonstrations=tuple(names))
     if len(paths) == 1:
-        model, snapshots = fit_recorded(windows(paths[0], settings.window), settled,
-                                        meta.to_dict(), callback)
+        estimator, snapshots = fit_recorded(windows(paths[0], settings.window), settled,
+                                            callback)
     else:
         units = unit_shares(paths, spacing, int(settled["n_units"]), settings.window)
-        model, snapshots = fit_each_path(paths, units, settled, settings.window,
-                                         meta.to_dict(), callback)
-    model.metadata_ = replace(meta, **step_timing(model, paths, path_times,
-                                                  settings.window)).to_dict()
-    carry(model, paths, snapshots)
-    return model
+        estimator, snapshots = fit_each_path(paths, units, settled, settings.window, callback)
+    meta = replace(meta, **step_timing(estimator, paths, path_times, settings.window))
+    return SequenceModel.trained(estimator, meta, paths, snapshots)
 
 
 def fit_sequence(X, settings: SequenceSettings = SequenceSettings(), callback=None,
-                 t=None, **params) -> NGPCA:
+                 t=None, **params) -> SequenceModel:
     """Learn a motion from one demonstration ``X`` (N, D) sampled at times ``t`` (N,)
     (default: every ``SAMPLE_PERIOD``); see :func:`fit_demonstrations`."""
     return fit_demonstrations([X], settings, callback, times=() if t is None else [t],
                               **params)
 
 
-def learned_paths(model: NGPCA, demos: Sequence) -> list[np.ndarray]:
+def learned_paths(model: SequenceModel, demos: Sequence) -> list[np.ndarray]:
     """Prepare demonstrations the way ``model`` was trained (for a reloaded model).
 
     Parameters
     ----------
-    model : NGPCA
+    model : SequenceModel
         A sequence model whose metadata records its preprocessing and spacing.
     demos : sequence of array-like, shape (N_k, D)
 
@@ -468,9 +464,9 @@ def learned_paths(model: NGPCA, demos: Sequence) -> list[np.ndarray]:
             for X in demos]
 
 
-def preprocessing_of(model: NGPCA) -> Preprocessing | None:
+def preprocessing_of(model: SequenceModel | NGPCA) -> Preprocessing | None:
     """The preprocessing, with its spacing, that ``model`` was trained with (its metadata)."""
-    meta = SequenceMetadata.from_dict(model.metadata_)
+    meta = as_sequence_model(model).metadata
     if meta.preprocessing is None:
         return None
     settings = Preprocessing(**meta.preprocessing)

@@ -1,7 +1,8 @@
-"""The metadata schema of a sequence model: what ``NGPCA.metadata_`` records about training.
+"""The metadata schema of a sequence model: what it records about its training.
 
-Every reader and writer of a sequence model's metadata goes through
-:class:`SequenceMetadata`, so the keys are named in this one place.
+A :class:`~ngpca.sequence.SequenceModel` holds one :class:`SequenceMetadata` and is its only
+writer; its file stores :meth:`SequenceMetadata.to_dict` and reads it back with
+:meth:`SequenceMetadata.from_dict`, so the keys are named in this one place.
 """
 
 from __future__ import annotations
@@ -72,7 +73,7 @@ class SequenceMetadata:
     verification: str = ""
 
     def to_dict(self) -> dict:
-        """The JSON-ready dict stored as ``NGPCA.metadata_``."""
+        """The JSON-ready dict stored in the model file's ``metadata`` entry."""
         meta = asdict(self)
         meta["demonstrations"] = list(self.demonstrations)
         meta["step_durations"] = list(self.step_durations)
@@ -83,13 +84,14 @@ class SequenceMetadata:
 
     @classmethod
     def from_dict(cls, meta: dict) -> SequenceMetadata:
-        """Read ``metadata_``; keys it does not know are ignored, missing ones default.
+        """Read a model file's ``metadata``; keys it does not know are ignored, missing ones
+        default.
 
         Raises
         ------
         ValueError
             If ``meta`` is not a mapping or a known key has a value of the wrong type or
-            range (it may come from a file: :meth:`ngpca.NGPCA.load`).
+            range (it may come from a file: :meth:`ngpca.sequence.SequenceModel.load`).
         """
         if not isinstance(meta, dict):
             raise ValueError(f"sequence metadata must be a mapping; got {type(meta).__name__}")

@@ -13,7 +13,7 @@ import numpy as np
 
 from .._validation import as_patterns, positive_int
 from ..model import NGPCA
-from .metadata import SequenceMetadata
+from .sequence_model import SequenceModel, as_sequence_model
 
 #: The paper's sampling period dt of a demonstration, seconds (section 4.1).
 SAMPLE_PERIOD = 0.08
@@ -45,21 +45,18 @@ def pairs(X) -> np.ndarray:
     return windows(X, 2)
 
 
-def window_of(model: NGPCA) -> int:
-    """Points per pattern of a sequence model (2 unless it was trained on longer windows)."""
-    return SequenceMetadata.from_dict(model.metadata_).window
+def window_of(model: SequenceModel | NGPCA) -> int:
+    """Points per pattern of a sequence model (2 unless it was trained on longer windows; a
+    plain estimator is one of pairs)."""
+    return as_sequence_model(model).window
 
 
-def point_dim(model: NGPCA) -> int:
-    """Dimension ``D`` of one point of a sequence model's patterns."""
-    model._check_fitted()
-    k = window_of(model)
-    if model.n_features_in_ % k:
-        raise ValueError(f"model of dimension {model.n_features_in_} is not made of {k} points")
-    return model.n_features_in_ // k
+def point_dim(model: SequenceModel | NGPCA) -> int:
+    """Dimension ``D`` of one point of a sequence model's patterns (a plain estimator: pairs)."""
+    return as_sequence_model(model).point_dim
 
 
-def sequence_point_dim(model: NGPCA, source: str) -> int:
+def sequence_point_dim(model: SequenceModel | NGPCA, source: str) -> int:
     """:func:`point_dim` of a model read from ``source``, with its metadata checked.
 
     Raises

@@ -31,8 +31,7 @@ Callback = Callable[[int, NGPCA], bool | None]
 
 
 def fit_each_path(paths: Sequence[np.ndarray], units: Sequence[int], params: dict, window: int,
-                  metadata: dict, callback: Callback | None = None
-                  ) -> tuple[NGPCA, Snapshots | None]:
+                  callback: Callback | None = None) -> tuple[NGPCA, Snapshots | None]:
     """Train each path's units on its windows, one path after the other, and merge them
     into one model.
 
@@ -47,8 +46,6 @@ def fit_each_path(paths: Sequence[np.ndarray], units: Sequence[int], params: dic
         proportion to the units (the same steps per unit as one path alone gets); a batch
         fit's epochs are each path's.
     window : int
-    metadata : dict
-        The merged model's ``metadata_``, set on every model the callback sees.
     callback : callable, optional
         ``callback(step, model)`` with the units trained so far: the paths done and the one in
         training, ``step`` counted over all of them against the whole ``n_iter``. Returning
@@ -74,26 +71,25 @@ def fit_each_path(paths: Sequence[np.ndarray], units: Sequence[int], params: dic
         def watch(step: int, model: NGPCA, _offset=offset) -> bool:
             if callback is None:
                 return False
-            view = merged(done + [model], params, _offset + step, total_steps, metadata)
+            view = merged(done + [model], params, _offset + step, total_steps)
             return bool(callback(_offset + step, view))
 
         model, snapshots = fit_recorded(windows(Y, window),
                                         {**params, "n_units": int(k), "n_iter": n_iter},
-                                        metadata, watch, max(2, MAX_SNAPSHOTS // len(paths)))
+                                        watch, max(2, MAX_SNAPSHOTS // len(paths)))
         done.append(model)
         recorded.append(snapshots)
         offset += model.n_iter_
         if model.n_iter_ < n_iter:  # the callback stopped training
             break
-    model = merged(done, params, offset, total_steps, metadata)
+    model = merged(done, params, offset, total_steps)
     return model, merged_snapshots(done, recorded)
 
 
-def fit_recorded(P: np.ndarray, params: dict, metadata: dict, callback: Callback | None = None,
+def fit_recorded(P: np.ndarray, params: dict, callback: Callback | None = None,
                  limit: int = MAX_SNAPSHOTS) -> tuple[NGPCA, Snapshots | None]:
     """One :class:`NGPCA` fit on ``P`` with at most ``limit`` training snapshots
-    (:class:`~ngpca.sequence.carried.SnapshotRecorder`); ``metadata`` is the model's from
-    the first callback on."""
+    (:class:`~ngpca.sequence.carried.SnapshotRecorder`)."""
     recorder = SnapshotRecorder(limit)
 
     def recording(step: int, fitted: NGPCA):
@@ -101,13 +97,11 @@ def fit_recorded(P: np.ndarray, params: dict, metadata: dict, callback: Callback
         return None if callback is None else callback(step, fitted)
 
     model = NGPCA(**params)
-    model.metadata_ = metadata
     model.fit(P, callback=recording)
     return model, recorder.snapshots()
 
 
-def merged(models: Sequence[NGPCA], params: dict, steps: int, n_iter: int, metadata: dict
-           ) -> NGPCA:
+def merged(models: Sequence[NGPCA], params: dict, steps: int, n_iter: int) -> NGPCA:
     """One model with the units of ``models`` in order, ``steps`` run of ``n_iter``; its
     history is theirs, one after the other."""
     model = NGPCA(**{**params, "n_units": sum(len(m.centers_) for m in models),
@@ -119,7 +113,7 @@ def merged(models: Sequence[NGPCA], params: dict, steps: int, n_iter: int, metad
     return model.set_fitted(
         *(np.concatenate([getattr(m, f"{f}_") for m in models]) for f in SNAPSHOT_FIELDS),
         variance_floor=min(m.variance_floor_ for m in models), n_iter=steps,
-        history=np.vstack(history), metadata=metadata, validate=False)
+        history=np.vstack(history), validate=False)
 
 
 def merged_snapshots(models: Sequence[NGPCA], recorded: Sequence[Snapshots | None]

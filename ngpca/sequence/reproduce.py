@@ -24,6 +24,7 @@ from ..limits import MAX_STEPS
 from ..model import NGPCA
 from .metadata import SequenceMetadata
 from .patterns import SAMPLE_PERIOD, point_dim, step_constraint
+from .sequence_model import SequenceModel, as_sequence_model
 
 Plant = Callable[[np.ndarray, float, np.random.Generator], np.ndarray]
 
@@ -77,8 +78,9 @@ class Reproducer:
 
     Parameters
     ----------
-    model : NGPCA
-        Trained on windows of consecutive points (:func:`fit_sequence` or :func:`windows`).
+    model : SequenceModel or NGPCA
+        Trained on windows of consecutive points (:func:`fit_sequence`); a plain estimator
+        is one of the paper's pairs (:func:`pairs`).
     x0 : array-like, shape (D,)
         Start point; the memory starts filled with it.
     reverse : bool
@@ -95,15 +97,16 @@ class Reproducer:
         completion everywhere.
     """
 
-    def __init__(self, model: NGPCA, x0, reverse: bool = False,
+    def __init__(self, model: SequenceModel | NGPCA, x0, reverse: bool = False,
                  memory_threshold: float | None = None, offset=None,
                  support: float | None = SUPPORT):
-        self.model = model
-        self.point = point_dim(model)
+        self.model = as_sequence_model(model)
+        self.point = self.model.point_dim
         self.offset = as_offset(offset, self.point)
-        meta = SequenceMetadata.from_dict(model.metadata_)  # read once: it checks every entry
+        meta = self.model.metadata
         self.window = meta.window
         self.reverse = bool(reverse)
+        model = self.model.estimator
         d = model.n_features_in_
         D = self.point
         _, M = step_constraint(d, D, self.reverse)
@@ -330,12 +333,12 @@ def as_offset(offset, point: int) -> np.ndarray:
     return value
 
 
-def next_point(model: NGPCA, x, reverse: bool = False) -> np.ndarray:
+def next_point(model: SequenceModel | NGPCA, x, reverse: bool = False) -> np.ndarray:
     """The point following (or, reversed, preceding) ``x`` in the learned sequence.
 
     Parameters
     ----------
-    model : NGPCA
+    model : SequenceModel or NGPCA
     x : array-like, shape (D,) or (k - 1, D)
         The current point, or the last ``k - 1`` points (oldest first) for a model trained on
         windows of ``k``.
@@ -376,9 +379,9 @@ class Rollout:
     times: np.ndarray
 
 
-def rollout(model: NGPCA, x0, n_steps: int, reverse: bool = False, plant: Plant | None = None,
-            noise: float = 0.0, rng=None, offset=None, support: float | None = SUPPORT
-            ) -> Rollout:
+def rollout(model: SequenceModel | NGPCA, x0, n_steps: int, reverse: bool = False,
+            plant: Plant | None = None, noise: float = 0.0, rng=None, offset=None,
+            support: float | None = SUPPORT) -> Rollout:
     """Reproduce the learned sequence in a closed loop (Fig. 2).
 
     At every step the model predicts the next point (eq. 15), the ``plant`` moves there and
@@ -388,7 +391,7 @@ def rollout(model: NGPCA, x0, n_steps: int, reverse: bool = False, plant: Plant 
 
     Parameters
     ----------
-    model : NGPCA
+    model : SequenceModel or NGPCA
     x0 : array-like, shape (D,)
     n_steps : int
     reverse : bool

@@ -21,13 +21,12 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..limits import MAX_COORDINATE
-from ..model import NGPCA
 from .fitting import SequenceSettings, capacity, fit_prepared, preprocessing_of, timed_paths
 from .loops import arc_length, mean_loop, true_runs
-from .metadata import SequenceMetadata
 from .metrics import distance_to_path, start_at_ddr, steps_to_reach
 from .overlap import shared_stretches
 from .reproduce import Reproducer, rollout
+from .sequence_model import SequenceModel
 
 #: A reproduced point counts as on the path within this many spacings of it.
 ON_PATH = 1.5
@@ -367,7 +366,7 @@ def wrong_way_fraction(progress: np.ndarray, spacing: float) -> float:
     return float(np.mean((progress < limit) & (around < limit)))
 
 
-def check_direction(model: NGPCA, track: PathTrack, spacing: float, reverse: bool,
+def check_direction(model: SequenceModel, track: PathTrack, spacing: float, reverse: bool,
                     tolerance: float, demonstration: int = 0,
                     loop_seconds: float = float("nan"),
                     loop_times: np.ndarray | None = None) -> DirectionCheck:
@@ -377,7 +376,7 @@ def check_direction(model: NGPCA, track: PathTrack, spacing: float, reverse: boo
 
     Parameters
     ----------
-    model : NGPCA
+    model : SequenceModel
     track : PathTrack
         The path (one loop, or the whole open path).
     spacing : float
@@ -466,7 +465,7 @@ def _per_bin(distance: np.ndarray, seconds: np.ndarray, where: np.ndarray, bins:
         return np.where(spent > 0, travelled / spent, np.nan)
 
 
-def far_start_returns(model: NGPCA, start, tracks: Sequence[PathTrack], spacing: float,
+def far_start_returns(model: SequenceModel, start, tracks: Sequence[PathTrack], spacing: float,
                       tolerance: float, n_steps: int = FAR_STEPS,
                       follow: int = FAR_FOLLOW) -> int | None:
     """Steps a start takes to come within ``REACHED`` spacings of one of the paths (eq. 19,
@@ -500,7 +499,7 @@ def far_start_returns(model: NGPCA, start, tracks: Sequence[PathTrack], spacing:
     return None
 
 
-def on_path_stalls(model: NGPCA, track: PathTrack, spacing: float, tolerance: float,
+def on_path_stalls(model: SequenceModel, track: PathTrack, spacing: float, tolerance: float,
                    demonstration: int = 0, every: float = ON_PATH_EVERY
                    ) -> tuple[list[str], int]:
     """Starts from rest at places evenly along a path, one every ``every`` spacings, each
@@ -563,8 +562,8 @@ def far_directions(dimension: int) -> np.ndarray:
     return np.array(list(distinct))
 
 
-def verify_prepared(model: NGPCA, paths: Sequence[np.ndarray], path_times: Sequence[np.ndarray],
-                    spacing: float) -> VerificationReport:
+def verify_prepared(model: SequenceModel, paths: Sequence[np.ndarray],
+                    path_times: Sequence[np.ndarray], spacing: float) -> VerificationReport:
     """:func:`verify` on paths prepared by :func:`~ngpca.sequence.fitting.timed_paths`."""
     tolerance = ON_PATH * spacing
     checks, tracks = [], []
@@ -595,7 +594,7 @@ def verify_prepared(model: NGPCA, paths: Sequence[np.ndarray], path_times: Seque
                               approach_steps, stalls=tuple(stalls), on_path_total=on_path_total)
 
 
-def verify(model: NGPCA, demos: Sequence, times: Sequence = ()) -> VerificationReport:
+def verify(model: SequenceModel, demos: Sequence, times: Sequence = ()) -> VerificationReport:
     """Check a sequence model against the demonstrations it learned.
 
     For every demonstration: a forward reproduction from its start and a reversed one (from
@@ -610,7 +609,7 @@ def verify(model: NGPCA, demos: Sequence, times: Sequence = ()) -> VerificationR
 
     Parameters
     ----------
-    model : NGPCA
+    model : SequenceModel
         A sequence model (its metadata records how its demonstrations were prepared).
     demos : sequence of array-like, shape (N_k, D)
     times : sequence of array-like, shape (N_k,), optional
@@ -662,7 +661,7 @@ LADDER: tuple[tuple[str, Callable], ...] = (
 def fit_verified(demos: Sequence, settings: SequenceSettings | None = None,
                  callback=None, names: Sequence[str] = (), times: Sequence = (),
                  labels: Sequence[str] = (), on_retry=None,
-                 **params) -> tuple[NGPCA, VerificationReport]:
+                 **params) -> tuple[SequenceModel, VerificationReport]:
     """Train, verify, and climb :data:`LADDER` until the model verifies.
 
     Parameters are those of :func:`~ngpca.sequence.fitting.fit_demonstrations` (``settings``
@@ -677,8 +676,9 @@ def fit_verified(demos: Sequence, settings: SequenceSettings | None = None,
 
     Returns
     -------
-    model : NGPCA
-        Its metadata records ``verified`` and the report's summary as ``verification``.
+    model : SequenceModel
+        Its metadata records ``verified`` and the report's summary as ``verification``;
+        :attr:`SequenceModel.report` is ``report``.
     report : VerificationReport
     """
     settings = settings if settings is not None else SequenceSettings()
@@ -718,7 +718,4 @@ def fit_verified(demos: Sequence, settings: SequenceSettings | None = None,
         why = f"the model did not verify: {report.problems[0]}"
     else:
         model, report = first
-    meta = SequenceMetadata.from_dict(model.metadata_)
-    model.metadata_ = replace(meta, verified=report.passed,
-                              verification=report.summary()).to_dict()
-    return model, report
+    return model.with_verification(report), report

@@ -7,11 +7,10 @@ import pytest
 
 from app.cli import main
 from app.resources import sample_path
-from ngpca import NGPCA
 from ngpca.datasets import make_demonstration, true_path
 from ngpca.io import load_demo, save_demo
 from ngpca.preprocess import prepare
-from ngpca.sequence import carried_paths, distance_to_path
+from ngpca.sequence import SequenceModel, carried_paths, distance_to_path
 from ngpca.sequence.loops import arc_length
 
 
@@ -21,8 +20,8 @@ def test_train_then_reproduce_forward_and_reverse(tmp_path, capsys):
     assert "training [" in capsys.readouterr().err
     t_demo, X_demo = load_demo(sample_path("circle"))
     demo_speed = arc_length(prepare(X_demo)[0])[-1] / (t_demo[-1] - t_demo[0])
-    model = NGPCA.load(model_path)
-    assert model.metadata_["window"] == 4 and model.n_iter_ == model.n_iter
+    model = SequenceModel.load(model_path)
+    assert model.metadata.window == 4 and model.estimator.n_iter_ == model.estimator.n_iter
     path = true_path("circle")
     for flag in ([], ["--reverse"]):
         out = tmp_path / f"out{len(flag)}.csv"
@@ -58,10 +57,10 @@ def test_raw_pairs_fail_verification_but_are_saved_and_marked(tmp_path, capsys):
     assert main(args) == 1  # the paper's raw pairs stand still (README)
     captured = capsys.readouterr()
     assert "Not verified" in captured.out and "--allow-unverified" in captured.err
-    model = NGPCA.load(out)
-    assert model.n_features_in_ == 6 and model.metadata_["preprocessing"] is None
-    assert model.metadata_["verified"] is False
-    assert model.metadata_["verification"].startswith("Not verified")
+    model = SequenceModel.load(out)
+    assert model.estimator.n_features_in_ == 6 and model.metadata.preprocessing is None
+    assert model.metadata.verified is False
+    assert model.metadata.verification.startswith("Not verified")
     assert main([*args, "--allow-unverified"]) == 0
 
 
@@ -82,7 +81,7 @@ def test_several_demonstrations_then_each_is_reproduced_from_its_start(tmp_path,
         _, Y = load_demo(out)
         assert distance_to_path(Y, path).max() < 0.005
     # started on a demonstration by its number or name: its first point, its last reversed
-    learned = carried_paths(NGPCA.load(model_path))
+    learned = carried_paths(SequenceModel.load(model_path))
     for which, flag, path in (("1", [], learned[0]), ("eight.csv", ["--reverse"], learned[1])):
         out = tmp_path / "on.csv"
         assert main(["reproduce", str(model_path), "--steps", "150", "--from", which,

@@ -202,7 +202,8 @@ def test_the_training_replay_scrubs_through_the_snapshots(page, studio):
     assert studio.replay.index == len(snapshots) - 1
     # the units spread: from the first snapshot to the trained model they moved
     last = studio.scene.unit_centers
-    np.testing.assert_allclose(last, studio.state.learned.model.centers_[:, :3], atol=1e-5)
+    np.testing.assert_allclose(last, studio.state.learned.model.estimator.centers_[:, :3],
+                               atol=1e-5)
     assert np.abs(last - first).max() > 0.01
 
 

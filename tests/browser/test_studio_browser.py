@@ -72,7 +72,7 @@ def test_load_a_sample_train_and_see_the_ellipsoids(page, studio):
     camera = settled_camera(studio)
     before = canvas_pixels(page)
     train_in_browser(page, studio)
-    model = studio.state.learned.model
+    model = studio.state.learned.model.estimator
     assert model.n_iter_ == model.n_iter and studio.session.model_file.exists()
     # the units' ellipsoids change the pixels round the learned path
     corners = np.array([project(camera, page, c) for c in model.centers_[:, :3]])
@@ -190,7 +190,6 @@ def test_two_tabs_share_one_studio(browser, page, studio):
 def test_six_demonstrations_trained_together_each_play_from_their_start(page, studio, tmp_path):
     from scipy.spatial import cKDTree
 
-    from ngpca.sequence import SequenceMetadata
     from ngpca.sequence.loops import first_loop
 
     page.get_by_role("button", name="Remove", exact=True).click()  # the shipped square
@@ -206,7 +205,7 @@ def test_six_demonstrations_trained_together_each_play_from_their_start(page, st
     train_in_browser(page, studio)
     learned = studio.state.learned
     assert len(learned.paths) == 6  # one model of all six, its capacity from their length
-    assert learned.model.n_units > 30
+    assert learned.model.estimator.n_units > 30
     page.get_by_text("Verified: follows each of the 6 demonstrations").first.wait_for()
 
     page.get_by_label("Start from", exact=True).click()
@@ -214,7 +213,7 @@ def test_six_demonstrations_trained_together_each_play_from_their_start(page, st
     studio.panel.speed.value = 4.0  # what is judged is where the steps go, not their pace
     wait_until(lambda: studio.playback.speed == 4.0, what="4x playback")
     trees = [cKDTree(path) for path in learned.paths]
-    spacing = SequenceMetadata.from_dict(learned.model.metadata_).spacing
+    spacing = learned.model.metadata.spacing
     laps = [first_loop(path, spacing)[0] for path in learned.paths]  # one lap: no lap jumps
     for index, reverse in ((0, False), (3, False), (5, True)):  # one shown the other way
         page.get_by_label("Demonstration", exact=True).click()

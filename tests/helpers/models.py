@@ -17,19 +17,17 @@ def random_model(m: int, d: int, q: int, rng: np.random.Generator) -> NGPCA:
         variance_floor=1e-12)
 
 
-def train_together(model: NGPCA, repeats: list[int]) -> NGPCA:
+def train_together(model, repeats: list[int]):
     """Replace the units of a sequence model of several paths with one fit on the windows of
     all the paths it carries, path ``k``'s repeated ``repeats[k]`` times: how several paths
-    were trained before each was trained on its own. Returns ``model``, metadata kept."""
-    from ngpca.sequence import carried_paths, windows
+    were trained before each was trained on its own. Returns a new model, metadata kept."""
+    from ngpca.sequence import SequenceModel, carried_paths, windows
 
-    window = model.metadata_["window"]
+    window = model.metadata.window
     P = np.vstack([np.tile(windows(Y, window), (k, 1))
                    for Y, k in zip(carried_paths(model), repeats, strict=True)])
-    together = NGPCA(**model.get_params()).fit(P)
-    return model.set_fitted(together.centers_, together.components_, together.eigenvalues_,
-                            together.sigma2_, variance_floor=together.variance_floor_,
-                            n_iter=together.n_iter_, metadata=model.metadata_)
+    together = NGPCA(**model.estimator.get_params()).fit(P)
+    return SequenceModel(together, model.metadata, model.motions)
 
 
 def unit_covariance(model: NGPCA, j: int) -> np.ndarray:

@@ -3,7 +3,6 @@ tests/c/harness.c and compared with the Python recall and reproduction."""
 
 from __future__ import annotations
 
-import copy
 import re
 import shutil
 import subprocess
@@ -16,7 +15,15 @@ from app.cli import main
 from app.resources import sample_path
 from ngpca.export_c import MAX_COMPONENTS, MAX_DIM, export_header, write_header
 from ngpca.io import load_demo
-from ngpca.sequence import Reproducer, SequenceSettings, fit_sequence, rollout, start_at_ddr
+from ngpca.sequence import (
+    Reproducer,
+    SequenceMetadata,
+    SequenceModel,
+    SequenceSettings,
+    fit_sequence,
+    rollout,
+    start_at_ddr,
+)
 from tests.helpers.files import REPO
 from tests.helpers.models import random_model
 
@@ -123,8 +130,7 @@ def test_a_model_without_paces_exports_one_duration_per_unit(trained, tmp_path, 
     as the Python reproduction does; a paced model's header bounds the timed length."""
     model, X = trained["square"]
     assert "#define NGPCA_MIN_STEP" in export_header(model)
-    old = copy.deepcopy(model)
-    old.metadata_ = {**old.metadata_, "step_paces": [], "reverse_step_paces": []}
+    old = model.with_metadata(step_paces=[], reverse_step_paces=[])
     header = export_header(old)
     assert "NGPCA_MIN_STEP" not in header and "ngpca__step_seconds[" in header
     exe = compile_harness(header, tmp_path)
@@ -180,12 +186,12 @@ def random_masks(rng, n: int, d: int) -> np.ndarray:
 def test_c_complete_equals_complete_masked_on_a_trained_model(trained, harnesses):
     model, X = trained["figure_eight"]
     rng = np.random.default_rng(0)
-    d = model.n_features_in_
+    d = model.estimator.n_features_in_
     P = np.hstack([X[i:i + 40] for i in range(4)]) + rng.normal(0, 0.005, (40, d))
     known = random_masks(rng, 40, d)
     z, winners = c_complete(harnesses["figure_eight", False], P, known)
     for p, mask, zi, wi in zip(P, known, z, winners, strict=True):
-        expected, winner = model.complete_masked(p, known=mask)
+        expected, winner = model.estimator.complete_masked(p, known=mask)
         assert wi == winner
         np.testing.assert_allclose(zi, expected, rtol=0, atol=1e-12)
 
@@ -193,14 +199,13 @@ def test_c_complete_equals_complete_masked_on_a_trained_model(trained, harnesses
 def test_c_complete_with_many_components(tmp_path):
     """q = 5: the LDL^T solve of a general q x q system (the trained models have q = 2)."""
     rng = np.random.default_rng(1)
-    model = random_model(7, 8, 5, rng)
-    model.metadata_ = {"window": 2}
+    model = SequenceModel(random_model(7, 8, 5, rng), SequenceMetadata(window=2))
     exe = compile_harness(export_header(model), tmp_path)
     P = rng.normal(size=(30, 8))
     known = random_masks(rng, 30, 8)
     z, winners = c_complete(exe, P, known)
     for p, mask, zi, wi in zip(P, known, z, winners, strict=True):
-        expected, winner = model.complete_masked(p, known=mask)
+        expected, winner = model.estimator.complete_masked(p, known=mask)
         assert wi == winner
         np.testing.assert_allclose(zi, expected, rtol=0, atol=1e-10)
 
@@ -258,16 +263,14 @@ def test_unsupported_models_raise_and_write_nothing(tmp_path):
     plain = random_model(3, 6, 2, rng)  # no window metadata: not a sequence model
     with pytest.raises(ValueError, match="not a sequence model"):
         write_header(plain, target)
-    wide = random_model(3, MAX_DIM + 2, 2, rng)
-    wide.metadata_ = {"window": 2}
+    wide = SequenceModel(random_model(3, MAX_DIM + 2, 2, rng), SequenceMetadata(window=2))
     with pytest.raises(ValueError, match="MAX_DIM"):
         write_header(wide, target)
-    deep = random_model(3, 2 * (MAX_COMPONENTS + 1), MAX_COMPONENTS + 1, rng)
-    deep.metadata_ = {"window": 2}
+    deep = SequenceModel(random_model(3, 2 * (MAX_COMPONENTS + 1), MAX_COMPONENTS + 1, rng),
+                         SequenceMetadata(window=2))
     with pytest.raises(ValueError, match="MAX_COMPONENTS"):
         write_header(deep, target)
-    odd = random_model(3, 7, 2, rng)
-    odd.metadata_ = {"window": 2}
+    odd = SequenceModel(random_model(3, 7, 2, rng), SequenceMetadata(window=2))
     with pytest.raises(ValueError, match="not made of 2 points"):
         write_header(odd, target)
     assert list(tmp_path.iterdir()) == []

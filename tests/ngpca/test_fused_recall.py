@@ -5,7 +5,6 @@ against the uncached ones."""
 
 from __future__ import annotations
 
-import copy
 from dataclasses import fields
 
 import numpy as np
@@ -71,7 +70,7 @@ def test_a_point_beyond_the_support_is_completed_from_its_contour(models, revers
     target, winner = Reproducer(model, x0, reverse).predict()
     paper, paper_winner = Reproducer(model, x0, reverse, support=None).predict()
     assert winner == paper_winner
-    c, W, lam, sigma2 = (a[winner] for a in model.recall_parameters())
+    c, W, lam, sigma2 = (a[winner] for a in model.estimator.recall_parameters())
     C = (W * lam) @ W.T + sigma2 * (np.eye(6) - W @ W.T)
     known, free = (slice(3, 6), slice(0, 3)) if reverse else (slice(0, 3), slice(3, 6))
     gain = C[free, known] @ np.linalg.inv(C[known, known])
@@ -142,10 +141,9 @@ def test_compiled_rollout_equals_the_step_by_step_loop(models, window, reverse, 
     fitted, X = models
     model = fitted[window]
     if timed != "paced":
-        model = copy.deepcopy(model)  # the fixture's model stays timed
-        model.metadata_ = {**model.metadata_, "step_paces": [], "reverse_step_paces": []}
+        model = model.with_metadata(step_paces=[], reverse_step_paces=[])
         if timed == "untimed":
-            model.metadata_.update(step_durations=[], reverse_step_durations=[])
+            model = model.with_metadata(step_durations=[], reverse_step_durations=[])
     x0 = X[10] + 2.0 * np.array([1.0, -0.5, 0.3])  # far off: both branches of the memory test
     fast = rollout(model, x0, 300, reverse, noise=noise, rng=7, offset=offset)
     loop = rollout(model, x0, 300, reverse, plant=step_by_step, noise=noise, rng=7,

@@ -18,7 +18,7 @@ from hypothesis.extra.numpy import array_shapes, arrays, scalar_dtypes
 from ngpca import NGPCA
 from ngpca.io import MODEL_MEMBERS, parse_json
 from ngpca.limits import MAX_JSON_DEPTH
-from ngpca.sequence import fit_sequence, rollout
+from ngpca.sequence import SequenceModel, fit_sequence, rollout
 from tests.helpers.models import random_model
 
 SOURCE = "crafted.npz"
@@ -56,9 +56,10 @@ def sequence_files():
 
 
 def _refused(data: bytes, match: str) -> None:
-    with pytest.raises(ValueError, match=match) as info:
-        NGPCA.from_bytes(data, source=SOURCE)
-    assert SOURCE in str(info.value)
+    for reader in (NGPCA, SequenceModel):
+        with pytest.raises(ValueError, match=match) as info:
+            reader.from_bytes(data, source=SOURCE)
+        assert SOURCE in str(info.value)
 
 
 @pytest.mark.parametrize(("meta", "match"), [
@@ -210,16 +211,16 @@ def test_degenerate_models_are_refused(good, name, make, match):
 def test_a_bad_sequence_window_is_refused_where_it_is_used(sequence_files, window):
     meta = _meta(sequence_files)
     meta["metadata"]["window"] = window
-    model = NGPCA.from_bytes(_with_meta(sequence_files, meta), source=SOURCE)
-    with pytest.raises(ValueError, match="window"):
-        rollout(model, [0.4, 0.0, 0.2], 5)
+    with pytest.raises(ValueError, match="window"):  # on reading it, or at the latest on use
+        rollout(SequenceModel.from_bytes(_with_meta(sequence_files, meta), source=SOURCE),
+                [0.4, 0.0, 0.2], 5)
 
 
 # -- the guarantee under fuzzing -----------------------------------------------------------
 def _check_guarantee(data: bytes) -> None:
     """Either a ValueError naming the source, or a model whose recall is finite."""
     try:
-        model = NGPCA.from_bytes(data, source=SOURCE)
+        model = SequenceModel.from_bytes(data, source=SOURCE).estimator
     except ValueError as exc:
         assert SOURCE in str(exc)
         return
@@ -285,11 +286,11 @@ def test_fuzz_mutated_metadata(sequence_files, where, key, value):
     data = _with_meta(sequence_files, meta)
     _check_guarantee(data)
     try:
-        model = NGPCA.from_bytes(data, source=SOURCE)
+        model = SequenceModel.from_bytes(data, source=SOURCE)
     except ValueError:
         return
     try:
-        result = rollout(model, model.centers_[0][:3], 3)
+        result = rollout(model, model.estimator.centers_[0][:3], 3)
     except ValueError:
         return
     assert np.isfinite(result.positions).all()

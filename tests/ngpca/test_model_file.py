@@ -27,12 +27,10 @@ from tests.helpers.models import random_model
 def test_model_round_trip_keeps_every_array_and_parameter(seed, m, d):
     rng = np.random.default_rng(seed)
     model = random_model(m, d, int(rng.integers(1, d)), rng)
-    model.metadata_ = {"window": 2, "note": "ü"}
     back = NGPCA.from_bytes(model.to_bytes())
     for name in ("centers_", "components_", "eigenvalues_", "sigma2_"):
         np.testing.assert_array_equal(getattr(back, name), getattr(model, name))
     assert back.get_params() == model.get_params()
-    assert back.metadata_ == model.metadata_
     x = rng.normal(size=d)
     known = np.arange(d) < d // 2
     np.testing.assert_array_equal(back.complete_masked(x, known)[0],

@@ -18,7 +18,7 @@ from app.experiments import sweeps as experiments
 from app.studio.actions.playback import Playback
 from app.studio.context import StudioContext
 from app.studio.jobs import Worker
-from ngpca import NGPCA
+from ngpca.sequence import SequenceModel
 
 LABELS = {"ddr": "DDR sweep", "noise": "Noise sweep"}
 
@@ -66,7 +66,7 @@ class Experiments:
         """Whether a sweep is running."""
         return self._worker.running
 
-    def _run(self, kind: str, model: NGPCA, path: np.ndarray, stop: threading.Event,
+    def _run(self, kind: str, model: SequenceModel, path: np.ndarray, stop: threading.Event,
              client: viser.ClientHandle | None) -> None:
         view = self.ctx.view
 

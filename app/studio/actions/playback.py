@@ -66,7 +66,7 @@ class Playback:
                 return by_key[active.key]
             if learned.paths:
                 return learned.paths[0]
-            return learned.model.centers_[:, :3]
+            return learned.model.estimator.centers_[:, :3]
 
     def set_start(self, ddr: float, direction, reverse: bool, on_path: bool = False) -> None:
         """Start DDR (eq. 20), direction (3,) and sense of the next reproduction (a zero or

@@ -8,14 +8,14 @@ from app.studio.actions.playback import Playback
 from app.studio.context import StudioContext
 from app.studio.geometry import unit_geometry
 from app.studio.jobs import Worker, repeat
-from ngpca.sequence import Snapshots, carried_snapshots
+from ngpca.sequence import Snapshots
 
 REPLAY_RATE = 12.0  # snapshots per second when the replay plays
 
 
 class Replay:
     """Shows the units as they were at one training snapshot
-    (:func:`~ngpca.sequence.carried_snapshots`), with the error plot marked there.
+    (:attr:`~ngpca.sequence.SequenceModel.snapshots`), with the error plot marked there.
 
     Parameters
     ----------
@@ -38,7 +38,7 @@ class Replay:
     def snapshots(self) -> Snapshots | None:
         """The learned model's training snapshots (None without a model or snapshots)."""
         learned = self.ctx.state.learned
-        return None if learned is None else carried_snapshots(learned.model)
+        return None if learned is None else learned.model.snapshots
 
     def model_changed(self) -> None:
         """A new model (or none): the replay stands at its last snapshot, the trained units."""
@@ -57,7 +57,7 @@ class Replay:
             if snapshots is None:
                 return
             self.index = min(max(int(index), 0), len(snapshots) - 1)
-            model = snapshots.model_at(self.ctx.state.learned.model, self.index)
+            model = snapshots.model_at(self.ctx.state.learned.model.estimator, self.index)
             self.ctx.scene.show_units(unit_geometry(model))
             count, step = len(snapshots), int(snapshots.step[self.index])
         self.ctx.view.show_replay(self.index, count, step)

@@ -21,9 +21,8 @@ from app.studio.texts import model_summary, verification_status
 from ngpca import NGPCA
 from ngpca.io import plural
 from ngpca.sequence import (
-    SequenceMetadata,
+    SequenceModel,
     SequenceSettings,
-    carried_paths,
     fit_verified,
     learned_paths,
 )
@@ -107,18 +106,18 @@ class Training:
         before this returns)."""
         self._worker.stop(wait=wait)
 
-    def adopt(self, model: NGPCA, trained_on: list[str]) -> None:
+    def adopt(self, model: SequenceModel, trained_on: list[str]) -> None:
         """Make ``model`` the learned one and save it.
 
-        Its paths are those it carries (:func:`~ngpca.sequence.carried_paths`); a model
+        Its paths are those it carries (:attr:`~ngpca.sequence.SequenceModel.paths`); a model
         saved without them gets them prepared again from the demonstrations it names (or
         the active one).
         """
         self.playback.discard()
         with self.ctx.lock:
-            carried = carried_paths(model)
+            carried = model.paths
             if carried:
-                names = list(SequenceMetadata.from_dict(model.metadata_).demonstrations)
+                names = list(model.metadata.demonstrations)
                 keys = names if len(names) == len(carried) else []
                 self._set_learned(model, carried, keys)
             else:
@@ -128,7 +127,8 @@ class Training:
                     sources = [self.ctx.state.active_demo]
                 self._set_learned(model, learned_paths(model, [d.X for d in sources]),
                                   [d.key for d in sources])
-        history = model.history_ if len(model.history_) else np.zeros((0, 2))
+        estimator = model.estimator
+        history = estimator.history_ if len(estimator.history_) else np.zeros((0, 2))
         self.ctx.view.show_progress(1.0, f"{model_summary(model)}  \n"
                                          f"{verification_status(model)}", history)
 
@@ -164,14 +164,15 @@ class Training:
         seconds = time.perf_counter() - started
         self.playback.discard()
         with ctx.lock:
-            self._set_learned(model, carried_paths(model), [d.key for d in demos])
-        verb = "Stopped" if model.n_iter_ < model.n_iter else "Trained"
-        ctx.view.show_progress(1.0, f"{verb} after {plural(model.n_iter_, 'step')} in "
+            self._set_learned(model, model.paths, [d.key for d in demos])
+        estimator = model.estimator
+        verb = "Stopped" if estimator.n_iter_ < estimator.n_iter else "Trained"
+        ctx.view.show_progress(1.0, f"{verb} after {plural(estimator.n_iter_, 'step')} in "
                                     f"{seconds:.1f} s · {model_summary(model)}  \n"
-                                    f"{verification_status(model)}", model.history_)
+                                    f"{verification_status(model)}", estimator.history_)
 
     @holding_lock
-    def _set_learned(self, model: NGPCA, paths: list[np.ndarray], keys: list[str]) -> None:
+    def _set_learned(self, model: SequenceModel, paths: list[np.ndarray], keys: list[str]) -> None:
         """Make ``model`` the learned one with its ``paths`` (named by ``keys``, or unnamed
         when empty) and save it."""
         self.ctx.state.set_learned(Learned(model, paths, keys))
@@ -179,4 +180,4 @@ class Training:
         self.replay.model_changed()
         self.ctx.saving(self.ctx.session.save_model, model)
         self.demos.changed()
-        self.ctx.scene.show_units(unit_geometry(model))
+        self.ctx.scene.show_units(unit_geometry(model.estimator, point=model.point_dim))

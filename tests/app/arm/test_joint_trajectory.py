@@ -15,10 +15,9 @@ from app.arm.joint_trajectory import reproduce_through_arm
 from app.arm.kinematics import MAX_JOINT_STEP, Arm
 from app.cli import main
 from app.resources import miniarm_urdf
-from ngpca import NGPCA
 from ngpca.datasets import true_path
 from ngpca.io import load_demo
-from ngpca.sequence import SequenceMetadata, distance_to_path, fit_sequence
+from ngpca.sequence import SequenceModel, distance_to_path, fit_sequence
 from tests.helpers.files import REPO
 
 ARM = Arm.load()
@@ -59,7 +58,7 @@ def test_exported_rows_are_a_feasible_joint_trajectory(eight, urdf, tmp_path, fl
     # real time: every step lasts its length times the demonstrated pace of one of the
     # model's units (its length within 0.25 .. 2 spacings); without noise the arm is where
     # it was sent, so the length is the move between rows
-    meta = SequenceMetadata.from_dict(NGPCA.load(model_path).metadata_)
+    meta = SequenceModel.load(model_path).metadata
     paces = np.array(meta.reverse_step_paces if "--reverse" in flags else meta.step_paces)
     steps = np.diff(rows[:, 0])
     low, high = 0.25 * meta.spacing, 2 * meta.spacing
@@ -84,7 +83,7 @@ def test_exported_rows_are_a_feasible_joint_trajectory(eight, urdf, tmp_path, fl
 
 def test_noise_is_on_the_joints_and_seeded(eight):
     model_path, X = eight
-    model = NGPCA.load(model_path)
+    model = SequenceModel.load(model_path)
     _, P0, Q0 = reproduce_through_arm(model, ARM, X[0], 50)
     _, P1, Q1 = reproduce_through_arm(model, ARM, X[0], 50, noise=0.1, rng=1)
     _, _, Q2 = reproduce_through_arm(model, ARM, X[0], 50, noise=0.1, rng=1)
@@ -125,7 +124,7 @@ def test_a_motion_that_leaves_the_reach_names_the_first_unreachable_target(tmp_p
 
 
 def test_bad_arguments_raise(eight):
-    model = NGPCA.load(eight[0])
+    model = SequenceModel.load(eight[0])
     x0 = eight[1][0]
     for kwargs, message in (({"noise": 1.5}, "noise"), ({"n_steps": -1}, "n_steps")):
         args = {"n_steps": 5, **kwargs}

@@ -32,7 +32,6 @@ from app.arm.workspace import (
 from app.cli import build_parser, join_vector_values, main
 from app.resources import SAMPLES, load_sample
 from app.studio.uploads import check_path
-from ngpca.sequence import SequenceMetadata
 from ngpca.sequence.verify import REACHED
 from tests.helpers.files import robots_dir
 
@@ -509,7 +508,7 @@ def test_the_studio_scene_builds_for_a_published_arm(tmp_path):
         # on the path: mostly within eq. 19's E_th, and never more than the verification's
         # REACHED spacings off (a 31 cm square has 1 cm spacings: the arm's 1 mm of wobble
         # about the learned path comes and goes from step to step)
-        spacing = SequenceMetadata.from_dict(studio.state.learned.model.metadata_).spacing
+        spacing = studio.state.learned.model.metadata.spacing
         assert player.reached_at is not None and player.reached_at < 10
         assert np.median(distances[10:]) < 1e-3
         assert max(distances[10:]) < REACHED * spacing

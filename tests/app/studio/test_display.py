@@ -54,7 +54,8 @@ def test_the_replay_redraws_a_snapshot_and_play_ends_on_the_trained_units(traine
     assert trained_studio.panel.replay_slider.value == 1
     trained_studio.replay.show_trained()
     np.testing.assert_allclose(trained_studio.scene.unit_centers,
-                               trained_studio.state.learned.model.centers_[:, :3], atol=1e-5)
+                               trained_studio.state.learned.model.estimator.centers_[:, :3],
+                               atol=1e-5)
 
 
 def test_a_restart_keeps_the_models_own_paths(tmp_path, trained_studio):

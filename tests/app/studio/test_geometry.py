@@ -23,7 +23,6 @@ def hand_made_model(m: int = M, d: int = D, q: int = Q) -> NGPCA:
     model.sigma2_ = RNG.uniform(0.01, 0.2, size=m)
     model.n_features_in_ = d
     model.variance_floor_ = 1e-9
-    model.metadata_ = {"window": d // 3}
     return model
 
 
@@ -88,10 +87,10 @@ def test_arrow_straight_down_gets_a_half_turn():
 
 
 def test_a_model_of_2d_points_is_refused():
-    model = hand_made_model(d=4)
-    model.metadata_ = {"window": 2}
     with pytest.raises(ValueError, match="3-D"):
-        unit_geometry(model)
+        unit_geometry(hand_made_model(d=4), point=2)
+    with pytest.raises(ValueError, match="windows of 3-D points"):
+        unit_geometry(hand_made_model(d=4))
 
 
 def test_meshes_are_closed_unit_shapes():

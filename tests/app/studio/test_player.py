@@ -11,7 +11,6 @@ from app.studio.player import Player
 from ngpca.datasets import make_demonstration
 from ngpca.sequence import (
     E_TH,
-    SequenceMetadata,
     SequenceSettings,
     distance_to_path,
     fit_demonstrations,
@@ -27,7 +26,7 @@ MODEL = fit_demonstrations([SQUARE], SequenceSettings(sigma_floor=0.5))
 PATHS = learned_paths(MODEL, [SQUARE])
 PATH = PATHS[0]
 # one lap of it: on the laps together the nearest point may jump from lap to lap
-LOOP = mean_loop(PATH, SequenceMetadata.from_dict(MODEL.metadata_).spacing)[0][:-1]
+LOOP = mean_loop(PATH, MODEL.metadata.spacing)[0][:-1]
 
 
 def progress_along(path: np.ndarray, positions: np.ndarray) -> np.ndarray:
@@ -116,8 +115,8 @@ def test_each_step_lasts_as_long_as_the_demonstration_took_there():
     # the model's seconds per metre, an independent record: each unit's over its windows;
     # a step lasts its length (from the measured point to the target, within 0.25 .. 2
     # spacings) times its winner's pace
-    paces = np.asarray(MODEL.metadata_["step_paces"])
-    spacing = MODEL.metadata_["spacing"]
+    paces = np.asarray(MODEL.metadata.step_paces)
+    spacing = MODEL.metadata.spacing
     player = Player(MODEL, PATHS, ReachAwarePlant(ARM), PATH[0])
     measured = PATH[0]
     for _ in range(20):

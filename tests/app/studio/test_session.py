@@ -53,8 +53,8 @@ def test_model_and_its_sources_survive_a_restart(tmp_path):
     Session(tmp_path).save([d], 0, [d.key])
     restored = Session(tmp_path).restore()
     assert restored.trained_on == [d.key]
-    assert_allclose(restored.model.centers_, model.centers_)
-    assert restored.model.metadata_["window"] == model.metadata_["window"]
+    assert_allclose(restored.model.estimator.centers_, model.estimator.centers_)
+    assert restored.model.metadata.window == model.metadata.window
 
 
 def test_a_corrupted_model_is_reported_and_the_demos_still_load(tmp_path):

@@ -27,7 +27,7 @@ def test_work_is_saved_as_made_and_reopened(data_dir):
     try:
         first.demos.load_sample("circle")
         train_quickly(first)
-        model = first.state.learned.model
+        model = first.state.learned.model.estimator
     finally:
         first.server.stop()
     again = start(port=0, data_dir=data_dir)
@@ -35,7 +35,7 @@ def test_work_is_saved_as_made_and_reopened(data_dir):
         assert [d.name for d in again.state.demos] == ["Square", "Circle"]
         assert again.state.active_demo.name == "Circle"
         learned = again.state.learned
-        np.testing.assert_allclose(learned.model.centers_, model.centers_)
+        np.testing.assert_allclose(learned.model.estimator.centers_, model.centers_)
         assert learned.trained_on == [again.state.active_demo.key]
         assert again.scene.units_shown > 0 and again.problems == []
     finally:
@@ -62,7 +62,7 @@ def test_training_shows_its_verification(studio):
     train_quickly(studio)
     assert "Verified: follows the demonstration forward and reversed" in \
         studio.panel.train_status.content
-    assert studio.state.learned.model.metadata_["verified"] is True
+    assert studio.state.learned.model.metadata.verified is True
 
 
 def test_an_unverified_model_is_shown_with_a_warning(studio):
@@ -71,7 +71,7 @@ def test_an_unverified_model_is_shown_with_a_warning(studio):
     studio.panel.sigma_floor.value = 0.0
     train_quickly(studio)
     assert "Unverified" in studio.panel.train_status.content
-    assert studio.state.learned.model.metadata_["verified"] is False
+    assert studio.state.learned.model.metadata.verified is False
     assert studio.session.model_file.exists()  # saved all the same
 
 
@@ -83,7 +83,7 @@ def test_stopping_the_work_waits_for_the_training_and_its_model(studio):
     wait_until(lambda: studio.panel.progress.value > 0.2, what="some training progress")
     studio.stop_work()
     assert not studio.training.running
-    assert studio.state.learned is not None and studio.state.learned.model.n_iter_ > 0
+    assert studio.state.learned is not None and studio.state.learned.model.estimator.n_iter_ > 0
 
 
 def test_stop_training_leaves_a_usable_model(studio):
@@ -92,7 +92,7 @@ def test_stop_training_leaves_a_usable_model(studio):
     wait_until(lambda: studio.panel.progress.value > 0.5, what="some training progress")
     studio.training.stop()
     wait_trained(studio)
-    model = studio.state.learned.model
+    model = studio.state.learned.model.estimator
     assert 0 < model.n_iter_ < 2_000_000
     assert studio.session.model_file.exists()
     studio.playback.step()

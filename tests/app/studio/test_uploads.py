@@ -58,7 +58,8 @@ def test_a_partly_reachable_path_names_its_first_unreachable_point():
 
 def test_a_model_file_round_trips_and_other_files_are_refused():
     model = fit_sequence(X, n_units=5, n_iter=1000, backend="numpy")
-    assert_allclose(model_from_upload(model.to_bytes(), "m.npz").centers_, model.centers_)
+    assert_allclose(model_from_upload(model.to_bytes(), "m.npz").estimator.centers_,
+                    model.estimator.centers_)
     with pytest.raises(ValueError, match="not a readable .npz"):
         model_from_upload(GOOD, "square.csv")
 

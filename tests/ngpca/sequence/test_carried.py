@@ -1,4 +1,5 @@
-"""What a sequence model carries in its file: its learned paths and training snapshots."""
+"""What a sequence model keeps beside its units and in its file: its learned paths (motions)
+and training snapshots."""
 
 from __future__ import annotations
 
@@ -11,6 +12,9 @@ from app.resources import load_sample
 from ngpca import NGPCA
 from ngpca.io import EXTRA_MAX_BYTES
 from ngpca.sequence import (
+    Motion,
+    SequenceMetadata,
+    SequenceModel,
     SequenceSettings,
     carried_paths,
     carried_snapshots,
@@ -18,7 +22,7 @@ from ngpca.sequence import (
     prepared_paths,
     start_on,
 )
-from ngpca.sequence.carried import MAX_SNAPSHOTS, SnapshotRecorder, Snapshots, carry
+from ngpca.sequence.carried import MAX_SNAPSHOTS, SnapshotRecorder, Snapshots
 from tests.helpers.models import random_model
 
 
@@ -32,8 +36,9 @@ def two_paths_model():
 def test_a_fitted_model_carries_its_prepared_paths_through_its_file(two_paths_model):
     demos, model = two_paths_model
     expected, _ = prepared_paths(demos, SequenceSettings().preprocessing)
-    again = NGPCA.from_bytes(model.to_bytes())
+    again = SequenceModel.from_bytes(model.to_bytes())
     paths = carried_paths(again)
+    assert [(m.name, m.kind) for m in again.motions] == [("sq.csv", "path"), ("ring", "path")]
     assert len(paths) == 2
     for path, truth in zip(paths, expected, strict=True):
         np.testing.assert_allclose(path, truth, atol=1e-6)  # float32 in the file
@@ -41,13 +46,14 @@ def test_a_fitted_model_carries_its_prepared_paths_through_its_file(two_paths_mo
 
 def test_training_snapshots_are_evenly_spread_bounded_and_end_with_the_model(two_paths_model):
     _, model = two_paths_model
-    snaps = carried_snapshots(NGPCA.from_bytes(model.to_bytes()))
+    snaps = carried_snapshots(SequenceModel.from_bytes(model.to_bytes()))
+    estimator = model.estimator
     # 3000 / 100 callbacks, and one more where each path's training ends between two
-    assert 30 <= len(snaps) <= 32 and snaps.step[-1] == model.n_iter_
+    assert 30 <= len(snaps) <= 32 and snaps.step[-1] == estimator.n_iter_
     assert np.all(np.diff(snaps.step) > 0)
-    np.testing.assert_allclose(snaps.centers[-1], model.centers_, atol=1e-5)
-    first = snaps.model_at(model, 0)
-    assert first.n_iter_ == snaps.step[0] and first.centers_.shape == model.centers_.shape
+    np.testing.assert_allclose(snaps.centers[-1], estimator.centers_, atol=1e-5)
+    first = snaps.model_at(estimator, 0)
+    assert first.n_iter_ == snaps.step[0] and first.centers_.shape == estimator.centers_.shape
     # the units move during training: the first snapshot is not the last
     assert np.abs(snaps.centers[0] - snaps.centers[-1]).max() > 1e-3
 
@@ -64,23 +70,47 @@ def test_the_recorder_keeps_at_most_its_limit_and_always_the_last():
     assert gaps.min() == gaps.max()  # evenly spread
 
 
-def test_refitting_forgets_what_the_old_fit_carried(two_paths_model):
-    demos, model = two_paths_model
-    refit = NGPCA.from_bytes(model.to_bytes())
-    refit.fit(np.random.default_rng(0).normal(size=(200, 12)))
-    assert carried_paths(refit) == [] and carried_snapshots(refit) is None
+def test_the_estimator_of_a_sequence_file_is_a_plain_estimator(two_paths_model):
+    _, model = two_paths_model
+    estimator = NGPCA.from_bytes(model.to_bytes())
+    assert not hasattr(estimator, "metadata_") and not hasattr(estimator, "extras_")
+    estimator.set_params(n_iter=500).fit(np.random.default_rng(0).normal(size=(200, 12)))
+    assert estimator.n_iter_ == 500 and estimator.get_params()["n_iter"] == 500
+    with pytest.raises(ValueError, match="unknown NGPCA parameter"):
+        estimator.set_params(windows=3)
 
 
-def test_extra_arrays_are_checked():
-    model = random_model(3, 4, 1, np.random.default_rng(1))
-    with pytest.raises(ValueError, match="name"):
-        model.set_extra("Bad Name", np.zeros(3))
+def test_motions_and_snapshots_are_checked():
+    estimator = random_model(3, 6, 1, np.random.default_rng(1))
     with pytest.raises(ValueError, match="NaN or inf"):
-        model.set_extra("path_0", np.array([[0.0, np.nan]]))
-    with pytest.raises(ValueError, match="numbers"):
-        model.set_extra("path_0", np.array(["a", "b"]))
+        Motion.path("a", np.array([[0.0, np.nan, 0.0]] * 2))
+    with pytest.raises(ValueError, match="kind"):
+        Motion("a", "dance", (np.zeros((2, 3)),))
+    with pytest.raises(ValueError, match="holds one path"):
+        Motion("a", "path", (np.zeros((2, 3)), np.zeros((2, 3))))
+    with pytest.raises(ValueError, match=r"shape \(N, 3\)"):
+        Motion("a", "skill", (np.zeros((2, 3)), np.zeros((1, 3))))
     with pytest.raises(ValueError, match="at most"):
-        model.set_extra("big", np.zeros(EXTRA_MAX_BYTES // 4 + 1))
+        SequenceModel(estimator, SequenceMetadata(), [Motion.path("a", np.zeros((2, 3)))] * 33)
+    with pytest.raises(ValueError, match="at most"):
+        SequenceModel(estimator, SequenceMetadata(),
+                      [Motion.path("a", np.zeros((EXTRA_MAX_BYTES // 24 + 1, 3)))])
+    bad = Snapshots(np.arange(2.0), np.zeros((2, 4, 6)), np.zeros((2, 4, 6, 1)),
+                    np.ones((2, 4, 1)), np.ones((2, 4)))
+    with pytest.raises(ValueError, match="snapshot centers"):
+        SequenceModel(estimator, SequenceMetadata(), snapshots=bad)
+
+
+def test_a_skill_keeps_its_demonstrations_together_through_its_file():
+    estimator = random_model(3, 6, 1, np.random.default_rng(4))
+    shown = [np.c_[np.linspace(0, 1, n), np.zeros((n, 2))] for n in (5, 7)]
+    motions = [Motion.path("loop", np.ones((4, 3))), Motion("reach", "skill", tuple(shown))]
+    model = SequenceModel(estimator, SequenceMetadata(window=2), motions)
+    back = SequenceModel.from_bytes(model.to_bytes())
+    assert [(m.name, m.kind, len(m.paths)) for m in back.motions] == \
+        [("loop", "path", 1), ("reach", "skill", 2)]
+    np.testing.assert_array_equal(back.motions[1].paths[1], shown[1])
+    np.testing.assert_array_equal(back.motions[1].goal, [1.0, 0.0, 0.0])
 
 
 def test_a_file_with_a_bad_extra_array_is_refused():
@@ -100,14 +130,15 @@ def test_what_does_not_fit_the_budget_is_left_out_or_thinned_never_refused():
     snaps = Snapshots(np.arange(100.0), np.zeros((100, 400, 12)), np.zeros((100, 400, 12, 2)),
                       np.ones((100, 400, 2)), np.ones((100, 400)))
     long_path = np.zeros((EXTRA_MAX_BYTES // 8, 3))  # alone it would fill the whole budget
-    carry(model, [long_path], snaps)
-    assert carried_paths(model) == []
-    kept = carried_snapshots(model)
+    trained = SequenceModel.trained(model, SequenceMetadata(window=4), [long_path], snaps)
+    assert carried_paths(trained) == []
+    kept = carried_snapshots(trained)
     assert 2 <= len(kept) <= EXTRA_MAX_BYTES // per < 100
     assert kept.step[0] == 0 and kept.step[-1] == 99
-    assert sum(a.nbytes for a in model.extras_.values()) <= EXTRA_MAX_BYTES
-    carry(model, [np.zeros((50, 3))] * 40, None)  # more paths than are carried
-    assert carried_paths(model) == []
+    assert len(trained.to_bytes()) <= EXTRA_MAX_BYTES + 2 * per + 8 * model.centers_.size * 40
+    many = SequenceModel.trained(model, SequenceMetadata(window=4), [np.zeros((50, 3))] * 40,
+                                 None)  # more paths than are carried
+    assert carried_paths(many) == []
 
 
 def test_a_start_on_a_learned_demonstration_by_number_or_name(two_paths_model):
@@ -120,6 +151,6 @@ def test_a_start_on_a_learned_demonstration_by_number_or_name(two_paths_model):
     for unknown in (0, 3, "3", "circle", True, 1.0):
         with pytest.raises(ValueError, match=r"it learned 1 \(sq.csv\), 2 \(ring\)"):
             start_on(model, unknown)
-    bare = random_model(4, 6, 2, np.random.default_rng(0))
+    bare = SequenceModel(random_model(4, 6, 2, np.random.default_rng(0)))
     with pytest.raises(ValueError, match="carries no learned paths"):
         start_on(bare, 1)

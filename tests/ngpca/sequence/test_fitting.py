@@ -13,7 +13,6 @@ from ngpca.datasets import make_demonstration, true_path
 from ngpca.preprocess import Preprocessing, prepare, prepare_timed
 from ngpca.sequence import (
     SEQUENCE_DEFAULTS,
-    SequenceMetadata,
     SequenceSettings,
     distance_to_path,
     fit_demonstrations,
@@ -61,7 +60,7 @@ def test_one_demonstration_is_the_estimator_on_its_windows():
     by_hand = NGPCA(**{**SEQUENCE_DEFAULTS, **FAST},
                     min_variance=(settings.sigma_floor * spacing) ** 2)
     by_hand.fit(windows(Y, settings.window))
-    assert_allclose(model.centers_, by_hand.centers_)
+    assert_allclose(model.estimator.centers_, by_hand.centers_)
     assert_allclose(paths[0], Y)
 
 
@@ -111,15 +110,16 @@ def test_each_path_gets_the_units_it_would_get_alone():
 
 def test_each_path_is_trained_as_it_would_be_alone():
     model, paths = train([SQUARE, CIRCLE], n_units=20, n_iter=4000)
-    units = unit_shares(paths, model.metadata_["spacing"], 20, model.metadata_["window"])
+    units = unit_shares(paths, model.metadata.spacing, 20, model.metadata.window)
     offset = 0
     for Y, k in zip(paths, units, strict=True):
-        alone = NGPCA(**{**model.get_params(), "n_units": int(k), "n_iter": round(4000 * k / 20)})
-        alone.fit(windows(Y, model.metadata_["window"]))
-        assert_allclose(model.centers_[offset:offset + k], alone.centers_)
-        assert_allclose(model.components_[offset:offset + k], alone.components_)
+        alone = NGPCA(**{**model.estimator.get_params(), "n_units": int(k),
+                         "n_iter": round(4000 * k / 20)})
+        alone.fit(windows(Y, model.metadata.window))
+        assert_allclose(model.estimator.centers_[offset:offset + k], alone.centers_)
+        assert_allclose(model.estimator.components_[offset:offset + k], alone.components_)
         offset += k
-    assert offset == model.n_units == 20 and model.n_iter_ == 4000
+    assert offset == model.estimator.n_units == 20 and model.estimator.n_iter_ == 4000
 
 
 @pytest.mark.parametrize("seed", [5, 6])
@@ -131,7 +131,7 @@ def test_an_open_path_beside_a_closed_one_rests_at_its_ends(seed):
     report = verify(model, demos, times=times)
     arc_checks = [c for c in report.checks if c.demonstration == 1]
     assert len(arc_checks) == 2 and all(c.problem == "" for c in arc_checks), report.lines()
-    train_together(model, [1, 4])
+    model = train_together(model, [1, 4])
     report = verify(model, demos, times=times)
     assert any(c.problem for c in report.checks if c.demonstration == 1)
 
@@ -142,10 +142,10 @@ def test_several_demonstrations_are_trained_one_after_the_other_with_callbacks()
                          callback=lambda s, m: seen.append((s, len(m.centers_), m.n_iter)),
                          **FAST)
     window = SequenceSettings().window
-    assert model.metadata_["window"] == window and model.metadata_["n_demonstrations"] == 2
-    assert model.centers_.shape == (FAST["n_units"], 3 * window) and len(paths) == 2
+    assert model.metadata.window == window and model.metadata.n_demonstrations == 2
+    assert model.estimator.centers_.shape == (FAST["n_units"], 3 * window) and len(paths) == 2
     steps, units, totals = map(np.array, zip(*seen, strict=True))
-    assert np.all(np.diff(steps) > 0) and steps[-1] == model.n_iter_ == FAST["n_iter"]
+    assert np.all(np.diff(steps) > 0) and steps[-1] == model.estimator.n_iter_ == FAST["n_iter"]
     assert set(totals) == {FAST["n_iter"]}  # progress against the whole training
     first = units[0]  # the first path's units, then both paths'
     assert 0 < first < FAST["n_units"] and set(units) == {first, FAST["n_units"]}
@@ -155,9 +155,9 @@ def test_stopping_during_the_second_path_keeps_the_units_trained_so_far():
     stop_at = FAST["n_iter"] * 3 // 4
     model, _ = train([SQUARE, CIRCLE], callback=lambda s, m: s >= stop_at, **FAST)
     first = unit_shares(learned_paths(model, [SQUARE, CIRCLE]),
-                        model.metadata_["spacing"], FAST["n_units"], 4)[0]
-    assert model.n_units == len(model.centers_) == FAST["n_units"]
-    assert stop_at <= model.n_iter_ < FAST["n_iter"] and first < FAST["n_units"]
+                        model.metadata.spacing, FAST["n_units"], 4)[0]
+    assert model.estimator.n_units == len(model.estimator.centers_) == FAST["n_units"]
+    assert stop_at <= model.estimator.n_iter_ < FAST["n_iter"] and first < FAST["n_units"]
 
 
 def test_reloaded_model_reprepares_the_same_paths():
@@ -171,7 +171,7 @@ def test_raw_training_keeps_the_samples():
     settings = SequenceSettings(preprocessing=None)
     model, paths = train([SQUARE, CIRCLE], settings, **FAST)
     assert_allclose(paths[1], CIRCLE)
-    assert model.metadata_["preprocessing"] is None
+    assert model.metadata.preprocessing is None
     assert_allclose(learned_paths(model, [SQUARE])[0], SQUARE)
 
 
@@ -195,7 +195,7 @@ def test_demonstrations_of_different_dimension_are_refused():
 
 def test_the_metadata_names_the_demonstrations():
     model = fit_demonstrations([SQUARE, CIRCLE], names=["a.csv", "b.csv"], **FAST)
-    meta = SequenceMetadata.from_dict(model.metadata_)
+    meta = model.metadata
     assert meta.demonstrations == ("a.csv", "b.csv") and meta.n_demonstrations == 2
     assert meta.point_dim == 3 and meta.window == SequenceSettings().window
 
@@ -251,7 +251,7 @@ def test_an_open_path_is_reproduced_to_its_end_as_to_its_start(turn):
     a = np.linspace(0, turn * np.pi, 300)
     clean = np.c_[0.25 + 0 * a, 0.06 * np.cos(a), 0.2 + 0.06 * np.sin(a)]
     model = fit_sequence(clean)
-    spacing = SequenceMetadata.from_dict(model.metadata_).spacing
+    spacing = model.metadata.spacing
     end = rollout(model, clean[0], 200).positions[-1]
     start = rollout(model, clean[-1], 200, reverse=True).positions[-1]
     to_end, to_start = (np.linalg.norm(p - q) / spacing

@@ -3,7 +3,7 @@ reproductions report real time; capacity follows the path length; loops are foun
 
 from __future__ import annotations
 
-import copy
+import io
 import json
 
 import numpy as np
@@ -21,6 +21,7 @@ from ngpca.sequence import (
     SEQUENCE_DEFAULTS,
     Reproducer,
     SequenceMetadata,
+    SequenceModel,
     SequenceSettings,
     capacity,
     fit_demonstrations,
@@ -84,15 +85,15 @@ def test_a_slower_hand_gives_slower_steps():
 
 def test_timing_survives_save_and_load():
     model = fit_demonstrations([CIRCLE], times=[T], n_units=20, n_iter=4000)
-    again = NGPCA.from_bytes(model.to_bytes())
+    again = SequenceModel.from_bytes(model.to_bytes())
     np.testing.assert_allclose(rollout(again, CLEAN[0], 50).times,
                                rollout(model, CLEAN[0], 50).times)
 
 
 def test_a_model_without_timing_takes_the_sample_period():
     model = fit_demonstrations([CIRCLE], n_units=20, n_iter=4000)
-    model.metadata_ = {**model.metadata_, "step_durations": [], "reverse_step_durations": [],
-                       "step_paces": [], "reverse_step_paces": []}
+    model = model.with_metadata(step_durations=[], reverse_step_durations=[], step_paces=[],
+                                reverse_step_paces=[])
     for reverse in (False, True):
         np.testing.assert_allclose(np.diff(rollout(model, CLEAN[0], 10, reverse=reverse).times),
                                    SAMPLE_PERIOD)
@@ -121,9 +122,8 @@ def test_a_planted_varying_speed_is_reproduced_reversed():
 def test_bad_step_durations_are_named():
     model = fit_demonstrations([CIRCLE], n_units=20, n_iter=4000)
     for bad in ([0.1] * 19, [0.1] * 19 + [-1.0], [0.1] * 19 + [float("nan")]):
-        model.metadata_ = {**model.metadata_, "step_durations": bad}
-        with pytest.raises(ValueError, match="step_durations"):
-            rollout(model, CLEAN[0], 3)
+        with pytest.raises(ValueError, match="step_durations"):  # refused as set or as used
+            rollout(model.with_metadata(step_durations=bad), CLEAN[0], 3)
 
 
 def test_capacity_follows_the_distinct_path_length():
@@ -146,7 +146,7 @@ def test_capacity_follows_the_distinct_path_length():
                for units, length in zip(alone, lengths, strict=True))
     assert six["n_units"] > 4 * one["n_units"] and six["n_iter"] > 4 * one["n_iter"]
     model = fit_demonstrations(shapes, n_iter=2000)
-    assert model.n_units == six["n_units"]
+    assert model.estimator.n_units == six["n_units"]
 
 
 def test_capacity_follows_how_far_the_path_turns():
@@ -192,9 +192,7 @@ def test_bad_input_is_named():
 
 def without_paces(model):
     """``model`` as trained before paces were kept: one duration per unit."""
-    old = copy.deepcopy(model)
-    old.metadata_ = {**old.metadata_, "step_paces": [], "reverse_step_paces": []}
-    return old
+    return model.with_metadata(step_paces=[], reverse_step_paces=[])
 
 
 def speed_correlation_on_the_circle(model, reverse):
@@ -236,7 +234,7 @@ def test_a_unit_s_pace_is_its_steps_seconds_over_their_length():
 @pytest.mark.parametrize("reverse", [False, True], ids=["forward", "reverse"])
 def test_a_step_lasts_its_length_times_its_winner_s_pace(reverse):
     model = fit_demonstrations([CIRCLE], times=[T], n_units=20, n_iter=4000)
-    meta = SequenceMetadata.from_dict(model.metadata_)
+    meta = model.metadata
     paces = np.array(meta.reverse_step_paces if reverse else meta.step_paces)
     offset = np.array([0.03, -0.02, 0.01])
     x0 = CLEAN[0] + offset + np.array([0.02, 0.0, 0.01])  # off the path: long steps first
@@ -260,11 +258,15 @@ def test_a_step_lasts_its_length_times_its_winner_s_pace(reverse):
 
 def test_a_model_saved_before_paces_keeps_one_duration_per_unit():
     model = without_paces(fit_demonstrations([CIRCLE], times=[T], n_units=20, n_iter=4000))
-    meta = dict(model.metadata_)
-    del meta["step_paces"], meta["reverse_step_paces"]  # an older file has no such keys
-    model.metadata_ = meta
-    again = NGPCA.from_bytes(model.to_bytes())
-    read = SequenceMetadata.from_dict(again.metadata_)
+    with np.load(io.BytesIO(model.to_bytes())) as npz:
+        files = {name: npz[name] for name in npz.files}
+    meta = json.loads(str(files["meta"]))
+    del meta["metadata"]["step_paces"], meta["metadata"]["reverse_step_paces"]  # an older file
+    files["meta"] = np.array(json.dumps(meta))
+    buffer = io.BytesIO()
+    np.savez(buffer, **files)
+    again = SequenceModel.from_bytes(buffer.getvalue())
+    read = again.metadata
     assert read.step_paces == read.reverse_step_paces == ()
     for reverse in (False, True):
         result = rollout(again, CLEAN[0], 50, reverse=reverse)
@@ -274,9 +276,9 @@ def test_a_model_saved_before_paces_keeps_one_duration_per_unit():
 
 def test_paces_survive_save_and_load():
     model = fit_demonstrations([CIRCLE], times=[T], n_units=20, n_iter=4000)
-    meta = SequenceMetadata.from_dict(model.metadata_)
+    meta = model.metadata
     assert len(meta.step_paces) == len(meta.reverse_step_paces) == 20
-    again = SequenceMetadata.from_dict(NGPCA.from_bytes(model.to_bytes()).metadata_)
+    again = SequenceModel.from_bytes(model.to_bytes()).metadata
     assert again.step_paces == meta.step_paces
     assert again.reverse_step_paces == meta.reverse_step_paces
     # about the demonstration's mean seconds per metre
@@ -294,12 +296,10 @@ def test_bad_step_paces_in_a_file_are_named(key, bad):
 
 def test_paces_that_do_not_fit_the_model_are_named():
     model = fit_demonstrations([CIRCLE], n_units=20, n_iter=4000)
-    model.metadata_ = {**model.metadata_, "step_paces": [30.0] * 19}
     with pytest.raises(ValueError, match="step_paces"):
-        rollout(model, CLEAN[0], 3)
-    model.metadata_ = {**model.metadata_, "step_paces": [30.0] * 20, "spacing": None}
+        rollout(model.with_metadata(step_paces=[30.0] * 19), CLEAN[0], 3)
     with pytest.raises(ValueError, match="spacing"):
-        rollout(model, CLEAN[0], 3)
+        rollout(model.with_metadata(step_paces=[30.0] * 20, spacing=None), CLEAN[0], 3)
 
 
 @settings(max_examples=50, deadline=None)
@@ -308,7 +308,7 @@ def test_paces_that_do_not_fit_the_model_are_named():
 def test_a_paced_step_s_seconds_grow_with_its_length_within_the_bounds(lengths, winner,
                                                                        reverse):
     reproducer = Reproducer(PACED, CLEAN[0], reverse)
-    meta = SequenceMetadata.from_dict(PACED.metadata_)
+    meta = PACED.metadata
     pace = (meta.reverse_step_paces if reverse else meta.step_paces)[winner]
     lengths = np.sort(np.array(lengths)) * meta.spacing
     seconds = reproducer.seconds(np.full(len(lengths), winner), lengths)

@@ -10,10 +10,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ngpca import NGPCA, preprocess
+from ngpca import preprocess
 from ngpca.datasets import make_demonstration, plane_embedding, shape_curve, true_path
 from ngpca.sequence import (
-    SequenceMetadata,
+    SequenceModel,
     SequenceSettings,
     fit_demonstrations,
     fit_sequence,
@@ -63,17 +63,17 @@ def test_a_good_model_passes_both_ways_with_its_far_starts():
 def with_a_rest_unit(model, x, size):
     """``model`` with one more unit: a ball of radius ``size`` round the window that stands
     still at ``x``, whose completion of that window is ``x`` again (a fixed point)."""
-    d, q = model.components_.shape[1:]
-    planted = copy.deepcopy(model)
-    planted.set_fitted(np.r_[model.centers_, np.tile(x, d // len(x))[None]],
-                       np.r_[model.components_, np.eye(d)[:, :q][None]],
-                       np.r_[model.eigenvalues_, np.full((1, q), size**2)],
-                       np.r_[model.sigma2_, size**2],
-                       variance_floor=min(model.variance_floor_, size**2),
-                       metadata={k: list(v) + [float(np.mean(v))]
-                                 if k.endswith(("durations", "paces")) and v else v
-                                 for k, v in model.metadata_.items()})
-    return planted
+    units = model.estimator
+    d, q = units.components_.shape[1:]
+    planted = copy.deepcopy(units)
+    planted.set_fitted(np.r_[units.centers_, np.tile(x, d // len(x))[None]],
+                       np.r_[units.components_, np.eye(d)[:, :q][None]],
+                       np.r_[units.eigenvalues_, np.full((1, q), size**2)],
+                       np.r_[units.sigma2_, size**2],
+                       variance_floor=min(units.variance_floor_, size**2))
+    timing = {k: list(v) + [float(np.mean(v))] for k, v in model.metadata.to_dict().items()
+              if k.endswith(("durations", "paces")) and v}
+    return SequenceModel(planted, model.metadata, model.motions).with_metadata(**timing)
 
 
 def test_a_planted_fixed_point_in_the_middle_of_the_path_is_caught():
@@ -265,7 +265,7 @@ def test_an_open_path_that_circles_about_its_end_instead_of_resting_is_caught():
     demos, times = [circle, eight, arc], [tc, te, ta]
     model = fit_demonstrations(demos, SequenceSettings(sigma_floor=0.75), times=times,
                                n_units=124, n_iter=82_666)
-    train_together(model, [1, 1, 4])
+    model = train_together(model, [1, 1, 4])
     report = verify(model, demos, times=times)
     for reverse, end in ((False, "end"), (True, "start")):
         rest = rollout(model, arc[0] if not reverse else arc[-1], 300, reverse=reverse)
@@ -278,7 +278,7 @@ def test_an_open_path_that_circles_about_its_end_instead_of_resting_is_caught():
 def test_an_unverifiable_model_is_saved_marked_with_the_reason():
     model, report = fit_verified([EIGHT], SequenceSettings.paper(), n_units=20, n_iter=3000)
     assert not report.passed
-    meta = SequenceMetadata.from_dict(NGPCA.from_bytes(model.to_bytes()).metadata_)
+    meta = SequenceModel.from_bytes(model.to_bytes()).metadata
     assert meta.verified is False and meta.verification.startswith("Not verified: ")
     assert meta.window == 2  # the user's settings are kept when no rung verifies
 
@@ -299,8 +299,8 @@ def test_the_ladder_retries_until_a_rung_verifies():
     # from the default floor of 0.75 the 0.675 and 0.75 rungs change nothing: the 0.825
     # floor, then twice the units
     assert report.attempt.startswith(", ".join(name for name, _ in LADDER[3:5]))
-    assert (model.n_units, model.n_iter) == (12, 12000)
-    meta = SequenceMetadata.from_dict(model.metadata_)
+    assert (model.estimator.n_units, model.estimator.n_iter) == (12, 12000)
+    meta = model.metadata
     assert meta.window == (6 if "windows two points longer" in report.attempt else 4)
     floors = [float(name.split()[4]) for name in report.attempt.split(", ")
               if name.startswith("a sigma floor of")]
@@ -318,7 +318,7 @@ def test_a_stopped_training_is_verified_as_it_is():
 
     model, report = fit_verified([EIGHT], SequenceSettings.paper(), callback=stop,
                                  n_units=20, callback_every=100)
-    assert model.n_iter_ <= 100 and not report.passed and len(calls) == 1
+    assert model.estimator.n_iter_ <= 100 and not report.passed and len(calls) == 1
 
 
 def test_demonstrations_that_run_together_are_named_in_the_report():
@@ -331,7 +331,7 @@ def test_demonstrations_that_run_together_are_named_in_the_report():
     assert report.shared[0].startswith("Left and Right run together the same way")
     if not report.passed:
         assert report.shared[0] in report.summary()
-        assert report.shared[0] in SequenceMetadata.from_dict(model.metadata_).verification
+        assert report.shared[0] in model.metadata.verification
 
 
 def test_demonstrations_apart_have_nothing_shared():
