@@ -1,7 +1,7 @@
 """The generic and the fused online training loops, side by side in one process, per shape.
 
 Run as ``python -m benchmarks.online_kernel`` from the repository root. For each shape with
-a fused loop (``ngpca._fused_codegen.SHAPES``) or a generated distance pass
+a fused loop (``ngpca._kernels.fused.codegen.SHAPES``) or a generated distance pass
 (``RANKED_SHAPES``) both loops train from the same fresh state with the schedule of
 :func:`benchmarks.run.online_schedule` (eps 0.5 -> 0.001, rho 2.0 -> 0.01; for the learned
 kinematics its own defaults), alternating generic and fused runs so that a busy machine
@@ -20,9 +20,10 @@ import numpy as np
 
 from app.arm.kinematics import Arm
 from app.arm.learned_kinematics import KINEMATICS_DEFAULTS, training_patterns
-from ngpca import _fused_codegen, _online_fused, _online_kernel, online
+from ngpca._kernels import generic, reference
+from ngpca._kernels.fused import codegen, driver
+from ngpca._kernels.reference import RANKINGS
 from ngpca.datasets import make_demonstration
-from ngpca.online import RANKINGS
 from ngpca.sequence import windows
 
 from .run import online_schedule, square_pairs
@@ -42,11 +43,11 @@ def rates(P: np.ndarray, m: int, q: int, n_steps: int, rho=None, rank_floor: flo
     ``rho`` (start, end) replaces the schedule's."""
     order, eps_t, rho_t, floor, start = online_schedule(P, m, q, n_steps)
     if rho is not None:
-        rho_t = online.Schedule(*rho, n_steps)(np.arange(n_steps))
-    fused = _online_fused.fused_loop(P.shape[1], q)
-    loop = (fused._ranked_steps if (P.shape[1], q) in _fused_codegen.RANKED_SHAPES
+        rho_t = reference.Schedule(*rho, n_steps)(np.arange(n_steps))
+    fused = driver.fused_loop(P.shape[1], q)
+    loop = (fused._ranked_steps if (P.shape[1], q) in codegen.RANKED_SHAPES
             else fused._online_steps)
-    loops = (_online_kernel._online_steps, loop)
+    loops = (generic._online_steps, loop)
     best, states = [np.inf, np.inf], [None, None]
     for repeat in range(repeats + 1):  # the first round compiles (or loads the cache)
         for which, steps in enumerate(loops):

@@ -26,7 +26,9 @@ from sklearn.mixture import GaussianMixture
 from app.arm.kinematics import Arm
 from app.arm.learned_kinematics import fit_kinematics, kinematics_errors, kinematics_patterns
 from app.resources import sample_path
-from ngpca import NGPCA, _online_fused, online
+from ngpca import NGPCA
+from ngpca._kernels import reference
+from ngpca._kernels.fused import driver
 from ngpca.datasets import make_demonstration
 from ngpca.io import load_demo
 from ngpca.sequence import Reproducer, fit_sequence, pairs, rollout
@@ -59,10 +61,10 @@ def online_schedule(P: np.ndarray, m: int, q: int, n_steps: int):
     ``m`` units with ``q`` components (always the same seeds)."""
     order = np.random.default_rng(0).integers(0, len(P), n_steps)
     t = np.arange(n_steps)
-    eps_t = online.Schedule(0.5, 0.001, n_steps)(t)
-    rho_t = online.Schedule(2.0, 0.01, n_steps)(t)
+    eps_t = reference.Schedule(0.5, 0.001, n_steps)(t)
+    rho_t = reference.Schedule(2.0, 0.01, n_steps)(t)
     floor = 1e-9 * float(P.var(axis=0).mean())
-    return order, eps_t, rho_t, floor, online.initial_units(P, m, q, np.random.default_rng(1))
+    return order, eps_t, rho_t, floor, reference.initial_units(P, m, q, np.random.default_rng(1))
 
 
 def online_rate(P: np.ndarray, m: int, n_steps: int, steps, repeats: int = 5) -> float:
@@ -132,11 +134,11 @@ def recall_flops(m: int, d: int, s: int) -> int:
 def main_table(P: np.ndarray) -> list[str]:
     """This project's figures on the 999 square pairs, and the peer's as ratios."""
     n_pairs = len(P)
-    rate_numpy = online_rate(P, M_UNITS, 2_000, online.online_steps)
-    rate_kernel = online_rate(P, M_UNITS, 200_000, _online_fused.online_steps)
+    rate_numpy = online_rate(P, M_UNITS, 2_000, reference.online_steps)
+    rate_kernel = online_rate(P, M_UNITS, 200_000, driver.online_steps)
     rate_untruncated = online_rate(
         P, M_UNITS, 200_000,
-        lambda *a: _online_fused.online_steps(*a, cutoff=False), repeats=3)
+        lambda *a: driver.online_steps(*a, cutoff=False), repeats=3)
     t_batch = batch_time(P, M_UNITS)
     t_online_fit = best_time(lambda: NGPCA(n_units=M_UNITS, n_components=Q).fit(P))
     P_big = square_pairs(100_000)
@@ -269,7 +271,7 @@ def scaling_table() -> list[str]:
     for n_pairs, m in [(1_000, 20), (10_000, 20), (100_000, 20), (1_000, 10), (1_000, 40),
                        (1_000, 80), (1_000, 160)]:
         P = square_pairs(n_pairs)
-        rate = online_rate(P, m, 50_000, _online_fused.online_steps, repeats=3)
+        rate = online_rate(P, m, 50_000, driver.online_steps, repeats=3)
         lines.append(f"| {n_pairs:,} | {m} | {rate:,.0f} | {1e6 / rate / m:.3f} "
                      f"| {batch_time(P, m, 2):.3f} s |")
     return lines

@@ -77,7 +77,7 @@ def rank_weights(X, centers, W, lam, v_res, ranking: str, rho: float):
 
     The rank ``r_ij`` orders the units by the online trainer's distance, eq. 6 or eq. 2,
     0 for the closest, ties broken by unit index (compiled:
-    :func:`ngpca._batch_kernel.rank_weights`).
+    :func:`ngpca._kernels.batch.rank_weights`).
 
     Parameters
     ----------
@@ -96,7 +96,7 @@ def rank_weights(X, centers, W, lam, v_res, ranking: str, rho: float):
     error : float
         Mean winner (rank 0) reconstruction error ``max(xi^T xi - y^T y, 0)``.
     """
-    from ._batch_kernel import rank_weights as compiled  # compiled on first use
+    from ._kernels.batch import rank_weights as compiled  # compiled on first use
 
     XT = np.ascontiguousarray(np.asarray(X, dtype=float).T)
     return compiled(XT, *_ranking_arguments(centers, W, lam, v_res, ranking),
@@ -109,7 +109,7 @@ _CHUNK = 8192  # patterns per task of epoch_moments; fixed, so the order of its 
 
 def epoch_moments(XT, centers, W, lam, v_res, ranking: str, rho: float, map=map):
     """The weighted sums of one epoch, ``sum_i h_ij (1, x_i, x_i x_i^T)`` for every unit
-    ``j``, without the weights (compiled: :func:`ngpca._batch_kernel.chunk_moments`).
+    ``j``, without the weights (compiled: :func:`ngpca._kernels.batch.chunk_moments`).
 
     The result of :func:`rank_weights` followed by :func:`reference_moments`, to rounding.
     The sums run in another order: over chunks of ``_CHUNK`` patterns, each in order, then
@@ -141,7 +141,7 @@ def epoch_moments(XT, centers, W, lam, v_res, ranking: str, rho: float, map=map)
     error : float
         As :func:`rank_weights`.
     """
-    from ._batch_kernel import chunk_moments  # compiled on first use
+    from ._kernels.batch import chunk_moments  # compiled on first use
 
     arguments = _ranking_arguments(centers, W, lam, v_res, ranking)
     table = np.exp(-np.arange(W.shape[0]) / rho)
@@ -177,7 +177,7 @@ def _kept_ranks(table: np.ndarray, n: int, weight: float) -> int:
 
 def _ranking_arguments(centers, W, lam, v_res, ranking: str):
     """``centers``, ``W``, ``1 / lambda``, ``sigma^2``, ``factor`` and ``offset`` of the
-    compiled ranking (:func:`ngpca._batch_kernel.rank_weights`): the distance is
+    compiled ranking (:func:`ngpca._kernels.batch.rank_weights`): the distance is
     ``quadratic * factor + offset``, eq. 6-7 or eq. 2."""
     m, d, q = W.shape
     sigma2 = sigma2_from_residual(v_res, d, q)

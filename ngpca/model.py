@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from . import online
+from ._kernels import reference
 from ._validation import (
     as_patterns,
     as_points,
@@ -189,7 +189,7 @@ class NGPCA:
         decay_pair(self.rho, "rho")
         if not all(0 < e <= 1 for e in eps):
             raise ValueError(f"eps values must lie in (0, 1]; got {self.eps!r}")
-        choice(self.ranking, "ranking", online.RANKINGS)
+        choice(self.ranking, "ranking", reference.RANKINGS)
         if not non_negative_float(self.rank_floor, "rank_floor") < 1.0:
             raise ValueError(f"rank_floor must lie in [0, 1); got {self.rank_floor!r}")
         choice(self.solver, "solver", SOLVERS)
@@ -242,14 +242,14 @@ class NGPCA:
                              "one sphere)")
         self.variance_floor_ = float(floor * unit**2)
         self.n_features_in_ = d
-        state = online.initial_units(P, self.n_units, self.n_components, rng)
+        state = reference.initial_units(P, self.n_units, self.n_components, rng)
 
         def publish(state, n_iter: int, history, validate: bool = False) -> None:
             """The training state, in the normalised units, as the fitted state scaled back
             exactly (by a power of two) to the data's units. The trainers publish after
             every chunk for the callback; those snapshots of a state they produced skip
             :func:`check_units`, which the final state always passes."""
-            centers, W, lam, sigma2 = online.fitted_arrays(state, floor)
+            centers, W, lam, sigma2 = reference.fitted_arrays(state, floor)
             errors = np.asarray(history, dtype=float).reshape(-1, 2) * [1.0, unit**2]
             self.set_fitted(centers * unit, W, lam * unit**2, sigma2 * unit**2,
                             variance_floor=self.variance_floor_, n_iter=n_iter, history=errors,
@@ -555,12 +555,12 @@ def _fit_online(model: NGPCA, P, state, rng, callback, floor: float, publish):
     n_iter = model.n_iter
     order = rng.integers(0, len(P), size=n_iter)
     t = np.arange(n_iter)
-    eps_t = online.Schedule(*model.eps, n_iter)(t)
-    rho_t = online.Schedule(*model.rho, n_iter)(t)
+    eps_t = reference.Schedule(*model.eps, n_iter)(t)
+    rho_t = reference.Schedule(*model.rho, n_iter)(t)
     if model.backend == "numba":
-        from ._online_fused import online_steps
+        from ._kernels.fused.driver import online_steps
     else:
-        online_steps = online.online_steps
+        online_steps = reference.online_steps
     history = []
     step = 0
     while step < n_iter:

@@ -55,7 +55,7 @@ class ConstrainedRecall:
     ----------
     packed : ndarray
         ``centers``, ``A``, ``log_terms``, ``M`` and the known subspace of ``G`` in one buffer
-        (:func:`ngpca._kernel.pack`); the first four attributes below are views of it.
+        (:func:`ngpca._kernels.recall.pack`); the first four attributes below are views of it.
     centers : ndarray, shape (m, d)
     M : ndarray, shape (d, s)
     A : ndarray, shape (m, s, d)
@@ -80,7 +80,7 @@ class ConstrainedRecall:
         A = -np.linalg.solve(MtDM, MtD)  # eq. 11
         B = np.eye(d)[None] + M @ A
         G = B.transpose(0, 2, 1) @ D @ B
-        from . import _kernel  # compiled on first use; importing ngpca stays light
+        from ._kernels import recall as _kernel  # compiled on first use: ngpca imports light
 
         m, s = centers.shape[0], M.shape[1]
         self.G = np.ascontiguousarray(0.5 * (G + G.transpose(0, 2, 1)))
@@ -97,7 +97,7 @@ class ConstrainedRecall:
     def complete_one(self, p: np.ndarray, name: str = "p"):
         """Completed pattern ``z*`` (d,) and winning unit (int) for one offset ``p`` (d,).
 
-        The compiled :func:`ngpca._kernel.complete_one`, the same result as
+        The compiled :func:`ngpca._kernels.recall.complete_one`, the same result as
         :meth:`complete_reference` on ``p[None, :]``. ``name`` names ``p`` in the error
         raised when it is not finite.
         """
@@ -117,7 +117,7 @@ class ConstrainedRecall:
     def complete(self, p: np.ndarray):
         """Completed patterns ``z*`` (n, d) and winning units (n,) for offsets ``p`` (n, d).
 
-        The compiled loop :func:`ngpca._kernel.complete_batch`, the same result as
+        The compiled loop :func:`ngpca._kernels.recall.complete_batch`, the same result as
         :meth:`complete_reference` without its (n, m, d) temporaries.
         """
         p = np.ascontiguousarray(p, dtype=np.float64)

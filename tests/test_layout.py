@@ -94,6 +94,30 @@ def test_there_are_no_import_cycles():
             visit(module, [])
 
 
+#: Inside ngpca the compiled kernels are the bottom: they may import numpy, numba and, for
+#: the numpy reference, the potentials (eq. 2, 6) it shares with recall; nothing of ngpca
+#: imports the sequence layer except the C export, which writes a sequence model, and the
+#: synthetic demonstrations, sampled at the paper's period.
+KERNELS_MAY_IMPORT = ("ngpca._kernels", "ngpca.potentials")
+SEQUENCE_IMPORTERS = ("ngpca.sequence", "ngpca.export_c", "ngpca.datasets")
+
+
+@pytest.mark.parametrize("path", sorted(ROOT.glob("ngpca/_kernels/**/*.py")),
+                         ids=lambda p: str(p.relative_to(ROOT)))
+def test_the_kernels_import_no_other_part_of_ngpca(path):
+    for target in imports(path):
+        if target == "ngpca" or target.startswith("ngpca."):
+            assert target.startswith(KERNELS_MAY_IMPORT), f"{module_name(path)} imports {target}"
+
+
+@pytest.mark.parametrize("path", sorted(ROOT.glob("ngpca/**/*.py")),
+                         ids=lambda p: str(p.relative_to(ROOT)))
+def test_the_library_below_the_sequences_does_not_import_them(path):
+    if module_name(path).startswith(SEQUENCE_IMPORTERS):
+        return
+    assert not [t for t in imports(path) if t.startswith("ngpca.sequence")]
+
+
 def test_no_module_is_named_with_a_studio_prefix():
     assert not [p for p in SOURCES if p.name.startswith("studio_")]
     top = sorted(p.name for p in (ROOT / "app").glob("*.py"))

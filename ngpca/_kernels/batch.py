@@ -25,7 +25,7 @@ def _block_ranks(XT, start, nb, centers, W, inverse_lam, sigma2, factor, offset,
 
     ``work`` (d + 4, _BLOCK) is scratch space. The distance is ``quadratic * factor +
     offset`` (eq. 6 or eq. 2, see :func:`rank_weights`); ranks are stable (ties to the lower
-    unit index), as :func:`ngpca.online.ranks`.
+    unit index), as :func:`ngpca._kernels.reference.ranks`.
     """
     d = XT.shape[0]
     m, _, q = W.shape
@@ -96,7 +96,7 @@ def rank_weights(XT, centers, W, inverse_lam, sigma2, factor, offset, table):
     h : ndarray, shape (N, m)
     error : float
         Mean over patterns of the winner's ``max(xi^T xi - y^T y, 0)``; ranks are stable
-        (ties to the lower unit index), as :func:`ngpca.online.ranks`.
+        (ties to the lower unit index), as :func:`ngpca._kernels.reference.ranks`.
     """
     d, n = XT.shape
     m = W.shape[0]

@@ -1,9 +1,10 @@
 """The compiled (numba) online training of NGPCA, eq. 1-7 with RRLSA (eq. 5), and its cut-off.
 
-:func:`online_steps` runs the steps of the numpy reference :func:`ngpca.online.online_steps`
-with each unit's arithmetic in the same order, so the two agree to rounding. The loops run
-over the units, which numba vectorises. Everything is ``@njit(cache=True)`` in float64 and
-compiles lazily on the first call (importing this module compiles nothing).
+:func:`online_steps` runs the steps of the numpy reference
+:func:`ngpca._kernels.reference.online_steps` with each unit's arithmetic in the same order,
+so the two agree to rounding. The loops run over the units, which numba vectorises.
+Everything is ``@njit(cache=True)`` in float64 and compiles lazily on the first call
+(importing this module compiles nothing).
 
 The cut-off
 -----------
@@ -25,10 +26,11 @@ Layout: the state is copied into unit-last arrays, ``C`` (d, m), ``Wt`` (q, d, m
 of the same layout, updated there (vectorised over the block) and scattered back. Shapes:
 ``m`` units, ``d`` dimensions, ``q`` principal components.
 
-This loop serves every ``d`` and ``q``; for the shapes of :data:`ngpca._fused_codegen.SHAPES`
-(d = 6, q = 2: pairs of 3-D points; d = 12, q = 2: windows of 4 points)
-:func:`ngpca._online_fused.online_steps`, the entry point the estimator uses, runs a fused,
-unrolled loop instead, which gives the same result bit for bit.
+This loop serves every ``d`` and ``q``; for the shapes of
+:data:`ngpca._kernels.fused.codegen.SHAPES` (d = 6, q = 2: pairs of 3-D points; d = 12,
+q = 2: windows of 4 points) :func:`ngpca._kernels.fused.driver.online_steps`, the entry
+point the estimator uses, runs a fused, unrolled loop instead, which gives the same result
+bit for bit.
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .online import RANKINGS
+from .reference import RANKINGS
 
 _VOLUME = RANKINGS.index("volume")  # the int code of ``ranking`` seen by the compiled loop
 _ALPHA_FLUSH = 1e-250  # smaller learning rates are set to 0 (see _rank_weights)
@@ -52,7 +54,8 @@ _SCALAR = 6
 
 def online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor: float, ranking: str,
                  cutoff: bool = True, rank_floor: float = 0.0):
-    """Compiled :func:`ngpca.online.online_steps`: the same signature, semantics and result.
+    """Compiled :func:`ngpca._kernels.reference.online_steps`: the same signature, semantics and
+    result.
 
     Parameters
     ----------
@@ -74,7 +77,7 @@ def online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor: float, r
         Skip the units whose rank weight cannot change them (see the module docstring).
     rank_floor : float, default=0.0
         Also skip the ranks ``r >= 1`` whose ``exp(-r / rho)`` is at most this (a truncated
-        neighbourhood, as :func:`ngpca.online.online_step`'s ``rank_floor``).
+        neighbourhood, as :func:`ngpca._kernels.reference.online_step`'s ``rank_floor``).
 
     Returns
     -------
@@ -400,7 +403,7 @@ def _rank_weights(eps, rho, level, alpha):
 def _select(dist, n, top, buffer, keys):
     """The ``n`` units of smallest ``dist`` (m,) in increasing order into ``top[:n]``.
 
-    Ties are broken by unit index (a stable order), as in :func:`ngpca.online.ranks`:
+    Ties are broken by unit index (a stable order), as in :func:`ngpca._kernels.reference.ranks`:
 
     * up to ``_PARTIAL`` ranks (``_INSERTED`` from ``2 _SAMPLE`` units on), by insertion
       into a sorted list of ``n`` (``O(m n)`` compares and a few insertions);
@@ -690,7 +693,7 @@ def _update_unit(j, C, Wt, L, v_res, xi, y, residual, alpha, floor, v_floor, W_n
 def _rrlsa(Wt, L, xi, y, alpha, n, floor, W_new, scratch):
     """One RRLSA step (eq. 5) with interlocked Gram-Schmidt on the first ``n`` units.
 
-    The arithmetic of :func:`ngpca.online.rrlsa_step` in unit-last layout: ``Wt``
+    The arithmetic of :func:`ngpca._kernels.reference.rrlsa_step` in unit-last layout: ``Wt``
     (q, d, m) the old eigenvectors, ``L`` (q, m) the eigenvalues (updated in place), ``xi``
     (d, m) the deviations from the old centres, deflated in place into the patterns
     ``x^(l)``, ``y`` (q, m) ``= W^T xi``, ``alpha`` (m,). The new eigenvectors, sorted by

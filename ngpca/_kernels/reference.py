@@ -3,7 +3,7 @@
 This is the plain numpy reference: one training pattern at a time, every unit updated by
 eq. 1 (centres), eq. 5 (one RRLSA step with interlocked Gram-Schmidt, Moeller 2002) and
 eq. 4 (residual variance), ranked by eq. 6 (or eq. 2). The compiled kernel in
-:mod:`ngpca._online_kernel` runs the same steps and is tested against this module step by
+:mod:`ngpca._kernels.generic` runs the same steps and is tested against this module step by
 step.
 
 The unit state is four arrays, updated in place:
@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .potentials import quadratic_terms, sigma2_from_residual, volume_normalised_distance
+from ..potentials import quadratic_terms, sigma2_from_residual, volume_normalised_distance
 
 RANKINGS = ("volume", "potential")
 

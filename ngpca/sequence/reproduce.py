@@ -72,7 +72,7 @@ class Reproducer:
     ``support``, a point whose squared Mahalanobis distance to the winner (over the known
     coordinates, eq. 8 less the unit's log term) exceeds the chi-square quantile
     ``support`` is completed as if it lay on that contour, pulled straight towards the
-    unit's centre (:func:`ngpca._kernel.pull_in`): the model predicts no farther than
+    unit's centre (:func:`ngpca._kernels.recall.pull_in`): the model predicts no farther than
     its data reach, and a far start comes to the path in a step or two. Inside the
     contour, where every on-path step lies, the completion is eq. 15's.
 
@@ -129,11 +129,11 @@ class Reproducer:
         self._durations, self._paces = _timing(meta, len(model.centers_), self.reverse)
         self.min_step = MIN_STEP * (meta.spacing or 0.0)
         self.max_step = MAX_STEP * (meta.spacing or 0.0)
-        from .. import _kernel  # compiled on first use: importing ngpca stays light
+        from .._kernels import recall, rollout  # compiled on first use: ngpca imports light
 
-        self._complete_gated = _kernel.complete_gated
-        self._rollout_steps = _kernel.rollout_steps
-        self._pull_in = _kernel.pull_in
+        self._complete_gated = rollout.complete_gated
+        self._rollout_steps = rollout.rollout_steps
+        self._pull_in = recall.pull_in
         self.reset(x0)
 
     def reset(self, x0) -> None:
@@ -149,7 +149,7 @@ class Reproducer:
         (eq. 15).
 
         One compiled pass over the units computes both completions of the memory test
-        (:func:`ngpca._kernel.complete_gated`); the result is :meth:`predict_reference`'s.
+        (:func:`ngpca._kernels.rollout.complete_gated`); the result is :meth:`predict_reference`'s.
         """
         if self.window > 2:
             z, winner = self._complete_gated(
@@ -168,7 +168,7 @@ class Reproducer:
 
     def run(self, n_steps: int, factors: np.ndarray | None = None):
         """``n_steps`` of :meth:`predict`, the identity plant and :meth:`observe`, in one
-        compiled loop (:func:`ngpca._kernel.rollout_steps`); the result is theirs.
+        compiled loop (:func:`ngpca._kernels.rollout.rollout_steps`); the result is theirs.
 
         Parameters
         ----------

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ngpca import online
+from ngpca._kernels import reference
 
 
 def anisotropic_patterns(rng, n: int, d: int) -> np.ndarray:
@@ -16,4 +16,4 @@ def anisotropic_patterns(rng, n: int, d: int) -> np.ndarray:
 def schedules(n_steps: int, eps=(0.5, 0.001), rho=(2.0, 0.01)):
     """Per-step eps and rho of eq. 1, as the estimator builds them."""
     t = np.arange(n_steps)
-    return online.Schedule(*eps, n_steps)(t), online.Schedule(*rho, n_steps)(t)
+    return reference.Schedule(*eps, n_steps)(t), reference.Schedule(*rho, n_steps)(t)

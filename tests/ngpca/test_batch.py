@@ -12,7 +12,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose, assert_array_equal
 
-from ngpca import NGPCA, batch, online
+from ngpca import NGPCA, batch
+from ngpca._kernels import reference
 from ngpca.batch import epoch_moments, fit_batch, rank_weights, reference_moments
 from ngpca.model import normalised
 from ngpca.potentials import potential, volume_normalised_distance
@@ -90,7 +91,7 @@ def test_a_unit_without_weight_keeps_its_state():
     """rho = 0.01 and a unit far from all data: its weights exp(-r / rho) underflow to 0."""
     X, _ = planted_clusters(n=200)
     model = NGPCA(n_units=10, n_components=2, solver="batch", n_epochs=3, rho=(0.01, 0.01))
-    state = online.initial_units(X, 10, 2, np.random.default_rng(0))
+    state = reference.initial_units(X, 10, 2, np.random.default_rng(0))
     state[0][9] = 1e6
     before = [a[9].copy() for a in state]
     fit_batch(model, X, state, np.random.default_rng(0), None, floor=1e-9,
@@ -118,7 +119,7 @@ def test_rank_weights_follow_the_online_trainers_ranking(seed, m, d, q, n, rho):
     for ranking, dist in (("volume", volume_normalised_distance(xi, W, lam, sigma2)),
                           ("potential", potential(X, centers, W, lam, sigma2))):
         h, error = rank_weights(X, centers, W, lam, v_res, ranking, rho)
-        expected = np.exp(-np.array([online.ranks(row) for row in dist]) / rho)
+        expected = np.exp(-np.array([reference.ranks(row) for row in dist]) / rho)
         assert_allclose(h, expected, rtol=1e-12)
         winner = dist.argmin(axis=1)
         assert error == pytest.approx(residual[np.arange(n), winner].mean(), rel=1e-8,
@@ -210,13 +211,13 @@ def test_batch_fit_is_the_reference_fit_to_rounding(ranking):
     model = NGPCA(n_units=8, n_components=2, solver="batch", ranking=ranking, seed=2)
     fitted = model.fit(X)
     P, unit = normalised(X)  # as NGPCA.fit: the same start, floor and centring
-    state = online.initial_units(P, 8, 2, np.random.default_rng(2))
+    state = reference.initial_units(P, 8, 2, np.random.default_rng(2))
     floor = 1e-9 * float(P.var(axis=0).mean())
     offset = P.mean(axis=0)
     for rho in np.geomspace(*model.rho, model.n_epochs):
         h, _ = rank_weights(P - offset, state[0] - offset, *state[1:], ranking, rho)
         batch._update_units(reference_moments(P - offset, h), offset, state, floor)
-    centers, W, lam, sigma2 = online.fitted_arrays(state, floor)
+    centers, W, lam, sigma2 = reference.fitted_arrays(state, floor)
     assert_allclose(fitted.centers_, centers * unit, rtol=0, atol=1e-12 * unit)
     assert_allclose(fitted.eigenvalues_, lam * unit**2, rtol=1e-9)
     assert_allclose(fitted.sigma2_, sigma2 * unit**2, rtol=1e-9)

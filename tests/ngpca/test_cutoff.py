@@ -1,4 +1,4 @@
-"""The cut-off of the compiled online kernel (ngpca._online_kernel) against the untruncated step.
+"""The cut-off of the compiled online kernel (ngpca._kernels.generic) against the untruncated step.
 
 A unit whose rank weight lies below its cut-off level is not updated. The untruncated step
 leaves its centre and residual variance unchanged too (checked bit for bit) and only
@@ -16,7 +16,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_array_equal
 
-from ngpca import _online_kernel, online
+from ngpca._kernels import generic, reference
 from tests.helpers.patterns import anisotropic_patterns, schedules
 
 ULPS = 4  # the untruncated re-normalisation moves an eigenvalue by up to about 3 ulps
@@ -35,9 +35,9 @@ def compare_steps(P, state, order, eps_t, rho_t, floor, ranking):
     for k in range(len(order)):
         step = (P, order[k : k + 1], eps_t[k : k + 1], rho_t[k : k + 1])
         cut = [a.copy() for a in state]
-        _online_kernel.online_steps(*step, *cut, floor, ranking, cutoff=True)
+        generic.online_steps(*step, *cut, floor, ranking, cutoff=True)
         before = [a.copy() for a in state]
-        _online_kernel.online_steps(*step, *state, floor, ranking, cutoff=False)
+        generic.online_steps(*step, *state, floor, ranking, cutoff=False)
         centers, W, lam, v_res = cut
         assert_array_equal(centers, state[0])
         assert_array_equal(v_res, state[3])
@@ -50,11 +50,11 @@ def compare_steps(P, state, order, eps_t, rho_t, floor, ranking):
     return skipping
 
 
-@pytest.mark.parametrize("ranking", online.RANKINGS)
+@pytest.mark.parametrize("ranking", reference.RANKINGS)
 def test_cutoff_step_equals_the_untruncated_step_over_a_schedule(ranking):
     rng = np.random.default_rng(11)
     P = anisotropic_patterns(rng, 400, 6)
-    state = online.initial_units(P, 40, 2, rng)
+    state = reference.initial_units(P, 40, 2, rng)
     order = rng.integers(0, len(P), 1500)
     eps_t, rho_t = schedules(1500)
     skipping = compare_steps(P, state, order, eps_t, rho_t, 1e-9, ranking)
@@ -63,12 +63,12 @@ def test_cutoff_step_equals_the_untruncated_step_over_a_schedule(ranking):
 
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), m=st.integers(2, 60), d=st.integers(2, 8),
-       q=st.integers(1, 4), ranking=st.sampled_from(online.RANKINGS))
+       q=st.integers(1, 4), ranking=st.sampled_from(reference.RANKINGS))
 def test_cutoff_step_equals_the_untruncated_step(seed, m, d, q, ranking):
     q = min(q, d - 1)
     rng = np.random.default_rng(seed)
     P = anisotropic_patterns(rng, 100, d)
-    state = online.initial_units(P, m, q, rng)
+    state = reference.initial_units(P, m, q, rng)
     order = rng.integers(0, len(P), 200)
     eps_t, rho_t = schedules(200, rho=(float(rng.uniform(0.05, 3.0)), 0.01))
     compare_steps(P, state, order, eps_t, rho_t, 1e-9, ranking)
@@ -83,7 +83,7 @@ def test_select_gives_the_leading_ranks_of_a_stable_sort(seed, m, ties, fraction
     dist = rng.integers(0, 4, m).astype(float) if ties else rng.random(m)
     n = max(1, round(fraction * m))
     top, buffer = np.empty(m, np.int64), np.empty(m, np.int64)
-    _online_kernel._select(dist, n, top, buffer, np.empty(2 * m))
+    generic._select(dist, n, top, buffer, np.empty(2 * m))
     assert_array_equal(top[:n], np.argsort(dist, kind="stable")[:n])
 
 
@@ -105,17 +105,17 @@ def test_unit_update_equals_the_block_update_bit_for_bit(seed, m, d, q, vanishin
     floor, v_floor = 1e-3, 1e-3 * (d - q)
     block = [a.copy() for a in (C, Wt, L, v_res)]
     scratch, W_new = np.empty((3 * d + 2, m)), np.empty((q, d, m))
-    _online_kernel._update(*block, xi.copy(), y, residual, alpha, m, floor, v_floor, W_new,
+    generic._update(*block, xi.copy(), y, residual, alpha, m, floor, v_floor, W_new,
                            scratch)
     block[1] = W_new  # the block update writes the new eigenvectors there
     units = [a.copy() for a in (C, Wt, L, v_res)]
     for j in range(m):
-        _online_kernel._update_unit(j, *units, xi, y, residual, alpha[j], floor, v_floor,
+        generic._update_unit(j, *units, xi, y, residual, alpha[j], floor, v_floor,
                                     np.empty((q, d, m)), np.empty((3 * d + 2, m)))
     for got, want in zip(units, block, strict=True):
         assert_array_equal(got, want)
     cache_block, cache_units = np.empty((5 + q, m)), np.empty((5 + q, m))
-    _online_kernel._refresh(*block, v_floor, cache_block, m)
+    generic._refresh(*block, v_floor, cache_block, m)
     for j in range(m):
-        _online_kernel._refresh_unit(j, *block, v_floor, cache_units)
+        generic._refresh_unit(j, *block, v_floor, cache_units)
     assert_array_equal(cache_units, cache_block)

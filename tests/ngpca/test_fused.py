@@ -1,9 +1,9 @@
-"""The fused training loops (ngpca._online_fused) against the generic kernel, every shape.
+"""The fused training loops (ngpca._kernels.fused.driver) against the generic kernel, every shape.
 
-For each shape of ``ngpca._fused_codegen.SHAPES`` both loops run the same steps; the fused
+For each shape of ``ngpca._kernels.fused.codegen.SHAPES`` both loops run the same steps; the fused
 loop must give the generic loop's state and error bit for bit, on every path of a step
 (every unit updated, a gathered block of units, units one by one) and where RRLSA loses a
-direction. The generated kernels must be what ``ngpca._fused_codegen`` generates.
+direction. The generated kernels must be what ``ngpca._kernels.fused.codegen`` generates.
 """
 
 from __future__ import annotations
@@ -14,12 +14,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_array_equal
 
-from ngpca import _fused_codegen, _online_fused, _online_kernel, online
-from ngpca.online import RANKINGS
+from ngpca._kernels import generic as generic_loop
+from ngpca._kernels import reference
+from ngpca._kernels.fused import codegen, driver
+from ngpca._kernels.reference import RANKINGS
 from tests.helpers.patterns import anisotropic_patterns, schedules
 
-SHAPES = _fused_codegen.SHAPES
-RANKED = _fused_codegen.RANKED_SHAPES
+SHAPES = codegen.SHAPES
+RANKED = codegen.RANKED_SHAPES
 
 
 def assert_same_steps(P, state, order, eps_t, rho_t, floor, ranking, cutoff=True,
@@ -30,8 +32,8 @@ def assert_same_steps(P, state, order, eps_t, rho_t, floor, ranking, cutoff=True
     fused = [a.copy() for a in state]
     args = (P, order, eps_t, rho_t)
     code = RANKINGS.index(ranking)
-    error = _online_kernel._online_steps(*args, *generic, floor, code, cutoff, rank_floor)
-    fused_steps = getattr(_online_fused.fused_loop(*state[1].shape[1:]), loop)
+    error = generic_loop._online_steps(*args, *generic, floor, code, cutoff, rank_floor)
+    fused_steps = getattr(driver.fused_loop(*state[1].shape[1:]), loop)
     error_fused = fused_steps(*args, *fused, floor, code, cutoff, rank_floor)
     assert error_fused == error
     for got, want in zip(fused, generic, strict=True):
@@ -41,23 +43,23 @@ def assert_same_steps(P, state, order, eps_t, rho_t, floor, ranking, cutoff=True
 @pytest.mark.parametrize(("shape", "updates"), [(s, True) for s in SHAPES]
                          + [(s, False) for s in RANKED])
 def test_generated_kernels_are_up_to_date(shape, updates):
-    assert (_fused_codegen.module_path(*shape).read_text()
-            == _fused_codegen.module_source(*shape, updates=updates))
+    assert (codegen.module_path(*shape).read_text()
+            == codegen.module_source(*shape, updates=updates))
 
 
 def test_every_generated_module_is_a_shape():
-    generated = sorted(_fused_codegen.module_path(6, 2).parent.glob("_online_fused_d*q*.py"))
-    assert generated == sorted(_fused_codegen.module_path(*shape) for shape in SHAPES + RANKED)
+    generated = sorted(codegen.module_path(6, 2).parent.glob("d*q*.py"))
+    assert generated == sorted(codegen.module_path(*shape) for shape in SHAPES + RANKED)
 
 
 def test_the_entry_point_runs_the_distance_pass_of_a_ranked_shape(monkeypatch):
     called = []
-    monkeypatch.setattr(_online_kernel, "_online_steps", lambda *a: called.append(a) or 0.0)
+    monkeypatch.setattr(generic_loop, "_online_steps", lambda *a: called.append(a) or 0.0)
     rng = np.random.default_rng(0)
     for (d, q), generic in ((RANKED[0], False), ((RANKED[0][0], RANKED[0][1] - 1), True)):
         P = anisotropic_patterns(rng, 30, d)
-        state = online.initial_units(P, 5, q, rng)
-        _online_fused.online_steps(P, np.array([0]), np.array([0.1]), np.array([1.0]),
+        state = reference.initial_units(P, 5, q, rng)
+        driver.online_steps(P, np.array([0]), np.array([0.1]), np.array([1.0]),
                                    *state, 1e-9, "volume")
         assert len(called) == generic
 
@@ -66,15 +68,30 @@ def test_the_entry_point_runs_the_distance_pass_of_a_ranked_shape(monkeypatch):
 def test_the_entry_point_runs_the_fused_loop(shape, monkeypatch):
     """``online_steps`` takes the fused loop for a generated shape, the generic one else."""
     called = []
-    monkeypatch.setattr(_online_kernel, "_online_steps", lambda *a: called.append(a) or 0.0)
+    monkeypatch.setattr(generic_loop, "_online_steps", lambda *a: called.append(a) or 0.0)
     rng = np.random.default_rng(0)
     d, q = shape
     for shape_run, fused in (((d, q), True), ((d + 1, q), False)):
         P = anisotropic_patterns(rng, 30, shape_run[0])
-        state = online.initial_units(P, 5, shape_run[1], rng)
-        _online_fused.online_steps(P, np.array([0]), np.array([0.1]), np.array([1.0]),
-                                   *state, 1e-9, "volume")
+        state = reference.initial_units(P, 5, shape_run[1], rng)
+        driver.online_steps(P, np.array([0]), np.array([0.1]), np.array([1.0]),
+                            *state, 1e-9, "volume")
         assert len(called) == (0 if fused else 1)
+
+
+def test_a_shape_without_generated_kernels_is_logged_once_by_name(monkeypatch, caplog):
+    monkeypatch.setattr(generic_loop, "_online_steps", lambda *a: 0.0)
+    monkeypatch.setattr(driver, "_GENERIC_SHAPES", set())
+    rng = np.random.default_rng(0)
+    caplog.set_level("INFO", logger=driver.__name__)
+    for d, q in ((18, 2), (18, 2), (6, 2), (5, 1), (18, 2)):
+        P = anisotropic_patterns(rng, 30, d)
+        state = reference.initial_units(P, 5, q, rng)
+        driver.online_steps(P, np.array([0]), np.array([0.1]), np.array([1.0]), *state, 1e-9,
+                            "volume")
+    messages = [record.getMessage() for record in caplog.records]
+    assert [m.split(" (")[0] for m in messages] == ["no generated kernels for d = 18, q = 2",
+                                                    "no generated kernels for d = 5, q = 1"]
 
 
 @pytest.mark.parametrize("m", [1, 3, 20, 37])
@@ -85,7 +102,7 @@ def test_fused_equals_generic_over_a_full_schedule(shape, m, ranking, cutoff, ra
     d, q = shape
     rng = np.random.default_rng(m)
     P = anisotropic_patterns(rng, 300, d)
-    state = online.initial_units(P, m, q, rng)
+    state = reference.initial_units(P, m, q, rng)
     order = rng.integers(0, len(P), 3000)
     eps_t, rho_t = schedules(3000)
     assert_same_steps(P, state, order, eps_t, rho_t, 1e-9, ranking, cutoff, rank_floor)
@@ -99,7 +116,7 @@ def test_ranked_equals_generic_over_a_full_schedule(shape, m, ranking, cutoff, r
     d, q = shape
     rng = np.random.default_rng(m)
     P = anisotropic_patterns(rng, 500, d)
-    state = online.initial_units(P, m, q, rng)
+    state = reference.initial_units(P, m, q, rng)
     order = rng.integers(0, len(P), 3000)
     eps_t, rho_t = schedules(3000, rho=(0.5, 0.01))
     assert_same_steps(P, state, order, eps_t, rho_t, 1e-9, ranking, cutoff, rank_floor,
@@ -113,7 +130,7 @@ def test_ranked_equals_generic_on_random_runs(seed, m, n_steps, ranking):
     d, q = RANKED[0]
     rng = np.random.default_rng(seed)
     P = anisotropic_patterns(rng, 100, d)
-    state = online.initial_units(P, m, q, rng)
+    state = reference.initial_units(P, m, q, rng)
     order = rng.integers(0, len(P), n_steps)
     eps_t = rng.uniform(0.0, 0.6, n_steps)
     rho_t = np.exp(rng.uniform(np.log(0.01), np.log(20.0), n_steps))
@@ -127,7 +144,7 @@ def test_fused_equals_generic_on_random_runs(seed, shape, m, n_steps, ranking):
     d, q = shape
     rng = np.random.default_rng(seed)
     P = anisotropic_patterns(rng, 100, d)
-    state = online.initial_units(P, m, q, rng)
+    state = reference.initial_units(P, m, q, rng)
     order = rng.integers(0, len(P), n_steps)
     eps_t = rng.uniform(0.0, 0.6, n_steps)
     rho_t = np.exp(rng.uniform(np.log(0.01), np.log(20.0), n_steps))
@@ -142,7 +159,7 @@ def test_fused_redoes_a_unit_that_lost_a_direction(shape, rho):
     d, q = shape
     rng = np.random.default_rng(6)
     P = anisotropic_patterns(rng, 60, d)
-    state = online.initial_units(P, 20, q, rng)
+    state = reference.initial_units(P, 20, q, rng)
     state[0][0] = P[0]
     assert_same_steps(P, state, np.array([0, 1, 0]), np.ones(3), np.full(3, rho), 1e-6,
                       "volume")

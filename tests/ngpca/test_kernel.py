@@ -1,8 +1,9 @@
-"""The compiled kernels (ngpca._online_kernel, ngpca._kernel) against the numpy references.
+"""The compiled kernels (ngpca._kernels.generic, ngpca._kernels.recall) against the numpy
+references.
 
-Training: ``_online_fused.online_steps`` (the generic kernel, or the fused loop for the
-shapes of ``_fused_codegen.SHAPES``; with and without the cut-off) and
-``online.online_steps`` run the same random pattern sequence in chunks and must agree on all
+Training: ``driver.online_steps`` (the generic kernel, or the fused loop for the
+shapes of ``codegen.SHAPES``; with and without the cut-off) and
+``reference.online_steps`` run the same random pattern sequence in chunks and must agree on all
 four state arrays after every chunk.
 Recall: the compiled ``complete_one`` and ``complete`` of ``ConstrainedRecall`` against
 ``complete_reference`` on random models.
@@ -19,7 +20,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose, assert_array_equal
 
-from ngpca import _online_fused, online
+from ngpca._kernels import reference
+from ngpca._kernels.fused import driver
 from ngpca.recall import ConstrainedRecall, mask_constraint
 from tests.helpers.patterns import anisotropic_patterns, schedules
 
@@ -36,16 +38,16 @@ def assert_close(actual, desired):
 
 def run_both(P, state, order, eps_t, rho_t, chunks, floor, ranking, cutoff=True, rank_floor=0.0):
     """Run reference and kernel on copies of ``state`` chunk by chunk, comparing as they go."""
-    reference = [a.copy() for a in state]
+    expected = [a.copy() for a in state]
     compiled = [a.copy() for a in state]
     bounds = np.cumsum([0, *chunks])
     for start, stop in zip(bounds[:-1], bounds[1:], strict=True):
         args = (P, order[start:stop], eps_t[start:stop], rho_t[start:stop])
-        error_ref = online.online_steps(*args, *reference, floor, ranking, rank_floor)
-        error = _online_fused.online_steps(*args, *compiled, floor, ranking, cutoff=cutoff,
-                                           rank_floor=rank_floor)
+        error_ref = reference.online_steps(*args, *expected, floor, ranking, rank_floor)
+        error = driver.online_steps(*args, *compiled, floor, ranking, cutoff=cutoff,
+                                    rank_floor=rank_floor)
         assert error == pytest.approx(error_ref, rel=RTOL, abs=1e-300)
-        for got, want in zip(compiled, reference, strict=True):
+        for got, want in zip(compiled, expected, strict=True):
             assert_close(got, want)
     return compiled
 
@@ -56,14 +58,14 @@ def run_both(P, state, order, eps_t, rho_t, chunks, floor, ranking, cutoff=True,
     m=st.integers(1, 12),
     d=st.integers(2, 7),
     q=st.integers(1, 3),
-    ranking=st.sampled_from(online.RANKINGS),
+    ranking=st.sampled_from(reference.RANKINGS),
     chunks=st.lists(st.integers(1, 150), min_size=1, max_size=4),
 )
 def test_kernel_equals_reference_chunk_by_chunk(seed, m, d, q, ranking, chunks):
     q = min(q, d - 1)
     rng = np.random.default_rng(seed)
     P = anisotropic_patterns(rng, 80, d)
-    state = online.initial_units(P, m, q, rng)
+    state = reference.initial_units(P, m, q, rng)
     n_steps = sum(chunks)
     order = rng.integers(0, len(P), n_steps)
     eps_t, rho_t = schedules(n_steps)
@@ -71,31 +73,31 @@ def test_kernel_equals_reference_chunk_by_chunk(seed, m, d, q, ranking, chunks):
 
 
 @pytest.mark.parametrize("cutoff", [True, False])
-@pytest.mark.parametrize("ranking", online.RANKINGS)
+@pytest.mark.parametrize("ranking", reference.RANKINGS)
 @pytest.mark.parametrize("q", [1, 2, 3])
 def test_kernel_equals_reference_over_a_full_schedule(ranking, q, cutoff):
     rng = np.random.default_rng(q)
     P = anisotropic_patterns(rng, 500, 6)
-    state = online.initial_units(P, 20, q, rng)
+    state = reference.initial_units(P, 20, q, rng)
     order = rng.integers(0, len(P), 3000)
     eps_t, rho_t = schedules(3000)
     run_both(P, state, order, eps_t, rho_t, [1, 7, 92, 900, 2000], 1e-9, ranking, cutoff)
 
 
 @pytest.mark.parametrize("cutoff", [True, False])
-@pytest.mark.parametrize("ranking", online.RANKINGS)
+@pytest.mark.parametrize("ranking", reference.RANKINGS)
 @pytest.mark.parametrize("shape", [(6, 2), (10, 7)])  # the fused loop, the generic one
 def test_a_rank_floor_truncates_the_kernel_as_the_reference(shape, ranking, cutoff):
     d, q = shape
     rng = np.random.default_rng(d)
     P = anisotropic_patterns(rng, 500, d)
-    state = online.initial_units(P, 20, q, rng)
+    state = reference.initial_units(P, 20, q, rng)
     order = rng.integers(0, len(P), 3000)
     eps_t, rho_t = schedules(3000)
     truncated = run_both(P, state, order, eps_t, rho_t, [1, 99, 2900], 1e-9, ranking, cutoff,
                          rank_floor=1e-3)
     whole = [a.copy() for a in state]
-    _online_fused.online_steps(P, order, eps_t, rho_t, *whole, 1e-9, ranking)
+    driver.online_steps(P, order, eps_t, rho_t, *whole, 1e-9, ranking)
     # the floor leaves out updates the untruncated step makes (early, rho = 2: ranks 14-19)
     assert np.abs(truncated[0] - whole[0]).max() > 1e-6
 
@@ -103,7 +105,7 @@ def test_a_rank_floor_truncates_the_kernel_as_the_reference(shape, ranking, cuto
 def test_equal_distances_are_ranked_by_unit_index():
     rng = np.random.default_rng(3)
     P = anisotropic_patterns(rng, 50, 4)
-    centers, W, lam, v_res = online.initial_units(P, 5, 2, rng)
+    centers, W, lam, v_res = reference.initial_units(P, 5, 2, rng)
     for a in (centers, W, lam, v_res):
         a[1] = a[0]  # units 0 and 1 tie on every pattern of the first step
     order = rng.integers(0, len(P), 200)
@@ -115,7 +117,7 @@ def test_vanishing_candidate_keeps_the_old_direction():
     """eps = 1 and a pattern on a centre: unit 0's RRLSA candidate w~ is exactly 0."""
     rng = np.random.default_rng(4)
     P = anisotropic_patterns(rng, 30, 5)
-    state = online.initial_units(P, 4, 2, rng)
+    state = reference.initial_units(P, 4, 2, rng)
     state[0][0] = P[0]
     W0 = state[1][0].copy()
     floor = 1e-6
@@ -129,17 +131,17 @@ def test_vanishing_candidate_keeps_the_old_direction():
 def test_kernel_rejects_an_unknown_ranking():
     rng = np.random.default_rng(5)
     P = anisotropic_patterns(rng, 10, 3)
-    state = online.initial_units(P, 3, 1, rng)
+    state = reference.initial_units(P, 3, 1, rng)
     with pytest.raises(ValueError, match="ranking"):
-        _online_fused.online_steps(P, np.array([0]), np.array([0.1]), np.array([1.0]), *state,
+        driver.online_steps(P, np.array([0]), np.array([0.1]), np.array([1.0]), *state,
                                    1e-9, "euclidean")
 
 
 def test_importing_ngpca_compiles_nothing():
     code = (
-        "import ngpca, ngpca.recall, ngpca._kernel as k, ngpca._online_kernel as o\n"
-        "import ngpca._online_fused as f, ngpca._online_fused_d6q2 as g\n"
-        "import ngpca._online_fused_d12q2 as h, ngpca.sequence._tracking as t\n"
+        "import ngpca, ngpca.recall, ngpca._kernels.recall as k, ngpca._kernels.generic as o\n"
+        "import ngpca._kernels.fused.driver as f, ngpca._kernels.fused._generated.d6q2 as g\n"
+        "import ngpca._kernels.fused._generated.d12q2 as h, ngpca.sequence._tracking as t\n"
         "from numba.core.registry import CPUDispatcher\n"
         "jitted = [j for m in (k, o, f, g, h, t) for j in vars(m).values()\n"
         "          if isinstance(j, CPUDispatcher)]\n"

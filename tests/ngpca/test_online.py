@@ -7,7 +7,7 @@ import pytest
 from numpy.testing import assert_array_equal
 
 from ngpca import NGPCA
-from ngpca.online import distinct_rows, initial_units, rrlsa_step
+from ngpca._kernels.reference import distinct_rows, initial_units, rrlsa_step
 
 RNG = np.random.default_rng(42)
 EIGVALS = np.array([4.0, 1.5, 0.12, 0.10, 0.08])

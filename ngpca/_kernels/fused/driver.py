@@ -1,34 +1,35 @@
-"""The online training of :mod:`ngpca._online_kernel`, fused and unrolled for a few shapes.
+"""The online training of :mod:`ngpca._kernels.generic`, fused and unrolled for a few shapes.
 
 :func:`online_steps`, the compiled training the estimator calls, runs this loop where the
-units have one of the shapes of :data:`ngpca._fused_codegen.SHAPES` (d = 6, q = 2: pairs of
-3-D points; d = 12, q = 2: the windows of 4 points of :func:`ngpca.sequence.fit_sequence`)
-and the generic loop of :mod:`ngpca._online_kernel` otherwise; the result is bit for bit
-that of the generic loop (``tests/test_fused.py``). The generic loop makes a dozen passes
-over the units a step, each with its own short inner loop and temporaries; here a step
-makes two: one for the distances (``deviations`` of the shape's generated module, e.g.
-:mod:`ngpca._online_fused_d6q2`) and one that applies eq. 1, 5 and 4 and recomputes the
-cached terms (``update_blocks``), each unit's entries held in local variables in between.
-Those two are generated source (:mod:`ngpca._fused_codegen`), unrolled over d and q so that
-LLVM vectorises them over the units.
+units have one of the shapes of :data:`ngpca._kernels.fused.codegen.SHAPES` (d = 6, q = 2:
+pairs of 3-D points; d = 12, q = 2: the windows of 4 points of
+:func:`ngpca.sequence.fit_sequence`) and the generic loop of :mod:`ngpca._kernels.generic`
+otherwise (logged once per shape); the result is bit for bit that of the generic loop
+(``tests/ngpca/test_fused.py``). The generic loop makes a dozen passes over the units a step,
+each with its own short inner loop and temporaries; here a step makes two: one for the
+distances (``deviations`` of the shape's generated module, e.g.
+:mod:`ngpca._kernels.fused._generated.d6q2`) and one that applies eq. 1, 5 and 4 and
+recomputes the cached terms (``update_blocks``), each unit's entries held in local variables
+in between. Those two are generated source (:mod:`ngpca._kernels.fused.codegen`), unrolled
+over d and q so that LLVM vectorises them over the units.
 
 Layout: one flat array ``A`` of blocks of ``LANES`` units. Entry ``r`` (a row index of
-:class:`ngpca._fused_codegen.Rows`: centre, eigenvectors, eigenvalues, ``v_res``, the
-cached terms of :func:`ngpca._online_kernel._refresh`, then this step's ``y``, residual,
+:class:`ngpca._kernels.fused.codegen.Rows`: centre, eigenvectors, eigenvalues, ``v_res``, the
+cached terms of :func:`ngpca._kernels.generic._refresh`, then this step's ``y``, residual,
 ``xi^T xi``, distance, learning rate and lost flag) of unit ``j`` lies at
 ``_offset(j) + r * LANES``. Within a block the offsets of different entries differ by
 constants, so LLVM proves the block's lanes independent without run-time checks. The
 lanes past the last unit (``m`` rounded up to whole blocks) hold copies of it with
 learning rate 0 and are never ranked.
 
-A step ranks the units as the generic loop does (:func:`ngpca._online_kernel._select`)
+A step ranks the units as the generic loop does (:func:`ngpca._kernels.generic._select`)
 and then updates every unit in place, or gathers the ``n`` it updates into the blocks of
 a second array, updates those and writes them back, or (fewer than ``_SCALAR``) updates
 them one by one with the same code. The logarithm and exponential of the log volume, which
 LLVM cannot vectorise, run afterwards in a scalar loop.
 
-For the shapes of :data:`ngpca._fused_codegen.RANKED_SHAPES` (d = 10, q = 7: the learned
-kinematics) only the distance pass is generated, and :func:`_ranked_steps` runs it over a
+For the shapes of :data:`ngpca._kernels.fused.codegen.RANKED_SHAPES` (d = 10, q = 7: the
+learned kinematics) only the distance pass is generated, and :func:`_ranked_steps` runs it over a
 blocked copy of the state beside the generic loop's updates, packing the units it updated
 back into the copy: the same result again, bit for bit.
 
@@ -41,16 +42,15 @@ from __future__ import annotations
 
 import hashlib
 import importlib
+import logging
 import types
 from pathlib import Path
 
 import numpy as np
 from numba import njit
 
-from . import _fused_codegen, _online_kernel
-from . import _online_fused_d6q2 as kernels
-from ._fused_codegen import LANES
-from ._online_kernel import (
+from .. import generic
+from ..generic import (
     _VOLUME,
     _arguments,
     _cutoff_bound,
@@ -65,6 +65,9 @@ from ._online_kernel import (
     _update_unit,
     _update_work,
 )
+from . import codegen
+from ._generated import d6q2 as kernels
+from .codegen import LANES
 
 # The templates read the generated ``kernels`` and the sizes of one shape as globals:
 # these are d = 6, q = 2's; each shape's compiled copies have that shape's (see _driver).
@@ -74,21 +77,28 @@ STATE = kernels.CACHE + 5 + Q  # the rows a unit keeps from step to step: state 
 _SCALAR = 4  # fewer updated units go one by one (update_one), more as blocks
 _TEMPLATES: dict[str, dict] = {}  # the functions compiled per shape: name -> numba options
 _DRIVERS: dict[tuple[int, int], types.SimpleNamespace] = {}  # (d, q) -> compiled functions
+_GENERIC_SHAPES: set[tuple[int, int]] = set()  # the shapes whose fallback was logged
+_LOG = logging.getLogger(__name__)
 
 
 def online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor: float, ranking: str,
                  cutoff: bool = True, rank_floor: float = 0.0):
-    """:func:`ngpca._online_kernel.online_steps` (the same parameters and result), by the
+    """:func:`ngpca._kernels.generic.online_steps` (the same parameters and result), by the
     fused loop where ``W`` has the shape (m, d, q) of a generated module (or the generic
     updates beside its distance pass, :func:`_ranked_steps`)."""
     arguments = _arguments(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking,
                            cutoff, rank_floor)
     d, q = W.shape[1:]
-    if (d, q) in _fused_codegen.SHAPES:
+    if (d, q) in codegen.SHAPES:
         return fused_loop(d, q)._online_steps(*arguments)
-    if (d, q) in _fused_codegen.RANKED_SHAPES:
+    if (d, q) in codegen.RANKED_SHAPES:
         return fused_loop(d, q)._ranked_steps(*arguments)
-    return _online_kernel._online_steps(*arguments)
+    if (d, q) not in _GENERIC_SHAPES:
+        _GENERIC_SHAPES.add((d, q))
+        _LOG.info("no generated kernels for d = %d, q = %d (ngpca._kernels.fused.codegen."
+                  "GENERATED): training runs the generic compiled loop, the same result bit for "
+                  "bit, more slowly", d, q)
+    return generic._online_steps(*arguments)
 
 
 def fused_loop(d: int, q: int) -> types.SimpleNamespace:
@@ -96,13 +106,13 @@ def fused_loop(d: int, q: int) -> types.SimpleNamespace:
 
     Built on the first call for a shape and kept; compiled (or loaded from numba's cache)
     on their first call. ``_online_steps`` among them is
-    :func:`ngpca._online_kernel._online_steps` for that shape (the same arguments), and so
+    :func:`ngpca._kernels.generic._online_steps` for that shape (the same arguments), and so
     is ``_ranked_steps``, the only one a shape of
-    :data:`~ngpca._fused_codegen.RANKED_SHAPES` has the kernels for.
+    :data:`~ngpca._kernels.fused.codegen.RANKED_SHAPES` has the kernels for.
     """
     if (d, q) not in _DRIVERS:
-        name = _fused_codegen.module_path(d, q).stem
-        _DRIVERS[d, q] = _driver(importlib.import_module(f".{name}", __package__))
+        name = codegen.module_path(d, q).stem
+        _DRIVERS[d, q] = _driver(importlib.import_module(f"._generated.{name}", __package__))
     return _DRIVERS[d, q]
 
 
@@ -114,12 +124,12 @@ def _driver(kernels: types.ModuleType) -> types.SimpleNamespace:
     them in as constants. The copies' names carry the shape (``_online_steps_d12q2``), which
     keeps the shapes apart in numba's on-disk cache (a cache file is named by the function's
     name), and a digest of the sources they compile in, the generated module's and
-    :mod:`ngpca._online_kernel`'s: numba renews a cached function when the file that
+    :mod:`ngpca._kernels.generic`'s: numba renews a cached function when the file that
     defines it changes, which for these copies is this file, and not when a function it
     calls changes, so a regenerated module or an edited kernel gets copies of another name
     instead of the stale ones.
     """
-    sources = (Path(kernels.__file__), Path(_online_kernel.__file__))
+    sources = (Path(kernels.__file__), Path(generic.__file__))
     digest = hashlib.sha1(b"".join(path.read_bytes() for path in sources)).hexdigest()[:10]
     namespace = dict(globals(), kernels=kernels, D=kernels.D, Q=kernels.Q,
                      BLOCK=kernels.COUNT * LANES, STATE=kernels.CACHE + 5 + kernels.Q)
@@ -151,7 +161,7 @@ def _offset(j):
 
 @_template()
 def _pack(C, Wt, L, v_res, cache, j, A, unit):
-    """Write unit ``j`` of the unit-last arrays (as in :mod:`ngpca._online_kernel`) and its
+    """Write unit ``j`` of the unit-last arrays (as in :mod:`ngpca._kernels.generic`) and its
     cached terms into lane ``unit`` of ``A``."""
     o = _offset(unit)
     for i in range(D):
@@ -183,7 +193,7 @@ def _unpack(A, unit, C, Wt, L, v_res, cache, j):
 @_template()
 def _log_volume(A, unit):
     """Turn the product left in cache row 0 by the update into the log volume and
-    ``V^(2/d)`` (rows 0 and 1), as :func:`ngpca._online_kernel._log_volume` does."""
+    ``V^(2/d)`` (rows 0 and 1), as :func:`ngpca._kernels.generic._log_volume` does."""
     o = _offset(unit)
     product = A[o + kernels.CACHE * LANES]
     if 1e-300 < product < 1e300:
@@ -200,7 +210,7 @@ def _log_volume(A, unit):
 @_template()
 def _redo_lost(x, A, unit, floor, v_floor, work):
     """Update lane ``unit``, which kept its state because RRLSA lost a direction, by the
-    scalar :func:`ngpca._online_kernel._update_unit` (``work``: its one-unit arrays)."""
+    scalar :func:`ngpca._kernels.generic._update_unit` (``work``: its one-unit arrays)."""
     C, Wt, L, v_res, cache, xi, y, residual, W_new, scratch = work
     _unpack(A, unit, C, Wt, L, v_res, cache, 0)
     o = _offset(unit)
@@ -232,7 +242,7 @@ def _finish(x, A, n, lost, floor, v_floor, work):
 
 @_template()
 def _cutoff_level(A, m):
-    """The cut-off level ``min_j B_j`` of :func:`ngpca._online_kernel._deviations`."""
+    """The cut-off level ``min_j B_j`` of :func:`ngpca._kernels.generic._deviations`."""
     centre, eigen, variance = np.inf, np.inf, np.inf
     for j in range(m):
         o = _offset(j)
@@ -245,7 +255,7 @@ def _cutoff_level(A, m):
 
 @_template()
 def _blocked_state(centers, W, lam, v_res, floor):
-    """The state in the unit-last arrays of :mod:`ngpca._online_kernel` (``C``, ``Wt``,
+    """The state in the unit-last arrays of :mod:`ngpca._kernels.generic` (``C``, ``Wt``,
     ``L``, ``v_res``) with its cache, and packed into the blocks of ``A`` (the lanes past
     the last unit copy it)."""
     m = W.shape[0]
@@ -276,7 +286,7 @@ def _rank(x, A, m, n_blocks, volume, cutoff, eps, rho, rank_floor, dist, alpha, 
 @_template()
 def _ranked_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking, cutoff,
                   rank_floor):
-    """:func:`ngpca._online_kernel._online_steps` with the distances of the generated pass
+    """:func:`ngpca._kernels.generic._online_steps` with the distances of the generated pass
     (``kernels.deviations`` over a blocked copy of the state) and the updates of the generic
     loop, for shapes whose generated updates take too long to compile (the same result)."""
     m = W.shape[0]
@@ -312,7 +322,7 @@ def _ranked_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking
 @_template()
 def _online_steps(P, order, eps_t, rho_t, centers, W, lam, v_res, floor, ranking, cutoff,
                   rank_floor):
-    """:func:`ngpca._online_kernel._online_steps` for units of shape (``D``, ``Q``) (the same
+    """:func:`ngpca._kernels.generic._online_steps` for units of shape (``D``, ``Q``) (the same
     arguments)."""
     m = W.shape[0]
     C, Wt, L, v, cache, A = _blocked_state(centers, W, lam, v_res, floor)
