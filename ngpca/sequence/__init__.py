@@ -8,7 +8,8 @@ forward or reversed from the same model (paper sections 3 and 5).
 * :mod:`~ngpca.sequence.sequence_model`: the learned motion set as one object and its file;
 * :mod:`~ngpca.sequence.metadata`: what a sequence model records about its training;
 * :mod:`~ngpca.sequence.loops`: where a demonstration closes its first loop;
-* :mod:`~ngpca.sequence.verify`: training that checks itself against its demonstrations;
+* :mod:`~ngpca.sequence.verify`: does a model reproduce its demonstrations, the right way?
+* :mod:`~ngpca.sequence.ladder`: the training policy: fit, verify, retry with other settings;
 * :mod:`~ngpca.sequence.carried`: snapshots of training, for a replay.
 """
 
@@ -24,6 +25,7 @@ from .fitting import (
     timed_paths,
     training_patterns,
 )
+from .ladder import fit_verified
 from .metadata import SequenceMetadata
 from .metrics import (
     E_TH,
@@ -52,7 +54,7 @@ from .sequence_model import (
     carried_snapshots,
     start_on,
 )
-from .verify import VerificationReport, fit_verified, verify
+from .verify import VerificationReport, verify
 
 __all__ = [
     "E_TH", "SAMPLE_PERIOD", "SEQUENCE_DEFAULTS", "SUPPORT", "Motion", "Plant", "Reproducer",

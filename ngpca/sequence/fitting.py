@@ -375,7 +375,7 @@ def fit_demonstrations(demos: Sequence, settings: SequenceSettings = SequenceSet
                        **params) -> SequenceModel:
     """Learn one model of one or several demonstrations, with their timing.
 
-    This is the bare fit; :func:`~ngpca.sequence.verify.fit_verified` (what the CLI and the
+    This is the bare fit; :func:`~ngpca.sequence.ladder.fit_verified` (what the CLI and the
     studio call) checks the result and retries on failure.
 
     Parameters

@@ -24,10 +24,10 @@ from ngpca.sequence import (
     verify,
 )
 from ngpca.sequence.fitting import fit_prepared, preprocessing_of, timed_paths
+from ngpca.sequence.ladder import LADDER
 from ngpca.sequence.loops import mean_loop
 from ngpca.sequence.verify import (
     APPROACH_STEPS,
-    LADDER,
     DirectionCheck,
     PathTrack,
     VerificationReport,
