@@ -36,7 +36,8 @@ from app.experiments.progress import slow_start_notice, stderr_progress
 from app.resources import SAMPLES, sample_path
 from ngpca import NGPCA
 from ngpca.export_c import write_header
-from ngpca.io import check_output, load_demo, save_demo
+from ngpca.files import check_output
+from ngpca.io import load_demo, save_demo
 from ngpca.preprocess import Preprocessing
 from ngpca.sequence import (
     SEQUENCE_DEFAULTS,
@@ -173,7 +174,7 @@ def add_completion_option(parser: argparse.ArgumentParser) -> None:
 
 
 def cmd_experiment(args) -> int:
-    from app.experiments.sweeps import run_experiment
+    from app.experiments.registry import run_experiment
 
     for path in run_experiment(args.name, args.demo, args.seed, args.out, args.quick,
                                arm=arm_spec(args), support=support(args)):

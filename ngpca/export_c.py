@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .io import atomic_write_bytes
+from .files import atomic_write_bytes
 from .model import NGPCA
 from .sequence import Reproducer, SequenceModel, as_sequence_model, step_constraint
 

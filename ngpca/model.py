@@ -21,7 +21,7 @@ from ._validation import (
     positive_int,
 )
 from .batch import fit_batch
-from .io import MODEL_ARRAYS, atomic_write_bytes, pack_model, read_file_bytes, unpack_model
+from .files import atomic_write_bytes
 from .limits import (
     MAX_COORDINATE,
     MAX_DIMENSION,
@@ -35,6 +35,7 @@ from .limits import (
     MIN_VARIANCE_RATIO,
     ORTHONORMAL_TOL,
 )
+from .model_file import MODEL_ARRAYS, pack_model, read_file_bytes, unpack_model
 from .potentials import potential as _potential
 from .recall import ConstrainedRecall, mask_constraint
 
@@ -436,9 +437,10 @@ class NGPCA:
 
     # -- files --------------------------------------------------------------------------
     def to_container(self) -> tuple[dict, dict[str, np.ndarray]]:
-        """The fitted estimator as the model container's parts (:func:`ngpca.io.pack_model`):
-        its JSON fields (parameters, steps run, variance floor) and its unit arrays. A
-        sequence model adds its metadata and optional arrays to them."""
+        """The fitted estimator as the model container's parts
+        (:func:`ngpca.model_file.pack_model`): its JSON fields (parameters, steps run,
+        variance floor) and its unit arrays. A sequence model adds its metadata and optional
+        arrays to them."""
         self._check_fitted()
         meta = {"params": self.get_params(), "n_iter_": int(self.n_iter_),
                 "variance_floor_": float(self.variance_floor_)}
@@ -447,7 +449,7 @@ class NGPCA:
     @classmethod
     def from_container(cls, meta: dict, arrays: dict[str, np.ndarray],
                        source: str = "model file") -> NGPCA:
-        """The estimator of an opened container (:func:`ngpca.io.unpack_model`).
+        """The estimator of an opened container (:func:`ngpca.model_file.unpack_model`).
 
         Raises
         ------
@@ -470,7 +472,8 @@ class NGPCA:
         return model
 
     def to_bytes(self) -> bytes:
-        """The fitted model as ``.npz`` bytes (no pickles; JSON metadata, :mod:`ngpca.io`)."""
+        """The fitted model as ``.npz`` bytes (no pickles; JSON metadata,
+        :mod:`ngpca.model_file`)."""
         meta, arrays = self.to_container()
         return pack_model({**meta, "metadata": {}}, arrays)
 

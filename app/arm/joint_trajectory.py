@@ -20,7 +20,7 @@ import numpy as np
 
 from app.arm.kinematics import MAX_JOINT_STEP, Arm
 from app.arm.plant import ReachAwarePlant
-from ngpca.io import atomic_write_bytes
+from ngpca.files import atomic_write_bytes
 from ngpca.sequence import SUPPORT, Reproducer, SequenceModel
 
 

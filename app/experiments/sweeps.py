@@ -1,10 +1,10 @@
 """The paper's experiments: far starts (Table 2, Fig. 9), feedback noise (Fig. 7) and the
 learned kinematics (the abstract, Hoffmann 2003).
 
-Importable (the browser app's Experiments panel calls :func:`ddr_sweep` and
-:func:`noise_sweep`) and from the command line, ``ngpca-studio experiment
-ddr|noise|kinematics`` or ``python -m app.experiments.sweeps ddr|noise|kinematics``, which call
-:func:`run_experiment`.
+The sweeps return rows (one dict per configuration); :mod:`app.experiments.reports` makes
+their tables, figures and CSV, and :mod:`app.experiments.registry` names the experiments
+that ``ngpca-studio experiment ddr|noise|kinematics`` runs. The browser app's Experiments
+panel calls :func:`ddr_sweep` and :func:`noise_sweep` itself.
 
 Where the arm is measured. Eq. 18 perturbs the *feedback* ``theta``: the arm itself goes to
 ``theta_hat``, i.e. to the commanded target (within the IK tolerance); only what the pattern
@@ -17,18 +17,9 @@ would count the luck of a noise draw landing in a 1 mm tube, not the model's con
 
 from __future__ import annotations
 
-import csv
-import io
-import sys
-import time
 from collections.abc import Sequence
-from pathlib import Path
 
 import numpy as np
-from matplotlib.axes import Axes
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
-from matplotlib.ticker import NullFormatter, ScalarFormatter
 
 from app.arm.kinematics import Arm
 from app.arm.learned_kinematics import (
@@ -39,21 +30,14 @@ from app.arm.learned_kinematics import (
     kinematics_patterns,
 )
 from app.arm.plant import ReachAwarePlant
-from app.arm.spec import ArmSpec
-from app.arm.workspace import place_path, sample_placement
-from app.experiments.progress import Progress, stderr_progress
-from app.resources import is_sample, sample_path
-from ngpca.io import atomic_write_bytes, check_output, load_demo
+from app.experiments.progress import Progress
 from ngpca.preprocess import extent
 from ngpca.sequence import (
-    E_TH,
     SUPPORT,
     Rollout,
     SequenceModel,
     coverage,
     distance_to_path,
-    fit_sequence,
-    learned_paths,
     rollout,
     start_at_ddr,
     steps_to_reach,
@@ -62,7 +46,6 @@ from ngpca.sequence import (
 #: Radius, as a fraction of the path's maximum dimension (eq. 20), within which the
 #: reproduction must pass a point of the path for the point to count as covered.
 COVERAGE_RADIUS = 0.05
-EXPERIMENTS = ("ddr", "noise", "kinematics")
 
 
 # -- the sweeps -------------------------------------------------------------------------
@@ -261,220 +244,3 @@ def kinematics_sweep(arm: Arm, unit_counts: Sequence[int] = (10, 40, 160),
                      "fk_p95_m": float(np.percentile(fk, 95)), "ik_mean_m": float(ik.mean()),
                      "ik_p95_m": float(np.percentile(ik, 95))})
     return rows
-
-
-# -- tables -----------------------------------------------------------------------------
-def ddr_table(rows: list[dict]) -> str:
-    """Table 2 as markdown: DDR columns, rows ``n`` (noiseless) and ``n_e`` (noisy)."""
-    ratios = sorted({r["ddr"] for r in rows})
-    lines = ["| DDR | " + " | ".join(f"{x:g}" for x in ratios) + " |",
-             "|:---:|" + ":---:|" * len(ratios)]
-    for e in sorted({r["noise"] for r in rows}):
-        cells = {r["ddr"]: r for r in rows if r["noise"] == e}
-        label = "n" if e == 0 else f"n{round(100 * e)}"
-        lines.append(f"| {label} | " + " | ".join(_steps_cell(cells[x]) for x in ratios) + " |")
-    return "\n".join(lines)
-
-
-def _steps_cell(row: dict) -> str:
-    """Mean steps, with the fraction reached when some starts did not reach."""
-    if row["reached"] == 0:
-        return "-"
-    text = f"{row['steps_mean']:.1f}"
-    return text if row["reached"] == 1 else f"{text} ({100 * row['reached']:.0f} %)"
-
-
-def noise_table(rows: list[dict], compact: bool = False) -> str:
-    """Fig. 7 as markdown: distances in mm and coverage per noise level and direction.
-
-    ``compact`` keeps only where the arm went (not the noisy feedback), with one-word
-    headers and the unit in a caption, for a narrow panel.
-    """
-    if compact:
-        lines = ["Distances of the arm to the path, mm:", "",
-                 "| e | sense | mean | max | coverage |", "|:---:|:---:|---:|---:|---:|"]
-        lines += [f"| {r['noise']:g} | {r['direction'][:3]}. | {1e3 * r['mean_dist_m']:.2f} | "
-                  f"{1e3 * r['max_dist_m']:.2f} | {r['coverage']:.0%} |" for r in rows]
-        return "\n".join(lines)
-    lines = ["| e | direction | arm mean (mm) | arm max (mm) | measured mean (mm) | "
-             "measured max (mm) | coverage |", "|:---:|:---|---:|---:|---:|---:|---:|"]
-    for r in rows:
-        lines.append(f"| {r['noise']:g} | {r['direction']} | {1e3 * r['mean_dist_m']:.2f} | "
-                     f"{1e3 * r['max_dist_m']:.2f} | {1e3 * r['mean_measured_m']:.2f} | "
-                     f"{1e3 * r['max_measured_m']:.2f} | {r['coverage']:.2f} |")
-    return "\n".join(lines)
-
-
-def kinematics_table(rows: list[dict]) -> str:
-    """Learned kinematics errors as markdown, millimetres."""
-    lines = ["| units | FK mean (mm) | FK p95 (mm) | IK mean (mm) | IK p95 (mm) |",
-             "|---:|---:|---:|---:|---:|"]
-    for r in rows:
-        lines.append(f"| {r['n_units']} | {1e3 * r['fk_mean_m']:.2f} | {1e3 * r['fk_p95_m']:.2f}"
-                     f" | {1e3 * r['ik_mean_m']:.2f} | {1e3 * r['ik_p95_m']:.2f} |")
-    return "\n".join(lines)
-
-
-# -- figures ----------------------------------------------------------------------------
-def _figure() -> tuple[Figure, Axes]:
-    """A 6 x 4 inch figure drawn by Agg (no pyplot, no display) and its axes."""
-    fig = Figure(figsize=(6.0, 4.0), dpi=100)
-    FigureCanvasAgg(fig)
-    return fig, fig.add_subplot()
-
-
-def _png(fig: Figure) -> bytes:
-    """The figure as PNG bytes."""
-    fig.tight_layout()
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png")
-    return buffer.getvalue()
-
-
-def ddr_figure(rows: list[dict]) -> bytes:
-    """Fig. 9 (right): steps to reach the path against DDR on a log axis, PNG bytes."""
-    fig, ax = _figure()
-    for e in sorted({r["noise"] for r in rows}):
-        sel = sorted((r for r in rows if r["noise"] == e), key=lambda r: r["ddr"])
-        x = [r["ddr"] for r in sel]
-        y = np.array([r["steps_mean"] for r in sel])
-        spread = np.abs(np.array([[r["steps_min"], r["steps_max"]] for r in sel]).T - y)
-        label = "n (noiseless)" if e == 0 else f"n{round(100 * e)} (e = {e:g})"
-        ax.errorbar(x, y, yerr=spread, marker="o", capsize=3, label=label)
-    ax.set_xscale("log")
-    ax.set_xlabel("DDR (eq. 20)")
-    ax.set_ylabel(f"steps to reach the path (E < {1e3 * E_TH:g} mm)")
-    ax.set_title("Far starts (Table 2, Fig. 9): mean, min-max over directions")
-    ax.legend()
-    ax.grid(True, which="both", alpha=0.3)
-    return _png(fig)
-
-
-def noise_figure(rows: list[dict]) -> bytes:
-    """Fig. 7 summary: distance to the path against ``e``, forward and reverse, PNG bytes."""
-    fig, ax = _figure()
-    for direction, colour in (("forward", "C0"), ("reverse", "C1")):
-        sel = [r for r in rows if r["direction"] == direction]
-        e = [r["noise"] for r in sel]
-        ax.plot(e, [1e3 * r["mean_dist_m"] for r in sel], "o-", color=colour,
-                label=f"{direction}: arm, mean")
-        ax.plot(e, [1e3 * r["max_dist_m"] for r in sel], "^:", color=colour,
-                label=f"{direction}: arm, max")
-        ax.plot(e, [1e3 * r["mean_measured_m"] for r in sel], "s--", color=colour,
-                label=f"{direction}: measured, mean")
-    ax.set_xlabel("feedback error e (eq. 18)")
-    ax.set_ylabel("distance to the learned path (mm)")
-    ax.set_title("Feedback noise (Fig. 7)")
-    ax.legend(fontsize="small")
-    ax.grid(True, alpha=0.3)
-    return _png(fig)
-
-
-def kinematics_figure(rows: list[dict]) -> bytes:
-    """Learned FK and IK errors against the number of units (log-log), PNG bytes."""
-    fig, ax = _figure()
-    m = [r["n_units"] for r in rows]
-    for key, style, label in (("fk_mean_m", "o-", "FK mean"), ("fk_p95_m", "o:", "FK p95"),
-                              ("ik_mean_m", "s-", "IK mean"), ("ik_p95_m", "s:", "IK p95")):
-        ax.plot(m, [1e3 * r[key] for r in rows], style, label=label)
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xticks(m, [str(n) for n in m])
-    ax.xaxis.set_minor_formatter(NullFormatter())
-    ax.yaxis.set_major_formatter(ScalarFormatter())
-    ax.yaxis.set_minor_formatter(ScalarFormatter())
-    ax.set_xlabel("NGPCA units")
-    ax.set_ylabel("position error (mm)")
-    ax.set_title("Learned kinematics, held-out configurations")
-    ax.legend()
-    ax.grid(True, which="both", alpha=0.3)
-    return _png(fig)
-
-
-# -- running ----------------------------------------------------------------------------
-def rows_to_csv(rows: list[dict]) -> bytes:
-    """Rows of equal keys as CSV bytes with a header."""
-    buffer = io.StringIO()
-    writer = csv.DictWriter(buffer, fieldnames=list(rows[0]), lineterminator="\n")
-    writer.writeheader()
-    writer.writerows(rows)
-    return buffer.getvalue().encode()
-
-
-#: Sweep settings of ``run_experiment(..., quick=True)``: small, but end to end (the full
-#: runs use the sweeps' defaults).
-QUICK = {"ddr": {"ratios": (2, 100), "n_directions": 2, "n_steps": 60},
-         "noise": {"levels": (0.0, 0.1), "n_steps": 80},
-         "kinematics": {"unit_counts": (5, 20), "n_samples": 2000, "n_test": 200,
-                        "n_iter": 4000}}
-
-
-def run_experiment(name: str, demo: Path | None, seed: int, out: Path, quick: bool = False,
-                   arm: ArmSpec | None = None, support: float | None = SUPPORT) -> list[Path]:
-    """Run one of the paper's experiments, print its table and write ``<name>.csv/.png``.
-
-    ``ddr`` and ``noise`` learn ``demo`` with :func:`ngpca.sequence.fit_sequence`'s defaults
-    and reproduce through the arm (:class:`app.arm.plant.ReachAwarePlant`); ``kinematics``
-    learns the arm itself. Everything random follows ``seed``. A shipped sample
-    (the square if ``demo`` is None) is placed in the arm's workspace first
-    (:func:`app.arm.workspace.sample_placement`).
-
-    Parameters
-    ----------
-    name : {"ddr", "noise", "kinematics"}
-    demo : Path or None
-        Demonstration CSV (``t,x,y,z``), the square sample if None; unused by ``kinematics``.
-    seed : int
-    out : Path
-        Output folder (created).
-    quick : bool
-        A small setting (few directions, steps, units) that still runs end to end.
-    arm : ArmSpec, optional
-        The robot; default the MiniARM.
-    support : float or None
-        The reproduction's support in ``ddr`` (:func:`ddr_sweep`; None: the paper's
-        completion everywhere, Table 2's steps).
-
-    Returns
-    -------
-    list of Path
-        The CSV and the PNG written.
-    """
-    if name not in EXPERIMENTS:
-        raise ValueError(f"unknown experiment {name!r}; expected one of {', '.join(EXPERIMENTS)}")
-    settings = QUICK[name] if quick else {}
-    out = Path(out)
-    written = [out / f"{name}.csv", out / f"{name}.png"]
-    if out.exists() and not out.is_dir():
-        raise ValueError(f"--out {out} is a file; the results go into a directory")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ValueError(f"cannot create the results directory {out}: {exc.strerror}") from None
-    for path in written:  # before the sweep's minutes, not after
-        check_output(path, inputs=[] if demo is None else [demo])
-    start = time.perf_counter()
-    arm = (arm or ArmSpec()).load()
-    progress = stderr_progress(name)
-    if name == "kinematics":
-        rows = kinematics_sweep(arm, seed=seed, progress=progress, **settings)
-        table, png = kinematics_table(rows), kinematics_figure(rows)
-    else:
-        demo = sample_path("square") if demo is None else Path(demo)
-        _, X = load_demo(demo)
-        if is_sample(demo):
-            X = place_path(X, sample_placement(arm))
-        model = fit_sequence(X, seed=seed)
-        path = learned_paths(model, [X])[0]
-        sweep, tabulate, draw = {"ddr": (ddr_sweep, ddr_table, ddr_figure),
-                                 "noise": (noise_sweep, noise_table, noise_figure)}[name]
-        if name == "ddr":
-            settings = {**settings, "support": support}
-        rows = sweep(model, path, arm=arm, seed=seed, progress=progress, **settings)
-        table, png = tabulate(rows), draw(rows)
-    print(table)
-    atomic_write_bytes(written[0], rows_to_csv(rows))
-    atomic_write_bytes(written[1], png)
-    print(f"{name}: {time.perf_counter() - start:.1f} s", file=sys.stderr)
-    return written
-

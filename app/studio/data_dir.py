@@ -8,7 +8,7 @@ Layout of the data directory::
     removed/<key>.csv    demonstrations removed (Undo, Remove, Clear): kept, never deleted
     *.damaged-<time>     a file that could not be read at start-up, moved aside
 
-Every file is written atomically (temporary file + rename, :func:`ngpca.io.atomic_write_bytes`),
+Every file is written atomically (temporary file + rename, :func:`ngpca.files.atomic_write_bytes`),
 so a crash or a closed tab loses at most the step in progress, never a file. Reading is
 forgiving: a missing file is skipped and a damaged one moved aside (renamed, never deleted);
 both are reported in :attr:`Restored.problems`.
@@ -24,14 +24,10 @@ from pathlib import Path
 
 from app.studio.document import KINDS, Demonstration
 from app.studio.uploads import model_from_upload
-from ngpca.io import (
-    atomic_write_bytes,
-    demo_to_csv,
-    load_demo,
-    parse_json,
-    read_file_bytes,
-    read_regular_file,
-)
+from ngpca._json import parse_json
+from ngpca.files import atomic_write_bytes, read_regular_file
+from ngpca.io import demo_to_csv, load_demo
+from ngpca.model_file import read_file_bytes
 from ngpca.sequence import SequenceModel
 
 SESSION_FORMAT = "ngpca-studio-session"

@@ -10,7 +10,8 @@ import numpy as np
 
 from app.arm.kinematics import Arm
 from app.arm.reach import REACH_TOL, chained_ik
-from ngpca.io import demo_from_bytes, plural
+from app.studio.texts import plural
+from ngpca.io import demo_from_bytes
 from ngpca.preprocess import extent
 from ngpca.sequence import SAMPLE_PERIOD, SequenceModel, sequence_point_dim
 

@@ -9,7 +9,7 @@ benchmarks save, load and reproduce. It is the only writer of its
 object from :meth:`SequenceModel.with_metadata` or :meth:`SequenceModel.with_verification`,
 checked as a file's metadata is.
 
-The file is the estimator's ``.npz`` container (:mod:`ngpca.io`) with the metadata as its
+The file is the estimator's ``.npz`` container (:mod:`ngpca.model_file`) with the metadata as its
 JSON ``metadata`` entry and two kinds of optional arrays (``extra.<name>`` entries), named
 here and nowhere else:
 
@@ -35,8 +35,9 @@ from typing import Protocol
 
 import numpy as np
 
-from ..io import EXTRA_MAX_BYTES, atomic_write_bytes, pack_model, read_file_bytes, unpack_model
+from ..files import atomic_write_bytes
 from ..model import NGPCA
+from ..model_file import EXTRA_MAX_BYTES, pack_model, read_file_bytes, unpack_model
 from .carried import SNAPSHOT_FIELDS, Snapshots
 from .metadata import SequenceMetadata
 
@@ -127,8 +128,8 @@ class SequenceModel:
     ------
     ValueError
         If the estimator is not fitted, the paths or snapshots do not match its shapes, or
-        they exceed what a file keeps (:data:`MAX_PATHS` paths, :data:`ngpca.io.EXTRA_MAX_BYTES`
-        bytes of optional arrays).
+        they exceed what a file keeps (:data:`MAX_PATHS` paths,
+        :data:`ngpca.model_file.EXTRA_MAX_BYTES` bytes of optional arrays).
     """
 
     def __init__(self, estimator: NGPCA, metadata: SequenceMetadata | None = None,
@@ -154,7 +155,7 @@ class SequenceModel:
                 snapshots: Snapshots | None) -> SequenceModel:
         """A freshly trained model with its one-path ``paths`` (named by
         ``metadata.demonstrations``) and as many evenly spread training ``snapshots`` as fit
-        in a file's budget for optional arrays (:data:`ngpca.io.EXTRA_MAX_BYTES`).
+        in a file's budget for optional arrays (:data:`ngpca.model_file.EXTRA_MAX_BYTES`).
 
         The paths come first but take at most half of it; paths that do not fit (more than
         :data:`MAX_PATHS`, or very long) are not kept, and readers fall back on the

@@ -17,7 +17,8 @@ from app import cli
 from app.cli import main
 from app.resources import sample_path
 from ngpca import NGPCA
-from ngpca.io import STALE_TEMPORARY_SECONDS, atomic_write_bytes, load_demo, save_demo
+from ngpca.files import STALE_TEMPORARY_SECONDS, atomic_write_bytes
+from ngpca.io import load_demo, save_demo
 from ngpca.limits import MAX_STEPS
 
 QUICK = ["--iterations", "2000", "--units", "10", "--allow-unverified"]
@@ -210,7 +211,7 @@ def test_scales_beyond_float64_variances_are_refused_naming_the_range(tmp_path, 
 
 
 def test_experiment_outputs_are_checked_before_the_sweep(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr("app.experiments.sweeps.fit_sequence",
+    monkeypatch.setattr("app.experiments.registry.fit_sequence",
                         lambda *a, **k: pytest.fail("ran before checking the output"))
     afile = tmp_path / "results"
     afile.write_text("not a directory")

@@ -16,8 +16,9 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import array_shapes, arrays, scalar_dtypes
 
 from ngpca import NGPCA
-from ngpca.io import MODEL_MEMBERS, parse_json
+from ngpca._json import parse_json
 from ngpca.limits import MAX_JSON_DEPTH
+from ngpca.model_file import MODEL_MEMBERS
 from ngpca.sequence import SequenceModel, fit_sequence, rollout
 from tests.helpers.models import random_model
 

@@ -12,13 +12,8 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from ngpca import NGPCA
-from ngpca.io import (
-    atomic_write_bytes,
-    demo_from_csv,
-    demo_to_csv,
-    load_demo,
-    save_demo,
-)
+from ngpca.files import atomic_write_bytes
+from ngpca.io import demo_from_csv, demo_to_csv, load_demo, save_demo
 from tests.helpers.models import random_model
 
 

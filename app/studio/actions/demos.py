@@ -12,8 +12,9 @@ from app.resources import LABELS
 from app.studio.actions.playback import Playback
 from app.studio.context import StudioContext
 from app.studio.document import Demonstration, holding_lock
+from app.studio.texts import plural
 from app.studio.uploads import check_path
-from ngpca.io import load_demo, plural
+from ngpca.io import load_demo
 
 
 class Demonstrations:

@@ -1,10 +1,10 @@
 """The Experiments folder: the paper's sweeps run in the background, plotted in the panel.
 
-The sweeps themselves are :func:`app.experiments.ddr_sweep` (Table 2, Fig. 9) and
-:func:`app.experiments.noise_sweep` (Fig. 7); this module runs them through the arm on the
-studio's current model and learned path, shows their progress, table and plot, and keeps the
-results for download as CSV. ``app.experiments.sweeps`` (and matplotlib with it) is imported only
-when a sweep starts, so the server starts fast.
+The sweeps themselves are :func:`app.experiments.sweeps.ddr_sweep` (Table 2, Fig. 9) and
+:func:`app.experiments.sweeps.noise_sweep` (Fig. 7), their tables and CSV
+:mod:`app.experiments.reports`; this module runs them through the arm on the studio's current
+model and learned path, shows their progress, table and plot, and keeps the results for
+download as CSV.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import threading
 import numpy as np
 import viser
 
-from app.experiments import sweeps as experiments
+from app.experiments import reports, sweeps
 from app.studio.actions.playback import Playback
 from app.studio.context import StudioContext
 from app.studio.jobs import Worker
@@ -76,7 +76,7 @@ class Experiments:
             view.show_experiment(True, done / total,
                                   f"{LABELS[kind]}: {done} of {total} reproductions")
 
-        sweep = experiments.ddr_sweep if kind == "ddr" else experiments.noise_sweep
+        sweep = sweeps.ddr_sweep if kind == "ddr" else sweeps.noise_sweep
         # far starts as the Playback folder plays them
         options = {"support": self.playback.support} if kind == "ddr" else {}
         try:
@@ -88,9 +88,9 @@ class Experiments:
             view.show_experiment(False, 0.0, f"{LABELS[kind]} failed: {exc}")
             self.ctx.notify(client, f"{LABELS[kind]} failed", str(exc), error=True)
             return
-        self.csv, self.kind = experiments.rows_to_csv(rows), kind
-        table = experiments.ddr_table(rows) if kind == "ddr" else \
-            experiments.noise_table(rows, compact=True)
+        self.csv, self.kind = reports.rows_to_csv(rows), kind
+        table = reports.ddr_table(rows) if kind == "ddr" else \
+            reports.noise_table(rows, compact=True)
         view.show_experiment(False, 1.0, table)
         if kind == "ddr":
             self._plot_ddr(rows)

@@ -11,12 +11,12 @@ from matplotlib.image import imread
 
 from app.arm.kinematics import Arm
 from app.arm.plant import ArmPlant, ReachAwarePlant, perturb_feedback
+from app.experiments.registry import run_experiment
 from app.experiments.sweeps import (
     arm_trajectory,
     coverage,
     ddr_sweep,
     noise_sweep,
-    run_experiment,
 )
 from app.resources import sample_path
 from ngpca.io import load_demo

@@ -10,7 +10,7 @@ import pytest
 
 from app.resources import load_sample
 from ngpca import NGPCA
-from ngpca.io import EXTRA_MAX_BYTES
+from ngpca.model_file import EXTRA_MAX_BYTES
 from ngpca.sequence import (
     Motion,
     SequenceMetadata,
