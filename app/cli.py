@@ -6,7 +6,8 @@
   into one model (progress on the terminal);
 - ``reproduce MODEL.npz --steps N --start X,Y,Z [--reverse] [--offset DX,DY,DZ]
   [--through-arm] -o OUT.csv``: play it back in real time, optionally moved by the offset
-  ``P_d`` (eq. 13), through the arm with the joint trajectory;
+  ``P_d`` (eq. 13), through the arm with the joint trajectory; with ``--through-arm`` and
+  ``-o run.mcap``, ``run.db3`` or a folder, as a ROS 2 bag (:mod:`app.arm.ros_bag`);
 - ``export MODEL.npz -o model.h [--float32]``: the model as a C99 header (microcontrollers);
 - ``experiment ddr|noise|kinematics``: the paper's experiments (Table 2, Fig. 7, kinematics);
 - ``serve``: the browser app with options.
@@ -31,19 +32,22 @@ from pathlib import Path
 import numpy as np
 
 from app.arm.joint_trajectory import reproduce_through_arm, save_joint_trajectory
+from app.arm.mesh_paths import robot_files
 from app.arm.spec import ArmSpec
 from app.experiments.progress import slow_start_notice, stderr_progress
 from app.resources import SAMPLES, sample_path
 from ngpca import NGPCA
 from ngpca.export_c import write_header
-from ngpca.files import check_output
+from ngpca.files import check_output, output_target
 from ngpca.io import load_demo, save_demo
+from ngpca.messages import short_numbers
 from ngpca.preprocess import Preprocessing
 from ngpca.sequence import (
     SEQUENCE_DEFAULTS,
     SUPPORT,
     SequenceModel,
     SequenceSettings,
+    carried_paths,
     fit_verified,
     rollout,
     sequence_point_dim,
@@ -94,6 +98,8 @@ def _demo_path(text: str) -> Path:
 
 
 def cmd_train(args) -> int:
+    """``ngpca-studio train``: learn the demonstrations into one model, verify it, save it;
+    exit 1 if it is unverified (unless ``--allow-unverified``)."""
     check_output(args.output, inputs=args.demos)
     loaded = [load_demo(path) for path in args.demos]
     preprocessing = None if args.raw else Preprocessing(smoothing=args.smoothing,
@@ -133,7 +139,17 @@ def cmd_train(args) -> int:
 
 
 def cmd_reproduce(args) -> int:
-    check_output(args.output, inputs=[args.model])
+    """``ngpca-studio reproduce``: play a model from a start (or through the arm) and write
+    the positions, with real times, as CSV."""
+    robot = robot_files(args.urdf, args.package_path) if args.through_arm else []
+    bag = args.through_arm and args.output.suffix.lower() != ".csv"  # any other: a ROS bag
+    if bag:
+        from app.arm import ros_bag  # rosbags only when a bag is written
+
+        storage = ros_bag.check_bag_output(args.output)
+    elif args.output.suffix.lower() in (".mcap", ".db3"):
+        raise ValueError(f"{args.output}: a ROS 2 bag holds joint values; add --through-arm")
+    check_output(args.output, inputs=[args.model, *robot])
     model = SequenceModel.load(args.model)
     sequence_point_dim(model, str(args.model))
     if args.start_on is not None:
@@ -141,8 +157,17 @@ def cmd_reproduce(args) -> int:
             0.0 if args.offset is None else args.offset)
     if args.through_arm:
         arm = arm_spec(args).load()
+        if bag:
+            ros_bag.check_ros_names(arm)
         t, X, Q = reproduce_through_arm(model, arm, args.start, args.steps, args.reverse,
                                         args.noise, args.seed, support=support(args))
+        if bag:
+            ros_bag.save_bag(args.output, ros_bag.ArmRun(
+                t, Q, arm, model, carried_paths(model), args.noise, args.start, args.reverse,
+                args.seed))
+            print(f"wrote {args.output}: a ROS 2 bag ({storage.name.lower()}), {len(t)} "
+                  f"points, {t[-1]:.1f} s, joints {', '.join(arm.joint_names)}")
+            return 0
         save_joint_trajectory(args.output, t, X, Q, arm.joint_names)
         print(f"wrote {args.output}: {len(t)} points, joints {', '.join(arm.joint_names)}")
         return 0
@@ -154,6 +179,9 @@ def cmd_reproduce(args) -> int:
 
 
 def cmd_export(args) -> int:
+    """``ngpca-studio export``: the model as a C99 header."""
+    if output_target(args.output).parent.is_dir():  # else the write creates it: no input there
+        check_output(args.output, inputs=[args.model])
     write_header(SequenceModel.load(args.model), args.output, float32=args.float32)
     print(f"wrote {args.output}")
     return 0
@@ -174,8 +202,14 @@ def add_completion_option(parser: argparse.ArgumentParser) -> None:
 
 
 def cmd_experiment(args) -> int:
+    """``ngpca-studio experiment``: one of the paper's sweeps, its CSV and plot written."""
     from app.experiments.registry import run_experiment
 
+    if args.out.is_dir():  # else run_experiment creates it (and nothing in it is an input)
+        inputs = [path for path in (args.demo,) if path is not None]
+        inputs += robot_files(args.urdf, args.package_path)
+        for written in (args.out / f"{args.name}.csv", args.out / f"{args.name}.png"):
+            check_output(written, inputs=inputs)
     for path in run_experiment(args.name, args.demo, args.seed, args.out, args.quick,
                                arm=arm_spec(args), support=support(args)):
         print(f"wrote {path}")
@@ -183,14 +217,16 @@ def cmd_experiment(args) -> int:
 
 
 def cmd_serve(args) -> int:
+    """``ngpca-studio serve`` (and no command at all): the browser studio."""
     from app.studio.server import serve
 
     serve(host=args.host, port=args.port, data_dir=args.data_dir, demo=args.demo,
-          arm=arm_spec(args))
+          arm=arm_spec(args), token="" if args.no_token else None)
     return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``ngpca-studio`` argument parser with every subcommand."""
     parser = argparse.ArgumentParser(
         prog="ngpca-studio",
         description="Teach a simulated arm a motion and see what NGPCA learned. "
@@ -244,7 +280,9 @@ def build_parser() -> argparse.ArgumentParser:
                                 "and add one column per joint, radians")
     reproduce.add_argument("--seed", type=int, default=0)
     add_completion_option(reproduce)
-    reproduce.add_argument("-o", "--output", type=Path, required=True)
+    reproduce.add_argument("-o", "--output", type=Path, required=True,
+                           help="CSV; with --through-arm also a ROS 2 bag: .mcap (MCAP), "
+                                ".db3 (sqlite3) or a folder (no suffix, sqlite3)")
     add_arm_options(reproduce)
     reproduce.set_defaults(func=cmd_reproduce)
 
@@ -274,7 +312,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _add_serve_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--host", default="127.0.0.1")
+    parser.add_argument("--host", default="127.0.0.1",
+                        help="address to listen on (default 127.0.0.1; a network address "
+                             "needs the access token, which is on unless --no-token)")
+    parser.add_argument("--no-token", action="store_true",
+                        help="no access token in the address (loopback --host only; the "
+                             "Origin and Host checks stay)")
     parser.add_argument("--port", type=int, default=8080)
     parser.add_argument("--data-dir", type=Path, default=None,
                         help="where recordings and models are kept "
@@ -344,6 +387,8 @@ def arm_spec(args: argparse.Namespace) -> ArmSpec:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the command line on ``argv`` (default ``sys.argv[1:]``); returns the exit status
+    (2 with one line on stderr for bad input)."""
     _log_to_stderr()
     parser = build_parser()
     args = parser.parse_args(join_vector_values(sys.argv[1:] if argv is None else list(argv)))
@@ -351,7 +396,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return func(args)
     except ValueError as exc:
-        print(f"ngpca-studio: error: {exc}", file=sys.stderr)
+        print(f"ngpca-studio: error: {short_numbers(str(exc))}", file=sys.stderr)
         return 2
     except OSError as exc:  # a file system failure no check foresaw (e.g. a disk removed)
         print(f"ngpca-studio: error: {exc.filename or 'a file'}: {exc.strerror or exc}",

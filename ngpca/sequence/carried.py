@@ -12,6 +12,7 @@ import numpy as np
 
 from ..model import NGPCA
 
+#: At most this many training snapshots are kept, for the replay of training.
 MAX_SNAPSHOTS = 100
 SNAPSHOT_FIELDS = ("centers", "components", "eigenvalues", "sigma2")
 

@@ -10,6 +10,8 @@ from pathlib import Path
 
 import pytest
 
+from app.studio.server import url_of
+
 CHROMIUM = Path("/usr/bin/chromium")
 LAUNCH_ARGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-quic",
                "--no-first-run", "--disable-background-networking",
@@ -32,7 +34,7 @@ def browser():
 def page(browser, studio):
     context = browser.new_context(viewport=VIEWPORT)
     tab = context.new_page()
-    tab.goto(f"http://127.0.0.1:{studio.server.get_port()}")
+    tab.goto(url_of(studio.server))
     tab.get_by_role("button", name="Train", exact=True).wait_for(timeout=30_000)
     yield tab
     context.close()

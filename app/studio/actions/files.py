@@ -87,6 +87,36 @@ class Files:
                                         arm.joint_names).encode()
         self.ctx.send_file(client, "ngpca_trajectory.csv", data)
 
+    def download_trajectory_bag(self, client: viser.ClientHandle | None) -> None:
+        """Send the reproduction just played as a ROS 2 bag in MCAP storage
+        (:mod:`app.arm.ros_bag`: joint trajectory, joint states, tf, the URDF, the path, the
+        demonstrations and the units), for ``ros2 bag play`` or Foxglove."""
+        with self.ctx.lock:
+            player = self.playback.player
+            if player is None or player.steps == 0:
+                self.ctx.notify(client, "Nothing played yet", "Press Play or Step first.",
+                                error=True)
+                return
+            played = (np.array(player.times), np.array(player.joints), self.ctx.arm,
+                      player.model, player.paths, player.noise, player.positions[0].copy(),
+                      player.reverse)
+            offset = self.playback.offset.copy()
+        from app.arm.ros_bag import ArmRun, bag_bytes  # rosbags only when a bag is asked for
+
+        try:
+            run = ArmRun(*played, offset=offset)
+        except ValueError as exc:  # a run a robot could not follow
+            self.ctx.notify(client, "Cannot write a ROS bag",
+                            f"{exc}. In Playback, set Start from to the demonstration's start "
+                            "(or a smaller DDR), Reset and play again.", error=True)
+            return
+        try:
+            data = bag_bytes(run)
+        except ValueError as exc:  # names ROS would refuse
+            self.ctx.notify(client, "Cannot write a ROS bag", str(exc), error=True)
+            return
+        self.ctx.send_file(client, "ngpca_trajectory.mcap", data)
+
     def download_model(self, client: viser.ClientHandle | None) -> None:
         """Send the trained model as ``.npz`` to the tab that asked."""
         with self.ctx.lock:
