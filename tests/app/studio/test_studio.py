@@ -320,7 +320,7 @@ def test_the_played_trajectory_downloads_as_a_ros_bag_with_the_csv_values(studio
     assert list(trajectory.joint_names) == studio.arm.joint_names
     np.testing.assert_allclose([p.positions for p in trajectory.points], table[:, 4:],
                                rtol=1e-9, atol=1e-12)
-    assert len(units.markers) == studio.state.learned.model.n_units
+    assert len(units.markers) == studio.state.learned.model.estimator.n_units
 
 
 def _zip(files: dict[str, bytes]) -> bytes:
