@@ -209,3 +209,40 @@ def test_on_a_network_address_ip_literals_and_the_machines_names_are_served():
     assert not gate.host_allowed("rebind.evil.example:8080")
     assert not gate.host_allowed("192.168.1.5:8081")
     assert gate.url().startswith("http://127.0.0.1:8080/?token=")
+
+
+def test_without_the_token_origin_and_host_are_still_checked(tmp_path):
+    studio = start(port=0, data_dir=tmp_path / "data", fast_render=True, token="")
+    try:
+        port = studio.server.get_port()
+        assert url_of(studio.server) == f"http://127.0.0.1:{port}/"
+        assert status(port) == 200
+        assert status(port, origin=f"http://127.0.0.1:{port}", websocket=True) == 101
+        assert status(port, origin="http://evil.example", websocket=True) == 403
+        assert status(port, host=f"rebind.evil.example:{port}") == 403
+    finally:
+        studio.stop()
+
+
+def test_the_studio_does_not_serve_if_its_gate_cannot_be_put_into_viser(tmp_path, monkeypatch):
+    import websockets.asyncio.server
+
+    from app.studio import security, server
+
+    monkeypatch.setattr(websockets.asyncio.server, "serve", security._original_serve)
+    monkeypatch.setattr(server, "install", lambda: None)  # as if viser served another way
+    with pytest.raises(RuntimeError, match="not serving without it"):
+        start(port=0, data_dir=tmp_path / "data", fast_render=True)
+
+
+HEADER_TEXT = st.text(st.characters(min_codepoint=0x20, max_codepoint=0x7e), max_size=80)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=SHARED_FIXTURE)
+@given(host=HEADER_TEXT, origin=HEADER_TEXT, cookie=HEADER_TEXT, websocket=st.booleans())
+def test_garbage_headers_are_refused_and_the_studio_keeps_serving(studio, host, origin, cookie,
+                                                                  websocket):
+    port = studio.server.get_port()
+    assert status(port, host=host, origin=origin, cookie=cookie,
+                  websocket=websocket) in (400, 403)
+    assert status(port, cookie=cookie_of(studio)) == 200
