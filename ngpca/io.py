@@ -14,6 +14,7 @@ import numpy as np
 from ._validation import as_patterns
 from .files import atomic_write_bytes, read_regular_file
 from .limits import MAX_DEMO_BYTES, MAX_DEMO_POINTS
+from .messages import plural
 
 DEMO_COLUMNS = ("t", "x", "y", "z")
 
@@ -85,8 +86,8 @@ def demo_from_csv(text: str, source: str = "demonstration", min_points: int = 3)
         row = int(np.argwhere(~np.isfinite(data))[0][0]) + 2
         raise ValueError(f"{source}, line {row}: a value is too large for a 64-bit float")
     if len(data) < min_points:
-        raise ValueError(f"{source} has {len(data):,} point{'' if len(data) == 1 else 's'}; at "
-                         f"least {min_points} are needed")
+        raise ValueError(f"{source} has {plural(len(data), 'point')}; at least {min_points} are "
+                         "needed")
     if np.any(np.diff(data[:, 0]) <= 0):
         row = int(np.argmax(np.diff(data[:, 0]) <= 0)) + 3
         raise ValueError(f"{source}, line {row}: times t must be strictly increasing")

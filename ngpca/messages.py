@@ -1,4 +1,5 @@
-"""Numbers in messages, kept short: ``1e150`` is not shown as its 151 digits.
+"""Numbers in messages: counts with their noun (:func:`plural`), and kept short: ``1e150``
+is not shown as its 151 digits.
 
 A message formats its numbers with a fixed count of decimals (``f"{x:.4f}"``), which suits
 the sizes a user means (metres, millimetres). An extreme input (``--start 1e150,0,0``) would
@@ -29,3 +30,8 @@ def number(value: float, decimals: int = 4) -> str:
 def short_numbers(text: str) -> str:
     """``text`` with every number of more than 15 digits in four significant digits."""
     return _LONG_NUMBER.sub(lambda match: f"{float(match.group()):.4g}", text)
+
+
+def plural(n: int, word: str) -> str:
+    """A count for messages: ``1 point``, ``1,000 points``."""
+    return f"{n:,} {word}{'' if n == 1 else 's'}"

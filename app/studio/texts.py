@@ -8,12 +8,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from app.studio.player import Player
+from ngpca.messages import plural
 from ngpca.sequence import E_TH, SequenceModel
 
-
-def plural(n: int, word: str) -> str:
-    """A count for messages: ``1 point``, ``1,000 points``."""
-    return f"{n:,} {word}{'' if n == 1 else 's'}"
 
 def length(metres: float) -> str:
     """A distance in readable units: mm below 10 cm, cm below 1 m, then m."""

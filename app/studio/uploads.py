@@ -10,8 +10,8 @@ import numpy as np
 
 from app.arm.kinematics import Arm
 from app.arm.reach import REACH_TOL, chained_ik
-from app.studio.texts import plural
 from ngpca.io import demo_from_bytes
+from ngpca.messages import plural
 from ngpca.preprocess import extent
 from ngpca.sequence import SAMPLE_PERIOD, SequenceModel, sequence_point_dim
 

@@ -12,9 +12,9 @@ from app.resources import LABELS
 from app.studio.actions.playback import Playback
 from app.studio.context import StudioContext
 from app.studio.document import Demonstration, holding_lock
-from app.studio.texts import plural
 from app.studio.uploads import check_path
 from ngpca.io import load_demo
+from ngpca.messages import plural
 
 
 class Demonstrations:

@@ -17,8 +17,9 @@ from app.studio.context import StudioContext
 from app.studio.document import Demonstration, Learned, holding_lock
 from app.studio.geometry import unit_geometry
 from app.studio.jobs import Worker
-from app.studio.texts import model_summary, plural, verification_status
+from app.studio.texts import model_summary, verification_status
 from ngpca import NGPCA
+from ngpca.messages import plural
 from ngpca.sequence import (
     SequenceModel,
     SequenceSettings,
