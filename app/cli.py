@@ -41,19 +41,19 @@ from app.experiments.progress import slow_start_notice, stderr_progress
 from app.resources import SAMPLES, sample_path
 from ngpca import NGPCA
 from ngpca.export_c import write_header
-from ngpca.files import output_target
-from ngpca.io import check_output, load_demo, save_demo
+from ngpca.files import check_output, output_target
+from ngpca.io import load_demo, save_demo
 from ngpca.messages import short_numbers
 from ngpca.preprocess import Preprocessing
 from ngpca.sequence import (
     SEQUENCE_DEFAULTS,
     SUPPORT,
+    SequenceModel,
     SequenceSettings,
     carried_paths,
     fit_verified,
     rollout,
     sequence_point_dim,
-    start_on,
 )
 
 #: Options whose value is a comma-separated vector, which may start with a minus sign.
@@ -130,8 +130,9 @@ def cmd_train(args) -> int:
                                            times=[t for t, _ in loaded], on_retry=retrying,
                                            **params)
     model.save(args.output)
-    print(f"saved {args.output}: {model.n_units} units, d={model.n_features_in_}, "
-          f"q={model.n_components}, {model.n_iter_} steps")
+    estimator = model.estimator
+    print(f"saved {args.output}: {estimator.n_units} units, d={estimator.n_features_in_}, "
+          f"q={estimator.n_components}, {estimator.n_iter_} steps")
     print("\n".join(verification.lines()))
     if not verification.passed and not args.allow_unverified:
         print("ngpca-studio: the model is saved but unverified (pass --allow-unverified to "
@@ -152,10 +153,10 @@ def cmd_reproduce(args) -> int:
         storage = ros_bag.check_bag_output(args.output)
     elif args.output.suffix.lower() in (".mcap", ".db3"):
         raise ValueError(f"{args.output}: a ROS 2 bag holds joint values; add --through-arm")
-    model = NGPCA.load(args.model)
+    model = SequenceModel.load(args.model)
     sequence_point_dim(model, str(args.model))
     if args.start_on is not None:
-        args.start = start_on(model, args.start_on, args.reverse) + (
+        args.start = model.start_on(args.start_on, args.reverse) + (
             0.0 if args.offset is None else args.offset)
     if args.through_arm:
         arm = arm_spec(args).load()
@@ -184,7 +185,7 @@ def cmd_export(args) -> int:
     """``ngpca-studio export``: the model as a C99 header."""
     if output_target(args.output).parent.is_dir():  # else the write creates it: no input there
         check_output(args.output, inputs=[args.model])
-    write_header(NGPCA.load(args.model), args.output, float32=args.float32)
+    write_header(SequenceModel.load(args.model), args.output, float32=args.float32)
     print(f"wrote {args.output}")
     return 0
 
@@ -205,7 +206,7 @@ def add_completion_option(parser: argparse.ArgumentParser) -> None:
 
 def cmd_experiment(args) -> int:
     """``ngpca-studio experiment``: one of the paper's sweeps, its CSV and plot written."""
-    from app.experiments.sweeps import run_experiment
+    from app.experiments.registry import run_experiment
 
     if args.out.is_dir():  # else run_experiment creates it (and nothing in it is an input)
         inputs = [path for path in (args.demo,) if path is not None]

@@ -62,7 +62,7 @@ from app.arm.chain import MOVING_TYPES
 from app.arm.kinematics import MAX_JOINT_STEP, Arm
 from ngpca import NGPCA, __version__
 from ngpca.files import atomic_write_bytes, output_target
-from ngpca.sequence import SequenceMetadata
+from ngpca.sequence import SequenceModel
 
 #: The message definitions the bag is written with (ROS 2 Jazzy, the current LTS release).
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
@@ -113,7 +113,7 @@ class ArmRun:
         Commanded joint values, radians (metres for prismatic joints): within the joint
         limits, no joint moving more than the IK's step limit from one row to the next.
     arm : Arm
-    model : NGPCA
+    model : SequenceModel
         The sequence model of 3-D points that was reproduced.
     demonstrations : sequence of ndarray, shape (N_k, 3)
         The learned paths, metres, where the motion was reproduced.
@@ -133,7 +133,7 @@ class ArmRun:
     t: np.ndarray
     Q: np.ndarray
     arm: Arm
-    model: NGPCA
+    model: SequenceModel
     demonstrations: Sequence[np.ndarray] = ()
     noise: float = 0.0
     start: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -167,7 +167,7 @@ class ArmRun:
 
     def info(self) -> dict:
         """What ``/ngpca/info`` and the bag's ``custom_data`` say about the run (JSON-ready)."""
-        meta = SequenceMetadata.from_dict(self.model.metadata_)
+        meta = self.model.metadata
         return {"ngpca_studio_version": __version__, "noise_e": float(self.noise),
                 "start": [float(v) for v in self.start], "reverse": bool(self.reverse),
                 "seed": self.seed, "steps": len(self.t) - 1,
@@ -394,7 +394,7 @@ def _messages(run: ArmRun, stamps: np.ndarray) -> dict[str, list]:
         "/robot_description": [(first, _string(arm.path.read_text()))],
         "/tf_static": [(first, _tf_message(fixed, 0, first))],
         "/ngpca/info": [(first, _string(json.dumps(run.info())))],
-        "/ngpca/units": [(first, unit_markers(run.model, frame, first, run.offset))],
+        "/ngpca/units": [(first, unit_markers(run.model.estimator, frame, first, run.offset))],
         "/ngpca/demonstrations": [(first, demonstration_markers(run.demonstrations, frame,
                                                                 first))],
         "/ngpca/path": [(first, path)],

@@ -8,7 +8,7 @@ Layout of the data directory::
     removed/<key>.csv    demonstrations removed (Undo, Remove, Clear): kept, never deleted
     *.damaged-<time>     a file that could not be read at start-up, moved aside
 
-Every file is written atomically (temporary file + rename, :func:`ngpca.io.atomic_write_bytes`),
+Every file is written atomically (temporary file + rename, :func:`ngpca.files.atomic_write_bytes`),
 so a crash or a closed tab loses at most the step in progress, never a file. Reading is
 forgiving: a missing file is skipped and a damaged one moved aside (renamed, never deleted);
 both are reported in :attr:`Restored.problems`. Files inside the data directory are never read
@@ -26,15 +26,11 @@ from pathlib import Path
 
 from app.studio.document import KINDS, Demonstration
 from app.studio.uploads import model_from_upload
-from ngpca import NGPCA
-from ngpca.io import (
-    atomic_write_bytes,
-    demo_to_csv,
-    load_demo,
-    parse_json,
-    read_file_bytes,
-    read_regular_file,
-)
+from ngpca._json import parse_json
+from ngpca.files import atomic_write_bytes, read_regular_file
+from ngpca.io import demo_to_csv, load_demo
+from ngpca.model_file import read_file_bytes
+from ngpca.sequence import SequenceModel
 
 SESSION_FORMAT = "ngpca-studio-session"
 SESSION_VERSION = 1
@@ -56,7 +52,7 @@ class Restored:
     ----------
     demos : list of Demonstration
     active : int or None
-    model : NGPCA or None
+    model : SequenceModel or None
     trained_on : list of str
         Keys of the demonstrations the model learned from.
     problems : list of str
@@ -65,7 +61,7 @@ class Restored:
 
     demos: list[Demonstration] = field(default_factory=list)
     active: int | None = None
-    model: NGPCA | None = None
+    model: SequenceModel | None = None
     trained_on: list[str] = field(default_factory=list)
     problems: list[str] = field(default_factory=list)
 
@@ -127,7 +123,7 @@ class Session:
                 self.removed_dir.mkdir(parents=True, exist_ok=True)
                 os.replace(path, self.removed_dir / path.name)
 
-    def save_model(self, model: NGPCA) -> None:
+    def save_model(self, model: SequenceModel) -> None:
         """Write the trained model (call :meth:`save` after it to record its sources)."""
         atomic_write_bytes(self.model_file, model.to_bytes())
 

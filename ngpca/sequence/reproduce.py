@@ -24,6 +24,7 @@ from ..limits import MAX_STEPS
 from ..model import NGPCA
 from .metadata import SequenceMetadata
 from .patterns import SAMPLE_PERIOD, point_dim, step_constraint
+from .sequence_model import SequenceModel, as_sequence_model
 
 Plant = Callable[[np.ndarray, float, np.random.Generator], np.ndarray]
 
@@ -71,15 +72,15 @@ class Reproducer:
     ``support``, a point whose squared Mahalanobis distance to the winner (over the known
     coordinates, eq. 8 less the unit's log term) exceeds the chi-square quantile
     ``support`` is completed as if it lay on that contour, pulled straight towards the
-    unit's centre (:func:`ngpca._kernel.pull_in`): the model predicts no farther than
+    unit's centre (:func:`ngpca._kernels.recall.pull_in`): the model predicts no farther than
     its data reach, and a far start comes to the path in a step or two. Inside the
     contour, where every on-path step lies, the completion is eq. 15's.
 
     Parameters
     ----------
-    model : NGPCA
-        Trained on windows of consecutive points (:func:`~ngpca.sequence.fit_sequence` or
-        :func:`~ngpca.sequence.windows`).
+    model : SequenceModel or NGPCA
+        Trained on windows of consecutive points (:func:`fit_sequence`); a plain estimator
+        is one of the paper's pairs (:func:`pairs`).
     x0 : array-like, shape (D,)
         Start point; the memory starts filled with it.
     reverse : bool
@@ -96,15 +97,16 @@ class Reproducer:
         completion everywhere.
     """
 
-    def __init__(self, model: NGPCA, x0, reverse: bool = False,
+    def __init__(self, model: SequenceModel | NGPCA, x0, reverse: bool = False,
                  memory_threshold: float | None = None, offset=None,
                  support: float | None = SUPPORT):
-        self.model = model
-        self.point = point_dim(model)
+        self.model = as_sequence_model(model)
+        self.point = self.model.point_dim
         self.offset = as_offset(offset, self.point)
-        meta = SequenceMetadata.from_dict(model.metadata_)  # read once: it checks every entry
+        meta = self.model.metadata
         self.window = meta.window
         self.reverse = bool(reverse)
+        model = self.model.estimator
         d = model.n_features_in_
         D = self.point
         _, M = step_constraint(d, D, self.reverse)
@@ -127,11 +129,11 @@ class Reproducer:
         self._durations, self._paces = _timing(meta, len(model.centers_), self.reverse)
         self.min_step = MIN_STEP * (meta.spacing or 0.0)
         self.max_step = MAX_STEP * (meta.spacing or 0.0)
-        from .. import _kernel  # compiled on first use: importing ngpca stays light
+        from .._kernels import recall, rollout  # compiled on first use: ngpca imports light
 
-        self._complete_gated = _kernel.complete_gated
-        self._rollout_steps = _kernel.rollout_steps
-        self._pull_in = _kernel.pull_in
+        self._complete_gated = rollout.complete_gated
+        self._rollout_steps = rollout.rollout_steps
+        self._pull_in = recall.pull_in
         self.reset(x0)
 
     def reset(self, x0) -> None:
@@ -147,7 +149,7 @@ class Reproducer:
         (eq. 15).
 
         One compiled pass over the units computes both completions of the memory test
-        (:func:`ngpca._kernel.complete_gated`); the result is :meth:`predict_reference`'s.
+        (:func:`ngpca._kernels.rollout.complete_gated`); the result is :meth:`predict_reference`'s.
         """
         if self.window > 2:
             z, winner = self._complete_gated(
@@ -166,7 +168,7 @@ class Reproducer:
 
     def run(self, n_steps: int, factors: np.ndarray | None = None):
         """``n_steps`` of :meth:`predict`, the identity plant and :meth:`observe`, in one
-        compiled loop (:func:`ngpca._kernel.rollout_steps`); the result is theirs.
+        compiled loop (:func:`ngpca._kernels.rollout.rollout_steps`); the result is theirs.
 
         Parameters
         ----------
@@ -331,12 +333,12 @@ def as_offset(offset, point: int) -> np.ndarray:
     return value
 
 
-def next_point(model: NGPCA, x, reverse: bool = False) -> np.ndarray:
+def next_point(model: SequenceModel | NGPCA, x, reverse: bool = False) -> np.ndarray:
     """The point following (or, reversed, preceding) ``x`` in the learned sequence.
 
     Parameters
     ----------
-    model : NGPCA
+    model : SequenceModel or NGPCA
     x : array-like, shape (D,) or (k - 1, D)
         The current point, or the last ``k - 1`` points (oldest first) for a model trained on
         windows of ``k``.
@@ -377,9 +379,9 @@ class Rollout:
     times: np.ndarray
 
 
-def rollout(model: NGPCA, x0, n_steps: int, reverse: bool = False, plant: Plant | None = None,
-            noise: float = 0.0, rng=None, offset=None, support: float | None = SUPPORT
-            ) -> Rollout:
+def rollout(model: SequenceModel | NGPCA, x0, n_steps: int, reverse: bool = False,
+            plant: Plant | None = None, noise: float = 0.0, rng=None, offset=None,
+            support: float | None = SUPPORT) -> Rollout:
     """Reproduce the learned sequence in a closed loop (Fig. 2).
 
     At every step the model predicts the next point (eq. 15), the ``plant`` moves there and
@@ -389,7 +391,7 @@ def rollout(model: NGPCA, x0, n_steps: int, reverse: bool = False, plant: Plant 
 
     Parameters
     ----------
-    model : NGPCA
+    model : SequenceModel or NGPCA
     x0 : array-like, shape (D,)
     n_steps : int
     reverse : bool

@@ -13,7 +13,8 @@ from app.studio.actions.playback import Playback
 from app.studio.context import StudioContext
 from app.studio.document import Demonstration, holding_lock
 from app.studio.uploads import check_path
-from ngpca.io import load_demo, plural
+from ngpca.io import load_demo
+from ngpca.messages import plural
 
 
 class Demonstrations:

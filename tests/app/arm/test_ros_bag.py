@@ -25,8 +25,8 @@ from app.arm.kinematics import MAX_JOINT_STEP, Arm
 from app.arm.workspace import placed_sample, sample_placement
 from app.cli import main
 from app.resources import miniarm_urdf
-from ngpca import NGPCA, __version__
-from ngpca.sequence import SequenceMetadata, carried_paths, fit_sequence
+from ngpca import __version__
+from ngpca.sequence import SequenceModel, carried_paths, fit_sequence
 from tests.helpers.files import REPO, robots_dir
 
 TYPES = get_typestore(Stores.ROS2_JAZZY)
@@ -108,7 +108,7 @@ def run(request, tmp_path_factory):
     _, X = placed_sample("circle", sample_placement(arm))
     model_path = folder / "model.npz"
     fit_sequence(X).save(model_path)
-    model = NGPCA.load(model_path)
+    model = SequenceModel.load(model_path)
     start = carried_paths(model)[0][0]
     args = ["reproduce", str(model_path), "--steps", str(STEPS), "--start",
             ",".join(repr(float(v)) for v in start), "--through-arm", "--noise", str(NOISE),
@@ -183,7 +183,7 @@ def test_the_bag_holds_the_run_as_the_csv_and_yourdfpy_see_it(run, reader):
     assert topics["/robot_description"][0][2].data == Path(arm.path).read_text()
 
     info = json.loads(topics["/ngpca/info"][0][2].data)
-    meta = SequenceMetadata.from_dict(run["model"].metadata_)
+    meta = run["model"].metadata
     assert info["noise_e"] == NOISE and info["seed"] == SEED
     np.testing.assert_allclose(info["start"], run["start"])
     assert info["verified"] == meta.verified and info["verification"] == meta.verification
@@ -220,8 +220,8 @@ def test_the_units_and_demonstrations_are_drawn_as_the_studio_draws_them(run, re
 
     topics = READERS[reader](run["outputs"][".mcap"])
     markers = topics["/ngpca/units"][0][2].markers
-    drawn = unit_geometry(run["model"])
-    assert len(markers) == run["model"].n_units
+    drawn = unit_geometry(run["model"].estimator)
+    assert len(markers) == run["model"].estimator.n_units
     for marker, center, wxyz, scale in zip(markers, drawn.centers, drawn.wxyzs, drawn.scales,
                                            strict=True):
         assert marker.type == 2 and marker.header.frame_id == run["urdf"].base_link  # SPHERE
@@ -361,7 +361,7 @@ def test_a_run_a_robot_could_not_follow_is_refused(square_model):
     """The writer checks the joint limits and the step limit itself (the studio's player
     does not stop at a jump)."""
     arm = Arm.load()
-    model = NGPCA.load(square_model[0])
+    model = SequenceModel.load(square_model[0])
     Q = np.tile(arm.home, (4, 1))
     t = np.arange(4) * 0.1
     ros_bag.ArmRun(t, Q, arm, model)  # fine
