@@ -1,0 +1,311 @@
+"""A skill: one motion shown several times, from different starts, to one goal.
+
+All demonstrations train one NGPCA together, so its units' ellipsoids span the tube the
+demonstrations fill (where they agree and how far they spread). The patterns are the
+paper's pairs ``(x_i, x_{i+1})`` (eq. 12) of every demonstration (smoothed where the hand
+was noisy) resampled at one common spacing of arc length, in the goal's frame: every step is
+as long, so the completion has no fixed point where the hand was slow (on a grid of time
+the steps vanish at LASA's starts, and the reproduction stood still there), and each unit
+keeps the demonstrated pace (seconds per metre) of the pairs it wins, which times a
+reproduction's steps.
+
+The reproduction is the paper's recall (eq. 9-11, 15, forward with eq. 16-17, reversed with
+eq. 21), with three additions beside it, each measured by ``benchmarks/lasa.py``:
+
+* the support (as :class:`~ngpca.sequence.reproduce.Reproducer`'s): a point beyond the
+  winner's chi-square contour is completed from that contour, so a far start (eq. 20)
+  comes in at once instead of extrapolating a unit's regression;
+* a speed limit near the motion: no step longer than ``SPEED_LIMIT`` times the longest
+  demonstrated one, so a start beside the tube flows into it instead of jumping onto the
+  nearest demonstration;
+* rest at the goal: within ``capture`` of the goal (the demonstrations' ends' spread plus
+  their last steps) a step goes ``CAPTURE`` of the way there, the forward run's terminal
+  attractor (a DMP has one by construction; eq. 15 alone drifts past the goal at the last
+  demonstrated speed).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from .._validation import as_patterns
+from ..model import NGPCA
+from ..preprocess import extent, smooth
+from .patterns import SAMPLE_PERIOD, step_constraint
+from .reproduce import SUPPORT, chi2_quantile
+
+#: A skill's demonstrations are resampled so that the median one has this many steps.
+STEPS_PER_DEMONSTRATION = 100
+#: Units of a skill, per step of the median resampled demonstration (25 for 100 steps).
+UNITS_PER_STEP = 0.25
+#: Online training steps per unit.
+ITERATIONS_PER_UNIT = 600
+#: Floor on every unit's minor standard deviation, as a multiple of the mean step length.
+SIGMA_FLOOR = 0.5
+#: No reproduction step near the motion is longer than this times the longest demonstrated.
+SPEED_LIMIT = 1.5
+#: Within the capture radius a forward step goes this fraction of the way to the goal.
+CAPTURE = 0.3
+#: The demonstrations' ends lie within this share of the motion's extent of their mean, or
+#: they have no common goal.
+GOAL_SPREAD = 0.08
+#: Noisy demonstrations are smoothed until the noise left in a point is this share of the
+#: spacing (:func:`denoised`).
+NOISE_LEFT = 0.3
+#: A forward run lasts at most this many times the longest demonstration.
+RUN_TIME = 2.0
+#: The capture radius: the demonstrations' ends' spread plus this many spacings.
+CAPTURE_STEPS = 2.0
+#: A step is timed as if it were at least MIN_STEP and at most MAX_STEP spacings long (as
+#: :class:`~ngpca.sequence.reproduce.Reproducer` does).
+MIN_STEP, MAX_STEP = 0.25, 2.0
+
+
+@dataclass
+class Skill:
+    """A trained skill.
+
+    Attributes
+    ----------
+    model : NGPCA
+        Trained on pairs of goal-relative points (eq. 12), d = 2 D.
+    goal : ndarray, shape (D,)
+    spacing : float
+        Arc length between consecutive points of the resampled demonstrations, metres.
+    paces : ndarray, shape (m,)
+        Each unit's demonstrated seconds per metre (:func:`unit_paces`).
+    capture : float
+        Radius around the goal where a forward run comes to rest, metres.
+    extent : float
+        The motion's largest dimension (eq. 20), metres.
+    starts : ndarray, shape (K, D)
+        The demonstrations' starts.
+    paths : list of ndarray, shape (N_k, D)
+        The resampled demonstrations (absolute frame).
+    duration : float
+        The longest demonstration's duration, seconds.
+    """
+
+    model: NGPCA
+    goal: np.ndarray
+    spacing: float
+    paces: np.ndarray
+    capture: float
+    extent: float
+    starts: np.ndarray
+    paths: list
+    duration: float
+
+    def __post_init__(self):
+        self._tree = cKDTree(np.vstack(self.paths))
+        self._recalls = {}
+
+    def _recall(self, reverse: bool):
+        if reverse not in self._recalls:
+            D = len(self.goal)
+            _, M = step_constraint(2 * D, D, reverse)
+            self._recalls[reverse] = self.model.recall(M)
+        return self._recalls[reverse]
+
+    def step(self, x: np.ndarray, reverse: bool = False, support: float | None = SUPPORT,
+             limit_speed: bool = True, capture: bool = True) -> tuple[np.ndarray, float]:
+        """The next (reversed: previous) point after ``x`` (D,), absolute frame, and the
+        seconds the step takes (its length, within ``MIN_STEP`` .. ``MAX_STEP`` spacings,
+        times its winner's pace)."""
+        D = len(self.goal)
+        recall = self._recall(reverse)
+        rel = x - self.goal
+        p = np.zeros(2 * D)
+        known, free = (slice(D, 2 * D), slice(0, D)) if reverse else (slice(0, D),
+                                                                      slice(D, 2 * D))
+        p[known] = rel
+        z, winner, energy = recall.complete_one_with_energy(p, "the current point")
+        if support is not None:  # the completion of the point pulled in to the contour
+            limit = chi2_quantile(D, support)
+            excess = energy - recall.log_terms[winner]
+            if excess > limit:
+                center = recall.centers[winner]
+                z = center + np.sqrt(limit / excess) * (z - center)
+        target = z[free]
+        if capture and not reverse and np.linalg.norm(rel) <= self.capture:
+            target = (1.0 - CAPTURE) * rel
+        move = target - rel
+        if limit_speed and self._near(x):
+            length = np.linalg.norm(move)
+            cap = SPEED_LIMIT * self.spacing
+            if length > cap:
+                move *= cap / length
+        length = np.clip(np.linalg.norm(move), MIN_STEP * self.spacing, MAX_STEP * self.spacing)
+        return x + move, float(length * self.paces[winner])
+
+    def _near(self, x: np.ndarray) -> bool:
+        """Whether ``x`` lies within the motion's extent of its demonstrations."""
+        return bool(self._tree.query(x)[0] <= self.extent)
+
+    def reproduce(self, x0, reverse: bool = False, n_steps: int | None = None, **options
+                  ) -> tuple[np.ndarray, np.ndarray]:
+        """A reproduction from ``x0``: positions (n + 1, D) and their times (n + 1,).
+        ``options`` go to :meth:`step`; ``n_steps`` by default covers ``RUN_TIME`` times the
+        longest demonstration's length."""
+        x = np.asarray(x0, dtype=float).reshape(len(self.goal))
+        if not np.isfinite(x).all():
+            raise ValueError("the start point must be finite")
+        if n_steps is None:
+            n_steps = int(np.ceil(RUN_TIME * max(len(Y) for Y in self.paths)))
+        out = np.empty((n_steps + 1, len(x)))
+        seconds = np.zeros(n_steps + 1)
+        out[0] = x
+        for i in range(n_steps):
+            out[i + 1], seconds[i + 1] = self.step(out[i], reverse, **options)
+        return out, np.cumsum(seconds)
+
+
+def _checked(demos: Sequence, times: Sequence) -> tuple[list, list]:
+    if isinstance(demos, str | bytes) or not isinstance(demos, Sequence | np.ndarray):
+        raise ValueError(f"demonstrations must be a list of (N, D) arrays; got "
+                         f"{type(demos).__name__}")
+    if len(demos) < 2:
+        raise ValueError(f"a skill needs at least 2 demonstrations of the motion; got "
+                         f"{len(demos)} (train one demonstration as a path)")
+    demos = [as_patterns(X, f"demonstration {k + 1}") for k, X in enumerate(demos)]
+    dims = sorted({X.shape[1] for X in demos})
+    if len(dims) > 1:
+        raise ValueError(f"the demonstrations of a skill must share one dimension; got points "
+                         f"of dimension {', '.join(map(str, dims))}")
+    if len(times) == 0:
+        times = [np.arange(len(X)) * SAMPLE_PERIOD for X in demos]
+    if len(times) != len(demos):
+        raise ValueError(f"got {len(times)} lists of sample times for {len(demos)} "
+                         f"demonstrations")
+    times = [np.asarray(t, dtype=float).reshape(-1) for t in times]
+    for k, (X, t) in enumerate(zip(demos, times, strict=True)):
+        if len(t) != len(X) or len(X) < 3:
+            raise ValueError(f"demonstration {k + 1}: needs at least 3 samples and one time "
+                             f"per sample; got {len(X)} samples, {len(t)} times")
+        if not (np.isfinite(t).all() and np.all(np.diff(t) > 0)):
+            raise ValueError(f"demonstration {k + 1}: sample times must be finite and "
+                             f"increasing")
+    return demos, times
+
+
+def demonstration_end(X: np.ndarray) -> np.ndarray:
+    """Where a demonstration ends: the mean of its last few samples' straight-line fit at the
+    last sample (averages the hand's noise; exact on a clean end)."""
+    k = min(len(X), max(3, len(X) // 50))
+    tail = X[-k:]
+    s = np.arange(k) - (k - 1)
+    slope = ((s - s.mean())[:, None] * (tail - tail.mean(axis=0))).sum(axis=0) / (
+        ((s - s.mean()) ** 2).sum())
+    return tail.mean(axis=0) - s.mean() * slope
+
+
+def common_goal(demos: Sequence[np.ndarray]) -> np.ndarray:
+    """The demonstrations' shared goal (the mean of their ends); ``ValueError`` if their ends
+    lie farther apart than ``GOAL_SPREAD`` of the motion's extent."""
+    ends = np.array([demonstration_end(X) for X in demos])
+    goal = ends.mean(axis=0)
+    size = max(extent(np.vstack(demos)), 1e-12)
+    spread = np.linalg.norm(ends - goal, axis=1)
+    if spread.max() > GOAL_SPREAD * size:
+        far = int(spread.argmax())
+        raise ValueError(f"the demonstrations have no common goal: demonstration {far + 1} "
+                         f"ends {spread[far] * 1e3:.1f} mm from the others' mean end (at most "
+                         f"{GOAL_SPREAD:.0%} of the motion's {size * 1e3:.0f} mm); train them "
+                         f"as separate motions")
+    return goal
+
+
+def hand_noise(X: np.ndarray) -> float:
+    """The hand's per-sample noise, metres: the robust spread of the second differences
+    (``6 sigma^2`` for independent noise; a smooth densely sampled curve adds next to
+    nothing), averaged over the coordinates."""
+    if len(X) < 5:
+        return 0.0
+    second = X[2:] - 2.0 * X[1:-1] + X[:-2]
+    return float(np.mean(np.median(np.abs(second), axis=0)) / 0.6745 / np.sqrt(6.0))
+
+
+def denoised(X: np.ndarray, spacing: float) -> np.ndarray:
+    """``X`` smoothed along time (:func:`~ngpca.preprocess.smooth`) just enough that the
+    noise left in a point is about ``NOISE_LEFT`` of ``spacing`` (a Gaussian of ``w``
+    samples leaves ``sigma / sqrt(2 sqrt(pi) w)``), at most over ``len(X) / 20`` samples;
+    unchanged when the noise is already below that."""
+    sigma = hand_noise(X)
+    width = min((sigma / (NOISE_LEFT * spacing)) ** 2 / (2.0 * np.sqrt(np.pi)), len(X) / 20)
+    return smooth(X, width) if width >= 0.5 else X
+
+
+def resampled_by_length(X: np.ndarray, t: np.ndarray, spacing: float
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """``X`` at every ``spacing`` of arc length from its first sample, the last point at its
+    end (linear), and the time it passed each (interpolated)."""
+    s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(X, axis=0), axis=1))]
+    keep = np.r_[True, np.diff(s) > 0]
+    s, X, t = s[keep], X[keep], t[keep]
+    n = max(2, int(round(s[-1] / spacing)) + 1)
+    grid = np.linspace(0.0, s[-1], n)
+    Y = np.column_stack([np.interp(grid, s, X[:, k]) for k in range(X.shape[1])])
+    return Y, np.interp(grid, s, t)
+
+
+def fit_skill(demos: Sequence, times: Sequence = (), n_units: int | None = None,
+              seed: int = 0, solver: str = "online") -> Skill:
+    """Train one NGPCA on all demonstrations of a motion (eq. 1-7 on their pairs, eq. 12).
+
+    Parameters
+    ----------
+    demos : sequence of array-like, shape (N_k, D)
+        At least two demonstrations of one motion, ending at a common goal.
+    times : sequence of array-like, shape (N_k,), optional
+        Sample times, seconds; empty: every ``SAMPLE_PERIOD``.
+    n_units : int, optional
+        Units of the model; by default ``UNITS_PER_STEP`` per step of the median
+        demonstration.
+    seed : int
+
+    Returns
+    -------
+    Skill
+    """
+    demos, times = _checked(demos, times)
+    goal = common_goal(demos)
+    rough = extent(np.vstack(demos)) / STEPS_PER_DEMONSTRATION
+    demos = [denoised(X, rough) for X in demos]
+    lengths = np.array([np.linalg.norm(np.diff(X, axis=0), axis=1).sum() for X in demos])
+    spacing = float(np.median(lengths)) / STEPS_PER_DEMONSTRATION
+    timed = [resampled_by_length(X, t, spacing) for X, t in zip(demos, times, strict=True)]
+    paths = [Y for Y, _ in timed]
+    patterns = np.vstack([np.hstack([Y[:-1], Y[1:]]) for Y in paths]) - np.tile(goal, 2)
+    units = n_units or max(4, int(round(UNITS_PER_STEP * STEPS_PER_DEMONSTRATION)))
+    model = NGPCA(n_units=units, n_components=2, n_iter=ITERATIONS_PER_UNIT * units,
+                  min_variance=(SIGMA_FLOOR * spacing) ** 2, solver=solver, seed=seed)
+    model.fit(patterns)
+    ends = np.array([demonstration_end(X) for X in demos])
+    durations = np.array([t[-1] - t[0] for t in times])
+    return Skill(model=model, goal=goal, spacing=spacing,
+                 paces=unit_paces(model, patterns, [t for _, t in timed]),
+                 capture=float(np.linalg.norm(ends - goal, axis=1).max() + CAPTURE_STEPS * spacing),
+                 extent=float(extent(np.vstack(paths))),
+                 starts=np.array([X[0] for X in demos]), paths=paths,
+                 duration=float(durations.max()))
+
+
+def unit_paces(model: NGPCA, patterns: np.ndarray, path_times: Sequence[np.ndarray]
+               ) -> np.ndarray:
+    """Each unit's demonstrated seconds per metre: over the pairs it wins (eq. 8), their
+    seconds over their length (the demonstrations' mean pace for a unit that wins none)."""
+    D = patterns.shape[1] // 2
+    seconds = np.concatenate([np.diff(t) for t in path_times])
+    lengths = np.linalg.norm(patterns[:, D:] - patterns[:, :D], axis=1)
+    winners = np.argmin(model.potential(patterns), axis=1)
+    m = len(model.centers_)
+    spent = np.bincount(winners, seconds, minlength=m)
+    covered = np.bincount(winners, lengths, minlength=m)
+    paces = np.full(m, seconds.sum() / lengths.sum())
+    won = covered > 0
+    paces[won] = spent[won] / covered[won]
+    return paces
