@@ -18,6 +18,9 @@ import numpy as np
 #: Every peer sees the demonstrations thinned to every this many samples (LASA has 1000 per
 #: demonstration; a mixture's EM on 7000 points takes 5 s on this machine, on 700 about 1).
 THIN = 10
+#: At most this many EM steps, from k-means++ centres (gmr's default: 100 from random ones,
+#: 55 s of a benchmark run's 84 on one motion under load).
+EM_ITERATIONS = 30
 #: Integration and output period of the peers, seconds (the demonstrations' is about 3 ms).
 PERIOD = 0.01
 #: A run lasts this many times the demonstrations' longest duration.
@@ -53,7 +56,8 @@ class GMRField:
         X, V = np.vstack(X), np.vstack(V)
         self.D = X.shape[1]
         self.gmm = GMM(n_components=self.n_components, random_state=self.seed)
-        self.gmm.from_samples(np.hstack([X, V]))
+        self.gmm.from_samples(np.hstack([X, V]), n_iter=EM_ITERATIONS,
+                              init_params="kmeans++")
         self.duration = RUN_TIME * max(t[-1] - t[0] for t in times)
         self._regression()
         return self

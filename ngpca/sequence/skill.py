@@ -35,7 +35,7 @@ from scipy.spatial import cKDTree
 from .._validation import as_patterns
 from ..model import NGPCA
 from ..preprocess import extent, smooth
-from .patterns import SAMPLE_PERIOD, step_constraint
+from .patterns import SAMPLE_PERIOD
 from .reproduce import SUPPORT, chi2_quantile
 
 #: A skill's demonstrations are resampled so that the median one has this many steps.
@@ -45,7 +45,7 @@ UNITS_PER_STEP = 0.25
 #: Online training steps per unit.
 ITERATIONS_PER_UNIT = 600
 #: Floor on every unit's minor standard deviation, as a multiple of the mean step length.
-SIGMA_FLOOR = 0.5
+SIGMA_FLOOR = 0.05
 #: No reproduction step near the motion is longer than this times the longest demonstrated.
 SPEED_LIMIT = 1.5
 #: Within the capture radius a forward step goes this fraction of the way to the goal.
@@ -56,6 +56,25 @@ GOAL_SPREAD = 0.08
 #: Noisy demonstrations are smoothed until the noise left in a point is this share of the
 #: spacing (:func:`denoised`).
 NOISE_LEFT = 0.3
+#: Blend the units' completions (eq. 10, 15) by their potentials' likelihoods
+#: ``exp(-E_j / 2)`` (eq. 8) instead of taking the winner's alone (GMR's soft recall).
+BLEND = True
+#: Near the motion and outside the capture radius a step is at least one spacing long (the
+#: training pairs all are): where eq. 15 proposes a shorter one (a unit averaging steps of
+#: two parts of the motion, a fixed point of its regression), the step keeps its direction
+#: and the demonstrated length. On Khamesh, 2 of 7 held-out starts stood still 18-27 mm
+#: from the goal without this.
+KEEP_PACE = True
+#: Near the motion, a step that turns back on the previous one (more than 90 degrees)
+#: continues the previous one instead: the demonstrations never turn back on themselves
+#: at one spacing, and a reproduction that does sits in a sink of the completion.
+MOMENTUM = True
+#: The support of a skill's step (as :class:`~ngpca.sequence.reproduce.Reproducer`'s).
+SKILL_SUPPORT = 0.9
+#: Points per pattern: 2 is the paper's pairs (eq. 12); 3 gives the state the step before.
+WINDOW = 2
+#: Principal components per unit (d = 2 D).
+COMPONENTS = 2
 #: A forward run lasts at most this many times the longest demonstration.
 RUN_TIME = 2.0
 #: The capture radius: the demonstrations' ends' spread plus this many spacings.
@@ -104,34 +123,68 @@ class Skill:
         self._tree = cKDTree(np.vstack(self.paths))
         self._recalls = {}
 
-    def _recall(self, reverse: bool):
-        if reverse not in self._recalls:
-            D = len(self.goal)
-            _, M = step_constraint(2 * D, D, reverse)
-            self._recalls[reverse] = self.model.recall(M)
-        return self._recalls[reverse]
+    def _layout(self, reverse: bool, memory: bool) -> tuple[np.ndarray, np.ndarray, slice]:
+        """Known and free coordinates of a pattern (eq. 9), and where the step's point lies.
 
-    def step(self, x: np.ndarray, reverse: bool = False, support: float | None = SUPPORT,
-             limit_speed: bool = True, capture: bool = True) -> tuple[np.ndarray, float]:
+        Pairs (eq. 12): forward the first point known (eq. 16-17), reversed the second
+        (eq. 21). Windows of three with ``memory``: the current point and the one before it
+        in the run known (forward the window's first two, reversed its last two); without
+        memory (a run's first step) only the middle point is known.
+        """
+        D = len(self.goal)
+        d = self.model.n_features_in_
+        every = np.arange(d)
+        if d == 2 * D:
+            known = np.arange(D, d) if reverse else np.arange(0, D)
+        elif memory:
+            known = np.arange(D, d) if reverse else np.arange(0, d - D)
+        else:
+            known = np.arange(D, 2 * D)
+        out = slice(0, D) if reverse else slice(d - D, d)
+        return known, np.setdiff1d(every, known), out
+
+    def _recall(self, reverse: bool, memory: bool):
+        key = (reverse, memory)
+        if key not in self._recalls:
+            _, free, _ = self._layout(reverse, memory)
+            self._recalls[key] = self.model.recall(np.eye(self.model.n_features_in_)[:, free])
+        return self._recalls[key]
+
+    def step(self, x: np.ndarray, reverse: bool = False, support: float | None = -1.0,
+             limit_speed: bool = True, capture: bool = True, blend: bool | None = None,
+             previous: np.ndarray | None = None) -> tuple[np.ndarray, float]:
         """The next (reversed: previous) point after ``x`` (D,), absolute frame, and the
         seconds the step takes (its length, within ``MIN_STEP`` .. ``MAX_STEP`` spacings,
-        times its winner's pace)."""
+        times its winner's pace). ``previous`` is the run's point before ``x`` (None at a
+        run's start)."""
+        if support == -1.0:
+            support = SKILL_SUPPORT
         D = len(self.goal)
-        recall = self._recall(reverse)
+        memory = previous is not None and self.model.n_features_in_ == 3 * D
+        recall = self._recall(reverse, memory)
+        known, _, out = self._layout(reverse, memory)
         rel = x - self.goal
-        p = np.zeros(2 * D)
-        known, free = (slice(D, 2 * D), slice(0, D)) if reverse else (slice(0, D),
-                                                                      slice(D, 2 * D))
-        p[known] = rel
+        p = np.zeros(self.model.n_features_in_)
+        if memory:
+            before = previous - self.goal
+            p[known] = np.r_[rel, before] if reverse else np.r_[before, rel]
+        else:
+            p[known] = rel
         z, winner, energy = recall.complete_one_with_energy(p, "the current point")
-        if support is not None:  # the completion of the point pulled in to the contour
-            limit = chi2_quantile(D, support)
-            excess = energy - recall.log_terms[winner]
-            if excess > limit:
-                center = recall.centers[winner]
-                z = center + np.sqrt(limit / excess) * (z - center)
-        target = z[free]
-        if capture and not reverse and np.linalg.norm(rel) <= self.capture:
+        excess = energy - recall.log_terms[winner]
+        limit = np.inf if support is None else chi2_quantile(len(known), support)
+        if excess > limit:  # the completion of the point pulled in to the contour
+            center = recall.centers[winner]
+            z = center + np.sqrt(limit / excess) * (z - center)
+        if (BLEND if blend is None else blend) and not excess > limit:
+            energies = recall.unit_potentials(p[None])[0]
+            weights = np.exp(-0.5 * (energies - energies.min()))
+            weights /= weights.sum()
+            eta = np.einsum("msd,md->ms", recall.A, p[None] - recall.centers)  # eq. 10
+            z = (weights @ eta) @ recall.M.T + p
+        target = z[out]
+        in_capture = capture and not reverse and np.linalg.norm(rel) <= self.capture
+        if in_capture:
             target = (1.0 - CAPTURE) * rel
         move = target - rel
         if limit_speed and self._near(x):
@@ -139,6 +192,12 @@ class Skill:
             cap = SPEED_LIMIT * self.spacing
             if length > cap:
                 move *= cap / length
+            elif KEEP_PACE and length > 0 and not in_capture:
+                move *= max(length, self.spacing) / length
+            if MOMENTUM and previous is not None and not in_capture:
+                last = x - previous
+                if move @ last < 0.0:
+                    move = last * (self.spacing / max(np.linalg.norm(last), 1e-300))
         length = np.clip(np.linalg.norm(move), MIN_STEP * self.spacing, MAX_STEP * self.spacing)
         return x + move, float(length * self.paces[winner])
 
@@ -160,7 +219,9 @@ class Skill:
         seconds = np.zeros(n_steps + 1)
         out[0] = x
         for i in range(n_steps):
-            out[i + 1], seconds[i + 1] = self.step(out[i], reverse, **options)
+            out[i + 1], seconds[i + 1] = self.step(out[i], reverse,
+                                                   previous=out[i - 1] if i else None,
+                                                   **options)
         return out, np.cumsum(seconds)
 
 
@@ -279,28 +340,29 @@ def fit_skill(demos: Sequence, times: Sequence = (), n_units: int | None = None,
     spacing = float(np.median(lengths)) / STEPS_PER_DEMONSTRATION
     timed = [resampled_by_length(X, t, spacing) for X, t in zip(demos, times, strict=True)]
     paths = [Y for Y, _ in timed]
-    patterns = np.vstack([np.hstack([Y[:-1], Y[1:]]) for Y in paths]) - np.tile(goal, 2)
+    patterns = np.vstack([np.hstack([Y[k : len(Y) - WINDOW + 1 + k] for k in range(WINDOW)])
+                          for Y in paths]) - np.tile(goal, WINDOW)
     units = n_units or max(4, int(round(UNITS_PER_STEP * STEPS_PER_DEMONSTRATION)))
-    model = NGPCA(n_units=units, n_components=2, n_iter=ITERATIONS_PER_UNIT * units,
+    model = NGPCA(n_units=units, n_components=COMPONENTS, n_iter=ITERATIONS_PER_UNIT * units,
                   min_variance=(SIGMA_FLOOR * spacing) ** 2, solver=solver, seed=seed)
     model.fit(patterns)
     ends = np.array([demonstration_end(X) for X in demos])
     durations = np.array([t[-1] - t[0] for t in times])
     return Skill(model=model, goal=goal, spacing=spacing,
-                 paces=unit_paces(model, patterns, [t for _, t in timed]),
+                 paces=unit_paces(model, patterns, paths, [t for _, t in timed]),
                  capture=float(np.linalg.norm(ends - goal, axis=1).max() + CAPTURE_STEPS * spacing),
                  extent=float(extent(np.vstack(paths))),
                  starts=np.array([X[0] for X in demos]), paths=paths,
                  duration=float(durations.max()))
 
 
-def unit_paces(model: NGPCA, patterns: np.ndarray, path_times: Sequence[np.ndarray]
-               ) -> np.ndarray:
+def unit_paces(model: NGPCA, patterns: np.ndarray, paths: Sequence[np.ndarray],
+               path_times: Sequence[np.ndarray]) -> np.ndarray:
     """Each unit's demonstrated seconds per metre: over the pairs it wins (eq. 8), their
     seconds over their length (the demonstrations' mean pace for a unit that wins none)."""
-    D = patterns.shape[1] // 2
-    seconds = np.concatenate([np.diff(t) for t in path_times])
-    lengths = np.linalg.norm(patterns[:, D:] - patterns[:, :D], axis=1)
+    skip = len(patterns[0]) // len(paths[0][0]) - 2  # the step predicted is a window's last
+    seconds = np.concatenate([np.diff(t)[skip:] for t in path_times])
+    lengths = np.concatenate([np.linalg.norm(np.diff(Y, axis=0), axis=1)[skip:] for Y in paths])
     winners = np.argmin(model.potential(patterns), axis=1)
     m = len(model.centers_)
     spent = np.bincount(winners, seconds, minlength=m)
