@@ -144,9 +144,15 @@ def _group(members: tuple, share: np.ndarray, apart: np.ndarray, names: Sequence
         if not others:
             return Group(members, "path", f"{label}: one path: a single demonstration")
         closest = max(others, key=lambda j: share[k, j])
+        other = _label([closest], names)
+        if share[k, closest] >= LINKED:  # together enough, but not to one goal
+            return Group(members, "path",
+                         f"{label}: one path: it runs together with {other} the same way over "
+                         f"{share[k, closest]:.0%} of its length, but they end "
+                         f"{apart[k, closest] * 1e3:.0f} mm apart")
         return Group(members, "path",
                      f"{label}: one path: it runs together with no other the same way (at most "
-                     f"{share[k, closest]:.0%} of its length, with {_label([closest], names)})")
+                     f"{share[k, closest]:.0%} of its length, with {other})")
     pairs = [(a, b) for i, a in enumerate(members) for b in members[i + 1:]]
     together = float(np.median([share[a, b] for a, b in pairs]))
     ends = max(apart[a, b] for a, b in pairs)

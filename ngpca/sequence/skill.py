@@ -36,7 +36,7 @@ from .._validation import as_patterns
 from ..model import NGPCA
 from ..preprocess import extent, smooth
 from .patterns import SAMPLE_PERIOD
-from .reproduce import SUPPORT, chi2_quantile
+from .reproduce import chi2_quantile
 
 #: A skill's demonstrations are resampled so that the median one has this many steps.
 STEPS_PER_DEMONSTRATION = 100
@@ -55,7 +55,7 @@ CAPTURE = 0.3
 GOAL_SPREAD = 0.08
 #: Noisy demonstrations are smoothed until the noise left in a point is this share of the
 #: spacing (:func:`denoised`).
-NOISE_LEFT = 0.3
+NOISE_LEFT = 0.1
 #: Blend the units' completions (eq. 10, 15) by their potentials' likelihoods
 #: ``exp(-E_j / 2)`` (eq. 8) instead of taking the winner's alone (GMR's soft recall).
 BLEND = True
@@ -304,6 +304,11 @@ def resampled_by_length(X: np.ndarray, t: np.ndarray, spacing: float
                         ) -> tuple[np.ndarray, np.ndarray]:
     """``X`` at every ``spacing`` of arc length from its first sample, the last point at its
     end (linear), and the time it passed each (interpolated)."""
+    sample = float(np.median(np.linalg.norm(np.diff(X, axis=0), axis=1)))
+    every = max(1, int(0.5 * spacing / sample)) if sample > 0 else 1
+    if every > 1:  # lengths between samples half a spacing apart: what noise is left in
+        chosen = np.r_[np.arange(0, len(X) - 1, every), len(X) - 1]  # them adds no length
+        X, t = X[chosen], t[chosen]
     s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(X, axis=0), axis=1))]
     keep = np.r_[True, np.diff(s) > 0]
     s, X, t = s[keep], X[keep], t[keep]

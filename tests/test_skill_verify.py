@@ -1,0 +1,48 @@
+"""Leave-one-out verification of a skill: a correct skill verifies, a broken one does not,
+and the report stays short."""
+
+import numpy as np
+import pytest
+
+from ngpca.sequence.skill_verify import fit_verified_skill, verify_skill
+
+from .planted_skills import GOAL, demonstrations
+
+
+def test_a_planted_skill_verifies_in_a_short_report():
+    demos, times = demonstrations(k=6, seed=5)
+    skill, report = fit_verified_skill(demos, times)
+    assert report.passed, "\n".join(report.lines())
+    assert report.summary().startswith("Verified")
+    assert len(report.lines()) <= 15
+    assert len(report.lines(verbose=True)) > len(report.lines())
+    assert np.allclose(skill.goal, GOAL, atol=1e-6)
+
+
+def test_a_noisy_planted_skill_verifies():
+    demos, times = demonstrations(k=5, seed=6, noise=0.001)
+    assert verify_skill(demos, times).passed
+
+
+def test_far_too_few_units_do_not_verify():
+    demos, times = demonstrations(k=5, seed=5)
+    report = verify_skill(demos, times, n_units=2)
+    assert not report.passed
+    assert report.summary().startswith("Not verified")
+
+
+def test_different_motions_to_one_goal_forced_into_a_skill_do_not_verify():
+    """Three different routes to one goal (over, straight, under), each shown once: left
+    out, none is reproduced from its start by the other two."""
+    s = np.linspace(0, 1, 300)
+    law = 10 * s**3 - 15 * s**4 + 6 * s**5
+    demos = [GOAL + np.c_[-0.1 * (1 - law), bow * np.sin(np.pi * law)]
+             for bow in (0.05, 0.0, -0.05)]
+    times = [s * 2.0] * 3
+    assert not verify_skill(demos, times).passed
+
+
+def test_verification_needs_three_demonstrations():
+    demos, times = demonstrations(k=2)
+    with pytest.raises(ValueError, match="at least 3"):
+        verify_skill(demos, times)
