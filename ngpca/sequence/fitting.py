@@ -429,11 +429,12 @@ def fit_prepared(paths: Sequence[np.ndarray], path_times: Sequence[np.ndarray], 
     if len(paths) == 1:
         estimator, snapshots = fit_recorded(windows(paths[0], settings.window), settled,
                                             callback)
+        units = [len(estimator.centers_)]
     else:
-        units = unit_shares(paths, spacing, int(settled["n_units"]), settings.window)
+        units = unit_shares(paths, spacing, int(settled["n_units"]), settings.window).tolist()
         estimator, snapshots = fit_each_path(paths, units, settled, settings.window, callback)
     meta = replace(meta, **step_timing(estimator, paths, path_times, settings.window))
-    return SequenceModel.trained(estimator, meta, paths, snapshots)
+    return SequenceModel.trained(estimator, meta, paths, snapshots, units)
 
 
 def fit_sequence(X, settings: SequenceSettings = SequenceSettings(), callback=None,

@@ -37,6 +37,9 @@ MIN_STEP, MAX_STEP = 0.25, 2.0
 #: The default ``support`` of :class:`Reproducer`: a step from a point beyond the winner's
 #: 99.9 % contour completes the point pulled in to that contour.
 SUPPORT = 0.999
+#: ``motion=ANY_MOTION``: recall over all the model's units, whichever motion they belong to
+#: (the paper's Fig. 6 as published).
+ANY_MOTION = "any"
 
 
 def identity_plant(target: np.ndarray, noise: float = 0.0, rng=None) -> np.ndarray:
@@ -99,36 +102,20 @@ class Reproducer:
 
     def __init__(self, model: SequenceModel | NGPCA, x0, reverse: bool = False,
                  memory_threshold: float | None = None, offset=None,
-                 support: float | None = SUPPORT):
+                 support: float | None = SUPPORT, motion: int | str | None = None):
         self.model = as_sequence_model(model)
         self.point = self.model.point_dim
         self.offset = as_offset(offset, self.point)
         meta = self.model.metadata
         self.window = meta.window
         self.reverse = bool(reverse)
-        model = self.model.estimator
-        d = model.n_features_in_
-        D = self.point
-        _, M = step_constraint(d, D, self.reverse)
-        self._recall = model.recall(M)
-        self._p = np.zeros(d)
-        self._known_slice = slice(D, d) if self.reverse else slice(0, d - D)
-        self._free_slice = slice(0, D) if self.reverse else slice(d - D, d)
-        if self.window > 2:
-            current = slice(D, 2 * D) if self.reverse else slice(d - 2 * D, d - D)
-            self._current_slice = current
-            self._recall_current = model.recall(np.eye(d)[:, np.r_[0:current.start,
-                                                                    current.stop:d]])
-            if memory_threshold is None:
-                memory_threshold = chi2_quantile((self.window - 2) * D)
-        self.memory_threshold = memory_threshold
         self.support = None if support is None else _probability(support, "support")
-        self.limit, self.limit_current = (
-            (np.inf, np.inf) if self.support is None
-            else (chi2_quantile(d - M.shape[1], self.support), chi2_quantile(D, self.support)))
-        self._durations, self._paces = _timing(meta, len(model.centers_), self.reverse)
-        self.min_step = MIN_STEP * (meta.spacing or 0.0)
-        self.max_step = MAX_STEP * (meta.spacing or 0.0)
+        self._memory_threshold = memory_threshold
+        estimator = self.model.estimator
+        self._all_timing = _timing(meta, len(estimator.centers_), self.reverse)
+        self._spacing = meta.spacing or 0.0
+        self._choice = motion_choice(self.model, motion)
+        self._lanes: dict = {}
         from .. import _kernel  # compiled on first use: importing ngpca stays light
 
         self._complete_gated = _kernel.complete_gated
@@ -136,13 +123,123 @@ class Reproducer:
         self._pull_in = _kernel.pull_in
         self.reset(x0)
 
+    # -- which units a reproduction recalls over ---------------------------------------------
+    def _lane(self, choice: int | str) -> dict:
+        """The recall of one motion's units (``choice`` its place) or of all units ("any"),
+        built once per reproducer."""
+        if choice in self._lanes:
+            return self._lanes[choice]
+        if choice != ANY_MOTION and self.model.motions[choice].skill is not None:
+            record = self.model.motions[choice]
+            skill = record.skill
+            lane = {"skill": skill, "first": -1 if record.units is None else record.units[0],
+                    "paces": skill.paces, "min_step": MIN_STEP * skill.spacing,
+                    "max_step": MAX_STEP * skill.spacing}
+            self._lanes[choice] = lane
+            return lane
+        if choice == ANY_MOTION:
+            estimator, rows, first = self.model.estimator, slice(None), 0
+        else:
+            units = self.model.motions[choice].units
+            estimator, rows, first = self.model.motion_estimator(choice), slice(*units), units[0]
+        d, D = estimator.n_features_in_, self.point
+        _, M = step_constraint(d, D, self.reverse)
+        lane = {"skill": None, "first": first, "recall": estimator.recall(M),
+                "recall_current": None, "memory_threshold": self._memory_threshold,
+                "limit": np.inf, "limit_current": np.inf,
+                "durations": None if self._all_timing[0] is None else self._all_timing[0][rows],
+                "paces": None if self._all_timing[1] is None else self._all_timing[1][rows],
+                "min_step": MIN_STEP * self._spacing, "max_step": MAX_STEP * self._spacing}
+        if self.window > 2:
+            current = slice(D, 2 * D) if self.reverse else slice(d - 2 * D, d - D)
+            lane["recall_current"] = estimator.recall(np.eye(d)[:, np.r_[0:current.start,
+                                                                         current.stop:d]])
+            if lane["memory_threshold"] is None:
+                lane["memory_threshold"] = chi2_quantile((self.window - 2) * D)
+        if self.support is not None:
+            lane["limit"] = chi2_quantile(d - M.shape[1], self.support)
+            lane["limit_current"] = chi2_quantile(D, self.support)
+        self._lanes[choice] = lane
+        return lane
+
+    def _use(self, choice: int | str) -> None:
+        """Recall over the units of ``choice`` from now on (:attr:`motion`)."""
+        lane = self._lane(choice)
+        self.motion = None if choice == ANY_MOTION else int(choice)
+        self.skill = lane["skill"]
+        self._first_unit = lane["first"]
+        self._paces = lane["paces"]
+        self.min_step, self.max_step = lane["min_step"], lane["max_step"]
+        if self.skill is not None:
+            return
+        self._recall = lane["recall"]
+        self._recall_current = lane["recall_current"]
+        self.memory_threshold = lane["memory_threshold"]
+        self.limit, self.limit_current = lane["limit"], lane["limit_current"]
+        self._durations = lane["durations"]
+        d, D = self.model.estimator.n_features_in_, self.point
+        self._p = np.zeros(d)
+        self._known_slice = slice(D, d) if self.reverse else slice(0, d - D)
+        self._free_slice = slice(0, D) if self.reverse else slice(d - D, d)
+        if self.window > 2:
+            self._current_slice = slice(D, 2 * D) if self.reverse else slice(d - 2 * D, d - D)
+
+    def start_potentials(self, x0) -> np.ndarray:
+        """How well each motion's units explain a start ``x0`` (D, the plant's frame): the
+        lowest potential (eq. 8) over its units of the start as the current point alone,
+        one per motion (the same known coordinates for a path and a skill)."""
+        x = as_points(x0, self.point, "start point")[0][0] - self.offset
+        return np.array([self._start_potential(k, x) for k in range(len(self.model.motions))])
+
+    def _start_potential(self, k: int, x: np.ndarray) -> float:
+        lane = self._lane(k)
+        skill = lane["skill"]
+        if skill is not None:
+            known, _, _ = skill._layout(self.reverse, False)
+            p = np.zeros(skill.model.n_features_in_)
+            p[known] = x - skill.goal
+            return float(skill._recall(self.reverse, False).complete_one_with_energy(p)[2])
+        d, D = self.model.estimator.n_features_in_, self.point
+        p = np.zeros(d)
+        if self.window > 2:
+            current = slice(D, 2 * D) if self.reverse else slice(d - 2 * D, d - D)
+            recall = lane["recall_current"]
+        else:
+            current = slice(D, d) if self.reverse else slice(0, D)
+            recall = lane["recall"]
+        p[current] = x
+        return float(recall.complete_one_with_energy(p)[2])
+
     def reset(self, x0) -> None:
-        """Start again from ``x0`` (D,), forgetting the memory."""
+        """Start again from ``x0`` (D,), forgetting the memory; with ``motion=None`` the
+        motion whose units best explain ``x0`` (:meth:`start_potentials`) is chosen again
+        and kept for the run."""
         x0 = as_points(x0, self.point, "start point")[0][0] - self.offset
+        choice = self._choice
+        if choice is None:
+            choice = (int(np.argmin([self._start_potential(k, x0)
+                                     for k in range(len(self.model.motions))]))
+                      if self.model.owns_units else ANY_MOTION)
+        self._use(choice)
         self.recent = deque([x0.copy()] * (self.window - 1), maxlen=self.window - 1)
-        self._p[:] = 0.0
-        self._p[self._known_slice] = np.tile(x0, self.window - 1)
+        self._previous = None
+        self._last_seconds = None
+        if self.skill is None:
+            self._p[:] = 0.0
+            self._p[self._known_slice] = np.tile(x0, self.window - 1)
         self._last_step = None  # (current point, prediction) of the last step, model frame
+
+    def _skill_step(self) -> tuple[np.ndarray, int]:
+        """A skill's step (:meth:`~ngpca.sequence.skill.Skill.step`) from the current point,
+        the point before it its memory; with ``support=None`` the paper's completion."""
+        current = self.recent[-1]
+        target, self._last_seconds = self.skill.step(
+            current, self.reverse, support=None if self.support is None else -1.0,
+            previous=self._previous)
+        self._last_step = (current, target)
+        winner = getattr(self.skill, "last_winner", -1)
+        first = self._first_unit
+        return target + self.offset, (winner + first if first >= 0 and winner >= 0 else -1)
 
     def predict(self) -> tuple[np.ndarray, int]:
         """The next point (D,) of the sequence, in the plant's frame, and the winning unit
@@ -164,7 +261,7 @@ class Reproducer:
             self._pull_in(z, self._recall.packed, len(z), self.point, winner, energy,
                           self.limit)
         self._last_step = (self.recent[-1], z[self._free_slice])
-        return z[self._free_slice] + self.offset, winner
+        return z[self._free_slice] + self.offset, winner + self._first_unit
 
     def run(self, n_steps: int, factors: np.ndarray | None = None):
         """``n_steps`` of :meth:`predict`, the identity plant and :meth:`observe`, in one
@@ -194,6 +291,8 @@ class Reproducer:
         targets = np.empty((n_steps, D))
         positions = np.empty((n_steps, D))
         winners = np.empty(n_steps, dtype=int)
+        if self.skill is not None:
+            return self._run_skill(targets, positions, winners, factors)
         if self.window > 2:
             current = (self._recall_current.packed, self._p.shape[0] - D,
                        self._current_slice.start, self._current_slice.stop,
@@ -213,11 +312,27 @@ class Reproducer:
         if done < n_steps:
             raise ValueError("the observed positions must be finite" if self.window > 2
                              else "p must be finite; it holds NaN or inf")
+        winners += self._first_unit
+        return targets, positions, winners
+
+    def _run_skill(self, targets, positions, winners, factors):
+        """:meth:`run` for a skill: its steps one after the other, each step's seconds kept
+        (:attr:`run_seconds`)."""
+        self.run_seconds = np.empty(len(targets))
+        for i in range(len(targets)):
+            targets[i], winners[i] = self._skill_step()
+            self.run_seconds[i] = self._last_seconds
+            positions[i] = targets[i] * factors[i] if len(factors) else targets[i]
+            if not np.isfinite(positions[i]).all():
+                raise ValueError("the observed positions must be finite")
+            self.observe(positions[i])
         return targets, positions, winners
 
     def predict_reference(self) -> tuple[np.ndarray, int]:
         """:meth:`predict` with two separate recalls, the memory test and the pull to the
         support in Python (the reference the compiled step is tested against)."""
+        if self.skill is not None:
+            return self._skill_step()
         memory = list(self.recent)
         if self.reverse:
             memory.reverse()  # newest first: they come later in the demonstrated order
@@ -238,7 +353,7 @@ class Reproducer:
             center = recall.centers[winner]
             z = center + np.sqrt(limit / excess) * (z - center)
         self._last_step = (self.recent[-1], z[self._free_slice])
-        return z[self._free_slice] + self.offset, winner
+        return z[self._free_slice] + self.offset, winner + self._first_unit
 
     @property
     def paces(self) -> np.ndarray | None:
@@ -252,7 +367,12 @@ class Reproducer:
         ``MIN_STEP`` .. ``MAX_STEP`` spacings) times the unit's pace (seconds per metre,
         :func:`~ngpca.sequence.fitting.step_timing`). A model without paces times every step
         by its winner alone (``step_durations``), one without timing at ``SAMPLE_PERIOD``.
+        A skill's step is timed by the skill (:meth:`~ngpca.sequence.skill.Skill.step`).
         """
+        if self.skill is not None:
+            if self._last_seconds is None:
+                raise ValueError("duration() times the step predict() made: predict first")
+            return float(self._last_seconds)
         if self._paces is None:
             return float(self.seconds(np.array([winner]), np.zeros(1))[0])
         if self._last_step is None:
@@ -263,7 +383,9 @@ class Reproducer:
 
     def seconds(self, winners: np.ndarray, lengths: np.ndarray) -> np.ndarray:
         """Seconds of steps with these winners and lengths (metres): :meth:`duration` for
-        many steps (the lengths are ignored by a model without paces)."""
+        many steps (the lengths are ignored by a model without paces). ``winners`` are units
+        of the whole model (a skill's own units where it keeps them)."""
+        winners = np.asarray(winners) - max(self._first_unit, 0)
         if self._paces is not None:
             return self._paces[winners] * np.minimum(np.maximum(lengths, self.min_step),
                                                      self.max_step)
@@ -275,7 +397,10 @@ class Reproducer:
         """Feed back the measured position (D,), in the plant's frame, reached after the last
         prediction."""
         x = np.asarray(x, dtype=float).reshape(self.point) - self.offset
+        self._previous = self.recent[-1]
         self.recent.append(x)
+        if self.skill is not None:
+            return
         D, known = self.point, self._known_slice
         if self.reverse:  # newest first: shift the memory towards the end
             self._p[known.start + D : known.stop] = self._p[known.start : known.stop - D]
@@ -283,6 +408,24 @@ class Reproducer:
         else:
             self._p[known.start : known.stop - D] = self._p[known.start + D : known.stop]
             self._p[known.stop - D : known.stop] = x
+
+
+def motion_choice(model: SequenceModel, motion: int | str | None) -> int | str | None:
+    """What a reproduction recalls over: None (the motion that best explains each start),
+    :data:`ANY_MOTION` (all units), or a motion's place in ``model.motions``. A motion
+    given by place or name whose units the model does not record (a file written before
+    motions owned units) is played over all units.
+
+    Raises
+    ------
+    ValueError
+        If ``motion`` names no motion of the model.
+    """
+    if motion is None or motion == ANY_MOTION:
+        return motion
+    index = model.motion_index(motion)
+    record = model.motions[index]
+    return index if record.units is not None or record.skill is not None else ANY_MOTION
 
 
 @lru_cache(maxsize=64)
@@ -381,7 +524,7 @@ class Rollout:
 
 def rollout(model: SequenceModel | NGPCA, x0, n_steps: int, reverse: bool = False,
             plant: Plant | None = None, noise: float = 0.0, rng=None, offset=None,
-            support: float | None = SUPPORT) -> Rollout:
+            support: float | None = SUPPORT, motion: int | str | None = None) -> Rollout:
     """Reproduce the learned sequence in a closed loop (Fig. 2).
 
     At every step the model predicts the next point (eq. 15), the ``plant`` moves there and
@@ -407,6 +550,10 @@ def rollout(model: SequenceModel | NGPCA, x0, n_steps: int, reverse: bool = Fals
     support : float or None
         :class:`Reproducer`'s: a point beyond the winner's chi-square ``support`` contour is
         completed from that contour; ``None`` for the paper's completion everywhere.
+    motion : int, str or None
+        :class:`Reproducer`'s: the motion played (its place or name), None for the one whose
+        units best explain ``x0`` (kept for the run), ``"any"`` for the paper's recall over
+        all units.
 
     Returns
     -------
@@ -418,20 +565,25 @@ def rollout(model: SequenceModel | NGPCA, x0, n_steps: int, reverse: bool = Fals
     if rng is not None and not isinstance(rng, np.random.Generator):
         positive_int(rng, "rng (a seed)", minimum=0)
     rng = np.random.default_rng(rng)
-    reproducer = Reproducer(model, x0, reverse, offset=offset, support=support)
+    reproducer = Reproducer(model, x0, reverse, offset=offset, support=support, motion=motion)
     D = reproducer.point
     positions = np.empty((n_steps + 1, D))
     positions[0] = reproducer.recent[-1] + reproducer.offset
     if plant is None or plant is identity_plant:  # one compiled loop, the same draws
         factors = (1.0 + noise * (rng.random((n_steps, D)) - 0.5)) if noise != 0.0 else None
         targets, positions[1:], winners = reproducer.run(n_steps, factors)
+        durations = reproducer.run_seconds if reproducer.skill is not None else None
     else:
         targets = np.empty((n_steps, D))
         winners = np.empty(n_steps, dtype=int)
+        durations = np.empty(n_steps) if reproducer.skill is not None else None
         for i in range(n_steps):
             targets[i], winners[i] = reproducer.predict()
+            if durations is not None:
+                durations[i] = reproducer.duration(winners[i])
             positions[i + 1] = plant(targets[i], noise, rng)
             reproducer.observe(positions[i + 1])
-    lengths = np.sqrt(((targets - positions[:-1]) ** 2).sum(axis=1))
-    durations = reproducer.seconds(winners, lengths)  # Reproducer.duration of every step
+    if durations is None:
+        lengths = np.sqrt(((targets - positions[:-1]) ** 2).sum(axis=1))
+        durations = reproducer.seconds(winners, lengths)  # Reproducer.duration of each step
     return Rollout(positions, targets, winners, np.r_[0.0, np.cumsum(durations)])

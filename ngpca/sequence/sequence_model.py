@@ -20,8 +20,17 @@ here and nowhere else:
   at up to :data:`~ngpca.sequence.carried.MAX_SNAPSHOTS` training callbacks, for a replay.
 
 The paths are grouped into motions (:class:`Motion`): one path each, named by the metadata's
-``demonstrations``, unless the metadata's ``motions`` entry (written only when a motion is a
-skill) groups them. A file written before paths or snapshots were kept carries neither;
+``demonstrations``, unless the metadata's ``motions`` entry groups them. That entry (written
+when a motion is a skill or the model records which units each motion owns) lists
+``{"name", "kind", "paths", "units", "skill"}`` per motion: ``units`` the ``[start, stop)``
+range of the estimator's units the motion owns (absent: not recorded, as in files written
+before motions owned units; their reproductions recall over all units), ``skill`` what a
+skill's step needs (:mod:`~ngpca.sequence.skill_record`). A skill whose units are not in the
+estimator (its patterns are of another window than the model's paths) keeps them as the
+optional arrays ``skill<k>_centers``, ``skill<k>_components``, ``skill<k>_eigenvalues`` and
+``skill<k>_sigma2`` (in the goal's frame, ``k`` the motion's place).
+
+A file written before paths or snapshots were kept carries neither;
 readers then fall back (paths prepared again from the demonstrations,
 :func:`~ngpca.sequence.learned_paths`; no replay). Every model file written since the format's
 version 1 loads (``tests/data/models``).
@@ -31,7 +40,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -69,11 +78,20 @@ class Motion:
     paths : tuple of ndarray, shape (N_k, D)
         The prepared (learned) path of each demonstration: one for a path, one or more for
         a skill.
+    units : tuple of int (start, stop) or None
+        The range of the model's estimator units this motion owns (its reproduction recalls
+        over these alone); None: not recorded (a file written before motions owned units),
+        or a skill that keeps its own units (:attr:`skill`).
+    skill : ngpca.sequence.skill.Skill or None
+        For a skill: what its step needs (its units in the goal's frame, goal, spacing, paces,
+        capture radius, extent, duration); None for a path.
     """
 
     name: str
     kind: str
     paths: tuple[np.ndarray, ...]
+    units: tuple[int, int] | None = None
+    skill: Any = None
 
     def __post_init__(self):
         if not isinstance(self.name, str):
@@ -92,15 +110,27 @@ class Motion:
             if not np.isfinite(path).all():
                 raise ValueError(f"learned path {k + 1} of motion {self.name!r} holds NaN or inf")
         object.__setattr__(self, "paths", paths)
+        if self.units is not None:
+            units = tuple(self.units)
+            if len(units) != 2 or not all(type(u) is int for u in units) or not (
+                    0 <= units[0] < units[1]):
+                raise ValueError(f"motion {self.name!r}: units must be a range (start, stop) "
+                                 f"with 0 <= start < stop; got {self.units!r}"[:200])
+            object.__setattr__(self, "units", units)
+        if self.skill is not None and self.kind != "skill":
+            raise ValueError(f"motion {self.name!r} is a {self.kind}; only a skill has a skill")
 
     @classmethod
-    def path(cls, name: str, points) -> Motion:
+    def path(cls, name: str, points, units: tuple[int, int] | None = None) -> Motion:
         """A path motion of one demonstration's learned ``points`` (N, D)."""
-        return cls(name, "path", (points,))
+        return cls(name, "path", (points,), units)
 
     @property
     def goal(self) -> np.ndarray:
-        """Where the motion ends: the mean last point of its paths, shape (D,)."""
+        """Where the motion ends, shape (D,): a skill's goal, else the mean last point of its
+        paths."""
+        if self.skill is not None:
+            return np.array(self.skill.goal, dtype=float)
         return np.mean([path[-1] for path in self.paths], axis=0)
 
 
@@ -151,10 +181,13 @@ class SequenceModel:
 
     @classmethod
     def trained(cls, estimator: NGPCA, metadata: SequenceMetadata, paths: Sequence[np.ndarray],
-                snapshots: Snapshots | None) -> SequenceModel:
+                snapshots: Snapshots | None, units: Sequence[int] | None = None
+                ) -> SequenceModel:
         """A freshly trained model with its one-path ``paths`` (named by
         ``metadata.demonstrations``) and as many evenly spread training ``snapshots`` as fit
         in a file's budget for optional arrays (:data:`ngpca.io.EXTRA_MAX_BYTES`).
+        ``units``: how many of the estimator's units each path owns, in order (None: not
+        known; its reproductions then recall over all units).
 
         The paths come first but take at most half of it; paths that do not fit (more than
         :data:`MAX_PATHS`, or very long) are not kept, and readers fall back on the
@@ -165,7 +198,9 @@ class SequenceModel:
         motions: list[Motion] = []
         if len(paths) <= MAX_PATHS and path_bytes <= budget // 2:
             names = list(metadata.demonstrations) + [""] * len(paths)
-            motions = [Motion.path(name, path) for name, path in zip(names, paths, strict=False)]
+            ranges = _ranges(units, len(paths), len(estimator.centers_))
+            motions = [Motion.path(name, path, owned) for name, path, owned
+                       in zip(names, paths, ranges, strict=False)]
             budget -= path_bytes
         kept = None
         if snapshots is not None and len(snapshots):
@@ -200,6 +235,50 @@ class SequenceModel:
     def paths(self) -> list[np.ndarray]:
         """Every learned path, motion after motion, each (N_k, D) float64."""
         return [path for motion in self._motions for path in motion.paths]
+
+    def motion_index(self, motion: int | str) -> int:
+        """The place in :attr:`motions` of ``motion``: its place (0 for the first) or its
+        name.
+
+        Raises
+        ------
+        ValueError
+            If the model learned no such motion.
+        """
+        names = [m.name for m in self._motions]
+        if isinstance(motion, str) and motion in names:
+            return names.index(motion)
+        if isinstance(motion, int | np.integer) and not isinstance(motion, bool) \
+                and 0 <= motion < len(names):
+            return int(motion)
+        known = ", ".join(f"{k + 1} ({name or 'unnamed'}, {m.kind})"
+                          for k, (name, m) in enumerate(zip(names, self._motions, strict=True)))
+        raise ValueError(f"the model learned no motion {motion!r}; it learned "
+                         f"{known or 'none it records'}"[:300])
+
+    @property
+    def owns_units(self) -> bool:
+        """Whether every motion records its own units (files written before motions owned
+        units do not: their reproductions recall over all units)."""
+        return bool(self._motions) and all(m.units is not None or m.skill is not None
+                                           for m in self._motions)
+
+    def motion_estimator(self, motion: int | str) -> NGPCA:
+        """An :class:`~ngpca.NGPCA` of the units one motion owns (the estimator itself when
+        it owns them all), in the model's frame; a skill keeping its own units returns
+        them in the goal's frame (:attr:`Motion.skill`).
+
+        Raises
+        ------
+        ValueError
+            If there is no such motion or it does not record its units.
+        """
+        record = self._motions[self.motion_index(motion)]
+        if record.units is None:
+            if record.skill is not None:
+                return record.skill.model
+            raise ValueError(f"motion {record.name!r} does not record its units")
+        return unit_subset(self._estimator, *record.units)
 
     @property
     def snapshots(self) -> Snapshots | None:
@@ -302,9 +381,8 @@ class SequenceModel:
         optional arrays (paths, snapshots) beside it."""
         meta, arrays = self._estimator.to_container()
         metadata = self._metadata.to_dict() if self._records_metadata else {}
-        if any(motion.kind != "path" for motion in self._motions):
-            metadata["motions"] = [{"name": motion.name, "kind": motion.kind,
-                                    "paths": len(motion.paths)} for motion in self._motions]
+        if any(motion.kind != "path" or motion.units is not None for motion in self._motions):
+            metadata["motions"] = [_motion_entry(motion) for motion in self._motions]
         return pack_model({**meta, "metadata": metadata}, arrays, self._extras())
 
     @classmethod
@@ -329,7 +407,8 @@ class SequenceModel:
             paths = []
             while f"{PATH_PREFIX}{len(paths)}" in extras:
                 paths.append(extras[f"{PATH_PREFIX}{len(paths)}"])
-            motions = _motions(paths, metadata.demonstrations, stored.get("motions"))
+            motions = _motions(paths, metadata.demonstrations, stored.get("motions"), estimator,
+                               extras)
             return cls(estimator, metadata if "window" in stored else None, motions,
                        _snapshots(estimator, extras))
         except ValueError as exc:
@@ -352,6 +431,11 @@ class SequenceModel:
 
     def _extras(self) -> dict[str, np.ndarray]:
         extras = {f"{PATH_PREFIX}{k}": path for k, path in enumerate(self.paths)}
+        for k, motion in enumerate(self._motions):
+            if motion.skill is not None and motion.units is None:
+                from .skill_record import own_unit_arrays
+
+                extras.update(own_unit_arrays(motion.skill, k))
         if self._snapshots is not None:
             extras.update(zip(SNAPSHOT_NAMES, (getattr(self._snapshots, field) for field in
                                                ("step", *SNAPSHOT_FIELDS)), strict=True))
@@ -362,6 +446,11 @@ class SequenceModel:
         for motion in self._motions:
             if not isinstance(motion, Motion):
                 raise ValueError(f"motions must be Motion records; got {type(motion).__name__}")
+        m = len(self._estimator.centers_)
+        for motion in self._motions:
+            if motion.units is not None and motion.units[1] > m:
+                raise ValueError(f"motion {motion.name!r} owns units {motion.units[0]}-"
+                                 f"{motion.units[1] - 1}; the model has {m}")
         paths = self.paths
         if len(paths) > MAX_PATHS:
             raise ValueError(f"at most {MAX_PATHS} paths are kept with a model; got {len(paths)}")
@@ -412,14 +501,17 @@ def start_on(model: SequenceModel, demonstration: int | str, reverse: bool = Fal
     return model.start_on(demonstration, reverse)
 
 
-def _motions(paths: list[np.ndarray], names: Sequence[str], grouping) -> list[Motion]:
+def _motions(paths: list[np.ndarray], names: Sequence[str], grouping, estimator: NGPCA,
+             extras: dict[str, np.ndarray]) -> list[Motion]:
     """The motions of a file's ``paths``: one path each named by ``names``, or as the
-    metadata's ``motions`` entry ``[{"name", "kind", "paths": count}, ...]`` groups them."""
+    metadata's ``motions`` entry ``[{"name", "kind", "paths": count, "units", "skill"},
+    ...]`` groups them."""
     if grouping is None:
         names = list(names) + [""] * len(paths)
         return [Motion.path(name, path) for name, path in zip(names, paths, strict=False)]
+    required, allowed = {"name", "kind", "paths"}, {"name", "kind", "paths", "units", "skill"}
     if not isinstance(grouping, list) or not all(
-            isinstance(entry, dict) and set(entry) == {"name", "kind", "paths"}
+            isinstance(entry, dict) and required <= set(entry) <= allowed
             and type(entry["paths"]) is int and entry["paths"] >= 1 for entry in grouping):
         raise ValueError(f"model metadata 'motions' must be a list of {{name, kind, paths}}; "
                          f"got {grouping!r}"[:200])
@@ -428,11 +520,60 @@ def _motions(paths: list[np.ndarray], names: Sequence[str], grouping) -> list[Mo
                          f"{sum(entry['paths'] for entry in grouping)} paths; the model "
                          f"carries {len(paths)}")
     motions, start = [], 0
-    for entry in grouping:
-        motions.append(Motion(entry["name"], entry["kind"],
-                              tuple(paths[start:start + entry["paths"]])))
+    for k, entry in enumerate(grouping):
+        own = tuple(paths[start:start + entry["paths"]])
+        units = entry.get("units")
+        if units is not None:
+            if not isinstance(units, list) or len(units) != 2 or not all(
+                    type(u) is int for u in units):
+                raise ValueError(f"model metadata 'motions' units must be [start, stop]; got "
+                                 f"{units!r}"[:200])
+            units = tuple(units)
+        skill = None
+        if entry.get("skill") is not None:
+            from .skill_record import skill_from_record
+
+            skill = skill_from_record(entry["skill"], own, estimator, units, extras, k)
+        motions.append(Motion(entry["name"], entry["kind"], own, units, skill))
         start += entry["paths"]
     return motions
+
+
+def _motion_entry(motion: Motion) -> dict:
+    """A motion's entry in the file's ``motions`` metadata (see the module docstring)."""
+    entry = {"name": motion.name, "kind": motion.kind, "paths": len(motion.paths)}
+    if motion.units is not None:
+        entry["units"] = list(motion.units)
+    if motion.skill is not None:
+        from .skill_record import skill_record
+
+        entry["skill"] = skill_record(motion.skill)
+    return entry
+
+
+def _ranges(counts: Sequence[int] | None, n_paths: int, m: int
+            ) -> list[tuple[int, int] | None]:
+    """Consecutive unit ranges of ``counts`` units each (None each if the counts are not
+    known or do not add up to the ``m`` units of the model)."""
+    if counts is None or len(counts) != n_paths or sum(counts) != m:
+        return [None] * n_paths
+    ends = np.cumsum([0, *counts]).tolist()
+    return [(int(a), int(b)) for a, b in zip(ends[:-1], ends[1:], strict=True)]
+
+
+def unit_subset(estimator: NGPCA, start: int, stop: int) -> NGPCA:
+    """An :class:`~ngpca.NGPCA` of units ``start`` .. ``stop - 1`` of ``estimator`` (the
+    estimator itself for all of them): the same numbers, so its recall is the recall of a
+    model holding only those units."""
+    m = len(estimator.centers_)
+    if (start, stop) == (0, m):
+        return estimator
+    part = NGPCA(**{**estimator.get_params(), "n_units": stop - start})
+    rows = slice(start, stop)
+    return part.set_fitted(estimator.centers_[rows], estimator.components_[rows],
+                           estimator.eigenvalues_[rows], estimator.sigma2_[rows],
+                           variance_floor=estimator.variance_floor_,
+                           n_iter=estimator.n_iter_, validate=False)
 
 
 def _snapshots(estimator: NGPCA, extras: dict[str, np.ndarray]) -> Snapshots | None:

@@ -199,6 +199,7 @@ class Skill:
                 if move @ last < 0.0:
                     move = last * (self.spacing / max(np.linalg.norm(last), 1e-300))
         length = np.clip(np.linalg.norm(move), MIN_STEP * self.spacing, MAX_STEP * self.spacing)
+        self.last_winner = int(winner)
         return x + move, float(length * self.paces[winner])
 
     def _near(self, x: np.ndarray) -> bool:

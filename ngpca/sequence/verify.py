@@ -399,7 +399,7 @@ def check_direction(model: SequenceModel, track: PathTrack, spacing: float, reve
     n_steps = int(np.ceil(1.3 * L / spacing)) + 30
     at_end = reverse and not closed
     result = rollout(model, track.path[-1] if at_end else track.path[0], n_steps,
-                     reverse=reverse)
+                     reverse=reverse, motion=_motion_of(model, demonstration))
     s, distance = track.follow(result.positions, L if at_end else 0.0)
     progress = (-1.0 if reverse else 1.0) * track.wrap(np.diff(s))
     travelled = float(progress.sum() / L)
@@ -524,7 +524,8 @@ def on_path_stalls(model: SequenceModel, track: PathTrack, spacing: float, toler
     stalls, tried = [], 0
     for reverse in (False, True):
         sign = -1.0 if reverse else 1.0
-        reproducer = Reproducer(model, track.path[0], reverse)
+        reproducer = Reproducer(model, track.path[0], reverse,
+                                motion=_motion_of(model, demonstration))
         for place in (np.arange(n_starts) + 0.5) / n_starts * track.length:
             if not track.closed and (place < ahead if reverse else
                                      place > track.length - ahead):
@@ -545,6 +546,16 @@ def on_path_stalls(model: SequenceModel, track: PathTrack, spacing: float, toler
                               f"{'reversed' if reverse else 'forward'} from "
                               f"{place / track.length:.0%} along it")
     return stalls, tried
+
+
+def _motion_of(model: SequenceModel, demonstration: int) -> int | None:
+    """The motion a demonstration's checks play: the path motion it was learned as (each
+    plays on its own units), or None (the best-explaining motion) where the model does not
+    hold it as one."""
+    motions = model.motions
+    if len(motions) == len(model.paths) and demonstration < len(motions):
+        return demonstration
+    return None
 
 
 def _point_at(track: PathTrack, place: float) -> np.ndarray:
