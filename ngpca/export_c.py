@@ -107,7 +107,7 @@ def _tables(model: SequenceModel) -> dict:
     arrays = {"center": centers, "basis": basis, "sigma2": sigma2, "log_terms": log_terms}
     step_bounds = None  # the loop in real time: paced steps, else one duration per unit
     for reverse in (False, True):
-        timing = Reproducer(model, centers[0, :D], reverse=reverse)
+        timing = Reproducer(model, centers[0, :D], reverse=reverse, motion="any")
         suffix = "_reverse" if reverse else ""
         paces = timing.paces
         if paces is not None:

@@ -9,6 +9,8 @@ forward or reversed from the same model (paper sections 3 and 5).
 * :mod:`~ngpca.sequence.metadata`: what a sequence model records about its training;
 * :mod:`~ngpca.sequence.loops`: where a demonstration closes its first loop;
 * :mod:`~ngpca.sequence.verify`: training that checks itself against its demonstrations;
+* :mod:`~ngpca.sequence.motions`: the one training entry point: demonstrations grouped into
+  paths and skills, trained, verified, in one model;
 * :mod:`~ngpca.sequence.carried`: snapshots of training, for a replay.
 """
 
@@ -34,6 +36,7 @@ from .metrics import (
     start_at_ddr,
     steps_to_reach,
 )
+from .motions import MotionsReport, fit_motions
 from .patterns import (
     SAMPLE_PERIOD,
     pairs,
@@ -43,7 +46,16 @@ from .patterns import (
     window_of,
     windows,
 )
-from .reproduce import SUPPORT, Plant, Reproducer, Rollout, identity_plant, next_point, rollout
+from .reproduce import (
+    ANY_MOTION,
+    SUPPORT,
+    Plant,
+    Reproducer,
+    Rollout,
+    identity_plant,
+    next_point,
+    rollout,
+)
 from .sequence_model import (
     Motion,
     SequenceModel,
@@ -55,6 +67,7 @@ from .sequence_model import (
 from .verify import VerificationReport, fit_verified, verify
 
 __all__ = [
+    "ANY_MOTION", "MotionsReport", "fit_motions",
     "E_TH", "SAMPLE_PERIOD", "SEQUENCE_DEFAULTS", "SUPPORT", "Motion", "Plant", "Reproducer",
     "Rollout", "SequenceMetadata", "SequenceModel", "as_sequence_model",
     "SequenceSettings", "Snapshots", "VerificationReport", "capacity", "carried_paths",
