@@ -2,11 +2,15 @@
 
 ``ngpca-studio`` alone starts the browser app on the square sample. Subcommands:
 
-- ``train DEMO.csv [DEMO.csv ...] -o MODEL.npz``: learn one or several demonstrations
-  into one model (progress on the terminal);
-- ``reproduce MODEL.npz --steps N --start X,Y,Z [--reverse] [--offset DX,DY,DZ]
-  [--through-arm] -o OUT.csv``: play it back in real time, optionally moved by the offset
-  ``P_d`` (eq. 13), through the arm with the joint trajectory;
+- ``train DEMO.csv [DEMO.csv ...] -o MODEL.npz [--separate | --group 1-4 ...]``: learn one
+  or several demonstrations into one model of motions: demonstrations of one motion (they
+  run together the same way to a common goal) become one skill, the others paths, unless
+  ``--separate`` (every file its own path) or ``--group`` (files by position) says
+  otherwise (progress on the terminal, a short report, ``--verbose`` for its detail);
+- ``reproduce MODEL.npz --start X,Y,Z [--motion NAME|K] [--steps N] [--reverse]
+  [--offset DX,DY,DZ] [--through-arm] -o OUT.csv``: play one motion back in real time (by
+  default the one that best explains the start; a skill flows to its goal), optionally
+  moved by the offset ``P_d`` (eq. 13), through the arm with the joint trajectory;
 - ``export MODEL.npz -o model.h [--float32]``: the model as a C99 header (microcontrollers);
 - ``experiment ddr|noise|kinematics``: the paper's experiments (Table 2, Fig. 7, kinematics);
 - ``serve``: the browser app with options.
@@ -39,14 +43,17 @@ from ngpca.export_c import write_header
 from ngpca.io import check_output, load_demo, save_demo
 from ngpca.preprocess import Preprocessing
 from ngpca.sequence import (
+    ANY_MOTION,
     SEQUENCE_DEFAULTS,
     SUPPORT,
+    Reproducer,
     SequenceModel,
     SequenceSettings,
-    fit_verified,
+    fit_motions,
     rollout,
     sequence_point_dim,
 )
+from ngpca.sequence.skill import RUN_TIME
 
 #: Options whose value is a comma-separated vector, which may start with a minus sign.
 VECTOR_OPTIONS = ("--start", "--home", "--offset")
@@ -92,6 +99,41 @@ def _demo_path(text: str) -> Path:
     return path
 
 
+def parse_groups(specs: list[str], count: int) -> list[list[int]]:
+    """``--group`` values (``1-4``, ``5,6``, ``1-3,7``: demonstrations by their place on the
+    command line, 1 for the first) as lists of indices (0 for the first).
+
+    Raises
+    ------
+    ValueError
+        If a value is not such a list, names a place beyond ``count``, puts one
+        demonstration alone in a skill, or a demonstration in two groups.
+    """
+    groups, seen = [], set()
+    for spec in specs:
+        members = []
+        for part in spec.replace(" ", "").split(","):
+            match = re.fullmatch(r"(\d+)(?:-(\d+))?", part)
+            if not match:
+                raise ValueError(f"--group {spec!r}: expected demonstrations by place, e.g. "
+                                 f"1-4 or 5,6")
+            first, last = int(match[1]), int(match[2] or match[1])
+            if not 1 <= first <= last <= count:
+                raise ValueError(f"--group {spec!r}: places run from 1 to {count} (the "
+                                 f"demonstrations given)")
+            members += range(first - 1, last)
+        if len(set(members)) < 2:
+            raise ValueError(f"--group {spec!r} puts one demonstration in a skill; a skill "
+                             f"needs at least 2 (leave it out of --group to train it as a "
+                             f"path)")
+        if seen & set(members):
+            raise ValueError(f"--group {spec!r}: demonstration {min(seen & set(members)) + 1} "
+                             f"is already in another group")
+        seen |= set(members)
+        groups.append(sorted(set(members)))
+    return groups
+
+
 def cmd_train(args) -> int:
     check_output(args.output, inputs=args.demos)
     loaded = [load_demo(path) for path in args.demos]
@@ -103,6 +145,11 @@ def cmd_train(args) -> int:
                   solver=args.solver)
     params.update({name: value for name, value in
                    (("n_units", args.units), ("n_iter", args.iterations)) if value is not None})
+    groups = None
+    if args.separate:
+        groups = [[k] for k in range(len(loaded))]
+    elif args.group:
+        groups = parse_groups(args.group, len(loaded))
     progress = stderr_progress("training")
 
     def retrying(rung: str, why: str) -> None:
@@ -115,20 +162,30 @@ def cmd_train(args) -> int:
             started()
             progress(step, model.n_epochs if model.solver == "batch" else model.n_iter)
 
-        model, verification = fit_verified([X for _, X in loaded], settings, callback=report,
-                                           names=[path.name for path in args.demos],
-                                           times=[t for t, _ in loaded], on_retry=retrying,
-                                           **params)
+        model = fit_motions([X for _, X in loaded], [t for t, _ in loaded],
+                            [path.name for path in args.demos], groups, settings,
+                            callback=report, on_retry=retrying, **params)
     model.save(args.output)
-    estimator = model.estimator
-    print(f"saved {args.output}: {estimator.n_units} units, d={estimator.n_features_in_}, "
-          f"q={estimator.n_components}, {estimator.n_iter_} steps")
-    print("\n".join(verification.lines()))
+    verification = model.report
+    kinds = [m.kind for m in model.motions]
+    counted = ", ".join(f"{kinds.count(kind)} {kind}{'s' if kinds.count(kind) > 1 else ''}"
+                        for kind in ("skill", "path") if kind in kinds)
+    print(f"saved {args.output}: {len(model.motions)} motion"
+          f"{'s' if len(model.motions) > 1 else ''} ({counted}), "
+          f"{model.estimator.n_units} units")
+    print("\n".join(verification.lines(verbose=args.verbose)))
     if not verification.passed and not args.allow_unverified:
         print("ngpca-studio: the model is saved but unverified (pass --allow-unverified to "
-              "accept it)", file=sys.stderr)
+              "accept it; --verbose for the detail)", file=sys.stderr)
         return 1
     return 0
+
+
+def motion_option(text: str | None) -> int | str | None:
+    """``--motion``: a motion's number (1 for the first), its name, or ``any``."""
+    if text is None or text == ANY_MOTION:
+        return text
+    return int(text) - 1 if text.isdigit() else text
 
 
 def cmd_reproduce(args) -> int:
@@ -138,17 +195,34 @@ def cmd_reproduce(args) -> int:
     if args.start_on is not None:
         args.start = model.start_on(args.start_on, args.reverse) + (
             0.0 if args.offset is None else args.offset)
+    motion = motion_option(args.motion)
+    played = Reproducer(model, args.start, args.reverse, offset=args.offset,
+                        support=support(args), motion=motion)
+    steps = args.steps
+    if steps is None:
+        if played.skill is None:
+            raise ValueError("--steps is needed to play a path (a skill plays until it rests "
+                             "at its goal)")
+        steps = int(np.ceil(RUN_TIME * max(len(Y) for Y in played.skill.paths)))
+    if played.motion is not None:
+        record = model.motions[played.motion]
+        print(f"playing motion {played.motion + 1} ({record.name or 'unnamed'}, {record.kind})")
     if args.through_arm:
         arm = arm_spec(args).load()
-        t, X, Q = reproduce_through_arm(model, arm, args.start, args.steps, args.reverse,
-                                        args.noise, args.seed, support=support(args))
+        t, X, Q = reproduce_through_arm(model, arm, args.start, steps, args.reverse,
+                                        args.noise, args.seed, support=support(args),
+                                        motion=motion)
         save_joint_trajectory(args.output, t, X, Q, arm.joint_names)
         print(f"wrote {args.output}: {len(t)} points, joints {', '.join(arm.joint_names)}")
         return 0
-    result = rollout(model, args.start, args.steps, reverse=args.reverse, noise=args.noise,
-                     rng=args.seed, offset=args.offset, support=support(args))
+    result = rollout(model, args.start, steps, reverse=args.reverse, noise=args.noise,
+                     rng=args.seed, offset=args.offset, support=support(args), motion=motion)
     save_demo(args.output, result.times, result.positions)
-    print(f"wrote {args.output}: {len(result.times)} points, {result.times[-1]:.1f} s")
+    ending = ""
+    if played.skill is not None and not args.reverse:
+        goal = played.skill.goal + (0.0 if args.offset is None else args.offset)
+        ending = f", ends {np.linalg.norm(result.positions[-1] - goal) * 1e3:.2f} mm from its goal"
+    print(f"wrote {args.output}: {len(result.times)} points, {result.times[-1]:.1f} s{ending}")
     return 0
 
 
@@ -200,6 +274,17 @@ def build_parser() -> argparse.ArgumentParser:
                                          "into one model")
     train.add_argument("demos", type=_demo_path, nargs="+", metavar="DEMO",
                        help=f"a CSV file, or a shipped sample: {', '.join(SAMPLES)}")
+    grouping = train.add_mutually_exclusive_group()
+    grouping.add_argument("--separate", action="store_true",
+                          help="train every demonstration as a path of its own (by default "
+                               "demonstrations that run together the same way to a common "
+                               "goal are one skill)")
+    grouping.add_argument("--group", action="append", default=[], metavar="PLACES",
+                          help="these demonstrations, by their place on the command line, are "
+                               "one skill: 1-4, 5,6 or 1-3,7 (repeatable; the others are paths "
+                               "of their own)")
+    train.add_argument("--verbose", action="store_true",
+                       help="the verification's detail: every check of every motion")
     train.add_argument("-o", "--output", type=Path, required=True, help="model file (.npz)")
     train.add_argument("--units", type=int, default=None,
                        help="default: one per 4 resampled points of the distinct path, at "
@@ -227,7 +312,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     reproduce = sub.add_parser("reproduce", help="play a trained model back into a CSV")
     reproduce.add_argument("model", type=Path)
-    reproduce.add_argument("--steps", type=int, required=True)
+    reproduce.add_argument("--steps", type=int, default=None,
+                           help="steps to play (default for a skill: until it rests at its "
+                                "goal; needed for a path)")
+    reproduce.add_argument("--motion", default=None, metavar="NAME|K",
+                           help="the motion to play, by name or number (1: the first); "
+                                "default the one that best explains the start; 'any': the "
+                                "paper's recall over all units")
     start = reproduce.add_mutually_exclusive_group(required=True)
     start.add_argument("--start", type=_point, help="X,Y,Z in metres")
     start.add_argument("--from", dest="start_on", metavar="DEMO",

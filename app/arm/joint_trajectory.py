@@ -25,7 +25,8 @@ from ngpca.sequence import SUPPORT, Reproducer, SequenceModel
 
 
 def reproduce_through_arm(model: SequenceModel, arm: Arm, x0, n_steps: int, reverse: bool = False,
-                          noise: float = 0.0, rng=None, support: float | None = SUPPORT):
+                          noise: float = 0.0, rng=None, support: float | None = SUPPORT,
+                          motion: int | str | None = None):
     """Reproduce a motion through the arm and record the commanded joint values.
 
     Parameters
@@ -46,6 +47,9 @@ def reproduce_through_arm(model: SequenceModel, arm: Arm, x0, n_steps: int, reve
         Source of the feedback error.
     support : float or None
         :class:`~ngpca.sequence.Reproducer`'s (None: the paper's completion everywhere).
+    motion : int, str or None
+        :class:`~ngpca.sequence.Reproducer`'s: the motion played (None: the one that best
+        explains ``x0``; ``"any"``: all units).
 
     Returns
     -------
@@ -70,7 +74,7 @@ def reproduce_through_arm(model: SequenceModel, arm: Arm, x0, n_steps: int, reve
     if not (isinstance(noise, int | float) and 0.0 <= noise <= 1.0):
         raise ValueError(f"noise e must be a number in [0, 1] (eq. 18); got {noise!r}")
     rng = np.random.default_rng(rng)
-    reproducer = Reproducer(model, x0, reverse, support=support)
+    reproducer = Reproducer(model, x0, reverse, support=support, motion=motion)
     plant = ReachAwarePlant(arm)
     start = reproducer.recent[-1]
     closest = arm.ik(start, arm.home, tol=plant.reach_tol)

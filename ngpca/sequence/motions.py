@@ -164,10 +164,17 @@ def fit_motions(demos: Sequence, times: Sequence = (), names: Sequence[str] = ()
         If the demonstrations are not of one dimension, a group is malformed or holds a
         demonstration twice, or a skill's demonstrations have no common goal.
     """
+    given_names = list(names)
     demos, times, names = _checked(demos, times, names)
-    found = (group_demonstrations(demos, times, names) if groups is None
+    found = (group_demonstrations(demos, times, given_names) if groups is None
              else _given(groups, len(demos), names))
     found = sorted(found, key=lambda g: g.members[0])
+    for g in found:  # a skill without a common goal: the one-line error before any training
+        if g.kind == "skill":
+            try:
+                common_goal([demos[k] for k in g.members])
+            except ValueError as exc:
+                raise ValueError(f"{_label(g.members, names)}: {exc}") from None
     paths = [g.members[0] for g in found if g.kind == "path"]
     path_model = None
     report = MotionsReport(reasons=[g.reason for g in found])
@@ -217,7 +224,11 @@ def _checked(demos, times, names) -> tuple[list, list, list]:
 
 
 def _label(members: Sequence[int], names: Sequence[str]) -> str:
-    return ", ".join(names[k] for k in members)
+    """``d1-d7`` for three or more consecutive demonstrations, else their names."""
+    run = list(members)
+    if len(run) > 2 and run == list(range(run[0], run[-1] + 1)):
+        return f"{names[run[0]]}-{names[run[-1]]}"
+    return ", ".join(names[k] for k in run)
 
 
 def _given(groups, count: int, names: Sequence[str]) -> list[Group]:
@@ -252,7 +263,6 @@ def _given(groups, count: int, names: Sequence[str]) -> list[Group]:
 def _fit_skill(demos: list, times: list, names: list, seed: int) -> tuple[Skill, object]:
     """A skill and its verification: leave one out from three demonstrations, else
     :class:`TwoShownReport`."""
-    common_goal(demos)  # no common goal: the one-line error, before any training
     if len(demos) >= 3:
         return fit_verified_skill(demos, times, names, seed=seed)
     skill = fit_skill(demos, times, seed=seed)
