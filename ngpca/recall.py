@@ -92,6 +92,8 @@ class ConstrainedRecall:
     def unit_potentials(self, p: np.ndarray) -> np.ndarray:
         """Eq. 8 at every unit's own minimiser, shape (n, m), for offsets ``p`` (n, d)."""
         pi = p[:, None, :] - self.centers[None]
+        if len(p) == 1:  # one pattern (a step): planning the contraction costs more than it
+            return np.einsum("mi,mij,mj->m", pi[0], self.G, pi[0])[None] + self.log_terms
         return np.einsum("nmi,mij,nmj->nm", pi, self.G, pi, optimize=True) + self.log_terms
 
     def complete_one(self, p: np.ndarray, name: str = "p"):

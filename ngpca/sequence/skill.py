@@ -122,6 +122,7 @@ class Skill:
     def __post_init__(self):
         self._tree = cKDTree(np.vstack(self.paths))
         self._recalls = {}
+        self._layouts = {}
 
     def _layout(self, reverse: bool, memory: bool) -> tuple[np.ndarray, np.ndarray, slice]:
         """Known and free coordinates of a pattern (eq. 9), and where the step's point lies.
@@ -131,6 +132,8 @@ class Skill:
         in the run known (forward the window's first two, reversed its last two); without
         memory (a run's first step) only the middle point is known.
         """
+        if (reverse, memory) in self._layouts:
+            return self._layouts[reverse, memory]
         D = len(self.goal)
         d = self.model.n_features_in_
         every = np.arange(d)
@@ -141,7 +144,8 @@ class Skill:
         else:
             known = np.arange(D, 2 * D)
         out = slice(0, D) if reverse else slice(d - D, d)
-        return known, np.setdiff1d(every, known), out
+        self._layouts[reverse, memory] = known, np.setdiff1d(every, known), out
+        return self._layouts[reverse, memory]
 
     def _recall(self, reverse: bool, memory: bool):
         key = (reverse, memory)
