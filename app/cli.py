@@ -188,14 +188,28 @@ def motion_option(text: str | None) -> int | str | None:
     return int(text) - 1 if text.isdigit() else text
 
 
+def motion_of_path(model: SequenceModel, demonstration: str) -> int | None:
+    """The place of the motion holding learned path ``demonstration`` (a number from 1 or
+    a name, as ``--from`` takes it); None if the model does not say."""
+    names = list(model.metadata.demonstrations)
+    index = (names.index(demonstration) if demonstration in names
+             else int(demonstration) - 1 if demonstration.isdigit() else -1)
+    counts = np.cumsum([len(m.paths) for m in model.motions])
+    if not model.owns_units or not 0 <= index < (counts[-1] if len(counts) else 0):
+        return None
+    return int(np.searchsorted(counts, index, side="right"))
+
+
 def cmd_reproduce(args) -> int:
     check_output(args.output, inputs=[args.model])
     model = SequenceModel.load(args.model)
     sequence_point_dim(model, str(args.model))
+    motion = motion_option(args.motion)
     if args.start_on is not None:
         args.start = model.start_on(args.start_on, args.reverse) + (
             0.0 if args.offset is None else args.offset)
-    motion = motion_option(args.motion)
+        if motion is None:  # the motion that learned this demonstration
+            motion = motion_of_path(model, args.start_on)
     played = Reproducer(model, args.start, args.reverse, offset=args.offset,
                         support=support(args), motion=motion)
     steps = args.steps

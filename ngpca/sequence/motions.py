@@ -145,7 +145,8 @@ def fit_motions(demos: Sequence, times: Sequence = (), names: Sequence[str] = ()
     settings : SequenceSettings, optional
         How the paths are prepared (:func:`~ngpca.sequence.verify.fit_verified`).
     callback : callable, optional
-        The paths' training callback ``callback(step, estimator)``.
+        The paths' training callback ``callback(step, estimator)``; a skill calls it once,
+        when it is trained.
     on_retry : callable, optional
         ``on_retry(rung, why)`` before each retry of the paths' ladder.
     **params
@@ -193,6 +194,8 @@ def fit_motions(demos: Sequence, times: Sequence = (), names: Sequence[str] = ()
                                          [times[k] for k in g.members],
                                          [names[k] for k in g.members], params.get("seed", 0))
         skills.append((g, skill))
+        if callback is not None:  # a skill trains in one go: its progress when it is done
+            callback(skill.model.n_iter_, skill.model)
         report.motions.append(MotionReport(f"skill {_label(g.members, names)}", skill_report))
     model = _assembled(found, path_model, skills, names)
     return model.with_verification(report)

@@ -198,8 +198,9 @@ class Skill:
                 move *= cap / length
             elif KEEP_PACE and length > 0 and not in_capture:
                 move *= max(length, self.spacing) / length
-            if MOMENTUM and previous is not None and not in_capture:
-                last = x - previous
+            last = x - previous if previous is not None else None
+            if MOMENTUM and last is not None and not in_capture and (
+                    np.linalg.norm(last) <= MAX_STEP * self.spacing):  # not a far start's jump
                 if move @ last < 0.0:
                     move = last * (self.spacing / max(np.linalg.norm(last), 1e-300))
         length = np.clip(np.linalg.norm(move), MIN_STEP * self.spacing, MAX_STEP * self.spacing)
