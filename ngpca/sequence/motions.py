@@ -80,7 +80,7 @@ class MotionsReport:
         verdicts = [f"{m.label}: {m.report.summary()}" for m in self.motions]
         head = "Verified" if self.passed else "Not verified"
         if len(verdicts) == 1:
-            return verdicts[0]
+            return self.motions[0].report.summary()
         bad = [m.label for m in self.motions if not m.passed]
         return (f"{head}: {len(self.motions) - len(bad)} of {len(self.motions)} motions verify"
                 + (f" (not {', '.join(bad)})" if bad else "") + ". " + " ".join(verdicts))

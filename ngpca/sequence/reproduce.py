@@ -97,7 +97,31 @@ class Reproducer:
     support : float or None
         Probability in (0, 1) of the chi-square contour beyond which a point is pulled in
         (with as many degrees of freedom as known coordinates); ``None`` for the paper's
-        completion everywhere.
+        completion everywhere. A skill's step uses the skill's own support
+        (:data:`~ngpca.sequence.skill.SKILL_SUPPORT`) unless this is ``None``.
+    motion : int, str or None
+        Which units the recall considers. Every unit of a model trained by
+        :func:`~ngpca.sequence.fit_motions` (or :func:`~ngpca.sequence.fit_demonstrations`)
+        belongs to one motion (:attr:`SequenceModel.motions`); a reproduction plays one:
+
+        * ``None`` (default): the motion whose units best explain the start (the lowest
+          potential, eq. 8, of the start as the current point: :meth:`start_potentials`),
+          chosen at every :meth:`reset` and kept for the run (:attr:`motion`);
+        * a motion's place (0 for the first) or name: that motion;
+        * ``"any"`` (:data:`ANY_MOTION`): the paper's recall over all units (Fig. 6 as
+          published), where a start near two motions may change between them.
+
+        A skill is played with its own step (:meth:`~ngpca.sequence.skill.Skill.step`: from
+        any start inside or near its tube it flows to the goal; far starts come back). A
+        model that does not record which units each motion owns (files written before) is
+        played over all units whatever ``motion`` says.
+
+    Attributes
+    ----------
+    motion : int or None
+        The place of the motion being played (None: all units).
+    skill : Skill or None
+        The skill being played, if the motion is one.
     """
 
     def __init__(self, model: SequenceModel | NGPCA, x0, reverse: bool = False,

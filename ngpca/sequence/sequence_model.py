@@ -53,6 +53,11 @@ KINDS = ("path", "skill")
 PATH_PREFIX = "path_"
 MAX_PATHS = 32
 SNAPSHOT_NAMES = ("snapshot_step", *(f"snapshot_{field}" for field in SNAPSHOT_FIELDS))
+#: How a skill's step is written to and read from a file: ``skill_record``,
+#: ``skill_from_record`` and ``own_unit_arrays`` of :mod:`~ngpca.sequence.skill_record`, which
+#: sets them when imported (with :mod:`ngpca.sequence`). The skill imports the reproduction,
+#: which imports this module: the file format names the functions instead of importing them.
+SKILL_FILES: dict = {}
 
 
 class VerificationReport(Protocol):
@@ -258,10 +263,16 @@ class SequenceModel:
 
     @property
     def owns_units(self) -> bool:
-        """Whether every motion records its own units (files written before motions owned
-        units do not: their reproductions recall over all units)."""
-        return bool(self._motions) and all(m.units is not None or m.skill is not None
-                                           for m in self._motions)
+        """Whether every unit belongs to one motion: the motions' ranges split the estimator's
+        units (a skill may keep its own). Files written before motions owned units, or models
+        whose units were replaced, do not: their reproductions recall over all units."""
+        if not self._motions or any(m.units is None and m.skill is None
+                                    for m in self._motions):
+            return False
+        owned = sorted(m.units for m in self._motions if m.units is not None)
+        ends = [0] + [stop for _, stop in owned]
+        return all(start == end for (start, _), end in zip(owned, ends, strict=False)) and (
+            ends[-1] == len(self._estimator.centers_))
 
     def motion_estimator(self, motion: int | str) -> NGPCA:
         """An :class:`~ngpca.NGPCA` of the units one motion owns (the estimator itself when
@@ -433,9 +444,7 @@ class SequenceModel:
         extras = {f"{PATH_PREFIX}{k}": path for k, path in enumerate(self.paths)}
         for k, motion in enumerate(self._motions):
             if motion.skill is not None and motion.units is None:
-                from .skill_record import own_unit_arrays
-
-                extras.update(own_unit_arrays(motion.skill, k))
+                extras.update(SKILL_FILES["own_unit_arrays"](motion.skill, k))
         if self._snapshots is not None:
             extras.update(zip(SNAPSHOT_NAMES, (getattr(self._snapshots, field) for field in
                                                ("step", *SNAPSHOT_FIELDS)), strict=True))
@@ -531,9 +540,8 @@ def _motions(paths: list[np.ndarray], names: Sequence[str], grouping, estimator:
             units = tuple(units)
         skill = None
         if entry.get("skill") is not None:
-            from .skill_record import skill_from_record
-
-            skill = skill_from_record(entry["skill"], own, estimator, units, extras, k)
+            skill = SKILL_FILES["skill_from_record"](entry["skill"], own, estimator, units,
+                                                     extras, k)
         motions.append(Motion(entry["name"], entry["kind"], own, units, skill))
         start += entry["paths"]
     return motions
@@ -545,9 +553,7 @@ def _motion_entry(motion: Motion) -> dict:
     if motion.units is not None:
         entry["units"] = list(motion.units)
     if motion.skill is not None:
-        from .skill_record import skill_record
-
-        entry["skill"] = skill_record(motion.skill)
+        entry["skill"] = SKILL_FILES["skill_record"](motion.skill)
     return entry
 
 

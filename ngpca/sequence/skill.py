@@ -198,10 +198,9 @@ class Skill:
                 move *= cap / length
             elif KEEP_PACE and length > 0 and not in_capture:
                 move *= max(length, self.spacing) / length
-            last = x - previous if previous is not None else None
-            if MOMENTUM and last is not None and not in_capture and (
-                    np.linalg.norm(last) <= MAX_STEP * self.spacing):  # not a far start's jump
-                if move @ last < 0.0:
+            if MOMENTUM and previous is not None and not in_capture:
+                last = x - previous  # (not after a far start's jump onto the motion)
+                if move @ last < 0.0 and np.linalg.norm(last) <= MAX_STEP * self.spacing:
                     move = last * (self.spacing / max(np.linalg.norm(last), 1e-300))
         length = np.clip(np.linalg.norm(move), MIN_STEP * self.spacing, MAX_STEP * self.spacing)
         self.last_winner = int(winner)

@@ -21,6 +21,7 @@ import numpy as np
 
 from .._validation import finite_float, positive_float
 from ..model import NGPCA
+from .sequence_model import SKILL_FILES
 from .skill import Skill
 
 FIELDS = ("centers", "components", "eigenvalues", "sigma2")
@@ -117,3 +118,7 @@ def skill_from_record(record, paths: Sequence[np.ndarray], estimator: NGPCA,
                          f"unit ({len(model.centers_)})")
     return Skill(model=model, goal=goal, paces=paces, starts=np.array([Y[0] for Y in paths]),
                  paths=list(paths), **numbers)
+
+
+SKILL_FILES.update(skill_record=skill_record, skill_from_record=skill_from_record,
+                   own_unit_arrays=own_unit_arrays)

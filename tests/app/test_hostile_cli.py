@@ -102,7 +102,7 @@ def test_bad_server_addresses_are_refused(tmp_path, capsys, extra, message):
 
 
 def test_train_checks_its_output_before_training(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(cli, "fit_verified",
+    monkeypatch.setattr(cli, "fit_motions",
                         lambda *a, **k: pytest.fail("trained before checking the output"))
     square = sample_path("square")
     _fails(["train", square, "-o", tmp_path], capsys, "it is a directory")

@@ -21,13 +21,14 @@ def train_together(model, repeats: list[int]):
     """Replace the units of a sequence model of several paths with one fit on the windows of
     all the paths it carries, path ``k``'s repeated ``repeats[k]`` times: how several paths
     were trained before each was trained on its own. Returns a new model, metadata kept."""
-    from ngpca.sequence import SequenceModel, carried_paths, windows
+    from ngpca.sequence import Motion, SequenceModel, carried_paths, windows
 
     window = model.metadata.window
     P = np.vstack([np.tile(windows(Y, window), (k, 1))
                    for Y, k in zip(carried_paths(model), repeats, strict=True)])
     together = NGPCA(**model.estimator.get_params()).fit(P)
-    return SequenceModel(together, model.metadata, model.motions)
+    unowned = [Motion(m.name, m.kind, m.paths) for m in model.motions]  # units of no motion
+    return SequenceModel(together, model.metadata, unowned)
 
 
 def unit_covariance(model: NGPCA, j: int) -> np.ndarray:
