@@ -16,6 +16,9 @@ Protocols (every method trained and run in this process on the same data, metres
   faster than twice the fastest demonstrated speed, and (3-D) not leaving the plane of the
   motion by more than 1 mm.
 
+In the 3-D variant every method trains on the noisy demonstrations, starts at a noisy first
+sample, and is judged against the demonstration without its noise.
+
 Metrics (:mod:`ngpca.sequence.similarity`): DTW distance (mean matched distance of the two
 curves resampled to 200 points by arc length), swept error area, discrete Fréchet distance,
 final distance to the goal, reached (the last point within 1 mm of the goal), duration (time
@@ -125,7 +128,8 @@ def judge(motion: Motion, method: str, protocol: str, Y, T, reference, ref_times
         run.duration_ratio = arrival(Y, T, motion.goal) / arrival(reference, ref_times,
                                                                   motion.goal)
     else:
-        durations = [arrival(X, t, motion.goal) for X, t in zip(motion.demos, motion.times,
+        durations = [arrival(X, t, motion.goal) for X, t in zip(motion.references or
+                                                                motion.demos, motion.times,
                                                                 strict=True)]
         run.duration_ratio = arrival(Y, T, motion.goal) / float(np.median(durations))
     return run
@@ -139,7 +143,8 @@ def fitted(results: Results, key: str, demos, times):
 
 
 def ring_starts(motion: Motion) -> np.ndarray:
-    """36 starts around the demonstrations' mean start, in the motion's plane."""
+    """36 starts around the demonstrations' mean start, in the motion's plane (the noisy
+    variant's mean start moved into it)."""
     from ngpca.preprocess import extent
 
     starts = np.array([X[0] for X in motion.demos])
@@ -148,7 +153,8 @@ def ring_starts(motion: Motion) -> np.ndarray:
     D = center.shape[0]
     if motion.normal is None:
         u, v = np.eye(D)[0], np.eye(D)[1]
-    else:  # two orthonormal directions of the plane
+    else:  # around the mean start moved into the plane, along two directions of it
+        center = center - ((center - motion.goal) @ motion.normal) * motion.normal
         u = np.cross(motion.normal, [0.0, 0.0, 1.0])
         u /= np.linalg.norm(u)
         v = np.cross(motion.normal, u)
@@ -160,6 +166,7 @@ def ring_starts(motion: Motion) -> np.ndarray:
 def run_motion(motion: Motion, clean: Motion, methods, protocols, results: Results) -> None:
     top = fastest_speed(motion, clean)
     K = len(motion.demos)
+    references = motion.references or motion.demos
     for key in methods:
         label = METHODS[key].name
         if "all" in protocols or "ring" in protocols:
@@ -167,7 +174,7 @@ def run_motion(motion: Motion, clean: Motion, methods, protocols, results: Resul
             if "all" in protocols:
                 for k in range(K):
                     Y, T = model.reproduce(motion.demos[k][0])
-                    results.runs.append(judge(motion, label, "all", Y, T, motion.demos[k],
+                    results.runs.append(judge(motion, label, "all", Y, T, references[k],
                                               motion.times[k], top))
             if "ring" in protocols:
                 for start in ring_starts(motion):
@@ -179,7 +186,7 @@ def run_motion(motion: Motion, clean: Motion, methods, protocols, results: Resul
                 model = fitted(results, key, [motion.demos[i] for i in keep],
                                [motion.times[i] for i in keep])
                 Y, T = model.reproduce(motion.demos[k][0])
-                results.runs.append(judge(motion, label, "loo", Y, T, motion.demos[k],
+                results.runs.append(judge(motion, label, "loo", Y, T, references[k],
                                           motion.times[k], top))
 
 

@@ -45,6 +45,9 @@ class Motion:
         Where every demonstration ends (the clean end of the first, for the noisy variant).
     normal : ndarray, shape (D,) or None
         The unit normal of the motion's plane in the 3-D variant (None in 2-D).
+    references : list of ndarray or None
+        What a run is judged against: the demonstrations without their hand noise (3-D
+        variant); None: the demonstrations themselves.
     """
 
     name: str
@@ -52,6 +55,7 @@ class Motion:
     times: list
     goal: np.ndarray
     normal: np.ndarray | None = None
+    references: list | None = None
 
 
 def load(name: str) -> Motion:
@@ -76,15 +80,17 @@ def rotation() -> np.ndarray:
 
 def lifted(motion: Motion, seed: int = 0) -> Motion:
     """The 3-D variant: the motion placed in a tilted plane and every sample given
-    ``HAND_NOISE`` of Gaussian noise in every coordinate (the goal and the plane are the
-    clean ones)."""
+    ``HAND_NOISE`` of Gaussian noise in every coordinate. The goal, the plane and the
+    references a run is judged against are the clean ones; a run starts from the noisy
+    demonstration's first sample, as a user's would."""
     rng = np.random.default_rng(seed)
     R = rotation()
 
     def place(points2):
         return (plane_embedding(points2, (0.0, 0.0, 0.0), TILT) @ R.T) + CENTER
 
-    demos = [place(X) + rng.normal(0.0, HAND_NOISE, (len(X), 3)) for X in motion.demos]
+    clean = [place(X) for X in motion.demos]
+    demos = [X + rng.normal(0.0, HAND_NOISE, X.shape) for X in clean]
     normal = R @ np.array([np.cos(TILT), 0.0, np.sin(TILT)])  # the embedding's depth axis
     return Motion(motion.name, demos, list(motion.times), place(motion.goal[None])[0],
-                  normal)
+                  normal, clean)

@@ -75,10 +75,15 @@ SKILL_SUPPORT = 0.9
 WINDOW = 2
 #: Principal components per unit (d = 2 D).
 COMPONENTS = 2
+#: A motion in 3-D whose demonstrations spread along a direction by no more than this many
+#: times the hand's noise is learned in the plane of the others (:func:`motion_frame`).
+PLANAR = 3.0
 #: A forward run lasts at most this many times the longest demonstration.
 RUN_TIME = 2.0
 #: The capture radius: the demonstrations' ends' spread plus this many spacings.
 CAPTURE_STEPS = 2.0
+#: A forward run within this many spacings of the goal has come to rest there.
+REST = 1e-6
 #: A step is timed as if it were at least MIN_STEP and at most MAX_STEP spacings long (as
 #: :class:`~ngpca.sequence.reproduce.Reproducer` does).
 MIN_STEP, MAX_STEP = 0.25, 2.0
@@ -91,7 +96,8 @@ class Skill:
     Attributes
     ----------
     model : NGPCA
-        Trained on pairs of goal-relative points (eq. 12), d = 2 D.
+        Trained on pairs of goal-relative points in the motion's frame (eq. 12),
+        d = 2 D' (D' = D, or D - 1 for a planar motion in 3-D: see ``basis``).
     goal : ndarray, shape (D,)
     spacing : float
         Arc length between consecutive points of the resampled demonstrations, metres.
@@ -107,6 +113,10 @@ class Skill:
         The resampled demonstrations (absolute frame).
     duration : float
         The longest demonstration's duration, seconds.
+    basis : ndarray, shape (D', D)
+        Orthonormal rows spanning the motion's frame (the identity unless the
+        demonstrations lie in a plane: :func:`motion_frame`); the model sees
+        ``(x - goal) @ basis.T``.
     """
 
     model: NGPCA
@@ -118,10 +128,15 @@ class Skill:
     starts: np.ndarray
     paths: list
     duration: float
+    basis: np.ndarray
 
     def __post_init__(self):
-        self._tree = cKDTree(np.vstack(self.paths))
+        self._tree = cKDTree(self.inside(np.vstack(self.paths)))
         self._recalls = {}
+
+    def inside(self, X: np.ndarray) -> np.ndarray:
+        """Points (n, D) in the motion's frame, relative to the goal, shape (n, D')."""
+        return (np.asarray(X, dtype=float) - self.goal) @ self.basis.T
 
     def _layout(self, reverse: bool, memory: bool) -> tuple[np.ndarray, np.ndarray, slice]:
         """Known and free coordinates of a pattern (eq. 9), and where the step's point lies.
@@ -131,8 +146,8 @@ class Skill:
         in the run known (forward the window's first two, reversed its last two); without
         memory (a run's first step) only the middle point is known.
         """
-        D = len(self.goal)
         d = self.model.n_features_in_
+        D = d // WINDOW
         every = np.arange(d)
         if d == 2 * D:
             known = np.arange(D, d) if reverse else np.arange(0, D)
@@ -144,32 +159,31 @@ class Skill:
         return known, np.setdiff1d(every, known), out
 
     def _recall(self, reverse: bool, memory: bool):
+        """The recall (eq. 10-11) and layout of a step, computed once per kind of step."""
         key = (reverse, memory)
         if key not in self._recalls:
-            _, free, _ = self._layout(reverse, memory)
-            self._recalls[key] = self.model.recall(np.eye(self.model.n_features_in_)[:, free])
+            known, free, out = self._layout(reverse, memory)
+            self._recalls[key] = (
+                self.model.recall(np.eye(self.model.n_features_in_)[:, free]), known, out)
         return self._recalls[key]
 
     def step(self, x: np.ndarray, reverse: bool = False, support: float | None = -1.0,
              limit_speed: bool = True, capture: bool = True, blend: bool | None = None,
              previous: np.ndarray | None = None) -> tuple[np.ndarray, float]:
-        """The next (reversed: previous) point after ``x`` (D,), absolute frame, and the
-        seconds the step takes (its length, within ``MIN_STEP`` .. ``MAX_STEP`` spacings,
-        times its winner's pace). ``previous`` is the run's point before ``x`` (None at a
-        run's start)."""
+        """The next (reversed: previous) point after ``x`` (D',), in the motion's frame
+        (:meth:`inside`: the goal at the origin), and the seconds the step takes (its
+        length, within ``MIN_STEP`` .. ``MAX_STEP`` spacings, times its winner's pace).
+        ``previous`` is the run's point before ``x`` (None at a run's start)."""
         if support == -1.0:
             support = SKILL_SUPPORT
-        D = len(self.goal)
+        D = len(x)
         memory = previous is not None and self.model.n_features_in_ == 3 * D
-        recall = self._recall(reverse, memory)
-        known, _, out = self._layout(reverse, memory)
-        rel = x - self.goal
+        recall, known, out = self._recall(reverse, memory)
         p = np.zeros(self.model.n_features_in_)
         if memory:
-            before = previous - self.goal
-            p[known] = np.r_[rel, before] if reverse else np.r_[before, rel]
+            p[known] = np.r_[x, previous] if reverse else np.r_[previous, x]
         else:
-            p[known] = rel
+            p[known] = x
         z, winner, energy = recall.complete_one_with_energy(p, "the current point")
         excess = energy - recall.log_terms[winner]
         limit = np.inf if support is None else chi2_quantile(len(known), support)
@@ -177,16 +191,17 @@ class Skill:
             center = recall.centers[winner]
             z = center + np.sqrt(limit / excess) * (z - center)
         if (BLEND if blend is None else blend) and not excess > limit:
-            energies = recall.unit_potentials(p[None])[0]
+            pi = p - recall.centers
+            energies = np.einsum("mi,mij,mj->m", pi, recall.G, pi) + recall.log_terms
             weights = np.exp(-0.5 * (energies - energies.min()))
             weights /= weights.sum()
-            eta = np.einsum("msd,md->ms", recall.A, p[None] - recall.centers)  # eq. 10
+            eta = np.einsum("msd,md->ms", recall.A, pi)  # eq. 10
             z = (weights @ eta) @ recall.M.T + p
         target = z[out]
-        in_capture = capture and not reverse and np.linalg.norm(rel) <= self.capture
+        in_capture = capture and not reverse and np.linalg.norm(x) <= self.capture
         if in_capture:
-            target = (1.0 - CAPTURE) * rel
-        move = target - rel
+            target = (1.0 - CAPTURE) * x
+        move = target - x
         if limit_speed and self._near(x):
             length = np.linalg.norm(move)
             cap = SPEED_LIMIT * self.spacing
@@ -207,22 +222,49 @@ class Skill:
 
     def reproduce(self, x0, reverse: bool = False, n_steps: int | None = None, **options
                   ) -> tuple[np.ndarray, np.ndarray]:
-        """A reproduction from ``x0``: positions (n + 1, D) and their times (n + 1,).
+        """A reproduction from ``x0`` (D,): positions (n + 1, D) and their times (n + 1,).
+
         ``options`` go to :meth:`step`; ``n_steps`` by default covers ``RUN_TIME`` times the
-        longest demonstration's length."""
+        longest demonstration's length. A start off a planar motion's plane comes into it
+        by ``CAPTURE`` of the way each step.
+        """
         x = np.asarray(x0, dtype=float).reshape(len(self.goal))
         if not np.isfinite(x).all():
             raise ValueError("the start point must be finite")
         if n_steps is None:
             n_steps = int(np.ceil(RUN_TIME * max(len(Y) for Y in self.paths)))
-        out = np.empty((n_steps + 1, len(x)))
+        y = self.inside(x[None])[0]
+        off = x - self.goal - y @ self.basis  # the part off the motion's plane
+        inner = np.empty((n_steps + 1, len(y)))
         seconds = np.zeros(n_steps + 1)
-        out[0] = x
+        inner[0] = y
         for i in range(n_steps):
-            out[i + 1], seconds[i + 1] = self.step(out[i], reverse,
-                                                   previous=out[i - 1] if i else None,
-                                                   **options)
+            inner[i + 1], seconds[i + 1] = self.step(inner[i], reverse,
+                                                     previous=inner[i - 1] if i else None,
+                                                     **options)
+            if not reverse and np.linalg.norm(inner[i + 1]) <= REST * self.spacing:
+                inner[i + 2 :] = inner[i + 1]  # at rest at the goal: nothing more happens
+                seconds[i + 2 :] = MIN_STEP * self.spacing * self.paces.min()
+                break
+        fading = (1.0 - CAPTURE) ** np.arange(n_steps + 1)
+        out = self.goal + inner @ self.basis + fading[:, None] * off
         return out, np.cumsum(seconds)
+
+
+def motion_frame(demos: Sequence[np.ndarray], noise: float) -> np.ndarray:
+    """Orthonormal rows (D', D) spanning the demonstrations: all D directions, but in 3-D
+    or more the last principal directions dropped while the points spread along them by
+    no more than ``PLANAR`` times the hand's ``noise`` (metres) plus ``1e-3`` of the
+    extent (a drawing in a plane, such as LASA lifted into a tilted one)."""
+    points = np.vstack(demos)
+    D = points.shape[1]
+    if D < 3:
+        return np.eye(D)
+    _, singular, Vt = np.linalg.svd(points - points.mean(axis=0), full_matrices=False)
+    spreads = singular / np.sqrt(len(points))
+    flat = PLANAR * noise + 1e-3 * extent(points)
+    keep = max(2, int((spreads > flat).sum()))
+    return Vt[:keep] if keep < D else np.eye(D)
 
 
 def _checked(demos: Sequence, times: Sequence) -> tuple[list, list]:
@@ -318,6 +360,26 @@ def resampled_by_length(X: np.ndarray, t: np.ndarray, spacing: float
     return Y, np.interp(grid, s, t)
 
 
+def prepared_demonstrations(demos: Sequence, times: Sequence = ()
+                            ) -> tuple[list, list, np.ndarray, float]:
+    """The checked demonstrations of a skill, each smoothed where the hand was noisy
+    (:func:`denoised`), their sample times, where each ends (:func:`demonstration_end`
+    of the samples as given: smoothing pulls a decelerating end back) and the largest hand
+    noise among them (:func:`hand_noise`): what :func:`fit_prepared` trains on.
+
+    Raises
+    ------
+    ValueError
+        Fewer than two demonstrations, different dimensions, bad times, or no common goal.
+    """
+    demos, times = _checked(demos, times)
+    common_goal(demos)
+    ends = np.array([demonstration_end(X) for X in demos])
+    rough = extent(np.vstack(demos)) / STEPS_PER_DEMONSTRATION
+    noise = max(hand_noise(X) for X in demos)
+    return [denoised(X, rough) for X in demos], times, ends, noise
+
+
 def fit_skill(demos: Sequence, times: Sequence = (), n_units: int | None = None,
               seed: int = 0, solver: str = "online") -> Skill:
     """Train one NGPCA on all demonstrations of a motion (eq. 1-7 on their pairs, eq. 12).
@@ -332,33 +394,41 @@ def fit_skill(demos: Sequence, times: Sequence = (), n_units: int | None = None,
         Units of the model; by default ``UNITS_PER_STEP`` per step of the median
         demonstration.
     seed : int
+    solver : {"online", "batch"}
 
     Returns
     -------
     Skill
     """
-    demos, times = _checked(demos, times)
-    goal = common_goal(demos)
-    rough = extent(np.vstack(demos)) / STEPS_PER_DEMONSTRATION
-    demos = [denoised(X, rough) for X in demos]
+    return fit_prepared(*prepared_demonstrations(demos, times), n_units=n_units, seed=seed,
+                        solver=solver)
+
+
+def fit_prepared(demos: list, times: list, ends: np.ndarray, noise: float = 0.0,
+                 n_units: int | None = None, seed: int = 0, solver: str = "online") -> Skill:
+    """:func:`fit_skill` on what :func:`prepared_demonstrations` returned; the goal is the
+    mean of the ``ends`` (K, D) given, the frame :func:`motion_frame`'s at ``noise``."""
+    ends = np.asarray(ends, dtype=float)
+    goal = ends.mean(axis=0)
+    basis = motion_frame(demos, noise)
     lengths = np.array([np.linalg.norm(np.diff(X, axis=0), axis=1).sum() for X in demos])
     spacing = float(np.median(lengths)) / STEPS_PER_DEMONSTRATION
     timed = [resampled_by_length(X, t, spacing) for X, t in zip(demos, times, strict=True)]
     paths = [Y for Y, _ in timed]
+    inner = [(Y - goal) @ basis.T for Y in paths]
     patterns = np.vstack([np.hstack([Y[k : len(Y) - WINDOW + 1 + k] for k in range(WINDOW)])
-                          for Y in paths]) - np.tile(goal, WINDOW)
+                          for Y in inner])
     units = n_units or max(4, int(round(UNITS_PER_STEP * STEPS_PER_DEMONSTRATION)))
     model = NGPCA(n_units=units, n_components=COMPONENTS, n_iter=ITERATIONS_PER_UNIT * units,
                   min_variance=(SIGMA_FLOOR * spacing) ** 2, solver=solver, seed=seed)
     model.fit(patterns)
-    ends = np.array([demonstration_end(X) for X in demos])
     durations = np.array([t[-1] - t[0] for t in times])
+    capture = float(np.linalg.norm(ends - goal, axis=1).max() + CAPTURE_STEPS * spacing)
     return Skill(model=model, goal=goal, spacing=spacing,
-                 paces=unit_paces(model, patterns, paths, [t for _, t in timed]),
-                 capture=float(np.linalg.norm(ends - goal, axis=1).max() + CAPTURE_STEPS * spacing),
-                 extent=float(extent(np.vstack(paths))),
+                 paces=unit_paces(model, patterns, inner, [t for _, t in timed]),
+                 capture=capture, extent=float(extent(np.vstack(paths))),
                  starts=np.array([X[0] for X in demos]), paths=paths,
-                 duration=float(durations.max()))
+                 duration=float(durations.max()), basis=basis)
 
 
 def unit_paces(model: NGPCA, patterns: np.ndarray, paths: Sequence[np.ndarray],

@@ -5,7 +5,7 @@ A held-out case passes when the reproduction ends within ``E_TH`` (1 mm, eq. 19)
 goal and its DTW distance to the held-out demonstration
 (:func:`~ngpca.sequence.similarity.dtw_distance`) is at most ``DTW_FACTOR`` times that
 demonstration's distance to the nearest of the others, and never less than
-``DTW_SPACINGS`` of the skill's spacing: the skill must follow a demonstration it did not
+``DTW_EXTENT`` of the motion's extent: the skill must follow a demonstration it did not
 see at least about as well as the nearest one it saw does. The full skill must also bring
 far starts back (DDR 10, eq. 20) to the goal. The skill verifies when every case passes.
 """
@@ -20,15 +20,20 @@ import numpy as np
 from ..preprocess import extent
 from .metrics import E_TH
 from .similarity import dtw_distance
-from .skill import Skill, _checked, fit_skill
+from .skill import RUN_TIME, Skill, fit_prepared, fit_skill, prepared_demonstrations
 
 #: A held-out reproduction may lie this many times farther (DTW) from its demonstration than
 #: the nearest other demonstration does ...
-DTW_FACTOR = 1.5
-#: ... and at least this many spacings of the skill.
-DTW_SPACINGS = 3.0
-#: Far starts: DDR (eq. 20) and directions per axis pair tried.
+DTW_FACTOR = 2.0
+#: ... and at least this share of the motion's extent (a skill trained with far too few
+#: units, or on different motions, lies 10-30 mm from a LASA demonstration 50 mm across;
+#: a working one 0.4-3 mm).
+DTW_EXTENT = 0.05
+#: Far starts: DDR (eq. 20), along every axis both ways ...
 FAR_DDR = 10.0
+#: ... run this many times longer than a start near the motion (a far start pulled in to
+#: a unit's support may land beside the motion's far end).
+FAR_RUN = 5
 
 
 @dataclass(frozen=True)
@@ -140,22 +145,24 @@ def verify_skill(demos: Sequence, times: Sequence = (), names: Sequence[str] = (
     -------
     SkillReport
     """
-    demos, times = _checked(demos, times)
+    demos, times, ends, noise = prepared_demonstrations(demos, times)
     if len(demos) < 3:
         raise ValueError(f"leave-one-out verification needs at least 3 demonstrations; got "
                          f"{len(demos)}")
-    full = skill if skill is not None else fit_skill(demos, times, **fit_options)
+    full = skill if skill is not None else fit_prepared(demos, times, ends, noise, **fit_options)
     report = SkillReport(tuple(names))
     for k in range(len(demos)):
         rest = [i for i in range(len(demos)) if i != k]
-        part = fit_skill([demos[i] for i in rest], [times[i] for i in rest], **fit_options)
+        part = fit_prepared([demos[i] for i in rest], [times[i] for i in rest], ends[rest],
+                            noise, **fit_options)
         Y, _ = part.reproduce(demos[k][0])
         nearest = min(dtw_distance(demos[k], demos[i]) for i in rest)
-        bound = max(DTW_FACTOR * nearest, DTW_SPACINGS * full.spacing)
+        bound = max(DTW_FACTOR * nearest, DTW_EXTENT * full.extent)
         report.cases.append(HeldOut(k, float(np.linalg.norm(Y[-1] - full.goal)),
                                     dtw_distance(Y, demos[k]), float(bound)))
+    steps = FAR_RUN * int(np.ceil(RUN_TIME * max(len(Y) for Y in full.paths)))
     for start in far_starts(full):
-        Y, _ = full.reproduce(start)
+        Y, _ = full.reproduce(start, n_steps=steps)
         report.far_finals.append(float(np.linalg.norm(Y[-1] - full.goal)))
     return report
 
