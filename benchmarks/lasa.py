@@ -318,13 +318,14 @@ def targets(results: Results, methods, at_or_below: int, compared: int, variant:
     return lines
 
 
-def cost(motion: Motion) -> float:
-    """Seconds to train a skill on the 7 demonstrations and verify it (leave one out)."""
+def cost(motion: Motion) -> tuple[float, bool]:
+    """Seconds to train a skill on the 7 demonstrations and verify it (leave one out), and
+    whether it verified."""
     from ngpca.sequence.skill_verify import fit_verified_skill
 
     began = time.perf_counter()
-    fit_verified_skill(motion.demos, motion.times)
-    return time.perf_counter() - began
+    _, report = fit_verified_skill(motion.demos, motion.times)
+    return time.perf_counter() - began, report.passed
 
 
 def main(argv=None) -> int:
@@ -379,9 +380,14 @@ def main(argv=None) -> int:
                ""]
     lines = targets(results, methods, at_or_below, compared, args.variant)
     if costs:
+        seconds = [c for c, _ in costs]
+        verified = [name for name, (_, ok) in zip(names, costs, strict=True) if ok]
         lines.append(f"skill train + leave-one-out verification, 7 demonstrations: median "
-                     f"{np.median(costs):.2f} s, max {max(costs):.2f} s (target <= 2 s on an "
-                     f"idle machine) {'PASS' if np.median(costs) <= 2.0 else 'FAIL'}")
+                     f"{np.median(seconds):.2f} s, max {max(seconds):.2f} s (target <= 2 s on "
+                     f"an idle machine) {'PASS' if np.median(seconds) <= 2.0 else 'FAIL'}")
+        failed = [name for name in names if name not in verified]
+        lines.append(f"skills that verify (leave one out): {len(verified)} of {len(names)}"
+                     + (f"; not: {', '.join(failed)}" if failed else ""))
     text += ["Targets", *lines]
     md += ["**Targets**", "", *[f"- {line}" for line in lines]]
     print("\n".join(text))
