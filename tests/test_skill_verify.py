@@ -20,16 +20,12 @@ def test_a_planted_skill_verifies_in_a_short_report():
 
 
 @pytest.mark.slow
-def test_noisy_planted_skills_verify_at_the_measured_rate():
-    """At 1 mm of hand noise and 5 demonstrations, 2 of seeds 0-5 verify (measured): where a
-    held-out start lies beside the others' starts, the reproduction from it is pulled
-    across the tube's beginning and runs off (a known weakness of the skill, see the
-    report). This pins that rate, so that a change that loses it fails."""
-    verified = 0
+def test_noisy_planted_skills_verify():
+    """At 1 mm of hand noise, 5 demonstrations each (seeds 0-5)."""
     for seed in range(6):
         demos, times = demonstrations(k=5, seed=seed, noise=0.001)
-        verified += verify_skill(demos, times).passed
-    assert verified >= 2
+        report = verify_skill(demos, times)
+        assert report.passed, f"seed {seed}: " + "\n".join(report.lines())
 
 
 def test_far_too_few_units_do_not_verify():

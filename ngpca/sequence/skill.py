@@ -73,6 +73,10 @@ MOMENTUM = True
 SKILL_SUPPORT = 0.9
 #: Points per pattern: 2 is the paper's pairs (eq. 12); 3 gives the state the step before.
 WINDOW = 2
+#: Kept pace and momentum may not take a step farther from the demonstrations than the
+#: point is, or than this many spacings (they once carried runs out of the tube in a
+#: straight line, and the support brought them back in one long jump).
+TUBE = 3.0
 #: Principal components per unit (d = 2 D).
 COMPONENTS = 2
 #: A motion in 3-D whose demonstrations spread along a direction by no more than this many
@@ -202,9 +206,11 @@ class Skill:
         if in_capture:
             target = (1.0 - CAPTURE) * x
         move = target - x
-        if limit_speed and self._near(x):
+        here = self._tree.query(x)[0]
+        if limit_speed and here <= self.extent:
             length = np.linalg.norm(move)
             cap = SPEED_LIMIT * self.spacing
+            proposed = move.copy()
             if length > cap:
                 move *= cap / length
             elif KEEP_PACE and length > 0 and not in_capture:
@@ -213,12 +219,13 @@ class Skill:
                 last = x - previous
                 if move @ last < 0.0:
                     move = last * (self.spacing / max(np.linalg.norm(last), 1e-300))
+            if self._tree.query(x + move)[0] > max(here, TUBE * self.spacing):
+                # kept pace or momentum would leave the demonstrations: eq. 15's step
+                # (within the speed limit) instead
+                length = np.linalg.norm(proposed)
+                move = proposed * min(1.0, cap / length) if length > 0 else proposed
         length = np.clip(np.linalg.norm(move), MIN_STEP * self.spacing, MAX_STEP * self.spacing)
         return x + move, float(length * self.paces[winner])
-
-    def _near(self, x: np.ndarray) -> bool:
-        """Whether ``x`` lies within the motion's extent of its demonstrations."""
-        return bool(self._tree.query(x)[0] <= self.extent)
 
     def reproduce(self, x0, reverse: bool = False, n_steps: int | None = None, **options
                   ) -> tuple[np.ndarray, np.ndarray]:
