@@ -16,6 +16,9 @@ Protocols (every method trained and run in this process on the same data, metres
   faster than twice the fastest demonstrated speed, and (3-D) not leaving the plane of the
   motion by more than 1 mm.
 
+In the 3-D variant every method trains on the noisy demonstrations, starts at a noisy first
+sample, and is judged against the demonstration without its noise.
+
 Metrics (:mod:`ngpca.sequence.similarity`): DTW distance (mean matched distance of the two
 curves resampled to 200 points by arc length), swept error area, discrete Fréchet distance,
 final distance to the goal, reached (the last point within 1 mm of the goal), duration (time
@@ -125,7 +128,8 @@ def judge(motion: Motion, method: str, protocol: str, Y, T, reference, ref_times
         run.duration_ratio = arrival(Y, T, motion.goal) / arrival(reference, ref_times,
                                                                   motion.goal)
     else:
-        durations = [arrival(X, t, motion.goal) for X, t in zip(motion.demos, motion.times,
+        durations = [arrival(X, t, motion.goal) for X, t in zip(motion.references or
+                                                                motion.demos, motion.times,
                                                                 strict=True)]
         run.duration_ratio = arrival(Y, T, motion.goal) / float(np.median(durations))
     return run
@@ -139,7 +143,8 @@ def fitted(results: Results, key: str, demos, times):
 
 
 def ring_starts(motion: Motion) -> np.ndarray:
-    """36 starts around the demonstrations' mean start, in the motion's plane."""
+    """36 starts around the demonstrations' mean start, in the motion's plane (the noisy
+    variant's mean start moved into it)."""
     from ngpca.preprocess import extent
 
     starts = np.array([X[0] for X in motion.demos])
@@ -148,7 +153,8 @@ def ring_starts(motion: Motion) -> np.ndarray:
     D = center.shape[0]
     if motion.normal is None:
         u, v = np.eye(D)[0], np.eye(D)[1]
-    else:  # two orthonormal directions of the plane
+    else:  # around the mean start moved into the plane, along two directions of it
+        center = center - ((center - motion.goal) @ motion.normal) * motion.normal
         u = np.cross(motion.normal, [0.0, 0.0, 1.0])
         u /= np.linalg.norm(u)
         v = np.cross(motion.normal, u)
@@ -160,6 +166,7 @@ def ring_starts(motion: Motion) -> np.ndarray:
 def run_motion(motion: Motion, clean: Motion, methods, protocols, results: Results) -> None:
     top = fastest_speed(motion, clean)
     K = len(motion.demos)
+    references = motion.references or motion.demos
     for key in methods:
         label = METHODS[key].name
         if "all" in protocols or "ring" in protocols:
@@ -167,7 +174,7 @@ def run_motion(motion: Motion, clean: Motion, methods, protocols, results: Resul
             if "all" in protocols:
                 for k in range(K):
                     Y, T = model.reproduce(motion.demos[k][0])
-                    results.runs.append(judge(motion, label, "all", Y, T, motion.demos[k],
+                    results.runs.append(judge(motion, label, "all", Y, T, references[k],
                                               motion.times[k], top))
             if "ring" in protocols:
                 for start in ring_starts(motion):
@@ -179,7 +186,7 @@ def run_motion(motion: Motion, clean: Motion, methods, protocols, results: Resul
                 model = fitted(results, key, [motion.demos[i] for i in keep],
                                [motion.times[i] for i in keep])
                 Y, T = model.reproduce(motion.demos[k][0])
-                results.runs.append(judge(motion, label, "loo", Y, T, motion.demos[k],
+                results.runs.append(judge(motion, label, "loo", Y, T, references[k],
                                           motion.times[k], top))
 
 
@@ -311,13 +318,14 @@ def targets(results: Results, methods, at_or_below: int, compared: int, variant:
     return lines
 
 
-def cost(motion: Motion) -> float:
-    """Seconds to train a skill on the 7 demonstrations and verify it (leave one out)."""
+def cost(motion: Motion) -> tuple[float, bool]:
+    """Seconds to train a skill on the 7 demonstrations and verify it (leave one out), and
+    whether it verified."""
     from ngpca.sequence.skill_verify import fit_verified_skill
 
     began = time.perf_counter()
-    fit_verified_skill(motion.demos, motion.times)
-    return time.perf_counter() - began
+    _, report = fit_verified_skill(motion.demos, motion.times)
+    return time.perf_counter() - began, report.passed
 
 
 def main(argv=None) -> int:
@@ -372,9 +380,14 @@ def main(argv=None) -> int:
                ""]
     lines = targets(results, methods, at_or_below, compared, args.variant)
     if costs:
+        seconds = [c for c, _ in costs]
+        verified = [name for name, (_, ok) in zip(names, costs, strict=True) if ok]
         lines.append(f"skill train + leave-one-out verification, 7 demonstrations: median "
-                     f"{np.median(costs):.2f} s, max {max(costs):.2f} s (target <= 2 s on an "
-                     f"idle machine) {'PASS' if np.median(costs) <= 2.0 else 'FAIL'}")
+                     f"{np.median(seconds):.2f} s, max {max(seconds):.2f} s (target <= 2 s on "
+                     f"an idle machine) {'PASS' if np.median(seconds) <= 2.0 else 'FAIL'}")
+        failed = [name for name in names if name not in verified]
+        lines.append(f"skills that verify (leave one out): {len(verified)} of {len(names)}"
+                     + (f"; not: {', '.join(failed)}" if failed else ""))
     text += ["Targets", *lines]
     md += ["**Targets**", "", *[f"- {line}" for line in lines]]
     print("\n".join(text))

@@ -9,9 +9,10 @@ demonstration out, :func:`~ngpca.sequence.skill_verify.verify_skill`), and puts 
 one :class:`~ngpca.sequence.SequenceModel`: every unit belongs to one motion, and a
 reproduction plays one motion (:class:`~ngpca.sequence.Reproducer`'s ``motion``).
 
-Where the units live: a model of skills alone holds all their units in its estimator (pairs,
-eq. 12, centres in the model's frame); beside paths (windows of the paths' length) each
-skill keeps its own units (:mod:`~ngpca.sequence.skill_record`).
+Where the units live: every skill keeps its units as trained (in its motion's frame); a model
+of skills alone also holds them in its estimator, placed in the model's frame (pairs, eq. 12),
+each skill owning its range; beside paths (windows of the paths' length) the estimator is
+the paths' (:mod:`~ngpca.sequence.skill_record`).
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ from .patterns import SAMPLE_PERIOD
 from .sequence_model import Motion, SequenceModel
 from .similarity import dtw_distance
 from .skill import Skill, common_goal, fit_skill
-from .skill_record import absolute_units, placed
+from .skill_record import embedded_units
 from .skill_verify import SkillReport, fit_verified_skill
 from .verify import fit_verified
 
@@ -299,7 +300,7 @@ def _assembled(groups: list[Group], path_model: SequenceModel | None,
             units = (start, start + len(skill.model.centers_))
             start = units[1]
             by_group[g.members] = Motion(_label(g.members, names), "skill", tuple(skill.paths),
-                                         units, placed(skill, estimator, units))
+                                         units, skill)
         first = skills[0][1]
         paces = tuple(float(p) for _, skill in skills for p in skill.paces)
         base = SequenceMetadata(point_dim=len(first.goal), window=2, spacing=first.spacing,
@@ -314,7 +315,7 @@ def _assembled(groups: list[Group], path_model: SequenceModel | None,
 
 def _skills_estimator(skills: list[Skill]) -> NGPCA:
     """One estimator holding the units of ``skills`` in the model's frame."""
-    centers, components, eigenvalues, sigma2 = absolute_units(skills)
+    centers, components, eigenvalues, sigma2 = embedded_units(skills)
     first = skills[0].model
     model = NGPCA(**{**first.get_params(), "n_units": len(centers)})
     return model.set_fitted(centers, components, eigenvalues, sigma2,

@@ -25,10 +25,8 @@ when a motion is a skill or the model records which units each motion owns) list
 ``{"name", "kind", "paths", "units", "skill"}`` per motion: ``units`` the ``[start, stop)``
 range of the estimator's units the motion owns (absent: not recorded, as in files written
 before motions owned units; their reproductions recall over all units), ``skill`` what a
-skill's step needs (:mod:`~ngpca.sequence.skill_record`). A skill whose units are not in the
-estimator (its patterns are of another window than the model's paths) keeps them as the
-optional arrays ``skill<k>_centers``, ``skill<k>_components``, ``skill<k>_eigenvalues`` and
-``skill<k>_sigma2`` (in the goal's frame, ``k`` the motion's place).
+skill's step needs (:mod:`~ngpca.sequence.skill_record`, which also names the optional arrays
+``skill<k>_<field>`` holding a skill's units as trained, ``k`` the motion's place).
 
 A file written before paths or snapshots were kept carries neither;
 readers then fall back (paths prepared again from the demonstrations,
@@ -86,10 +84,10 @@ class Motion:
     units : tuple of int (start, stop) or None
         The range of the model's estimator units this motion owns (its reproduction recalls
         over these alone); None: not recorded (a file written before motions owned units),
-        or a skill that keeps its own units (:attr:`skill`).
+        or a skill beside paths, whose units only its :attr:`skill` holds.
     skill : ngpca.sequence.skill.Skill or None
-        For a skill: what its step needs (its units in the goal's frame, goal, spacing, paces,
-        capture radius, extent, duration); None for a path.
+        For a skill: what its step needs (its units in its motion's frame, goal, frame,
+        spacing, paces, capture radius, extent, duration); None for a path.
     """
 
     name: str
@@ -276,8 +274,8 @@ class SequenceModel:
 
     def motion_estimator(self, motion: int | str) -> NGPCA:
         """An :class:`~ngpca.NGPCA` of the units one motion owns (the estimator itself when
-        it owns them all), in the model's frame; a skill keeping its own units returns
-        them in the goal's frame (:attr:`Motion.skill`).
+        it owns them all), in the model's frame; a skill beside paths returns its units in
+        its motion's frame (:attr:`Motion.skill`).
 
         Raises
         ------
@@ -418,8 +416,7 @@ class SequenceModel:
             paths = []
             while f"{PATH_PREFIX}{len(paths)}" in extras:
                 paths.append(extras[f"{PATH_PREFIX}{len(paths)}"])
-            motions = _motions(paths, metadata.demonstrations, stored.get("motions"), estimator,
-                               extras)
+            motions = _motions(paths, metadata.demonstrations, stored.get("motions"), extras)
             return cls(estimator, metadata if "window" in stored else None, motions,
                        _snapshots(estimator, extras))
         except ValueError as exc:
@@ -443,7 +440,7 @@ class SequenceModel:
     def _extras(self) -> dict[str, np.ndarray]:
         extras = {f"{PATH_PREFIX}{k}": path for k, path in enumerate(self.paths)}
         for k, motion in enumerate(self._motions):
-            if motion.skill is not None and motion.units is None:
+            if motion.skill is not None:
                 extras.update(SKILL_FILES["own_unit_arrays"](motion.skill, k))
         if self._snapshots is not None:
             extras.update(zip(SNAPSHOT_NAMES, (getattr(self._snapshots, field) for field in
@@ -510,7 +507,7 @@ def start_on(model: SequenceModel, demonstration: int | str, reverse: bool = Fal
     return model.start_on(demonstration, reverse)
 
 
-def _motions(paths: list[np.ndarray], names: Sequence[str], grouping, estimator: NGPCA,
+def _motions(paths: list[np.ndarray], names: Sequence[str], grouping,
              extras: dict[str, np.ndarray]) -> list[Motion]:
     """The motions of a file's ``paths``: one path each named by ``names``, or as the
     metadata's ``motions`` entry ``[{"name", "kind", "paths": count, "units", "skill"},
@@ -540,8 +537,7 @@ def _motions(paths: list[np.ndarray], names: Sequence[str], grouping, estimator:
             units = tuple(units)
         skill = None
         if entry.get("skill") is not None:
-            skill = SKILL_FILES["skill_from_record"](entry["skill"], own, estimator, units,
-                                                     extras, k)
+            skill = SKILL_FILES["skill_from_record"](entry["skill"], own, extras, k)
         motions.append(Motion(entry["name"], entry["kind"], own, units, skill))
         start += entry["paths"]
     return motions
