@@ -228,11 +228,12 @@ def _checked(demos, times, names) -> tuple[list, list, list]:
 
 
 def _label(members: Sequence[int], names: Sequence[str]) -> str:
-    """``d1-d7`` for three or more consecutive unnamed demonstrations, else their names."""
+    """``d1-d7`` (``a.csv ... g.csv`` when named) for three or more consecutive
+    demonstrations, else their names."""
     run = list(members)
-    unnamed = all(names[k] == f"d{k + 1}" for k in run)
-    if unnamed and len(run) > 2 and run == list(range(run[0], run[-1] + 1)):
-        return f"{names[run[0]]}-{names[run[-1]]}"
+    if len(run) > 2 and run == list(range(run[0], run[-1] + 1)):
+        unnamed = all(names[k] == f"d{k + 1}" for k in run)
+        return f"{names[run[0]]}{'-' if unnamed else ' ... '}{names[run[-1]]}"
     return ", ".join(names[k] for k in run)
 
 
