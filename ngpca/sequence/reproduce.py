@@ -452,8 +452,8 @@ class Reproducer:
 def motion_choice(model: SequenceModel, motion: int | str | None) -> int | str | None:
     """What a reproduction recalls over: None (the motion that best explains each start),
     :data:`ANY_MOTION` (all units), or a motion's place in ``model.motions``. A motion
-    given by place or name whose units the model does not record (a file written before
-    motions owned units) is played over all units.
+    given by place or name of a model whose units do not all belong to its motions (a file
+    written before motions owned units, units replaced) is played over all units.
 
     Raises
     ------
@@ -463,8 +463,7 @@ def motion_choice(model: SequenceModel, motion: int | str | None) -> int | str |
     if motion is None or motion == ANY_MOTION:
         return motion
     index = model.motion_index(motion)
-    record = model.motions[index]
-    return index if record.units is not None or record.skill is not None else ANY_MOTION
+    return index if model.owns_units else ANY_MOTION
 
 
 def _probability(value, name: str) -> float:
