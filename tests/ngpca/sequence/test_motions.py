@@ -114,3 +114,15 @@ def test_a_group_with_no_common_goal_is_refused_before_training():
     demos, times = demonstrations(k=3, seed=5, goal_offsets=[(0, 0), (0.05, 0), (0, 0.05)])
     with pytest.raises(ValueError, match="no common goal"):
         fit_motions(lifted(demos), times, groups=[[0, 1, 2]])
+
+
+def test_the_model_plays_a_skill_as_the_skill_itself_does(skill_model):
+    """The reproducer's skill step (one observed point at a time) follows the skill's own
+    loop (:meth:`~ngpca.sequence.skill.Skill.reproduce`) step for step."""
+    skill = skill_model.motions[0].skill
+    for start in (skill.paths[1][0], GOAL + np.r_[-0.08, 0.01]):
+        for reverse in (False, True):
+            own, seconds = skill.reproduce(start, reverse, n_steps=150)
+            played = rollout(skill_model, start, 150, reverse=reverse)
+            np.testing.assert_allclose(played.positions, own, rtol=0, atol=1e-9)
+            np.testing.assert_allclose(played.times, seconds, rtol=1e-9)
