@@ -10,18 +10,24 @@ keeps the demonstrated pace (seconds per metre) of the pairs it wins, which time
 reproduction's steps.
 
 The reproduction is the paper's recall (eq. 9-11, 15, forward with eq. 16-17, reversed with
-eq. 21), with three additions beside it, each measured by ``benchmarks/lasa.py``:
+eq. 21); beside it, each measured by ``benchmarks/lasa.py`` (tuned on Angle, CShape, GShape,
+JShape, Khamesh, Leaf_2, LShape and PShape; the other 22 motions are the check):
 
-* the support (as :class:`~ngpca.sequence.reproduce.Reproducer`'s): a point beyond the
-  winner's chi-square contour is completed from that contour, so a far start (eq. 20)
-  comes in at once instead of extrapolating a unit's regression;
-* a speed limit near the motion: no step longer than ``SPEED_LIMIT`` times the longest
-  demonstrated one, so a start beside the tube flows into it instead of jumping onto the
-  nearest demonstration;
-* rest at the goal: within ``capture`` of the goal (the demonstrations' ends' spread plus
-  their last steps) a step goes ``CAPTURE`` of the way there, the forward run's terminal
-  attractor (a DMP has one by construction; eq. 15 alone drifts past the goal at the last
-  demonstrated speed).
+* a blended completion (``BLEND``): the units' completions (eq. 10) weighted by their
+  likelihoods ``exp(-E_j / 2)`` (eq. 8), GMR's soft recall, so the flow does not jump where
+  the winner changes;
+* the support (as :class:`~ngpca.sequence.reproduce.Reproducer`'s, ``SKILL_SUPPORT``): a
+  point beyond the winner's chi-square contour is completed from that contour, so a far
+  start (eq. 20) comes in at once instead of extrapolating a unit's regression;
+* a speed limit near the motion (``SPEED_LIMIT``): a start beside the tube flows into it
+  instead of jumping onto the nearest demonstration;
+* kept pace and momentum (``KEEP_PACE``, ``MOMENTUM``): no step shorter than the spacing and
+  none turning back on the last, unless that would leave the demonstrations (``TUBE``): a
+  unit that averages two parts of the motion has a sink where the run stood still;
+* rest at the goal: within ``capture`` of the goal a step goes ``CAPTURE`` of the way
+  there, the forward run's terminal attractor (a DMP has one by construction; eq. 15
+  alone drifts past the goal at the last demonstrated speed);
+* a planar motion in 3-D is learned in its plane (:func:`motion_frame`).
 """
 
 from __future__ import annotations
@@ -71,7 +77,9 @@ KEEP_PACE = True
 MOMENTUM = True
 #: The support of a skill's step (as :class:`~ngpca.sequence.reproduce.Reproducer`'s).
 SKILL_SUPPORT = 0.9
-#: Points per pattern: 2 is the paper's pairs (eq. 12); 3 gives the state the step before.
+#: Points per pattern: 2 is the paper's pairs (eq. 12); 3 gives the state the step before
+#: (measured once, worse: on Khamesh 2 of 7 held-out starts lost their way at 3, before the
+#: blend and the guards below).
 WINDOW = 2
 #: Kept pace and momentum may not take a step farther from the demonstrations than the
 #: point is, or than this many spacings (they once carried runs out of the tube in a
@@ -171,15 +179,14 @@ class Skill:
                 self.model.recall(np.eye(self.model.n_features_in_)[:, free]), known, out)
         return self._recalls[key]
 
-    def step(self, x: np.ndarray, reverse: bool = False, support: float | None = -1.0,
-             limit_speed: bool = True, capture: bool = True, blend: bool | None = None,
-             previous: np.ndarray | None = None) -> tuple[np.ndarray, float]:
+    def step(self, x: np.ndarray, reverse: bool = False,
+             support: float | None = SKILL_SUPPORT, limit_speed: bool = True,
+             capture: bool = True, blend: bool = BLEND, previous: np.ndarray | None = None
+             ) -> tuple[np.ndarray, float]:
         """The next (reversed: previous) point after ``x`` (D',), in the motion's frame
         (:meth:`inside`: the goal at the origin), and the seconds the step takes (its
         length, within ``MIN_STEP`` .. ``MAX_STEP`` spacings, times its winner's pace).
         ``previous`` is the run's point before ``x`` (None at a run's start)."""
-        if support == -1.0:
-            support = SKILL_SUPPORT
         D = len(x)
         memory = previous is not None and self.model.n_features_in_ == 3 * D
         recall, known, out = self._recall(reverse, memory)
@@ -194,7 +201,7 @@ class Skill:
         if excess > limit:  # the completion of the point pulled in to the contour
             center = recall.centers[winner]
             z = center + np.sqrt(limit / excess) * (z - center)
-        if (BLEND if blend is None else blend) and not excess > limit:
+        if blend and not excess > limit:
             pi = p - recall.centers
             energies = np.einsum("mi,mij,mj->m", pi, recall.G, pi) + recall.log_terms
             weights = np.exp(-0.5 * (energies - energies.min()))
