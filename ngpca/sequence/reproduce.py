@@ -25,7 +25,7 @@ from .metadata import SequenceMetadata
 from .patterns import SAMPLE_PERIOD, point_dim, step_constraint
 from .quantiles import chi2_quantile
 from .sequence_model import SequenceModel, as_sequence_model
-from .skill import CAPTURE, REST
+from .skill import CAPTURE, REST, SKILL_SUPPORT
 from .skill import MIN_STEP as SKILL_MIN_STEP
 
 Plant = Callable[[np.ndarray, float, np.random.Generator], np.ndarray]
@@ -272,7 +272,7 @@ class Reproducer:
         else:
             before = None if self._previous is None else skill.inside(self._previous[None])[0]
             following, self._last_seconds = skill.step(
-                inner, self.reverse, support=None if self.support is None else -1.0,
+                inner, self.reverse, support=None if self.support is None else SKILL_SUPPORT,
                 previous=before)
             winner = getattr(skill, "last_winner", -1)
         target = skill.goal + following @ skill.basis + (1.0 - CAPTURE) * off

@@ -79,7 +79,7 @@ def test_a_skill_beside_a_path_keeps_its_own_units_in_the_file(tmp_path):
     model = fit_motions(lifted(demos) + [circle], list(times) + [np.arange(len(circle)) * 0.08],
                         ["a", "b", "c", "circle"], groups=[[0, 1, 2]], n_iter=6000)
     kinds = [(m.name, m.kind) for m in model.motions]
-    assert kinds == [("a, b, c", "skill"), ("circle", "path")]
+    assert kinds == [("a ... c", "skill"), ("circle", "path")]
     skill, path = model.motions
     assert skill.units is None and path.units == (0, model.estimator.n_units)
     model.save(tmp_path / "mixed.npz")
