@@ -1,0 +1,463 @@
+"""A skill: one motion shown several times, from different starts, to one goal.
+
+All demonstrations train one NGPCA together, so its units' ellipsoids span the tube the
+demonstrations fill (where they agree and how far they spread). The patterns are the
+paper's pairs ``(x_i, x_{i+1})`` (eq. 12) of every demonstration (smoothed where the hand
+was noisy) resampled at one common spacing of arc length, in the goal's frame: every step is
+as long, so the completion has no fixed point where the hand was slow (on a grid of time
+the steps vanish at LASA's starts, and the reproduction stood still there), and each unit
+keeps the demonstrated pace (seconds per metre) of the pairs it wins, which times a
+reproduction's steps.
+
+The reproduction is the paper's recall (eq. 9-11, 15, forward with eq. 16-17, reversed with
+eq. 21); beside it, each measured by ``benchmarks/lasa.py`` (tuned on Angle, CShape, GShape,
+JShape, Khamesh, Leaf_2, LShape and PShape; the other 22 motions are the check):
+
+* a blended completion (``BLEND``): the units' completions (eq. 10) weighted by their
+  likelihoods ``exp(-E_j / 2)`` (eq. 8), GMR's soft recall, so the flow does not jump where
+  the winner changes;
+* the support (as :class:`~ngpca.sequence.reproduce.Reproducer`'s, ``SKILL_SUPPORT``): a
+  point beyond the winner's chi-square contour is completed from that contour, so a far
+  start (eq. 20) comes in at once instead of extrapolating a unit's regression;
+* a speed limit near the motion (``SPEED_LIMIT``): a start beside the tube flows into it
+  instead of jumping onto the nearest demonstration;
+* kept pace and momentum (``KEEP_PACE``, ``MOMENTUM``): no step shorter than the spacing and
+  none turning back on the last, unless that would leave the demonstrations (``TUBE``): a
+  unit that averages two parts of the motion has a sink where the run stood still;
+* rest at the goal: within ``capture`` of the goal a step goes ``CAPTURE`` of the way
+  there, the forward run's terminal attractor (a DMP has one by construction; eq. 15
+  alone drifts past the goal at the last demonstrated speed);
+* a planar motion in 3-D is learned in its plane (:func:`motion_frame`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from .._validation import as_patterns
+from ..model import NGPCA
+from ..preprocess import extent, smooth
+from .patterns import SAMPLE_PERIOD
+from .quantiles import chi2_quantile
+
+#: A skill's demonstrations are resampled so that the median one has this many steps.
+STEPS_PER_DEMONSTRATION = 100
+#: Units of a skill, per step of the median resampled demonstration (25 for 100 steps).
+UNITS_PER_STEP = 0.25
+#: Online training steps per unit.
+ITERATIONS_PER_UNIT = 600
+#: Floor on every unit's minor standard deviation, as a multiple of the mean step length.
+SIGMA_FLOOR = 0.05
+#: No reproduction step near the motion is longer than this times the longest demonstrated.
+SPEED_LIMIT = 1.5
+#: Within the capture radius a forward step goes this fraction of the way to the goal.
+CAPTURE = 0.3
+#: The demonstrations' ends lie within this share of the motion's extent of their mean, or
+#: they have no common goal.
+GOAL_SPREAD = 0.08
+#: Noisy demonstrations are smoothed until the noise left in a point is this share of the
+#: spacing (:func:`denoised`).
+NOISE_LEFT = 0.1
+#: Blend the units' completions (eq. 10, 15) by their potentials' likelihoods
+#: ``exp(-E_j / 2)`` (eq. 8) instead of taking the winner's alone (GMR's soft recall).
+BLEND = True
+#: Near the motion and outside the capture radius a step is at least one spacing long (the
+#: training pairs all are): where eq. 15 proposes a shorter one (a unit averaging steps of
+#: two parts of the motion, a fixed point of its regression), the step keeps its direction
+#: and the demonstrated length. On Khamesh, 2 of 7 held-out starts stood still 18-27 mm
+#: from the goal without this.
+KEEP_PACE = True
+#: Near the motion, a step that turns back on the previous one (more than 90 degrees)
+#: continues the previous one instead: the demonstrations never turn back on themselves
+#: at one spacing, and a reproduction that does sits in a sink of the completion.
+MOMENTUM = True
+#: The support of a skill's step (as :class:`~ngpca.sequence.reproduce.Reproducer`'s).
+SKILL_SUPPORT = 0.9
+#: Points per pattern: 2 is the paper's pairs (eq. 12); 3 gives the state the step before
+#: (measured once, worse: on Khamesh 2 of 7 held-out starts lost their way at 3, before the
+#: blend and the guards below).
+WINDOW = 2
+#: Kept pace and momentum may not take a step farther from the demonstrations than the
+#: point is, or than this many spacings (they once carried runs out of the tube in a
+#: straight line, and the support brought them back in one long jump).
+TUBE = 3.0
+#: Principal components per unit (d = 2 D).
+COMPONENTS = 2
+#: A motion in 3-D whose demonstrations spread along a direction by no more than this many
+#: times the hand's noise is learned in the plane of the others (:func:`motion_frame`).
+PLANAR = 3.0
+#: A forward run lasts at most this many times the longest demonstration.
+RUN_TIME = 2.0
+#: The capture radius: the demonstrations' ends' spread plus this many spacings.
+CAPTURE_STEPS = 2.0
+#: A forward run within this many spacings of the goal has come to rest there.
+REST = 1e-6
+#: A step is timed as if it were at least MIN_STEP and at most MAX_STEP spacings long (as
+#: :class:`~ngpca.sequence.reproduce.Reproducer` does).
+MIN_STEP, MAX_STEP = 0.25, 2.0
+
+
+@dataclass
+class Skill:
+    """A trained skill.
+
+    Attributes
+    ----------
+    model : NGPCA
+        Trained on pairs of goal-relative points in the motion's frame (eq. 12),
+        d = 2 D' (D' = D, or D - 1 for a planar motion in 3-D: see ``basis``).
+    goal : ndarray, shape (D,)
+    spacing : float
+        Arc length between consecutive points of the resampled demonstrations, metres.
+    paces : ndarray, shape (m,)
+        Each unit's demonstrated seconds per metre (:func:`unit_paces`).
+    capture : float
+        Radius around the goal where a forward run comes to rest, metres.
+    extent : float
+        The motion's largest dimension (eq. 20), metres.
+    starts : ndarray, shape (K, D)
+        The demonstrations' starts.
+    paths : list of ndarray, shape (N_k, D)
+        The resampled demonstrations (absolute frame).
+    duration : float
+        The longest demonstration's duration, seconds.
+    basis : ndarray, shape (D', D)
+        Orthonormal rows spanning the motion's frame (the identity unless the
+        demonstrations lie in a plane: :func:`motion_frame`); the model sees
+        ``(x - goal) @ basis.T``.
+    """
+
+    model: NGPCA
+    goal: np.ndarray
+    spacing: float
+    paces: np.ndarray
+    capture: float
+    extent: float
+    starts: np.ndarray
+    paths: list
+    duration: float
+    basis: np.ndarray
+
+    def __post_init__(self):
+        self._tree = cKDTree(self.inside(np.vstack(self.paths)))
+        self._recalls = {}
+
+    def inside(self, X: np.ndarray) -> np.ndarray:
+        """Points (n, D) in the motion's frame, relative to the goal, shape (n, D')."""
+        return (np.asarray(X, dtype=float) - self.goal) @ self.basis.T
+
+    def _layout(self, reverse: bool, memory: bool) -> tuple[np.ndarray, np.ndarray, slice]:
+        """Known and free coordinates of a pattern (eq. 9), and where the step's point lies.
+
+        Pairs (eq. 12): forward the first point known (eq. 16-17), reversed the second
+        (eq. 21). Windows of three with ``memory``: the current point and the one before it
+        in the run known (forward the window's first two, reversed its last two); without
+        memory (a run's first step) only the middle point is known.
+        """
+        d = self.model.n_features_in_
+        D = d // WINDOW
+        every = np.arange(d)
+        if d == 2 * D:
+            known = np.arange(D, d) if reverse else np.arange(0, D)
+        elif memory:
+            known = np.arange(D, d) if reverse else np.arange(0, d - D)
+        else:
+            known = np.arange(D, 2 * D)
+        out = slice(0, D) if reverse else slice(d - D, d)
+        return known, np.setdiff1d(every, known), out
+
+    def _recall(self, reverse: bool, memory: bool):
+        """The recall (eq. 10-11) and layout of a step, computed once per kind of step."""
+        key = (reverse, memory)
+        if key not in self._recalls:
+            known, free, out = self._layout(reverse, memory)
+            self._recalls[key] = (
+                self.model.recall(np.eye(self.model.n_features_in_)[:, free]), known, out)
+        return self._recalls[key]
+
+    def step(self, x: np.ndarray, reverse: bool = False,
+             support: float | None = SKILL_SUPPORT, limit_speed: bool = True,
+             capture: bool = True, blend: bool = BLEND, previous: np.ndarray | None = None
+             ) -> tuple[np.ndarray, float]:
+        """The next (reversed: previous) point after ``x`` (D',), in the motion's frame
+        (:meth:`inside`: the goal at the origin), and the seconds the step takes (its
+        length, within ``MIN_STEP`` .. ``MAX_STEP`` spacings, times its winner's pace).
+        ``previous`` is the run's point before ``x`` (None at a run's start)."""
+        D = len(x)
+        memory = previous is not None and self.model.n_features_in_ == 3 * D
+        recall, known, out = self._recall(reverse, memory)
+        p = np.zeros(self.model.n_features_in_)
+        if memory:
+            p[known] = np.r_[x, previous] if reverse else np.r_[previous, x]
+        else:
+            p[known] = x
+        z, winner, energy = recall.complete_one_with_energy(p, "the current point")
+        excess = energy - recall.log_terms[winner]
+        limit = np.inf if support is None else chi2_quantile(len(known), support)
+        if excess > limit:  # the completion of the point pulled in to the contour
+            center = recall.centers[winner]
+            z = center + np.sqrt(limit / excess) * (z - center)
+        if blend and not excess > limit:
+            pi = p - recall.centers
+            energies = np.einsum("mi,mij,mj->m", pi, recall.G, pi) + recall.log_terms
+            weights = np.exp(-0.5 * (energies - energies.min()))
+            weights /= weights.sum()
+            eta = np.einsum("msd,md->ms", recall.A, pi)  # eq. 10
+            z = (weights @ eta) @ recall.M.T + p
+        target = z[out]
+        in_capture = capture and not reverse and np.linalg.norm(x) <= self.capture
+        if in_capture:
+            target = (1.0 - CAPTURE) * x
+        move = target - x
+        here = self._tree.query(x)[0]
+        if limit_speed and here <= self.extent:
+            length = np.linalg.norm(move)
+            cap = SPEED_LIMIT * self.spacing
+            proposed = move.copy()
+            if length > cap:
+                move *= cap / length
+            elif KEEP_PACE and length > 0 and not in_capture:
+                move *= max(length, self.spacing) / length
+            if MOMENTUM and previous is not None and not in_capture:
+                last = x - previous
+                if move @ last < 0.0:
+                    move = last * (self.spacing / max(np.linalg.norm(last), 1e-300))
+            if self._tree.query(x + move)[0] > max(here, TUBE * self.spacing):
+                # kept pace or momentum would leave the demonstrations: eq. 15's step
+                # (within the speed limit) instead
+                length = np.linalg.norm(proposed)
+                move = proposed * min(1.0, cap / length) if length > 0 else proposed
+        length = np.clip(np.linalg.norm(move), MIN_STEP * self.spacing, MAX_STEP * self.spacing)
+        self.last_winner = int(winner)
+        return x + move, float(length * self.paces[winner])
+
+    def reproduce(self, x0, reverse: bool = False, n_steps: int | None = None, **options
+                  ) -> tuple[np.ndarray, np.ndarray]:
+        """A reproduction from ``x0`` (D,): positions (n + 1, D) and their times (n + 1,).
+
+        ``options`` go to :meth:`step`; ``n_steps`` by default covers ``RUN_TIME`` times the
+        longest demonstration's length. A start off a planar motion's plane comes into it
+        by ``CAPTURE`` of the way each step.
+        """
+        x = np.asarray(x0, dtype=float).reshape(len(self.goal))
+        if not np.isfinite(x).all():
+            raise ValueError("the start point must be finite")
+        if n_steps is None:
+            n_steps = int(np.ceil(RUN_TIME * max(len(Y) for Y in self.paths)))
+        y = self.inside(x[None])[0]
+        off = x - self.goal - y @ self.basis  # the part off the motion's plane
+        inner = np.empty((n_steps + 1, len(y)))
+        seconds = np.zeros(n_steps + 1)
+        inner[0] = y
+        for i in range(n_steps):
+            inner[i + 1], seconds[i + 1] = self.step(inner[i], reverse,
+                                                     previous=inner[i - 1] if i else None,
+                                                     **options)
+            if not reverse and np.linalg.norm(inner[i + 1]) <= REST * self.spacing:
+                inner[i + 2 :] = inner[i + 1]  # at rest at the goal: nothing more happens
+                seconds[i + 2 :] = MIN_STEP * self.spacing * self.paces.min()
+                break
+        fading = (1.0 - CAPTURE) ** np.arange(n_steps + 1)
+        out = self.goal + inner @ self.basis + fading[:, None] * off
+        return out, np.cumsum(seconds)
+
+
+def motion_frame(demos: Sequence[np.ndarray], noise: float) -> np.ndarray:
+    """Orthonormal rows (D', D) spanning the demonstrations: all D directions, but in 3-D
+    or more the last principal directions dropped while the points spread along them by
+    no more than ``PLANAR`` times the hand's ``noise`` (metres) plus ``1e-3`` of the
+    extent (a drawing in a plane, such as LASA lifted into a tilted one)."""
+    points = np.vstack(demos)
+    D = points.shape[1]
+    if D < 3:
+        return np.eye(D)
+    _, singular, Vt = np.linalg.svd(points - points.mean(axis=0), full_matrices=False)
+    spreads = singular / np.sqrt(len(points))
+    flat = PLANAR * noise + 1e-3 * extent(points)
+    keep = max(2, int((spreads > flat).sum()))
+    return Vt[:keep] if keep < D else np.eye(D)
+
+
+def _checked(demos: Sequence, times: Sequence) -> tuple[list, list]:
+    if isinstance(demos, str | bytes) or not isinstance(demos, Sequence | np.ndarray):
+        raise ValueError(f"demonstrations must be a list of (N, D) arrays; got "
+                         f"{type(demos).__name__}")
+    if len(demos) < 2:
+        raise ValueError(f"a skill needs at least 2 demonstrations of the motion; got "
+                         f"{len(demos)} (train one demonstration as a path)")
+    demos = [as_patterns(X, f"demonstration {k + 1}") for k, X in enumerate(demos)]
+    dims = sorted({X.shape[1] for X in demos})
+    if len(dims) > 1:
+        raise ValueError(f"the demonstrations of a skill must share one dimension; got points "
+                         f"of dimension {', '.join(map(str, dims))}")
+    if len(times) == 0:
+        times = [np.arange(len(X)) * SAMPLE_PERIOD for X in demos]
+    if len(times) != len(demos):
+        raise ValueError(f"got {len(times)} lists of sample times for {len(demos)} "
+                         f"demonstrations")
+    times = [np.asarray(t, dtype=float).reshape(-1) for t in times]
+    for k, (X, t) in enumerate(zip(demos, times, strict=True)):
+        if len(t) != len(X) or len(X) < 3:
+            raise ValueError(f"demonstration {k + 1}: needs at least 3 samples and one time "
+                             f"per sample; got {len(X)} samples, {len(t)} times")
+        if not (np.isfinite(t).all() and np.all(np.diff(t) > 0)):
+            raise ValueError(f"demonstration {k + 1}: sample times must be finite and "
+                             f"increasing")
+    return demos, times
+
+
+def demonstration_end(X: np.ndarray) -> np.ndarray:
+    """Where a demonstration ends: the mean of its last few samples' straight-line fit at the
+    last sample (averages the hand's noise; exact on a clean end)."""
+    k = min(len(X), max(3, len(X) // 50))
+    tail = X[-k:]
+    s = np.arange(k) - (k - 1)
+    slope = ((s - s.mean())[:, None] * (tail - tail.mean(axis=0))).sum(axis=0) / (
+        ((s - s.mean()) ** 2).sum())
+    return tail.mean(axis=0) - s.mean() * slope
+
+
+def common_goal(demos: Sequence[np.ndarray]) -> np.ndarray:
+    """The demonstrations' shared goal (the mean of their ends); ``ValueError`` if their ends
+    lie farther apart than ``GOAL_SPREAD`` of the motion's extent."""
+    ends = np.array([demonstration_end(X) for X in demos])
+    goal = ends.mean(axis=0)
+    size = max(extent(np.vstack(demos)), 1e-12)
+    spread = np.linalg.norm(ends - goal, axis=1)
+    if spread.max() > GOAL_SPREAD * size:
+        far = int(spread.argmax())
+        raise ValueError(f"the demonstrations have no common goal: demonstration {far + 1} "
+                         f"ends {spread[far] * 1e3:.1f} mm from the others' mean end (at most "
+                         f"{GOAL_SPREAD:.0%} of the motion's {size * 1e3:.0f} mm); train them "
+                         f"as separate motions")
+    return goal
+
+
+def hand_noise(X: np.ndarray) -> float:
+    """The hand's per-sample noise, metres: the robust spread of the second differences
+    (``6 sigma^2`` for independent noise; a smooth densely sampled curve adds next to
+    nothing), averaged over the coordinates."""
+    if len(X) < 5:
+        return 0.0
+    second = X[2:] - 2.0 * X[1:-1] + X[:-2]
+    return float(np.mean(np.median(np.abs(second), axis=0)) / 0.6745 / np.sqrt(6.0))
+
+
+def denoised(X: np.ndarray, spacing: float) -> np.ndarray:
+    """``X`` smoothed along time (:func:`~ngpca.preprocess.smooth`) just enough that the
+    noise left in a point is about ``NOISE_LEFT`` of ``spacing`` (a Gaussian of ``w``
+    samples leaves ``sigma / sqrt(2 sqrt(pi) w)``), at most over ``len(X) / 20`` samples;
+    unchanged when the noise is already below that."""
+    sigma = hand_noise(X)
+    width = min((sigma / (NOISE_LEFT * spacing)) ** 2 / (2.0 * np.sqrt(np.pi)), len(X) / 20)
+    return smooth(X, width) if width >= 0.5 else X
+
+
+def resampled_by_length(X: np.ndarray, t: np.ndarray, spacing: float
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """``X`` at every ``spacing`` of arc length from its first sample, the last point at its
+    end (linear), and the time it passed each (interpolated)."""
+    sample = float(np.median(np.linalg.norm(np.diff(X, axis=0), axis=1)))
+    every = max(1, int(0.5 * spacing / sample)) if sample > 0 else 1
+    if every > 1:  # lengths between samples half a spacing apart: what noise is left in
+        chosen = np.r_[np.arange(0, len(X) - 1, every), len(X) - 1]  # them adds no length
+        X, t = X[chosen], t[chosen]
+    s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(X, axis=0), axis=1))]
+    keep = np.r_[True, np.diff(s) > 0]
+    s, X, t = s[keep], X[keep], t[keep]
+    n = max(2, int(round(s[-1] / spacing)) + 1)
+    grid = np.linspace(0.0, s[-1], n)
+    Y = np.column_stack([np.interp(grid, s, X[:, k]) for k in range(X.shape[1])])
+    return Y, np.interp(grid, s, t)
+
+
+def prepared_demonstrations(demos: Sequence, times: Sequence = ()
+                            ) -> tuple[list, list, np.ndarray, float]:
+    """The checked demonstrations of a skill, each smoothed where the hand was noisy
+    (:func:`denoised`), their sample times, where each ends (:func:`demonstration_end`
+    of the samples as given: smoothing pulls a decelerating end back) and the largest hand
+    noise among them (:func:`hand_noise`): what :func:`fit_prepared` trains on.
+
+    Raises
+    ------
+    ValueError
+        Fewer than two demonstrations, different dimensions, bad times, or no common goal.
+    """
+    demos, times = _checked(demos, times)
+    common_goal(demos)
+    ends = np.array([demonstration_end(X) for X in demos])
+    rough = extent(np.vstack(demos)) / STEPS_PER_DEMONSTRATION
+    noise = max(hand_noise(X) for X in demos)
+    return [denoised(X, rough) for X in demos], times, ends, noise
+
+
+def fit_skill(demos: Sequence, times: Sequence = (), n_units: int | None = None,
+              seed: int = 0, solver: str = "online") -> Skill:
+    """Train one NGPCA on all demonstrations of a motion (eq. 1-7 on their pairs, eq. 12).
+
+    Parameters
+    ----------
+    demos : sequence of array-like, shape (N_k, D)
+        At least two demonstrations of one motion, ending at a common goal.
+    times : sequence of array-like, shape (N_k,), optional
+        Sample times, seconds; empty: every ``SAMPLE_PERIOD``.
+    n_units : int, optional
+        Units of the model; by default ``UNITS_PER_STEP`` per step of the median
+        demonstration.
+    seed : int
+    solver : {"online", "batch"}
+
+    Returns
+    -------
+    Skill
+    """
+    return fit_prepared(*prepared_demonstrations(demos, times), n_units=n_units, seed=seed,
+                        solver=solver)
+
+
+def fit_prepared(demos: list, times: list, ends: np.ndarray, noise: float = 0.0,
+                 n_units: int | None = None, seed: int = 0, solver: str = "online") -> Skill:
+    """:func:`fit_skill` on what :func:`prepared_demonstrations` returned; the goal is the
+    mean of the ``ends`` (K, D) given, the frame :func:`motion_frame`'s at ``noise``."""
+    ends = np.asarray(ends, dtype=float)
+    goal = ends.mean(axis=0)
+    basis = motion_frame(demos, noise)
+    lengths = np.array([np.linalg.norm(np.diff(X, axis=0), axis=1).sum() for X in demos])
+    spacing = float(np.median(lengths)) / STEPS_PER_DEMONSTRATION
+    timed = [resampled_by_length(X, t, spacing) for X, t in zip(demos, times, strict=True)]
+    paths = [Y for Y, _ in timed]
+    inner = [(Y - goal) @ basis.T for Y in paths]
+    patterns = np.vstack([np.hstack([Y[k : len(Y) - WINDOW + 1 + k] for k in range(WINDOW)])
+                          for Y in inner])
+    units = n_units or max(4, int(round(UNITS_PER_STEP * STEPS_PER_DEMONSTRATION)))
+    model = NGPCA(n_units=units, n_components=COMPONENTS, n_iter=ITERATIONS_PER_UNIT * units,
+                  min_variance=(SIGMA_FLOOR * spacing) ** 2, solver=solver, seed=seed)
+    model.fit(patterns)
+    durations = np.array([t[-1] - t[0] for t in times])
+    capture = float(np.linalg.norm(ends - goal, axis=1).max() + CAPTURE_STEPS * spacing)
+    return Skill(model=model, goal=goal, spacing=spacing,
+                 paces=unit_paces(model, patterns, inner, [t for _, t in timed]),
+                 capture=capture, extent=float(extent(np.vstack(paths))),
+                 starts=np.array([X[0] for X in demos]), paths=paths,
+                 duration=float(durations.max()), basis=basis)
+
+
+def unit_paces(model: NGPCA, patterns: np.ndarray, paths: Sequence[np.ndarray],
+               path_times: Sequence[np.ndarray]) -> np.ndarray:
+    """Each unit's demonstrated seconds per metre: over the pairs it wins (eq. 8), their
+    seconds over their length (the demonstrations' mean pace for a unit that wins none)."""
+    skip = len(patterns[0]) // len(paths[0][0]) - 2  # the step predicted is a window's last
+    seconds = np.concatenate([np.diff(t)[skip:] for t in path_times])
+    lengths = np.concatenate([np.linalg.norm(np.diff(Y, axis=0), axis=1)[skip:] for Y in paths])
+    winners = np.argmin(model.potential(patterns), axis=1)
+    m = len(model.centers_)
+    spent = np.bincount(winners, seconds, minlength=m)
+    covered = np.bincount(winners, lengths, minlength=m)
+    paces = np.full(m, seconds.sum() / lengths.sum())
+    won = covered > 0
+    paces[won] = spent[won] / covered[won]
+    return paces
