@@ -215,11 +215,14 @@ def cmd_reproduce(args) -> int:
     """``ngpca-studio reproduce``: play a model from a start (or through the arm) and write
     the positions, with real times, as CSV."""
     robot = robot_files(args.urdf, args.package_path) if args.through_arm else []
-    check_output(args.output, inputs=[args.model, *robot])  # first: never name an input
     bag = args.through_arm and args.output.suffix.lower() != ".csv"  # any other: a ROS bag
     if bag:
         from app.arm import ros_bag  # rosbags only when a bag is written
 
+        if not args.output.suffix:  # a bag folder (no input is one): say if it exists
+            ros_bag.check_bag_output(args.output)
+    check_output(args.output, inputs=[args.model, *robot])  # before the suffix's storage
+    if bag:
         storage = ros_bag.check_bag_output(args.output)
     elif args.output.suffix.lower() in (".mcap", ".db3"):
         raise ValueError(f"{args.output}: a ROS 2 bag holds joint values; add --through-arm")

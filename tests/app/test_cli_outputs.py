@@ -99,7 +99,7 @@ def output_onto(target: Path, way: str, folder: Path, name: str) -> Path:
 
 @pytest.mark.parametrize(("sub", "role", "way"), CASES)
 def test_no_output_overwrites_an_input(files, tmp_path, capsys, monkeypatch, sub, role, way):
-    for work in ("fit_verified", "rollout", "reproduce_through_arm", "write_header"):
+    for work in ("fit_motions", "rollout", "reproduce_through_arm", "write_header"):
         monkeypatch.setattr(cli, work, lambda *a, **k: pytest.fail("worked before checking"))
     mine = dict(files)
     folder = tmp_path / "results"

@@ -1,7 +1,7 @@
 """fit_motions: demonstrations grouped into skills and paths in one verified model, its
 file, and the errors a user meets.
 
-Truths: the planted skill (tests/planted_skills.py: one curve to a known goal), the
+Truths: the planted skill (tests/helpers/skills.py: one curve to a known goal), the
 written-then-read model against the one in memory, and the reproduction against the goal.
 """
 
