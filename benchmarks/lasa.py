@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import time
 from dataclasses import dataclass, field
 
@@ -364,7 +365,9 @@ def main(argv=None) -> int:
     header = (f"LASA handwriting, {args.variant}, {len(names)} motions; "
               f"{time.perf_counter() - began:.0f} s; load average {load_avg[0]:.2f} "
               f"{load_avg[1]:.2f} {load_avg[2]:.2f} on {os.cpu_count()} CPUs")
-    text, md = [header, ""], [f"_{header}_", ""]
+    command = "python -m benchmarks.lasa " + " ".join(sys.argv[1:] if argv is None else argv)
+    title = f"# LASA handwriting benchmark, {'2-D' if args.variant == '2d' else '3-D variant'}"
+    text, md = [header, ""], [title, "", f"Made by `{command}`. _{header}_", ""]
     for protocol in protocols:
         rows = summary_rows(results, protocol, methods)
         headers = HEADERS["ring" if protocol == "ring" else "other"]
