@@ -3,7 +3,7 @@
 :func:`fit_motions` groups the demonstrations into motions
 (:func:`~ngpca.sequence.grouping.group_demonstrations`, or the user's groups), trains every
 group of one as a path (each path on its own units, :mod:`~ngpca.sequence.per_path`, verified
-and retrained by the ladder, :func:`~ngpca.sequence.verify.fit_verified`) and every group of
+and retrained by the ladder, :func:`~ngpca.sequence.ladder.fit_verified`) and every group of
 several as a skill (:func:`~ngpca.sequence.skill.fit_skill`, verified by leaving one
 demonstration out, :func:`~ngpca.sequence.skill_verify.verify_skill`), and puts them all in
 one :class:`~ngpca.sequence.SequenceModel`: every unit belongs to one motion, and a
@@ -144,7 +144,7 @@ def fit_motions(demos: Sequence, times: Sequence = (), names: Sequence[str] = ()
         lists of demonstration indices (0 for the first), each demonstration in at most one;
         one not listed is a path of its own.
     settings : SequenceSettings, optional
-        How the paths are prepared (:func:`~ngpca.sequence.verify.fit_verified`).
+        How the paths are prepared (:func:`~ngpca.sequence.ladder.fit_verified`).
     callback : callable, optional
         The paths' training callback ``callback(step, estimator)``; a skill calls it once,
         when it is trained.

@@ -63,7 +63,8 @@ def sequence_point_dim(model: SequenceModel | NGPCA, source: str) -> int:
     ------
     ValueError
         Starting with ``source``, if the model's metadata is not a sequence model's
-        (:class:`SequenceMetadata`) or its dimension is not a whole number of points.
+        (:class:`~ngpca.sequence.SequenceMetadata`) or its dimension is not a whole number
+        of points.
     """
     try:
         return point_dim(model)

@@ -84,8 +84,8 @@ class Reproducer:
     Parameters
     ----------
     model : SequenceModel or NGPCA
-        Trained on windows of consecutive points (:func:`fit_sequence`); a plain estimator
-        is one of the paper's pairs (:func:`pairs`).
+        Trained on windows of consecutive points (:func:`~ngpca.sequence.fit_sequence`); a
+        plain estimator is one of the paper's pairs (:func:`~ngpca.sequence.pairs`).
     x0 : array-like, shape (D,)
         Start point; the memory starts filled with it.
     reverse : bool
@@ -108,7 +108,7 @@ class Reproducer:
 
         * ``None`` (default): the motion whose units best explain the start (the lowest
           potential, eq. 8, of the start as the current point: :meth:`start_potentials`),
-          chosen at every :meth:`reset` and kept for the run (:attr:`motion`);
+          chosen at every :meth:`reset` and kept for the run (``motion``);
         * a motion's place (0 for the first) or name: that motion;
         * ``"any"`` (:data:`ANY_MOTION`): the paper's recall over all units (Fig. 6 as
           published), where a start near two motions may change between them.
@@ -189,7 +189,7 @@ class Reproducer:
         return lane
 
     def _use(self, choice: int | str) -> None:
-        """Recall over the units of ``choice`` from now on (:attr:`motion`)."""
+        """Recall over the units of ``choice`` from now on (``motion``)."""
         lane = self._lane(choice)
         self.motion = None if choice == ANY_MOTION else int(choice)
         self.skill = lane["skill"]

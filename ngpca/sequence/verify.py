@@ -135,8 +135,9 @@ class VerificationReport:
         Median steps the starts at ``APPROACH_RATIO`` took to reach a path and follow it
         (inf when most did not); None when not measured.
     attempt : str
-        The rungs of :data:`LADDER` climbed above the settings as given to train this model
-        (:func:`fit_verified`), empty if none.
+        The rungs of :data:`~ngpca.sequence.ladder.LADDER` climbed above the settings as
+        given to train this model (:func:`~ngpca.sequence.ladder.fit_verified`), empty if
+        none.
     shared : tuple of str
         Demonstrations that run together the same way (:mod:`~ngpca.sequence.overlap`), one
         plain sentence each: the likely reason when several do not verify together.
