@@ -2,7 +2,8 @@
 
 Layout of the data directory::
 
-    session.json         the kept demonstrations in order, the active one, the model's sources
+    session.json         the kept demonstrations in order (with the motion each shows), the
+                         active one, the model's sources
     demos/<key>.csv      one demonstration each (t,x,y,z; ngpca.io format)
     model.npz            the last trained model (ngpca.io format)
     removed/<key>.csv    demonstrations removed (Undo, Remove, Clear): kept, never deleted
@@ -22,7 +23,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from app.studio.document import KINDS, Demonstration
+from app.studio.document import AUTO, KINDS, Demonstration
 from app.studio.uploads import model_from_upload
 from ngpca.io import (
     atomic_write_bytes,
@@ -113,7 +114,8 @@ class Session:
         index = {
             "format": SESSION_FORMAT,
             "version": SESSION_VERSION,
-            "demos": [{"key": d.key, "name": d.name, "kind": d.kind} for d in demos],
+            "demos": [{"key": d.key, "name": d.name, "kind": d.kind, "motion": d.motion}
+                      for d in demos],
             "active": None if active is None else demos[active].key,
             "trained_on": list(trained_on),
         }
@@ -193,7 +195,7 @@ class Session:
             except (KeyError, ValueError) as exc:
                 out.problems.append(f"A saved demonstration was skipped: {exc}")
                 continue
-            self._restore_demo(out, key, name, kind)
+            self._restore_demo(out, key, name, kind, entry.get("motion", AUTO))
         keys = [d.key for d in out.demos]
         active = index.get("active")
         if out.demos:
@@ -201,7 +203,10 @@ class Session:
         trained_on = index.get("trained_on", [])
         out.trained_on = [str(k) for k in trained_on] if isinstance(trained_on, list) else []
 
-    def _restore_demo(self, out: Restored, key: str, name: str, kind: str) -> None:
+    def _restore_demo(self, out: Restored, key: str, name: str, kind: str,
+                      motion: object = AUTO) -> None:
+        """Keep the demonstration stored under ``key``; a ``motion`` that is not one
+        (:class:`Demonstration`) is reported and left to the automatic grouping."""
         path = self.demo_dir / f"{key}.csv"
         try:
             t, X = load_demo(path)
@@ -210,7 +215,13 @@ class Session:
             out.problems.append(f"The saved demonstration {name!r} could not be read ({exc}); "
                                 f"{moved}")
             return
-        out.demos.append(Demonstration(name=name, t=t, X=X, kind=kind, key=key))
+        try:
+            demo = Demonstration(name=name, t=t, X=X, kind=kind, key=key, motion=motion)
+        except ValueError as exc:
+            out.problems.append(f"The motion of the saved demonstration {name!r} was not "
+                                f"kept ({exc}); it is grouped automatically.")
+            demo = Demonstration(name=name, t=t, X=X, kind=kind, key=key)
+        out.demos.append(demo)
 
     def _recover_demos(self, out: Restored) -> None:
         """Keep every readable ``demos/*.csv`` (oldest first) when the index is lost."""

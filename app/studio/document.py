@@ -8,6 +8,7 @@ calling thread holds it, so helpers that must run under it can check (:func:`hol
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import threading
 import uuid
@@ -21,6 +22,9 @@ from ngpca.preprocess import extent
 from ngpca.sequence import SequenceModel
 
 KINDS = ("sample", "recording", "upload", "file")
+#: A demonstration's motion: grouped with others automatically (the library decides which
+#: show one motion), a motion of its own, or the key of a demonstration of the same motion.
+AUTO, OWN = "auto", "own"
 
 
 class OwnedLock:
@@ -80,6 +84,9 @@ class Demonstration:
         Where it came from.
     key : str
         Stable identifier (its file name in the data directory).
+    motion : str
+        Which motion it shows: ``AUTO`` (found when training), ``OWN`` (a motion of its
+        own), or the key of another demonstration of the same motion ("Record again").
     """
 
     name: str
@@ -87,10 +94,18 @@ class Demonstration:
     X: np.ndarray
     kind: str = "recording"
     key: str = field(default_factory=lambda: uuid.uuid4().hex[:12])
+    motion: str = AUTO
 
     def __post_init__(self):
         if self.kind not in KINDS:
             raise ValueError(f"kind must be one of {KINDS}; got {self.kind!r}")
+        if not isinstance(self.motion, str) or not (
+                self.motion in (AUTO, OWN) or self.motion.isalnum()):
+            raise ValueError(f"motion must be {AUTO!r}, {OWN!r} or a demonstration's key; "
+                             f"got {self.motion!r}"[:200])
+        if self.motion == self.key:
+            raise ValueError("a demonstration cannot be the same motion as itself: use "
+                             f"{OWN!r}")
 
     @property
     def duration(self) -> float:
@@ -222,6 +237,62 @@ class StudioState:
                 self.demos.insert(min(index, len(self.demos)), demo)
             self.active = min(batch[-1][0], len(self.demos) - 1)
             return [demo for _, demo in batch]
+
+    # -- motions ------------------------------------------------------------------------
+    def set_motion(self, index: int, motion: str) -> Demonstration:
+        """Say which motion demonstration ``index`` shows: ``AUTO``, ``OWN`` or the key of a
+        kept demonstration of the same motion; returns the changed demonstration."""
+        with self.lock:
+            if not 0 <= index < len(self.demos):
+                raise ValueError(f"no demonstration number {index + 1}; "
+                                 f"{len(self.demos)} are kept")
+            if motion not in (AUTO, OWN) and motion not in {d.key for d in self.demos}:
+                raise ValueError(f"no kept demonstration has the key {motion!r}"[:200])
+            self.demos[index] = dataclasses.replace(self.demos[index], motion=motion)
+            return self.demos[index]
+
+    def motion_groups(self, indices: list[int] | None = None
+                      ) -> tuple[list[list[int]], list[int]]:
+        """The motions the user set among demonstrations ``indices`` (default: all kept).
+
+        Returns
+        -------
+        groups : list of list of int
+            Demonstrations the user grouped ("same as", "Record again"; a link to one not
+            among ``indices`` is ignored) and those of their own motion, each increasing, in
+            order of their first member.
+        automatic : list of int
+            The rest: left to the automatic grouping.
+        """
+        with self.lock:
+            chosen = list(range(len(self.demos))) if indices is None else sorted(set(indices))
+            position = {self.demos[i].key: i for i in chosen}
+            parent = {i: i for i in chosen}
+
+            def root(i: int) -> int:
+                while parent[i] != i:
+                    parent[i] = parent[parent[i]]
+                    i = parent[i]
+                return i
+
+            linked = set()
+            for i in chosen:
+                target = position.get(self.demos[i].motion)
+                if target is not None:
+                    parent[root(i)] = root(target)
+                    linked |= {i, target}
+            explicit = linked | {i for i in chosen if self.demos[i].motion == OWN}
+            groups: dict[int, list[int]] = {}
+            for i in chosen:
+                if i in explicit:
+                    groups.setdefault(root(i), []).append(i)
+            return list(groups.values()), [i for i in chosen if i not in explicit]
+
+    def motion_of(self, index: int) -> list[int]:
+        """The demonstrations the user grouped with ``index`` (itself included), in order."""
+        with self.lock:
+            groups, _ = self.motion_groups()
+            return next((g for g in groups if index in g), [index])
 
     def forgotten_sources(self) -> list[str]:
         """Keys the current model was trained on that are no longer kept."""

@@ -26,8 +26,9 @@ from ngpca.sequence.fitting import POINTS_PER_UNIT
 
 DIRECTIONS = ("forward", "reverse")
 #: Where a reproduction starts: the start DDR from the path's centre (eq. 20), or on the
-#: selected demonstration's learned path (the one to follow when a model learned several).
-START_FROM = ("the start DDR", "the demonstration's start")
+#: selected demonstration's learned path (the one to follow when a model learned several), or
+#: wherever the arm's tip was dragged (the start handle).
+START_FROM = ("the start DDR", "the demonstration's start", "the arm's tip (drag it)")
 DDR_LOG_RANGE = (-1.0, 3.0)  # the DDR slider spans DDR 0.1 to 1000 (eq. 20)
 DDR_MARKS = ((-1.0, "0.1"), (0.0, "1"), (1.0, "10"), (2.0, "100"), (3.0, "1000"))
 DEFAULT_DDR = 2.0
@@ -100,6 +101,10 @@ class StudioPanel:
                                      hint="The kept demonstrations; the selected one is "
                                           "drawn in blue and sets the start point.")
         self.demo_actions = gui.add_button_group("Selected", DEMO_ACTIONS)
+        self.motion = gui.add_dropdown("Motion", [NO_DEMO], initial_value=NO_DEMO,
+                                       hint="Which motion the selected demonstration shows: "
+                                            "found when training, its own, or the same as "
+                                            "another (trained together as one skill).")
         self.demo_info = gui.add_markdown("")
         self.show_all_demos = gui.add_checkbox("Show all kept", False,
                                                hint="Draw every kept demonstration in grey, "
@@ -108,6 +113,10 @@ class StudioPanel:
                                  hint=f"Sampling period of a recording (the paper: "
                                       f"{SAMPLE_PERIOD} s).")
         self.recording = gui.add_button_group("Recording", RECORD_ACTIONS)
+        self.record_again = gui.add_button("Record again", icon=viser.Icon.REPEAT,
+                                           hint="Record the selected demonstration's motion "
+                                                "once more, from another start: the "
+                                                "recordings are trained together as a skill.")
         self.record_status = gui.add_markdown("")
 
     def _connect_teach(self, actions: StudioActions) -> None:
@@ -125,6 +134,14 @@ class StudioPanel:
         }
         self.recording.on_click(lambda e: buttons[e.target.value](e))
         self.demo_actions.on_click(lambda e: buttons[e.target.value](e))
+        self.record_again.on_click(lambda e: recording.start(float(self.dt.value), e.client,
+                                                             again=True))
+
+        @self.motion.on_update
+        def _(event: viser.GuiEvent) -> None:
+            if event.client is not None and self.motion.value != NO_DEMO:
+                demos.set_motion(list(self.motion.options).index(self.motion.value),
+                                 event.client)
 
         @self.show_all_demos.on_update
         def _(event: viser.GuiEvent) -> None:
@@ -143,6 +160,13 @@ class StudioPanel:
             self.demo.value = names[active] if names and active is not None else NO_DEMO
             self.demo_info.content = info
 
+    def show_motion(self, choices: list[str], current: int) -> None:
+        """The motions the selected demonstration may show, ``current`` selected."""
+        with self.server.atomic():
+            self.motion.options = choices or [NO_DEMO]
+            self.motion.value = choices[current] if choices else NO_DEMO
+            self.motion.disabled = not choices
+
     def show_recording(self, points: int | None) -> None:
         """Say how many points the recording in progress has (None: not recording)."""
         self.record_status.content = "" if points is None else \
@@ -158,6 +182,8 @@ class StudioPanel:
                                                "the start point then picks the path.")
         self.progress = gui.add_progress_bar(0.0, animated=False)
         self.train_status = gui.add_markdown("Not trained yet.")
+        with gui.add_folder("Verification in detail", expand_by_default=False):
+            self.report = gui.add_markdown("Not trained yet.")
         self.error_plot = gui.add_uplot(
             data=(*EMPTY_PLOT, np.array([np.nan])),
             series=(uplot.Series(label="step"),
@@ -250,6 +276,10 @@ class StudioPanel:
                        if int(widget.value) > 0})
         return TrainingSetup(settings=settings, params=params, all_demos=self.train_all.value)
 
+    def show_report(self, text: str) -> None:
+        """The verification in full (the fold-out under the status line)."""
+        self.report.content = text
+
     def show_training(self, running: bool) -> None:
         """Enable Train or Stop training."""
         self.train.disabled = running
@@ -295,7 +325,8 @@ class StudioPanel:
             "Start from", START_FROM, initial_value=START_FROM[0],
             hint="The start DDR: a start away from the path (eq. 20), which comes back to "
                  "the nearest learned path. The demonstration's start: its first point (its "
-                 "last when reversed), to play the selected one of several.")
+                 "last when reversed), to play the selected one of several. The arm's tip: "
+                 "drag the arrows at the tip anywhere, then press Play.")
         self.ddr = gui.add_number("Start DDR", DEFAULT_DDR, min=0.0, max=DDR_MAX, step=0.1,
                                   hint="Start distance from the path's centre over its size "
                                        "(eq. 20); type any DDR from 0 to 1000.")
@@ -373,16 +404,22 @@ class StudioPanel:
 
     @property
     def start(self) -> tuple[float, np.ndarray, bool, bool]:
-        """The start DDR, start direction (3,), whether to reproduce in reverse and whether
-        to start on the demonstration's path instead (see :data:`START_FROM`)."""
+        """The start DDR, start direction (3,), whether to reproduce in reverse, whether
+        to start on the demonstration's path instead and whether at the arm's tip (see
+        :data:`START_FROM`)."""
         ddr = float(self.ddr.value)
         ddr = DEFAULT_DDR if not math.isfinite(ddr) else float(np.clip(ddr, 0.0, DDR_MAX))
         return (ddr, np.asarray(self.start_dir.value, float),
-                self.direction.value == "reverse", self.start_from.value == START_FROM[1])
+                self.direction.value == "reverse", self.start_from.value == START_FROM[1],
+                self.start_from.value == START_FROM[2])
 
     def show_playback(self, status: str) -> None:
         """The live reproduction readout."""
         self.play_status.content = status
+
+    def show_start_at_tip(self) -> None:
+        """Start from wherever the arm's tip was dragged (the start handle)."""
+        self.start_from.value = START_FROM[2]
 
     def show_placement(self, status: str) -> None:
         """Where the motion is played (P_d, eq. 13) and whether the arm reaches it there."""

@@ -19,8 +19,14 @@ from app.arm.workspace import SHIPPED, Placement, camera_view
 from app.resources import miniarm_urdf
 from app.studio.geometry import UnitGeometry, arrow_heads, cone_mesh, ellipsoid_mesh
 
-DEMO_COLOR = (70, 120, 200)
-OTHER_DEMO_COLOR = (170, 185, 210)
+#: Each kept demonstration is drawn in its own colour, by its place in the list; the
+#: selected one at full strength, the others paler.
+DEMO_COLORS = {"blue": (31, 119, 180), "orange": (255, 127, 14), "green": (44, 160, 44),
+               "purple": (148, 103, 189), "brown": (140, 86, 75), "pink": (227, 119, 194),
+               "olive": (188, 189, 34), "cyan": (23, 190, 207), "red": (214, 39, 40),
+               "grey": (127, 127, 127)}
+DEMO_COLOR = DEMO_COLORS["blue"]
+OTHER_DEMO_PALENESS = 0.45  # share of white mixed into a demonstration that is not selected
 RECORDING_COLOR = (225, 40, 40)
 TRAIL_COLOR = (0, 150, 60)
 MARKER_COLOR = (255, 140, 0)
@@ -39,6 +45,19 @@ def unit_colors(m: int) -> np.ndarray:
     """``m`` distinct soft colours round the hue circle, shape (m, 3) uint8."""
     rgb = [colorsys.hsv_to_rgb((0.58 + 0.618 * j) % 1.0, 0.7, 0.8) for j in range(m)]
     return (np.array(rgb).reshape(m, 3) * 255).astype(np.uint8)
+
+
+def demo_color_name(index: int) -> str:
+    """The name of the colour demonstration ``index`` (0-based) is drawn in."""
+    return list(DEMO_COLORS)[index % len(DEMO_COLORS)]
+
+
+def demo_color(index: int, selected: bool) -> np.ndarray:
+    """Demonstration ``index``'s colour (3,) uint8: paler unless it is the ``selected`` one."""
+    color = np.array(DEMO_COLORS[demo_color_name(index)], dtype=float)
+    if not selected:
+        color += OTHER_DEMO_PALENESS * (255.0 - color)
+    return np.round(color).astype(np.uint8)
 
 
 def polyline(points: np.ndarray) -> np.ndarray:
@@ -167,15 +186,15 @@ class StudioScene:
 
     # -- paths --------------------------------------------------------------------------
     def show_demos(self, demos: Sequence[np.ndarray | None], active: int | None) -> None:
-        """Draw the kept demonstrations (None: not drawn), the active one stronger."""
+        """Draw the kept demonstrations (None: not drawn), each in its own colour
+        (:func:`demo_color`), the active one stronger."""
         segments, colors = [], []
         for i, X in enumerate(demos):
             if X is None:
                 continue
             seg = polyline(X)
             segments.append(seg)
-            color = DEMO_COLOR if i == active else OTHER_DEMO_COLOR
-            colors.append(np.broadcast_to(np.array(color, np.uint8), seg.shape))
+            colors.append(np.broadcast_to(demo_color(i, i == active), seg.shape))
         if not segments:
             self._demos.visible = False
             return
@@ -327,6 +346,13 @@ class StudioScene:
     def demo_segments(self) -> int:
         """How many segments of demonstrations are drawn (0: none)."""
         return len(self._demos.points) if self._demos.visible else 0
+
+    @property
+    def demo_colors_shown(self) -> set[tuple[int, int, int]]:
+        """The colours the drawn demonstrations' segments have (empty: none drawn)."""
+        if not self._demos.visible:
+            return set()
+        return {tuple(int(v) for v in c) for c in np.asarray(self._demos.colors).reshape(-1, 3)}
 
     @property
     def trail_shown(self) -> bool:

@@ -58,6 +58,15 @@ def verification_status(model: SequenceModel) -> str:
     return f"⚠️ **Unverified — do not trust this model.** {meta.verification}"
 
 
+def verification_detail(model: SequenceModel) -> str:
+    """The verification in full, for the Train folder's fold-out: the report's lines when it
+    ran in this process (a loaded model keeps only its summary)."""
+    report = model.report
+    if report is None:
+        return model.metadata.verification or "Not checked against its demonstrations."
+    return "  \n".join(line.strip() for line in report.lines())
+
+
 def playback_status(player: Player | None, playing: bool, start: float | str, trained: bool,
                     offset=(0.0, 0.0, 0.0), paths: Sequence[str] = ()) -> str:
     """The Reproduce folder's readout: state, start, step, distance to the (moved) path

@@ -11,7 +11,8 @@ from app.arm.workspace import placed_sample
 from app.resources import LABELS
 from app.studio.actions.playback import Playback
 from app.studio.context import StudioContext
-from app.studio.document import Demonstration, holding_lock
+from app.studio.document import AUTO, OWN, Demonstration, holding_lock
+from app.studio.scene import demo_color_name
 from app.studio.uploads import check_path
 from ngpca.io import load_demo, plural
 
@@ -116,6 +117,46 @@ class Demonstrations:
         self.playback.restart()
         self.ctx.notify(client, "Restored", f"{removed_names(back)} {_is_are(back)} back.")
 
+    def set_motion(self, choice: int, client: viser.ClientHandle | None = None) -> None:
+        """Say which motion the selected demonstration shows: choice ``choice`` of
+        :meth:`motion_choices` (found when training, its own, or the same as another)."""
+        with self.ctx.lock:
+            state = self.ctx.state
+            choices = self.motion_choices()
+            if state.active is None or not 0 <= choice < len(choices):
+                self.ctx.notify(client, "Motion not changed", "Select a demonstration and "
+                                "one of the motions offered.", error=True)
+                self.changed()
+                return
+            try:
+                state.set_motion(state.active, choices[choice][1])
+            except ValueError as exc:
+                self.ctx.notify(client, "Motion not changed", str(exc), error=True)
+            self.changed()
+
+    @holding_lock
+    def motion_choices(self) -> list[tuple[str, str]]:
+        """What the selected demonstration may show, as (label, motion) pairs: found when
+        training, a motion of its own, or the same motion as each other kept one."""
+        state = self.ctx.state
+        names = state.names()
+        return [("found when training", AUTO), ("its own", OWN)] + [
+            (f"same as {names[i]}", d.key) for i, d in enumerate(state.demos)
+            if i != state.active]
+
+    @holding_lock
+    def _motion_text(self) -> str:
+        """One line: what motion the selected demonstration shows, with which others."""
+        state = self.ctx.state
+        active = state.active
+        mates = [i for i in state.motion_of(active) if i != active]
+        if mates:
+            return (f"One motion with {', '.join(state.names()[i] for i in mates)} "
+                    "(trained together as one skill).")
+        if state.demos[active].motion == OWN:
+            return "A motion of its own."
+        return "Grouped with the others that show its motion when training."
+
     @holding_lock
     def _removed(self, client, title: str, removed: list[Demonstration]) -> None:
         """Save and tell what went, whether the model learned from it, and how to undo."""
@@ -135,13 +176,21 @@ class Demonstrations:
         """Redraw and list the demonstrations, and save them."""
         ctx, state = self.ctx, self.ctx.state
         active = state.active_demo
-        info = active.summary() if active else "No demonstration: load a sample or record."
+        info = "No demonstration: load a sample or record."
+        if active is not None:
+            info = (f"{active.summary()}, drawn in {demo_color_name(state.active)}.  \n"
+                    f"{self._motion_text()}")
         forgotten = state.forgotten_sources()
         if forgotten:
             info += (f"  \n⚠ The model was trained on {plural(len(forgotten), 'demonstration')} "
                      "no longer kept (**Restore** brings back the last removed).")
         ctx.view.show_demos(state.names(), state.active, info)
-        shown = [d.X if self.show_all or i == state.active else None
+        choices = self.motion_choices() if active is not None else []
+        current = next((k for k, (_, motion) in enumerate(choices)
+                        if active is not None and motion == active.motion), 0)
+        ctx.view.show_motion([label for label, _ in choices], current)
+        together = set() if state.active is None else set(state.motion_of(state.active))
+        shown = [d.X if self.show_all or i in together else None
                  for i, d in enumerate(state.demos)]
         ctx.scene.show_demos(shown, state.active)
         trained_on = state.learned.trained_on if state.learned else []

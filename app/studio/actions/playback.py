@@ -31,6 +31,8 @@ class Playback:
         self.direction = DEFAULT_DIRECTION.copy()
         self.reverse = False
         self.on_path = False
+        self.at_tip = False
+        self.tip: np.ndarray | None = None  # where the arm's tip was dragged to start from
         self.speed = 1.0
         self.support: float | None = SUPPORT
         self.offset = np.zeros(3)
@@ -68,21 +70,39 @@ class Playback:
                 return learned.paths[0]
             return learned.model.estimator.centers_[:, :3]
 
-    def set_start(self, ddr: float, direction, reverse: bool, on_path: bool = False) -> None:
+    def set_start(self, ddr: float, direction, reverse: bool, on_path: bool = False,
+                  at_tip: bool = False) -> None:
         """Start DDR (eq. 20), direction (3,) and sense of the next reproduction (a zero or
         non-finite direction falls back to the default), or, ``on_path``, the start of the
         selected demonstration's learned path (its end when reversed) instead of the DDR
-        start; :meth:`reset` applies it."""
+        start, or, ``at_tip``, where the arm's tip was dragged (:meth:`start_from_tip`);
+        :meth:`reset` applies it."""
         direction = np.asarray(direction, dtype=float)
         if not np.isfinite(direction).all() or np.linalg.norm(direction) == 0:
             direction = DEFAULT_DIRECTION.copy()
         with self.ctx.lock:
             self.ddr, self.direction, self.reverse = float(ddr), direction, bool(reverse)
-            self.on_path = bool(on_path)
+            self.on_path, self.at_tip = bool(on_path) and not at_tip, bool(at_tip)
+
+    def start_from_tip(self, point, client: viser.ClientHandle | None = None) -> None:
+        """Start the next reproduction where the arm's tip was dragged to, ``point`` (3,),
+        metres (the start handle); the reproduction is made ready there, so **Play** flows
+        from it."""
+        point = np.asarray(point, dtype=float).reshape(3)
+        if not np.isfinite(point).all():
+            raise ValueError(f"a start point must be 3 finite numbers; got {point!r}")
+        with self.ctx.lock:
+            if self.ctx.state.learned is None:
+                return
+            self.tip, self.at_tip, self.on_path = point.copy(), True, False
+        self.ctx.view.show_start_at_tip()
+        self.reset(client)
 
     def start_point(self) -> np.ndarray:
         """Where the next reproduction starts (see :meth:`set_start`), metres."""
         with self.ctx.lock:
+            if self.at_tip:
+                return (self.tip if self.tip is not None else self.ctx.arm.fk(self.ctx.q)).copy()
             path = self.reference_path()
             if self.on_path:
                 return path[-1 if self.reverse else 0].copy()
@@ -217,6 +237,8 @@ class Playback:
             names.get(key, f"path {k + 1}") for k, key in
             enumerate(learned.trained_on or [""] * len(learned.paths))]
         start = "its first point" if not self.reverse else "its last point"
+        start = "the arm's tip (dragged there)" if self.at_tip else \
+            start if self.on_path else self.ddr
         self.ctx.view.show_playback(playback_status(
-            self.player, self.running, start if self.on_path else self.ddr,
+            self.player, self.running, start,
             learned is not None, self.offset, paths))

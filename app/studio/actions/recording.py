@@ -8,7 +8,7 @@ import viser
 from app.studio.actions.demos import Demonstrations
 from app.studio.actions.playback import Playback
 from app.studio.context import StudioContext
-from app.studio.document import Demonstration
+from app.studio.document import AUTO, Demonstration
 from app.studio.jobs import Worker, repeat
 from app.studio.uploads import check_path
 from ngpca.sequence import SAMPLE_PERIOD
@@ -35,6 +35,7 @@ class Recording:
         self.playback = playback
         self._points: list[np.ndarray] = []
         self._dt = SAMPLE_PERIOD
+        self._motion = AUTO  # the motion the recording in progress shows
         self._worker = Worker("recording", ctx.background_error)
 
     @property
@@ -52,9 +53,14 @@ class Recording:
             result = ctx.arm.ik(target, ctx.q)
             ctx.plant.arm_plant.reset(result.q)
             ctx.scene.show_arm(result.q, move_gizmo=event.phase == "end")
+            tip = ctx.arm.fk(result.q)
+        if event.phase == "end" and not self.running:  # the tip is the start handle
+            self.playback.start_from_tip(tip, event.client)
 
-    def start(self, dt: float, client: viser.ClientHandle | None = None) -> None:
-        """Sample the end effector every ``dt`` seconds until :meth:`stop`."""
+    def start(self, dt: float, client: viser.ClientHandle | None = None,
+              again: bool = False) -> None:
+        """Sample the end effector every ``dt`` seconds until :meth:`stop`; ``again``: the
+        recording shows the selected demonstration's motion once more (Record again)."""
         low, high = DT_RANGE
         if not low <= dt <= high:
             self.ctx.notify(client, "Bad sampling period",
@@ -64,6 +70,12 @@ class Recording:
             if self.running:
                 self.ctx.notify(client, "Already recording", "Press Stop to keep the recording.")
                 return
+            shown = self.ctx.state.active_demo
+            if again and shown is None:
+                self.ctx.notify(client, "Nothing to record again", "Select the demonstration "
+                                "whose motion you show once more, or press Record.", error=True)
+                return
+            self._motion = shown.key if again else AUTO
             self._points, self._dt = [], dt
             self.playback.discard()
             self._worker.start(lambda stop: repeat(stop, lambda: dt, self._sample))
@@ -96,5 +108,6 @@ class Recording:
                 ctx.notify(client, "Recording not kept", str(exc), error=True)
                 return
             t = np.arange(len(X)) * self._dt
-            self.demos.keep(Demonstration(name=name, t=t, X=X, kind="recording"))
+            self.demos.keep(Demonstration(name=name, t=t, X=X, kind="recording",
+                                          motion=self._motion))
         ctx.notify(client, "Recording kept", f"{name}: {len(X)} points.")

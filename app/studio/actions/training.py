@@ -17,7 +17,7 @@ from app.studio.context import StudioContext
 from app.studio.document import Demonstration, Learned, holding_lock
 from app.studio.geometry import unit_geometry
 from app.studio.jobs import Worker
-from app.studio.texts import model_summary, verification_status
+from app.studio.texts import model_summary, verification_detail, verification_status
 from ngpca import NGPCA
 from ngpca.io import plural
 from ngpca.sequence import (
@@ -26,6 +26,34 @@ from ngpca.sequence import (
     fit_verified,
     learned_paths,
 )
+from ngpca.sequence.grouping import group_demonstrations
+
+
+@dataclass(frozen=True)
+class UserGrouping:
+    """The motions the user set among the demonstrations trained.
+
+    Attributes
+    ----------
+    chosen : list of list of int
+        Demonstrations the user grouped, or gave a motion of their own (indices into the
+        demonstrations trained).
+    automatic : list of int
+        The rest, grouped automatically.
+    """
+
+    chosen: list[list[int]]
+    automatic: list[int]
+
+    def groups(self, demos: list[Demonstration]) -> list[list[int]] | None:
+        """The groups to train (None: every demonstration grouped automatically); the
+        automatic ones are grouped among themselves (:func:`group_demonstrations`)."""
+        if not self.chosen:
+            return None
+        found = [] if not self.automatic else [
+            [self.automatic[k] for k in group.members] for group in group_demonstrations(
+                [demos[i].X for i in self.automatic], [demos[i].t for i in self.automatic])]
+        return sorted(self.chosen + found)
 
 
 @dataclass(frozen=True)
@@ -39,7 +67,8 @@ class TrainingSetup:
     params : dict
         :class:`NGPCA` parameters (units, components, iterations, schedules, seed).
     all_demos : bool
-        Train on every kept demonstration together instead of the active one.
+        Train on every kept demonstration together instead of the active one's motion (it
+        and the demonstrations the user grouped with it).
     """
 
     settings: SequenceSettings = SequenceSettings()
@@ -78,21 +107,29 @@ class Training:
         return self._worker.running
 
     def start(self, setup: TrainingSetup, client: viser.ClientHandle | None = None) -> None:
-        """Train in the background on the active (or every kept) demonstration."""
+        """Train in the background on the active demonstration's motion (or every kept
+        demonstration), grouped into motions as the user said (:meth:`StudioState.motion_groups`)
+        and otherwise automatically."""
         self.playback.discard()
         self.replay.stop()
         ctx = self.ctx
         with ctx.lock:
             state = ctx.state
-            demos = list(state.demos) if setup.all_demos else \
-                [d for d in [state.active_demo] if d is not None]
-            if not demos:
+            indices = list(range(len(state.demos))) if setup.all_demos else \
+                [] if state.active is None else state.motion_of(state.active)
+            if not indices:
                 ctx.notify(client, "Nothing to train on", "Load a sample, record or upload "
                            "a demonstration first.", error=True)
                 return
+            demos = [state.demos[i] for i in indices]
+            chosen, automatic = state.motion_groups(indices)
+            where = {i: k for k, i in enumerate(indices)}
+            grouping = UserGrouping([[where[i] for i in g] for g in chosen],
+                                    [where[i] for i in automatic])
             if not self.running:
                 ctx.view.show_replay(0, 0, None)  # no replay while training
-            if not self._worker.start(lambda stop: self._train(demos, setup, stop, client)):
+            if not self._worker.start(lambda stop: self._train(demos, grouping, setup, stop,
+                                                               client)):
                 ctx.notify(client, "Already training", "Wait for it or press Stop training.")
                 return
         ctx.view.show_training(True)
@@ -131,9 +168,11 @@ class Training:
         history = estimator.history_ if len(estimator.history_) else np.zeros((0, 2))
         self.ctx.view.show_progress(1.0, f"{model_summary(model)}  \n"
                                          f"{verification_status(model)}", history)
+        self.ctx.view.show_report(verification_detail(model))
 
-    def _train(self, demos: list[Demonstration], setup: TrainingSetup,
-               stop: threading.Event, client: viser.ClientHandle | None) -> None:
+    def _train(self, demos: list[Demonstration], grouping: UserGrouping,
+               setup: TrainingSetup, stop: threading.Event,
+               client: viser.ClientHandle | None) -> None:
         ctx = self.ctx
         started = time.perf_counter()
 
@@ -151,10 +190,7 @@ class Training:
             retry[:] = [rung, why]
 
         try:
-            model, _ = fit_verified([d.X for d in demos], setup.settings, callback=progress,
-                                    names=[d.key for d in demos], times=[d.t for d in demos],
-                                    labels=[d.name for d in demos], on_retry=retrying,
-                                    **setup.params)
+            model = self._fit(demos, grouping.groups(demos), setup, progress, retrying)
         except ValueError as exc:
             ctx.notify(client, "Training failed", str(exc), error=True)
             ctx.view.show_progress(0.0, f"Training failed: {exc}", np.zeros((0, 2)))
@@ -170,6 +206,19 @@ class Training:
         ctx.view.show_progress(1.0, f"{verb} after {plural(estimator.n_iter_, 'step')} in "
                                     f"{seconds:.1f} s · {model_summary(model)}  \n"
                                     f"{verification_status(model)}", estimator.history_)
+        ctx.view.show_report(verification_detail(model))
+
+    @staticmethod
+    def _fit(demos: list[Demonstration], groups: list[list[int]] | None, setup: TrainingSetup,
+             progress, retrying) -> SequenceModel:
+        """Train and verify the motions of ``demos`` (``groups``: as the user grouped them;
+        None: automatically)."""
+        del groups  # TODO(h27c): fit_motions takes the grouping once it lands
+        model, _ = fit_verified([d.X for d in demos], setup.settings, callback=progress,
+                                names=[d.key for d in demos], times=[d.t for d in demos],
+                                labels=[d.name for d in demos], on_retry=retrying,
+                                **setup.params)
+        return model
 
     @holding_lock
     def _set_learned(self, model: SequenceModel, paths: list[np.ndarray], keys: list[str]) -> None:

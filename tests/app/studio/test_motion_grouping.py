@@ -1,0 +1,127 @@
+"""Which motion each demonstration shows, in the studio's document: set by "Record again" or
+the Motion dropdown, kept through removal, restore and a restart."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from app.studio.data_dir import Session
+from app.studio.document import AUTO, OWN, Demonstration, StudioState
+
+
+def demo(name: str, motion: str = AUTO, kind: str = "recording") -> Demonstration:
+    t = np.arange(20) * 0.08
+    X = np.c_[np.linspace(0.2, 0.3, 20), np.zeros(20), np.full(20, 0.2)]
+    return Demonstration(name=name, t=t, X=X, kind=kind, motion=motion)
+
+
+def kept(*demos: Demonstration) -> StudioState:
+    state = StudioState()
+    for d in demos:
+        state.add(d)
+    return state
+
+
+def test_a_new_demonstration_is_grouped_automatically():
+    state = kept(demo("a"), demo("b"))
+    assert state.motion_groups() == ([], [0, 1])
+    assert state.motion_of(1) == [1]
+
+
+def test_record_again_links_a_demonstration_to_another_and_chains_join():
+    a = demo("a")
+    b = demo("b", motion=a.key)
+    c = demo("c", motion=b.key)  # recorded again from b: still a's motion
+    state = kept(a, demo("other"), b, c)
+    assert state.motion_groups() == ([[0, 2, 3]], [1])
+    assert state.motion_of(3) == [0, 2, 3] and state.motion_of(1) == [1]
+
+
+def test_own_motion_is_a_group_of_one_and_not_automatic():
+    state = kept(demo("a"), demo("b", motion=OWN))
+    assert state.motion_groups() == ([[1]], [0])
+
+
+def test_set_motion_changes_only_that_demonstration_and_refuses_unknown_keys():
+    state = kept(demo("a"), demo("b"), demo("c"))
+    before = state.demos[0]
+    state.set_motion(2, state.demos[0].key)
+    assert state.demos[0] is before  # the target is not changed
+    assert state.motion_groups() == ([[0, 2]], [1])
+    with pytest.raises(ValueError, match="no kept demonstration"):
+        state.set_motion(1, "deadbeef")
+    with pytest.raises(ValueError, match="no demonstration number 4"):
+        state.set_motion(3, OWN)
+    assert state.motion_groups() == ([[0, 2]], [1])  # the last good grouping is kept
+    state.set_motion(2, AUTO)
+    assert state.motion_groups() == ([], [0, 1, 2])
+
+
+def test_a_demonstration_is_not_the_same_motion_as_itself():
+    d = demo("a")
+    with pytest.raises(ValueError, match="itself"):
+        Demonstration(name="a", t=d.t, X=d.X, key=d.key, motion=d.key)
+    with pytest.raises(ValueError, match="motion must be"):
+        demo("a", motion="not a key!")
+
+
+def test_groups_are_limited_to_the_demonstrations_asked_for():
+    a = demo("a")
+    state = kept(a, demo("b", motion=a.key), demo("c"))
+    assert state.motion_groups([1, 2]) == ([], [1, 2])  # b's link leads outside
+    assert state.motion_groups([0, 1]) == ([[0, 1]], [])
+
+
+def test_removing_the_linked_one_leaves_the_other_automatic_and_restore_relinks():
+    a = demo("a")
+    state = kept(a, demo("b", motion=a.key))
+    state.remove(0)
+    assert state.motion_groups() == ([], [0])
+    state.restore_removed()
+    assert [d.name for d in state.demos] == ["a", "b"]
+    assert state.motion_groups() == ([[0, 1]], [])
+
+
+def test_undo_of_a_recording_made_again_takes_its_link_with_it():
+    a = demo("a", kind="sample")
+    state = kept(a, demo("again", motion=a.key))
+    state.undo_recording()
+    assert state.motion_groups() == ([], [0])
+    state.restore_removed()
+    assert state.motion_groups() == ([[0, 1]], [])
+
+
+def test_the_grouping_survives_a_restart(tmp_path):
+    a = demo("a")
+    demos = [a, demo("b", motion=a.key), demo("c", motion=OWN), demo("d")]
+    Session(tmp_path).save(demos, 1, [])
+    restored = Session(tmp_path).restore()
+    assert restored.problems == []
+    assert [d.motion for d in restored.demos] == [AUTO, a.key, OWN, AUTO]
+    state = StudioState()
+    state.reopen(restored.demos, restored.active)
+    assert state.motion_groups() == ([[0, 1], [2]], [3])
+
+
+def test_an_old_session_file_without_motions_loads_as_automatic(tmp_path):
+    Session(tmp_path).save([demo("a"), demo("b")], 0, [])
+    index = json.loads((tmp_path / "session.json").read_text())
+    for entry in index["demos"]:
+        del entry["motion"]  # as written before motions were kept
+    (tmp_path / "session.json").write_text(json.dumps(index))
+    restored = Session(tmp_path).restore()
+    assert restored.problems == [] and [d.motion for d in restored.demos] == [AUTO, AUTO]
+
+
+def test_a_damaged_motion_entry_is_reported_and_the_demonstration_kept(tmp_path):
+    Session(tmp_path).save([demo("a"), demo("b")], 0, [])
+    index = json.loads((tmp_path / "session.json").read_text())
+    index["demos"][1]["motion"] = ["not", "a", "key"]
+    (tmp_path / "session.json").write_text(json.dumps(index))
+    restored = Session(tmp_path).restore()
+    assert [d.name for d in restored.demos] == ["a", "b"]
+    assert restored.demos[1].motion == AUTO
+    assert len(restored.problems) == 1 and "'b'" in restored.problems[0]
