@@ -91,9 +91,10 @@ class StudioPanel:
     # -- Teach --------------------------------------------------------------------------
     def _build_teach(self, gui: viser.GuiApi) -> None:
         gui.add_markdown("Drag the arrows at the arm's tip to move it; **Record** samples "
-                         "the tip every *dt*; **Undo** drops the last recording, **Clear** "
-                         "all demonstrations, **Remove** the selected one; **Restore** "
-                         "brings back what the last of these took.")
+                         "the tip every *dt* (a new motion), **Record again** shows the "
+                         "selected one's motion once more; **Undo** drops the last "
+                         "recording, **Clear** all demonstrations, **Remove** the selected "
+                         "one; **Restore** brings back what the last of these took.")
         self.sample = gui.add_dropdown("Sample", [LABELS[s] for s in SAMPLES],
                                        initial_value=LABELS[SAMPLES[0]])
         self.load = gui.add_button("Load sample", icon=viser.Icon.SHAPE)

@@ -40,3 +40,23 @@ def six_demonstrations(folder: Path) -> list[Path]:
                    header="t,x,y,z", comments="")
         files.append(path)
     return files
+
+
+#: Where :func:`skill_demonstrations` puts the motion's goal: in the MiniARM's drawing plane.
+SKILL_GOAL = np.array([0.25, 0.05, 0.22])
+
+
+def skill_demonstrations(folder: Path, k: int = 3, seed: int = 0) -> list[Path]:
+    """``k`` demonstrations of one LASA-like motion (:mod:`tests.planted_skills`: an arc
+    12 cm long, different starts, one goal, at rest at both ends) in the MiniARM's drawing
+    plane x = 0.25 m, ending at :data:`SKILL_GOAL`: ``t,x,y,z`` CSV files."""
+    from tests.planted_skills import GOAL, demonstrations
+
+    demos, times = demonstrations(k=k, seed=seed, samples=150)
+    files = []
+    for j, (X, t) in enumerate(zip(demos, times, strict=True)):
+        Y = np.c_[np.full(len(X), SKILL_GOAL[0]), SKILL_GOAL[1:] + (X - GOAL)]
+        path = folder / f"arc_{j + 1}.csv"
+        np.savetxt(path, np.c_[t, Y], delimiter=",", header="t,x,y,z", comments="")
+        files.append(path)
+    return files

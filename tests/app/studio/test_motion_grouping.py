@@ -125,3 +125,65 @@ def test_a_damaged_motion_entry_is_reported_and_the_demonstration_kept(tmp_path)
     assert [d.name for d in restored.demos] == ["a", "b"]
     assert restored.demos[1].motion == AUTO
     assert len(restored.problems) == 1 and "'b'" in restored.problems[0]
+
+
+def record(studio, again: bool = False) -> None:
+    """A short recording, the arm turned by hand meanwhile (Record or Record again)."""
+    import time
+
+    studio.recording.start(0.02, again=again)
+    for _ in range(20):
+        with studio.state.lock:
+            q = studio.q.copy()
+            q[0] += 0.01
+            studio.plant.arm_plant.reset(q)
+        time.sleep(0.01)
+    time.sleep(0.2)
+    studio.recording.stop()
+
+
+def test_record_again_shows_the_selected_motion_once_more_and_survives_a_restart(studio):
+    from app.studio.server import start
+
+    record(studio)
+    first = studio.state.active_demo
+    assert first.motion == AUTO
+    record(studio, again=True)
+    again = studio.state.active_demo
+    assert again.kind == "recording" and again.motion == first.key
+    assert studio.state.motion_of(2) == [1, 2]
+    assert "One motion with 2. Recording 1" in studio.panel.demo_info.content
+    assert studio.panel.motion.value == "same as 2. Recording 1"
+    assert len(studio.scene.demo_colors_shown) == 2  # both drawn, each in its own colour
+    studio.demos.undo_recording()  # Undo drops it, its link with it
+    assert studio.state.motion_groups() == ([], [0, 1])
+    studio.demos.restore()
+    assert studio.state.motion_of(2) == [1, 2]
+    studio.stop()
+    reopened = start(port=0, data_dir=studio.session.data_dir)
+    try:
+        assert reopened.state.motion_groups() == ([[1, 2]], [0])
+    finally:
+        reopened.stop()
+
+
+def test_the_motion_dropdown_groups_and_a_bad_choice_keeps_the_grouping(studio):
+    record(studio)
+    record(studio)
+    labels = list(studio.panel.motion.options)
+    assert labels[:2] == ["found when training", "its own"]
+    studio.demos.set_motion(labels.index("same as 1. Square"))
+    assert studio.state.motion_groups() == ([[0, 2]], [1])
+    studio.demos.set_motion(99)
+    assert studio.told[-1][0] == "Motion not changed"
+    assert studio.state.motion_groups() == ([[0, 2]], [1])
+    studio.demos.set_motion(1)  # its own
+    assert studio.state.motion_groups() == ([[2]], [0, 1])
+    assert studio.panel.motion.value == "its own"
+
+
+def test_record_again_needs_a_selected_demonstration(studio):
+    studio.demos.clear()
+    studio.recording.start(0.02, again=True)
+    assert not studio.recording.running
+    assert studio.told[-1][0] == "Nothing to record again"
