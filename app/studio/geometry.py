@@ -18,6 +18,7 @@ import trimesh
 import viser.transforms as vtf
 
 from ngpca import NGPCA
+from ngpca.sequence import SequenceModel
 
 N_STD = 2.0  # semi-axes in standard deviations of the marginal
 
@@ -95,6 +96,23 @@ def unit_geometry(model: NGPCA, n_std: float = N_STD, point: int = 3) -> UnitGeo
         scales=n_std * np.sqrt(np.maximum(values, 0.0)),
         heads=centers[:, 3:6].copy(),
     )
+
+
+def model_geometry(model: SequenceModel, n_std: float = N_STD) -> UnitGeometry:
+    """Every unit of a sequence model: its estimator's, then those of each skill that keeps
+    its own units beside the paths (:attr:`~ngpca.sequence.Motion.skill`, pairs in the
+    goal's frame, moved onto the goal here): the skill's tube with the paths' units."""
+    parts = [unit_geometry(model.estimator, n_std, point=model.point_dim)]
+    for motion in model.motions:
+        if motion.skill is not None and motion.units is None:
+            own = unit_geometry(motion.skill.model, n_std, point=model.point_dim)
+            goal = np.asarray(motion.skill.goal, dtype=float)
+            parts.append(UnitGeometry(own.centers + goal, own.wxyzs, own.scales,
+                                      own.heads + goal))
+    if len(parts) == 1:
+        return parts[0]
+    return UnitGeometry(*(np.concatenate([getattr(p, name) for p in parts]) for name in
+                          ("centers", "wxyzs", "scales", "heads")))
 
 
 def arrow_heads(geometry: UnitGeometry, fraction: float = 0.35) -> tuple[np.ndarray, ...]:

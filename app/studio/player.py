@@ -106,6 +106,9 @@ class Player:
     last_duration : float
         Seconds the last step takes in real time, as demonstrated
         (:meth:`~ngpca.sequence.reproduce.Reproducer.duration`).
+    goal : ndarray, shape (3,), or None
+        Where a skill's reproduction comes to rest (moved by ``offset``); None when the
+        motion played is a path.
     """
 
     def __init__(self, model: SequenceModel, paths: Sequence[np.ndarray], plant: ReachAwarePlant,
@@ -131,6 +134,16 @@ class Player:
         self.times: deque[float] = deque([0.0], maxlen=KEEP)
         self.distance, self.nearest = self._nearest(start)
         self.reached_at: int | None = 0 if self.distance < E_TH else None
+        played = self._reproducer.motion
+        motion = None if played is None else model.motions[played]
+        self.goal = None if motion is None or motion.kind != "skill" else \
+            motion.goal + self._reproducer.offset
+
+    @property
+    def goal_distance(self) -> float | None:
+        """Distance of the last position to the skill's goal, metres (None: a path)."""
+        return None if self.goal is None else float(np.linalg.norm(self.positions[-1] -
+                                                                   self.goal))
 
     def _nearest(self, point: np.ndarray) -> tuple[float, int | None]:
         """Distance of ``point`` to the nearest learned path and that path's index."""

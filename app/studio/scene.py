@@ -371,6 +371,8 @@ class StudioScene:
         colours and opacities never change while playing, since changing them makes the
         browser rebuild the whole batched mesh, which at playback rates never gets drawn.
         """
+        if winner is not None and not 0 <= winner < len(self._colors):
+            winner = None  # a unit not drawn (a skill's step names none)
         if self._winner_shell is None or winner == self._winner:
             return
         if winner is None:

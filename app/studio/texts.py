@@ -85,6 +85,10 @@ def playback_status(player: Player | None, playing: bool, start: float | str, tr
         f" · on **{paths[player.nearest]}**"
     lines = [f"{state} · {begin}{moved} · step {player.steps} · "
              f"distance to path **{length(player.distance)}**{on}"]
+    if player.goal_distance is not None:
+        at_goal = player.goal_distance < E_TH
+        lines.append(f"{'At rest at' if at_goal else 'Flowing to'} the goal: "
+                     f"**{length(player.goal_distance)}** from it.")
     if player.reached_at is not None:
         lines.append(f"Reached the path (E < {E_TH * 1000:g} mm, eq. 19) after "
                      f"**{plural(player.reached_at, 'step')}**.")

@@ -15,7 +15,7 @@ from app.studio.actions.relocation import Relocation
 from app.studio.actions.replay import Replay
 from app.studio.context import StudioContext
 from app.studio.document import Demonstration, Learned, holding_lock
-from app.studio.geometry import unit_geometry
+from app.studio.geometry import model_geometry, unit_geometry
 from app.studio.jobs import Worker
 from app.studio.texts import model_summary, verification_detail, verification_status
 from ngpca import NGPCA
@@ -23,7 +23,7 @@ from ngpca.io import plural
 from ngpca.sequence import (
     SequenceModel,
     SequenceSettings,
-    fit_verified,
+    fit_motions,
     learned_paths,
 )
 from ngpca.sequence.grouping import group_demonstrations
@@ -122,14 +122,15 @@ class Training:
                            "a demonstration first.", error=True)
                 return
             demos = [state.demos[i] for i in indices]
+            labels = [state.names()[i] for i in indices]  # unique: numbered
             chosen, automatic = state.motion_groups(indices)
             where = {i: k for k, i in enumerate(indices)}
             grouping = UserGrouping([[where[i] for i in g] for g in chosen],
                                     [where[i] for i in automatic])
             if not self.running:
                 ctx.view.show_replay(0, 0, None)  # no replay while training
-            if not self._worker.start(lambda stop: self._train(demos, grouping, setup, stop,
-                                                               client)):
+            if not self._worker.start(lambda stop: self._train(demos, labels, grouping, setup,
+                                                               stop, client)):
                 ctx.notify(client, "Already training", "Wait for it or press Stop training.")
                 return
         ctx.view.show_training(True)
@@ -155,7 +156,8 @@ class Training:
             carried = model.paths
             if carried:
                 names = list(model.metadata.demonstrations)
-                keys = names if len(names) == len(carried) else []
+                keys = list(trained_on) if len(trained_on) == len(carried) else \
+                    names if len(names) == len(carried) else []
                 self._set_learned(model, carried, keys)
             else:
                 by_key = {d.key: d for d in self.ctx.state.demos}
@@ -170,7 +172,7 @@ class Training:
                                          f"{verification_status(model)}", history)
         self.ctx.view.show_report(verification_detail(model))
 
-    def _train(self, demos: list[Demonstration], grouping: UserGrouping,
+    def _train(self, demos: list[Demonstration], labels: list[str], grouping: UserGrouping,
                setup: TrainingSetup, stop: threading.Event,
                client: viser.ClientHandle | None) -> None:
         ctx = self.ctx
@@ -190,7 +192,8 @@ class Training:
             retry[:] = [rung, why]
 
         try:
-            model = self._fit(demos, grouping.groups(demos), setup, progress, retrying)
+            model = self._fit(demos, labels, grouping.groups(demos), setup, progress,
+                              retrying)
         except ValueError as exc:
             ctx.notify(client, "Training failed", str(exc), error=True)
             ctx.view.show_progress(0.0, f"Training failed: {exc}", np.zeros((0, 2)))
@@ -200,7 +203,9 @@ class Training:
         seconds = time.perf_counter() - started
         self.playback.discard()
         with ctx.lock:
-            self._set_learned(model, model.paths, [d.key for d in demos])
+            key_of = dict(zip(labels, (d.key for d in demos), strict=True))
+            self._set_learned(model, model.paths,
+                              [key_of[label] for label in model.metadata.demonstrations])
         estimator = model.estimator
         verb = "Stopped" if estimator.n_iter_ < estimator.n_iter else "Trained"
         ctx.view.show_progress(1.0, f"{verb} after {plural(estimator.n_iter_, 'step')} in "
@@ -209,16 +214,13 @@ class Training:
         ctx.view.show_report(verification_detail(model))
 
     @staticmethod
-    def _fit(demos: list[Demonstration], groups: list[list[int]] | None, setup: TrainingSetup,
-             progress, retrying) -> SequenceModel:
+    def _fit(demos: list[Demonstration], labels: list[str], groups: list[list[int]] | None,
+             setup: TrainingSetup, progress, retrying) -> SequenceModel:
         """Train and verify the motions of ``demos`` (``groups``: as the user grouped them;
-        None: automatically)."""
-        del groups  # TODO(h27c): fit_motions takes the grouping once it lands
-        model, _ = fit_verified([d.X for d in demos], setup.settings, callback=progress,
-                                names=[d.key for d in demos], times=[d.t for d in demos],
-                                labels=[d.name for d in demos], on_retry=retrying,
-                                **setup.params)
-        return model
+        None: automatically), named by their panel ``labels``."""
+        return fit_motions([d.X for d in demos], [d.t for d in demos], labels, groups,
+                           setup.settings, callback=progress, on_retry=retrying,
+                           **setup.params)
 
     @holding_lock
     def _set_learned(self, model: SequenceModel, paths: list[np.ndarray], keys: list[str]) -> None:
@@ -229,4 +231,4 @@ class Training:
         self.replay.model_changed()
         self.ctx.saving(self.ctx.session.save_model, model)
         self.demos.changed()
-        self.ctx.scene.show_units(unit_geometry(model.estimator, point=model.point_dim))
+        self.ctx.scene.show_units(model_geometry(model))
