@@ -59,12 +59,13 @@ def verification_status(model: SequenceModel) -> str:
 
 
 def verification_detail(model: SequenceModel) -> str:
-    """The verification in full, for the Train folder's fold-out: the report's lines when it
-    ran in this process (a loaded model keeps only its summary)."""
+    """The verification in full, for the Train folder's fold-out: the grouping's reasons and
+    every motion's detail (:meth:`~ngpca.sequence.MotionsReport.lines`) when it ran in this
+    process (a loaded model keeps only its summary)."""
     report = model.report
     if report is None:
         return model.metadata.verification or "Not checked against its demonstrations."
-    return "  \n".join(line.strip() for line in report.lines())
+    return "  \n".join(line.strip() for line in report.lines(verbose=True))
 
 
 def playback_status(player: Player | None, playing: bool, start: float | str, trained: bool,

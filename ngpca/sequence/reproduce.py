@@ -248,6 +248,8 @@ class Reproducer:
         One compiled pass over the units computes both completions of the memory test
         (:func:`ngpca._kernel.complete_gated`); the result is :meth:`predict_reference`'s.
         """
+        if self.skill is not None:
+            return self._skill_step()
         if self.window > 2:
             z, winner = self._complete_gated(
                 self._p, self._recall.packed, self.point, self._recall_current.packed,

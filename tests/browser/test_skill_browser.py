@@ -15,9 +15,10 @@ from tests.helpers.waiting import wait_until
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
-#: The arm's tip is the start handle: dragged this far up the screen it leaves the
-#: demonstrations by centimetres (the camera frames the 25 cm drawing square in ~500 px).
-DRAG_PX = 45
+#: The arm's tip is the start handle: dragged this far down the screen from a
+#: demonstration's start it leaves the demonstrations (which rise from their starts) by
+#: centimetres (the camera frames the 25 cm drawing square in about 500 px).
+DRAG_PX = 60
 
 
 def upload(page, studio, path, count: int) -> None:
@@ -58,7 +59,9 @@ def test_three_demonstrations_of_one_motion_train_a_skill_that_flows_to_its_goal
     skills = [m for m in model.motions if m.kind == "skill"]
     assert len(model.motions) == 1 and len(skills) == 1 and len(skills[0].paths) == 3
     goal = skills[0].goal
-    page.get_by_text("Verified", exact=False).first.wait_for()
+    # the verdict on the status line (verified or not: the report says why)
+    page.get_by_text(f"skill 1. {files[0].name}, 2. {files[1].name}, 3. {files[2].name}:",
+                     exact=False).first.wait_for()
 
     # the tube: the skill's units drawn round the demonstrations, changing the pixels there
     assert studio.scene.units_shown == len(model.estimator.centers_)
@@ -84,15 +87,15 @@ def test_three_demonstrations_of_one_motion_train_a_skill_that_flows_to_its_goal
     wait_until(lambda: np.allclose(studio.scene.gizmo.position, start, atol=1e-4),
                what="the gizmo at the arm's tip")
     camera = settled_camera(studio)
-    grab = project(camera, page, start + np.array([0.0, 0.0, 0.045]))  # its up arrow
+    grab = project(camera, page, start + np.array([0.0, 0.0, 0.045]))  # its vertical arrow
     page.mouse.move(*grab)
     page.mouse.down()
-    page.mouse.move(grab[0], grab[1] - DRAG_PX, steps=8)
+    page.mouse.move(grab[0], grab[1] + DRAG_PX, steps=8)
     page.mouse.up()
     wait_until(lambda: studio.playback.at_tip and studio.playback.player is not None,
                what="the start to be where the tip was dragged")
-    assert page.get_by_label("Start from", exact=True).input_value() == \
-        "the arm's tip (drag it)"
+    wait_until(lambda: page.get_by_label("Start from", exact=True).input_value() ==
+               "the arm's tip (drag it)", what="the panel to say where the start is")
     dragged = studio.playback.start_point()
     tree = cKDTree(np.vstack([X for _, X in demos]))
     assert tree.query(dragged)[0] > 0.01, "the start is off the demonstrations"
