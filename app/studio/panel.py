@@ -175,12 +175,16 @@ class StudioPanel:
 
     # -- Train --------------------------------------------------------------------------
     def _build_train(self, gui: viser.GuiApi) -> None:
-        self.train = gui.add_button("Train", color="blue", icon=viser.Icon.BRAIN)
+        self.train = gui.add_button("Train", color="blue", icon=viser.Icon.BRAIN,
+                                    hint="Learn the selected demonstration's motion: it and "
+                                         "the ones shown again with it (a skill).")
         self.stop_train = gui.add_button("Stop training", disabled=True,
                                          icon=viser.Icon.PLAYER_STOP)
         self.train_all = gui.add_checkbox("Train on all kept", False,
-                                          hint="Learn every kept demonstration together; "
-                                               "the start point then picks the path.")
+                                          hint="Learn every kept demonstration in one "
+                                               "model, as the motions each shows (its "
+                                               "Motion, else found when training); the "
+                                               "start point then picks the motion.")
         self.progress = gui.add_progress_bar(0.0, animated=False)
         self.train_status = gui.add_markdown("Not trained yet.")
         with gui.add_folder("Verification in detail", expand_by_default=False):

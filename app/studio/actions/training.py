@@ -203,9 +203,7 @@ class Training:
         seconds = time.perf_counter() - started
         self.playback.discard()
         with ctx.lock:
-            key_of = dict(zip(labels, (d.key for d in demos), strict=True))
-            self._set_learned(model, model.paths,
-                              [key_of[label] for label in model.metadata.demonstrations])
+            self._set_learned(model, model.paths, list(model.metadata.demonstrations))
         estimator = model.estimator
         verb = "Stopped" if estimator.n_iter_ < estimator.n_iter else "Trained"
         ctx.view.show_progress(1.0, f"{verb} after {plural(estimator.n_iter_, 'step')} in "
@@ -217,10 +215,15 @@ class Training:
     def _fit(demos: list[Demonstration], labels: list[str], groups: list[list[int]] | None,
              setup: TrainingSetup, progress, retrying) -> SequenceModel:
         """Train and verify the motions of ``demos`` (``groups``: as the user grouped them;
-        None: automatically), named by their panel ``labels``."""
-        return fit_motions([d.X for d in demos], [d.t for d in demos], labels, groups,
-                           setup.settings, callback=progress, on_retry=retrying,
-                           **setup.params)
+        None: automatically), named in the report by their panel ``labels``."""
+        model = fit_motions([d.X for d in demos], [d.t for d in demos], labels, groups,
+                            setup.settings, callback=progress, on_retry=retrying,
+                            **setup.params)
+        # the model names each learned path's demonstration by its key, as the studio's
+        # models always have (an uploaded model finds its demonstrations by them)
+        key_of = dict(zip(labels, (d.key for d in demos), strict=True))
+        return model.with_metadata(demonstrations=[key_of[label] for label in
+                                                   model.metadata.demonstrations])
 
     @holding_lock
     def _set_learned(self, model: SequenceModel, paths: list[np.ndarray], keys: list[str]) -> None:

@@ -187,3 +187,48 @@ def test_record_again_needs_a_selected_demonstration(studio):
     studio.recording.start(0.02, again=True)
     assert not studio.recording.running
     assert studio.told[-1][0] == "Nothing to record again"
+
+
+def test_the_user_grouping_leaves_the_rest_to_the_automatic_one(tmp_path):
+    from app.studio.actions.training import UserGrouping
+    from ngpca.io import load_demo
+    from tests.helpers.files import skill_demonstrations
+
+    arcs = [Demonstration(path.name, *load_demo(path))
+            for path in skill_demonstrations(tmp_path, k=3)]
+    line = demo("line")
+    demos = [line, *arcs]
+    assert UserGrouping([], [0, 1, 2, 3]).groups(demos) is None  # all automatic
+    # the line on its own; the three arcs found to be one motion
+    assert UserGrouping([[0]], [1, 2, 3]).groups(demos) == [[0], [1, 2, 3]]
+    # two arcs grouped by hand: the third left alone is a path
+    assert UserGrouping([[1, 3]], [0, 2]).groups(demos) == [[0], [1, 3], [2]]
+
+
+@pytest.mark.slow
+def test_training_all_kept_learns_the_users_skill_beside_a_path_and_draws_both(studio,
+                                                                               tmp_path):
+    from app.studio.actions.training import TrainingSetup
+    from tests.helpers.files import skill_demonstrations
+    from tests.helpers.waiting import wait_trained
+
+    files = skill_demonstrations(tmp_path, k=3)
+    for path in files:
+        studio.files.upload_demo(path.name, path.read_bytes())
+    for index in (2, 3):  # the second and third arc: the same motion as the first
+        studio.demos.select(index)
+        studio.demos.set_motion(list(studio.panel.motion.options).index(
+            f"same as 2. {files[0].name}"))
+    setup = studio.panel.training_setup()
+    studio.training.start(TrainingSetup(setup.settings, {**setup.params, "n_iter": 3000},
+                                        all_demos=True))
+    wait_trained(studio)
+    model = studio.state.learned.model
+    assert [(m.kind, len(m.paths)) for m in model.motions] == [("path", 1), ("skill", 3)]
+    skill = model.motions[1]
+    assert skill.units is None  # kept beside the square's units, and drawn with them
+    assert studio.scene.units_shown == len(model.estimator.centers_) + \
+        len(skill.skill.model.centers_)
+    keys = [d.key for d in studio.state.demos]
+    assert studio.state.learned.trained_on == keys  # one per learned path, in their order
+    assert "one skill, as given" in studio.panel.report.content
