@@ -110,6 +110,12 @@ def test_dragging_the_arm_and_retraining_clear_the_old_reproduction(page, studio
     assert np.linalg.norm(studio.arm.fk(studio.q) - tip) > 1e-3
     page.get_by_text("Press Play.").wait_for()
     assert page.get_by_text("Open loop").count() == 0
+    # the tip dragged is where the next Play starts: back to a start DDR
+    wait_until(lambda: page.get_by_label("Start from", exact=True).input_value() ==
+               "the arm's tip (drag it)", what="the start at the tip")
+    page.get_by_label("Start from", exact=True).click()
+    page.get_by_role("option", name="the start DDR", exact=True).click()
+    wait_until(lambda: not studio.playback.at_tip, what="the start DDR")
     # a trail, then Train again: the trail goes at once
     box.fill("2")
     box.press("Enter")

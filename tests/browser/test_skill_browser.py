@@ -93,7 +93,7 @@ def test_three_demonstrations_of_one_motion_train_a_skill_that_flows_to_its_goal
     page.mouse.down()
     page.mouse.move(grab[0], grab[1] + DRAG_PX, steps=8)
     page.mouse.up()
-    wait_until(lambda: studio.playback.at_tip and studio.playback.player is not None,
+    wait_until(lambda: studio.playback.at_tip and studio.playback.player is None,
                what="the start to be where the tip was dragged")
     wait_until(lambda: page.get_by_label("Start from", exact=True).input_value() ==
                "the arm's tip (drag it)", what="the panel to say where the start is")

@@ -84,10 +84,10 @@ class Playback:
             self.ddr, self.direction, self.reverse = float(ddr), direction, bool(reverse)
             self.on_path, self.at_tip = bool(on_path) and not at_tip, bool(at_tip)
 
-    def start_from_tip(self, point, client: viser.ClientHandle | None = None) -> None:
+    def start_from_tip(self, point) -> None:
         """Start the next reproduction where the arm's tip was dragged to, ``point`` (3,),
-        metres (the start handle); the reproduction is made ready there, so **Play** flows
-        from it."""
+        metres (the start handle): the old reproduction is dropped, and **Play** flows from
+        there."""
         point = np.asarray(point, dtype=float).reshape(3)
         if not np.isfinite(point).all():
             raise ValueError(f"a start point must be 3 finite numbers; got {point!r}")
@@ -96,7 +96,7 @@ class Playback:
                 return
             self.tip, self.at_tip, self.on_path = point.copy(), True, False
         self.ctx.view.show_start_at_tip()
-        self.reset(client)
+        self.discard()
 
     def start_point(self) -> np.ndarray:
         """Where the next reproduction starts (see :meth:`set_start`), metres."""

@@ -55,7 +55,7 @@ class Recording:
             ctx.scene.show_arm(result.q, move_gizmo=event.phase == "end")
             tip = ctx.arm.fk(result.q)
         if event.phase == "end" and not self.running:  # the tip is the start handle
-            self.playback.start_from_tip(tip, event.client)
+            self.playback.start_from_tip(tip)
 
     def start(self, dt: float, client: viser.ClientHandle | None = None,
               again: bool = False) -> None:
