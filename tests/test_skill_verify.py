@@ -19,14 +19,19 @@ def test_a_planted_skill_verifies_in_a_short_report():
     assert np.allclose(skill.goal, GOAL, atol=1e-6)
 
 
-def test_a_noisy_planted_skill_verifies():
-    demos, times = demonstrations(k=5, seed=6, noise=0.001)
-    assert verify_skill(demos, times).passed
+@pytest.mark.slow
+def test_noisy_planted_skills_verify():
+    """At 1 mm of hand noise, 5 demonstrations each (seeds 0-5)."""
+    for seed in range(6):
+        demos, times = demonstrations(k=5, seed=seed, noise=0.001)
+        report = verify_skill(demos, times)
+        assert report.passed, f"seed {seed}: " + "\n".join(report.lines())
 
 
 def test_far_too_few_units_do_not_verify():
+    """One unit is one affine map for a curved motion (two, blended, do follow this arc)."""
     demos, times = demonstrations(k=5, seed=5)
-    report = verify_skill(demos, times, n_units=2)
+    report = verify_skill(demos, times, n_units=1)
     assert not report.passed
     assert report.summary().startswith("Not verified")
 

@@ -9,9 +9,10 @@ demonstration out, :func:`~ngpca.sequence.skill_verify.verify_skill`), and puts 
 one :class:`~ngpca.sequence.SequenceModel`: every unit belongs to one motion, and a
 reproduction plays one motion (:class:`~ngpca.sequence.Reproducer`'s ``motion``).
 
-Where the units live: a model of skills alone holds all their units in its estimator (pairs,
-eq. 12, centres in the model's frame); beside paths (windows of the paths' length) each
-skill keeps its own units (:mod:`~ngpca.sequence.skill_record`).
+Where the units live: every skill keeps its units as trained (in its motion's frame); a model
+of skills alone also holds them in its estimator, placed in the model's frame (pairs, eq. 12),
+each skill owning its range; beside paths (windows of the paths' length) the estimator is
+the paths' (:mod:`~ngpca.sequence.skill_record`).
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ from .patterns import SAMPLE_PERIOD
 from .sequence_model import Motion, SequenceModel
 from .similarity import dtw_distance
 from .skill import Skill, common_goal, fit_skill
-from .skill_record import absolute_units, placed
+from .skill_record import embedded_units
 from .skill_verify import SkillReport, fit_verified_skill
 from .verify import fit_verified
 
@@ -80,7 +81,7 @@ class MotionsReport:
         verdicts = [f"{m.label}: {m.report.summary()}" for m in self.motions]
         head = "Verified" if self.passed else "Not verified"
         if len(verdicts) == 1:
-            return verdicts[0]
+            return self.motions[0].report.summary()
         bad = [m.label for m in self.motions if not m.passed]
         return (f"{head}: {len(self.motions) - len(bad)} of {len(self.motions)} motions verify"
                 + (f" (not {', '.join(bad)})" if bad else "") + ". " + " ".join(verdicts))
@@ -227,11 +228,12 @@ def _checked(demos, times, names) -> tuple[list, list, list]:
 
 
 def _label(members: Sequence[int], names: Sequence[str]) -> str:
-    """``d1-d7`` for three or more consecutive unnamed demonstrations, else their names."""
+    """``d1-d7`` (``a.csv ... g.csv`` when named) for three or more consecutive
+    demonstrations, else their names."""
     run = list(members)
-    unnamed = all(names[k] == f"d{k + 1}" for k in run)
-    if unnamed and len(run) > 2 and run == list(range(run[0], run[-1] + 1)):
-        return f"{names[run[0]]}-{names[run[-1]]}"
+    if len(run) > 2 and run == list(range(run[0], run[-1] + 1)):
+        unnamed = all(names[k] == f"d{k + 1}" for k in run)
+        return f"{names[run[0]]}{'-' if unnamed else ' ... '}{names[run[-1]]}"
     return ", ".join(names[k] for k in run)
 
 
@@ -299,7 +301,7 @@ def _assembled(groups: list[Group], path_model: SequenceModel | None,
             units = (start, start + len(skill.model.centers_))
             start = units[1]
             by_group[g.members] = Motion(_label(g.members, names), "skill", tuple(skill.paths),
-                                         units, placed(skill, estimator, units))
+                                         units, skill)
         first = skills[0][1]
         paces = tuple(float(p) for _, skill in skills for p in skill.paces)
         base = SequenceMetadata(point_dim=len(first.goal), window=2, spacing=first.spacing,
@@ -314,7 +316,7 @@ def _assembled(groups: list[Group], path_model: SequenceModel | None,
 
 def _skills_estimator(skills: list[Skill]) -> NGPCA:
     """One estimator holding the units of ``skills`` in the model's frame."""
-    centers, components, eigenvalues, sigma2 = absolute_units(skills)
+    centers, components, eigenvalues, sigma2 = embedded_units(skills)
     first = skills[0].model
     model = NGPCA(**{**first.get_params(), "n_units": len(centers)})
     return model.set_fitted(centers, components, eigenvalues, sigma2,

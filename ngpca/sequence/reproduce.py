@@ -15,7 +15,6 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
 
@@ -24,7 +23,10 @@ from ..limits import MAX_STEPS
 from ..model import NGPCA
 from .metadata import SequenceMetadata
 from .patterns import SAMPLE_PERIOD, point_dim, step_constraint
+from .quantiles import chi2_quantile
 from .sequence_model import SequenceModel, as_sequence_model
+from .skill import CAPTURE, REST, SKILL_SUPPORT
+from .skill import MIN_STEP as SKILL_MIN_STEP
 
 Plant = Callable[[np.ndarray, float, np.random.Generator], np.ndarray]
 
@@ -97,7 +99,31 @@ class Reproducer:
     support : float or None
         Probability in (0, 1) of the chi-square contour beyond which a point is pulled in
         (with as many degrees of freedom as known coordinates); ``None`` for the paper's
-        completion everywhere.
+        completion everywhere. A skill's step uses the skill's own support
+        (:data:`~ngpca.sequence.skill.SKILL_SUPPORT`) unless this is ``None``.
+    motion : int, str or None
+        Which units the recall considers. Every unit of a model trained by
+        :func:`~ngpca.sequence.fit_motions` (or :func:`~ngpca.sequence.fit_demonstrations`)
+        belongs to one motion (:attr:`SequenceModel.motions`); a reproduction plays one:
+
+        * ``None`` (default): the motion whose units best explain the start (the lowest
+          potential, eq. 8, of the start as the current point: :meth:`start_potentials`),
+          chosen at every :meth:`reset` and kept for the run (:attr:`motion`);
+        * a motion's place (0 for the first) or name: that motion;
+        * ``"any"`` (:data:`ANY_MOTION`): the paper's recall over all units (Fig. 6 as
+          published), where a start near two motions may change between them.
+
+        A skill is played with its own step (:meth:`~ngpca.sequence.skill.Skill.step`: from
+        any start inside or near its tube it flows to the goal; far starts come back). A
+        model that does not record which units each motion owns (files written before) is
+        played over all units whatever ``motion`` says.
+
+    Attributes
+    ----------
+    motion : int or None
+        The place of the motion being played (None: all units).
+    skill : Skill or None
+        The skill being played, if the motion is one.
     """
 
     def __init__(self, model: SequenceModel | NGPCA, x0, reverse: bool = False,
@@ -194,11 +220,12 @@ class Reproducer:
     def _start_potential(self, k: int, x: np.ndarray) -> float:
         lane = self._lane(k)
         skill = lane["skill"]
-        if skill is not None:
-            known, _, _ = skill._layout(self.reverse, False)
+        if skill is not None:  # in its frame, the part off a planar motion's plane aside
+            recall, known, _ = skill._recall(self.reverse, False)
             p = np.zeros(skill.model.n_features_in_)
-            p[known] = x - skill.goal
-            return float(skill._recall(self.reverse, False).complete_one_with_energy(p)[2])
+            p[known] = skill.inside(x[None])[0]
+            off = x - skill.goal - p[known] @ skill.basis
+            return float(recall.complete_one_with_energy(p)[2] + off @ off / skill.spacing ** 2)
         d, D = self.model.estimator.n_features_in_, self.point
         p = np.zeros(d)
         if self.window > 2:
@@ -230,14 +257,26 @@ class Reproducer:
         self._last_step = None  # (current point, prediction) of the last step, model frame
 
     def _skill_step(self) -> tuple[np.ndarray, int]:
-        """A skill's step (:meth:`~ngpca.sequence.skill.Skill.step`) from the current point,
-        the point before it its memory; with ``support=None`` the paper's completion."""
-        current = self.recent[-1]
-        target, self._last_seconds = self.skill.step(
-            current, self.reverse, support=None if self.support is None else -1.0,
-            previous=self._previous)
+        """A skill's step (:meth:`~ngpca.sequence.skill.Skill.step`, in its motion's frame)
+        from the current point, the point before it its memory, as
+        :meth:`~ngpca.sequence.skill.Skill.reproduce` takes it: a part off a planar motion's
+        plane comes in by ``CAPTURE`` a step, and a forward run at the goal rests there. With
+        ``support=None`` the paper's completion."""
+        skill, current = self.skill, self.recent[-1]
+        inner = skill.inside(current[None])[0]
+        off = current - skill.goal - inner @ skill.basis
+        if not self.reverse and np.linalg.norm(inner) <= REST * skill.spacing:
+            following, self._last_seconds = inner, SKILL_MIN_STEP * skill.spacing * \
+                float(skill.paces.min())
+            winner = -1
+        else:
+            before = None if self._previous is None else skill.inside(self._previous[None])[0]
+            following, self._last_seconds = skill.step(
+                inner, self.reverse, support=None if self.support is None else SKILL_SUPPORT,
+                previous=before)
+            winner = getattr(skill, "last_winner", -1)
+        target = skill.goal + following @ skill.basis + (1.0 - CAPTURE) * off
         self._last_step = (current, target)
-        winner = getattr(self.skill, "last_winner", -1)
         first = self._first_unit
         return target + self.offset, (winner + first if first >= 0 and winner >= 0 else -1)
 
@@ -415,8 +454,8 @@ class Reproducer:
 def motion_choice(model: SequenceModel, motion: int | str | None) -> int | str | None:
     """What a reproduction recalls over: None (the motion that best explains each start),
     :data:`ANY_MOTION` (all units), or a motion's place in ``model.motions``. A motion
-    given by place or name whose units the model does not record (a file written before
-    motions owned units) is played over all units.
+    given by place or name of a model whose units do not all belong to its motions (a file
+    written before motions owned units, units replaced) is played over all units.
 
     Raises
     ------
@@ -426,18 +465,7 @@ def motion_choice(model: SequenceModel, motion: int | str | None) -> int | str |
     if motion is None or motion == ANY_MOTION:
         return motion
     index = model.motion_index(motion)
-    record = model.motions[index]
-    return index if record.units is not None or record.skill is not None else ANY_MOTION
-
-
-@lru_cache(maxsize=64)
-def chi2_quantile(dof: int, probability: float = 0.999) -> float:
-    """The ``probability`` quantile of chi-square with ``dof`` degrees of freedom: the
-    default ``memory_threshold`` of :class:`Reproducer` (99.9 %) and its support's limits
-    (kept: scipy's quantile costs 0.1 ms)."""
-    from scipy.stats import chi2
-
-    return float(chi2.ppf(probability, dof))
+    return index if model.owns_units else ANY_MOTION
 
 
 def _probability(value, name: str) -> float:

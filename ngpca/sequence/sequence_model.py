@@ -25,10 +25,8 @@ when a motion is a skill or the model records which units each motion owns) list
 ``{"name", "kind", "paths", "units", "skill"}`` per motion: ``units`` the ``[start, stop)``
 range of the estimator's units the motion owns (absent: not recorded, as in files written
 before motions owned units; their reproductions recall over all units), ``skill`` what a
-skill's step needs (:mod:`~ngpca.sequence.skill_record`). A skill whose units are not in the
-estimator (its patterns are of another window than the model's paths) keeps them as the
-optional arrays ``skill<k>_centers``, ``skill<k>_components``, ``skill<k>_eigenvalues`` and
-``skill<k>_sigma2`` (in the goal's frame, ``k`` the motion's place).
+skill's step needs (:mod:`~ngpca.sequence.skill_record`, which also names the optional arrays
+``skill<k>_<field>`` holding a skill's units as trained, ``k`` the motion's place).
 
 A file written before paths or snapshots were kept carries neither;
 readers then fall back (paths prepared again from the demonstrations,
@@ -53,6 +51,11 @@ KINDS = ("path", "skill")
 PATH_PREFIX = "path_"
 MAX_PATHS = 32
 SNAPSHOT_NAMES = ("snapshot_step", *(f"snapshot_{field}" for field in SNAPSHOT_FIELDS))
+#: How a skill's step is written to and read from a file: ``skill_record``,
+#: ``skill_from_record`` and ``own_unit_arrays`` of :mod:`~ngpca.sequence.skill_record`, which
+#: sets them when imported (with :mod:`ngpca.sequence`). The skill imports the reproduction,
+#: which imports this module: the file format names the functions instead of importing them.
+SKILL_FILES: dict = {}
 
 
 class VerificationReport(Protocol):
@@ -81,10 +84,10 @@ class Motion:
     units : tuple of int (start, stop) or None
         The range of the model's estimator units this motion owns (its reproduction recalls
         over these alone); None: not recorded (a file written before motions owned units),
-        or a skill that keeps its own units (:attr:`skill`).
+        or a skill beside paths, whose units only its :attr:`skill` holds.
     skill : ngpca.sequence.skill.Skill or None
-        For a skill: what its step needs (its units in the goal's frame, goal, spacing, paces,
-        capture radius, extent, duration); None for a path.
+        For a skill: what its step needs (its units in its motion's frame, goal, frame,
+        spacing, paces, capture radius, extent, duration); None for a path.
     """
 
     name: str
@@ -258,15 +261,21 @@ class SequenceModel:
 
     @property
     def owns_units(self) -> bool:
-        """Whether every motion records its own units (files written before motions owned
-        units do not: their reproductions recall over all units)."""
-        return bool(self._motions) and all(m.units is not None or m.skill is not None
-                                           for m in self._motions)
+        """Whether every unit belongs to one motion: the motions' ranges split the estimator's
+        units (a skill may keep its own). Files written before motions owned units, or models
+        whose units were replaced, do not: their reproductions recall over all units."""
+        if not self._motions or any(m.units is None and m.skill is None
+                                    for m in self._motions):
+            return False
+        owned = sorted(m.units for m in self._motions if m.units is not None)
+        ends = [0] + [stop for _, stop in owned]
+        return all(start == end for (start, _), end in zip(owned, ends, strict=False)) and (
+            ends[-1] == len(self._estimator.centers_))
 
     def motion_estimator(self, motion: int | str) -> NGPCA:
         """An :class:`~ngpca.NGPCA` of the units one motion owns (the estimator itself when
-        it owns them all), in the model's frame; a skill keeping its own units returns
-        them in the goal's frame (:attr:`Motion.skill`).
+        it owns them all), in the model's frame; a skill beside paths returns its units in
+        its motion's frame (:attr:`Motion.skill`).
 
         Raises
         ------
@@ -407,8 +416,7 @@ class SequenceModel:
             paths = []
             while f"{PATH_PREFIX}{len(paths)}" in extras:
                 paths.append(extras[f"{PATH_PREFIX}{len(paths)}"])
-            motions = _motions(paths, metadata.demonstrations, stored.get("motions"), estimator,
-                               extras)
+            motions = _motions(paths, metadata.demonstrations, stored.get("motions"), extras)
             return cls(estimator, metadata if "window" in stored else None, motions,
                        _snapshots(estimator, extras))
         except ValueError as exc:
@@ -432,10 +440,8 @@ class SequenceModel:
     def _extras(self) -> dict[str, np.ndarray]:
         extras = {f"{PATH_PREFIX}{k}": path for k, path in enumerate(self.paths)}
         for k, motion in enumerate(self._motions):
-            if motion.skill is not None and motion.units is None:
-                from .skill_record import own_unit_arrays
-
-                extras.update(own_unit_arrays(motion.skill, k))
+            if motion.skill is not None:
+                extras.update(SKILL_FILES["own_unit_arrays"](motion.skill, k))
         if self._snapshots is not None:
             extras.update(zip(SNAPSHOT_NAMES, (getattr(self._snapshots, field) for field in
                                                ("step", *SNAPSHOT_FIELDS)), strict=True))
@@ -501,7 +507,7 @@ def start_on(model: SequenceModel, demonstration: int | str, reverse: bool = Fal
     return model.start_on(demonstration, reverse)
 
 
-def _motions(paths: list[np.ndarray], names: Sequence[str], grouping, estimator: NGPCA,
+def _motions(paths: list[np.ndarray], names: Sequence[str], grouping,
              extras: dict[str, np.ndarray]) -> list[Motion]:
     """The motions of a file's ``paths``: one path each named by ``names``, or as the
     metadata's ``motions`` entry ``[{"name", "kind", "paths": count, "units", "skill"},
@@ -531,9 +537,7 @@ def _motions(paths: list[np.ndarray], names: Sequence[str], grouping, estimator:
             units = tuple(units)
         skill = None
         if entry.get("skill") is not None:
-            from .skill_record import skill_from_record
-
-            skill = skill_from_record(entry["skill"], own, estimator, units, extras, k)
+            skill = SKILL_FILES["skill_from_record"](entry["skill"], own, extras, k)
         motions.append(Motion(entry["name"], entry["kind"], own, units, skill))
         start += entry["paths"]
     return motions
@@ -545,9 +549,7 @@ def _motion_entry(motion: Motion) -> dict:
     if motion.units is not None:
         entry["units"] = list(motion.units)
     if motion.skill is not None:
-        from .skill_record import skill_record
-
-        entry["skill"] = skill_record(motion.skill)
+        entry["skill"] = SKILL_FILES["skill_record"](motion.skill)
     return entry
 
 
