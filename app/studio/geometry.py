@@ -19,6 +19,8 @@ import viser.transforms as vtf
 
 from ngpca import NGPCA
 from ngpca.sequence import SequenceModel
+from ngpca.sequence.skill import Skill
+from ngpca.sequence.skill_record import embedded_units
 
 N_STD = 2.0  # semi-axes in standard deviations of the marginal
 
@@ -100,19 +102,28 @@ def unit_geometry(model: NGPCA, n_std: float = N_STD, point: int = 3) -> UnitGeo
 
 def model_geometry(model: SequenceModel, n_std: float = N_STD) -> UnitGeometry:
     """Every unit of a sequence model: its estimator's, then those of each skill that keeps
-    its own units beside the paths (:attr:`~ngpca.sequence.Motion.skill`, pairs in the
-    goal's frame, moved onto the goal here): the skill's tube with the paths' units."""
+    its own units beside the paths (:attr:`~ngpca.sequence.Motion.skill`, learned in the
+    motion's frame, placed in the model's here): the skill's tube with the paths' units."""
     parts = [unit_geometry(model.estimator, n_std, point=model.point_dim)]
     for motion in model.motions:
         if motion.skill is not None and motion.units is None:
-            own = unit_geometry(motion.skill.model, n_std, point=model.point_dim)
-            goal = np.asarray(motion.skill.goal, dtype=float)
-            parts.append(UnitGeometry(own.centers + goal, own.wxyzs, own.scales,
-                                      own.heads + goal))
+            parts.append(unit_geometry(embedded_estimator(motion.skill), n_std,
+                                       point=model.point_dim))
     if len(parts) == 1:
         return parts[0]
     return UnitGeometry(*(np.concatenate([getattr(p, name) for p in parts]) for name in
                           ("centers", "wxyzs", "scales", "heads")))
+
+
+def embedded_estimator(skill: Skill) -> NGPCA:
+    """A skill's units in the model's frame (:func:`~ngpca.sequence.skill_record.embedded_units`:
+    the motion's frame, a planar motion's plane, lifted into the points' space) as a fitted
+    estimator of pairs (eq. 12), for drawing."""
+    centers, components, eigenvalues, sigma2 = embedded_units([skill])
+    own = skill.model
+    return NGPCA(**{**own.get_params(), "n_units": len(centers)}).set_fitted(
+        centers, components, eigenvalues, sigma2, variance_floor=own.variance_floor_,
+        n_iter=own.n_iter_, validate=False)
 
 
 def arrow_heads(geometry: UnitGeometry, fraction: float = 0.35) -> tuple[np.ndarray, ...]:

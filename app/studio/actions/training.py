@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import threading
 import time
 from dataclasses import dataclass, field
@@ -181,7 +182,8 @@ class Training:
         retry = []  # the rung being trained after the first, and why
 
         def progress(step: int, model: NGPCA) -> bool:
-            ctx.scene.show_units(unit_geometry(model))
+            with contextlib.suppress(ValueError):  # a skill's units in its motion's frame (a
+                ctx.scene.show_units(unit_geometry(model))  # plane): drawn once placed
             note = f"  \nRetrying with {retry[0]}: {retry[1]}" if retry else ""
             ctx.view.show_progress(step / model.n_iter,
                                    f"Training {plural(model.n_units, 'unit')}: step {step:,} "

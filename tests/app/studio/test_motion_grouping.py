@@ -232,3 +232,17 @@ def test_training_all_kept_learns_the_users_skill_beside_a_path_and_draws_both(s
     keys = [d.key for d in studio.state.demos]
     assert studio.state.learned.trained_on == keys  # one per learned path, in their order
     assert "one skill, as given" in studio.panel.report.content
+    # nothing is lost on a restart: the grouping, the skill beside the path, its tube
+    from app.studio.server import start
+
+    shown = studio.scene.units_shown
+    studio.stop()
+    reopened = start(port=0, data_dir=studio.session.data_dir)
+    try:
+        again = reopened.state.learned
+        assert [(m.kind, len(m.paths)) for m in again.model.motions] == [("path", 1),
+                                                                          ("skill", 3)]
+        assert again.trained_on == keys and reopened.scene.units_shown == shown
+        assert reopened.state.motion_groups() == ([[1, 2, 3]], [0])
+    finally:
+        reopened.stop()
