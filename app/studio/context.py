@@ -30,16 +30,22 @@ class View(Protocol):
 
     def show_demos(self, names: list[str], active: int | None, info: str) -> None:
         """The kept demonstrations' names, the selected one and a line about it."""
+    def show_motion(self, choices: list[str], current: int) -> None:
+        """The motions a demonstration may belong to, and the selected one's."""
     def show_recording(self, points: int | None) -> None:
         """Recording on (with the points so far) or off (None)."""
     def show_training(self, running: bool) -> None:
         """Whether training runs (the Train and Stop buttons follow)."""
     def show_progress(self, fraction: float, status: str, history: np.ndarray) -> None:
         """Training's progress: the fraction done, a status line, the error plot."""
+    def show_report(self, text: str) -> None:
+        """The verification's detail (the fold-out under the status line)."""
     def show_replay(self, index: int, count: int, step: int | None) -> None:
         """The replay of training at snapshot ``index`` of ``count`` (its step)."""
     def show_playback(self, status: str) -> None:
         """The reproduction's readout."""
+    def show_start_at_tip(self) -> None:
+        """The start is where the arm's tip is now (it was dragged there)."""
     def show_placement(self, status: str) -> None:
         """Where the motion is played (eq. 13's P_d): a status line."""
     def show_files_info(self, text: str) -> None:

@@ -58,6 +58,16 @@ def verification_status(model: SequenceModel) -> str:
     return f"⚠️ **Unverified — do not trust this model.** {meta.verification}"
 
 
+def verification_detail(model: SequenceModel) -> str:
+    """The verification in full, for the Train folder's fold-out: the grouping's reasons and
+    every motion's detail (:meth:`~ngpca.sequence.MotionsReport.lines`) when it ran in this
+    process (a loaded model keeps only its summary)."""
+    report = model.report
+    if report is None:
+        return model.metadata.verification or "Not checked against its demonstrations."
+    return "  \n".join(line.strip() for line in report.lines(verbose=True))
+
+
 def playback_status(player: Player | None, playing: bool, start: float | str, trained: bool,
                     offset=(0.0, 0.0, 0.0), paths: Sequence[str] = ()) -> str:
     """The Reproduce folder's readout: state, start, step, distance to the (moved) path
@@ -76,6 +86,10 @@ def playback_status(player: Player | None, playing: bool, start: float | str, tr
         f" · on **{paths[player.nearest]}**"
     lines = [f"{state} · {begin}{moved} · step {player.steps} · "
              f"distance to path **{length(player.distance)}**{on}"]
+    if player.goal_distance is not None:
+        at_goal = player.goal_distance < E_TH
+        lines.append(f"{'At rest at' if at_goal else 'Flowing to'} the goal: "
+                     f"**{length(player.goal_distance)}** from it.")
     if player.reached_at is not None:
         lines.append(f"Reached the path (E < {E_TH * 1000:g} mm, eq. 19) after "
                      f"**{plural(player.reached_at, 'step')}**.")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import threading
 import time
 from dataclasses import dataclass, field
@@ -15,17 +16,45 @@ from app.studio.actions.relocation import Relocation
 from app.studio.actions.replay import Replay
 from app.studio.context import StudioContext
 from app.studio.document import Demonstration, Learned, holding_lock
-from app.studio.geometry import unit_geometry
+from app.studio.geometry import model_geometry, unit_geometry
 from app.studio.jobs import Worker
-from app.studio.texts import model_summary, verification_status
+from app.studio.texts import model_summary, verification_detail, verification_status
 from ngpca import NGPCA
 from ngpca.messages import plural
 from ngpca.sequence import (
     SequenceModel,
     SequenceSettings,
-    fit_verified,
+    fit_motions,
     learned_paths,
 )
+from ngpca.sequence.grouping import group_demonstrations
+
+
+@dataclass(frozen=True)
+class UserGrouping:
+    """The motions the user set among the demonstrations trained.
+
+    Attributes
+    ----------
+    chosen : list of list of int
+        Demonstrations the user grouped, or gave a motion of their own (indices into the
+        demonstrations trained).
+    automatic : list of int
+        The rest, grouped automatically.
+    """
+
+    chosen: list[list[int]]
+    automatic: list[int]
+
+    def groups(self, demos: list[Demonstration]) -> list[list[int]] | None:
+        """The groups to train (None: every demonstration grouped automatically); the
+        automatic ones are grouped among themselves (:func:`group_demonstrations`)."""
+        if not self.chosen:
+            return None
+        found = [] if not self.automatic else [
+            [self.automatic[k] for k in group.members] for group in group_demonstrations(
+                [demos[i].X for i in self.automatic], [demos[i].t for i in self.automatic])]
+        return sorted(self.chosen + found)
 
 
 @dataclass(frozen=True)
@@ -39,7 +68,8 @@ class TrainingSetup:
     params : dict
         :class:`NGPCA` parameters (units, components, iterations, schedules, seed).
     all_demos : bool
-        Train on every kept demonstration together instead of the active one.
+        Train on every kept demonstration together instead of the active one's motion (it
+        and the demonstrations the user grouped with it).
     """
 
     settings: SequenceSettings = SequenceSettings()
@@ -78,21 +108,30 @@ class Training:
         return self._worker.running
 
     def start(self, setup: TrainingSetup, client: viser.ClientHandle | None = None) -> None:
-        """Train in the background on the active (or every kept) demonstration."""
+        """Train in the background on the active demonstration's motion (or every kept
+        demonstration), grouped into motions as the user said (:meth:`StudioState.motion_groups`)
+        and otherwise automatically."""
         self.playback.discard()
         self.replay.stop()
         ctx = self.ctx
         with ctx.lock:
             state = ctx.state
-            demos = list(state.demos) if setup.all_demos else \
-                [d for d in [state.active_demo] if d is not None]
-            if not demos:
+            indices = list(range(len(state.demos))) if setup.all_demos else \
+                [] if state.active is None else state.motion_of(state.active)
+            if not indices:
                 ctx.notify(client, "Nothing to train on", "Load a sample, record or upload "
                            "a demonstration first.", error=True)
                 return
+            demos = [state.demos[i] for i in indices]
+            labels = [state.names()[i] for i in indices]  # unique: numbered
+            chosen, automatic = state.motion_groups(indices)
+            where = {i: k for k, i in enumerate(indices)}
+            grouping = UserGrouping([[where[i] for i in g] for g in chosen],
+                                    [where[i] for i in automatic])
             if not self.running:
                 ctx.view.show_replay(0, 0, None)  # no replay while training
-            if not self._worker.start(lambda stop: self._train(demos, setup, stop, client)):
+            if not self._worker.start(lambda stop: self._train(demos, labels, grouping, setup,
+                                                               stop, client)):
                 ctx.notify(client, "Already training", "Wait for it or press Stop training.")
                 return
         ctx.view.show_training(True)
@@ -118,7 +157,8 @@ class Training:
             carried = model.paths
             if carried:
                 names = list(model.metadata.demonstrations)
-                keys = names if len(names) == len(carried) else []
+                keys = list(trained_on) if len(trained_on) == len(carried) else \
+                    names if len(names) == len(carried) else []
                 self._set_learned(model, carried, keys)
             else:
                 by_key = {d.key: d for d in self.ctx.state.demos}
@@ -131,16 +171,19 @@ class Training:
         history = estimator.history_ if len(estimator.history_) else np.zeros((0, 2))
         self.ctx.view.show_progress(1.0, f"{model_summary(model)}  \n"
                                          f"{verification_status(model)}", history)
+        self.ctx.view.show_report(verification_detail(model))
 
-    def _train(self, demos: list[Demonstration], setup: TrainingSetup,
-               stop: threading.Event, client: viser.ClientHandle | None) -> None:
+    def _train(self, demos: list[Demonstration], labels: list[str], grouping: UserGrouping,
+               setup: TrainingSetup, stop: threading.Event,
+               client: viser.ClientHandle | None) -> None:
         ctx = self.ctx
         started = time.perf_counter()
 
         retry = []  # the rung being trained after the first, and why
 
         def progress(step: int, model: NGPCA) -> bool:
-            ctx.scene.show_units(unit_geometry(model))
+            with contextlib.suppress(ValueError):  # a skill's units in its motion's frame (a
+                ctx.scene.show_units(unit_geometry(model))  # plane): drawn once placed
             note = f"  \nRetrying with {retry[0]}: {retry[1]}" if retry else ""
             ctx.view.show_progress(step / model.n_iter,
                                    f"Training {plural(model.n_units, 'unit')}: step {step:,} "
@@ -151,10 +194,8 @@ class Training:
             retry[:] = [rung, why]
 
         try:
-            model, _ = fit_verified([d.X for d in demos], setup.settings, callback=progress,
-                                    names=[d.key for d in demos], times=[d.t for d in demos],
-                                    labels=[d.name for d in demos], on_retry=retrying,
-                                    **setup.params)
+            model = self._fit(demos, labels, grouping.groups(demos), setup, progress,
+                              retrying)
         except ValueError as exc:
             ctx.notify(client, "Training failed", str(exc), error=True)
             ctx.view.show_progress(0.0, f"Training failed: {exc}", np.zeros((0, 2)))
@@ -164,12 +205,27 @@ class Training:
         seconds = time.perf_counter() - started
         self.playback.discard()
         with ctx.lock:
-            self._set_learned(model, model.paths, [d.key for d in demos])
+            self._set_learned(model, model.paths, list(model.metadata.demonstrations))
         estimator = model.estimator
         verb = "Stopped" if estimator.n_iter_ < estimator.n_iter else "Trained"
         ctx.view.show_progress(1.0, f"{verb} after {plural(estimator.n_iter_, 'step')} in "
                                     f"{seconds:.1f} s · {model_summary(model)}  \n"
                                     f"{verification_status(model)}", estimator.history_)
+        ctx.view.show_report(verification_detail(model))
+
+    @staticmethod
+    def _fit(demos: list[Demonstration], labels: list[str], groups: list[list[int]] | None,
+             setup: TrainingSetup, progress, retrying) -> SequenceModel:
+        """Train and verify the motions of ``demos`` (``groups``: as the user grouped them;
+        None: automatically), named in the report by their panel ``labels``."""
+        model = fit_motions([d.X for d in demos], [d.t for d in demos], labels, groups,
+                            setup.settings, callback=progress, on_retry=retrying,
+                            **setup.params)
+        # the model names each learned path's demonstration by its key, as the studio's
+        # models always have (an uploaded model finds its demonstrations by them)
+        key_of = dict(zip(labels, (d.key for d in demos), strict=True))
+        return model.with_metadata(demonstrations=[key_of[label] for label in
+                                                   model.metadata.demonstrations])
 
     @holding_lock
     def _set_learned(self, model: SequenceModel, paths: list[np.ndarray], keys: list[str]) -> None:
@@ -180,4 +236,4 @@ class Training:
         self.replay.model_changed()
         self.ctx.saving(self.ctx.session.save_model, model)
         self.demos.changed()
-        self.ctx.scene.show_units(unit_geometry(model.estimator, point=model.point_dim))
+        self.ctx.scene.show_units(model_geometry(model))
