@@ -53,6 +53,7 @@ class MotionReport:
 
     @property
     def passed(self) -> bool:
+        """Whether this motion verified."""
         return bool(self.report.passed)
 
 
@@ -111,9 +112,11 @@ class TwoShownReport:
 
     @property
     def passed(self) -> bool:
+        """Both starts reach the goal within ``E_TH`` and follow within ``bound``."""
         return all(f <= E_TH for f in self.finals) and all(d <= self.bound for d in self.dtws)
 
     def summary(self) -> str:
+        """One line: the verdict and the worst distance to the goal and DTW."""
         verdict = "Verified" if self.passed else "Not verified"
         return (f"{verdict} (shown twice, so nothing to leave out): from each start the skill "
                 f"ends {max(self.finals) * 1e3:.2f} mm from the goal at most and follows its "
@@ -121,6 +124,7 @@ class TwoShownReport:
                 f"{self.bound * 1e3:.1f} mm passes)")
 
     def lines(self, verbose: bool = False) -> list[str]:
+        """The report's lines: the summary alone (there is no further detail)."""
         return [self.summary()]
 
 

@@ -58,6 +58,7 @@ class HeldOut:
 
     @property
     def passed(self) -> bool:
+        """It ended within ``E_TH`` (eq. 19) of the goal and followed within ``bound``."""
         return self.final <= E_TH and self.dtw <= self.bound
 
 
@@ -80,6 +81,7 @@ class SkillReport:
 
     @property
     def passed(self) -> bool:
+        """Every held-out case passed and every far start came back to the goal."""
         return (bool(self.cases) and all(c.passed for c in self.cases)
                 and all(f <= E_TH for f in self.far_finals))
 
