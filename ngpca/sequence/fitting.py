@@ -191,19 +191,7 @@ def timed_paths(demos: Sequence, preprocessing: Preprocessing | None, times: Seq
     spacing : float
         Distance between consecutive points of the prepared paths.
     """
-    _check_demo_list(demos)
-    if len(demos) == 0:
-        raise ValueError("no demonstration to train on: give at least one")
-    demos = [as_patterns(X, f"demonstration {k + 1}") for k, X in enumerate(demos)]
-    dims = sorted({X.shape[1] for X in demos})
-    if len(dims) > 1:
-        raise ValueError(f"the demonstrations must share one dimension; got points of "
-                         f"dimension {', '.join(map(str, dims))}")
-    if len(times) == 0:
-        times = [np.arange(len(X)) * SAMPLE_PERIOD for X in demos]
-    if len(times) != len(demos):
-        raise ValueError(f"got {len(times)} lists of sample times for {len(demos)} "
-                         f"demonstrations")
+    demos, times = checked_demonstrations(demos, times)
 
     def each(settings, done=()):
         """Each demonstration prepared with ``settings`` (:func:`_prepared_and_floor`), or
@@ -247,6 +235,44 @@ def _check_demo_list(demos) -> None:
     if isinstance(demos, str | bytes) or not isinstance(demos, Sequence | np.ndarray):
         raise ValueError(f"demonstrations must be a list of (N, D) arrays; got "
                          f"{type(demos).__name__}")
+
+
+def checked_demonstrations(demos, times: Sequence = (), at_least: int = 1,
+                           what: str = "the demonstrations") -> tuple[list, Sequence]:
+    """Demonstrations as (N_k, D) float arrays of one dimension, with their sample times.
+
+    Parameters
+    ----------
+    demos : sequence of array-like, shape (N_k, D)
+    times : sequence of array-like, shape (N_k,), optional
+        Empty: every ``SAMPLE_PERIOD``; else one per demonstration (as given, unchecked).
+    at_least : int
+        How many demonstrations there must be.
+    what : str
+        How the error names them (``"the demonstrations of a skill"``).
+
+    Raises
+    ------
+    ValueError
+        If ``demos`` is not a sequence of at least ``at_least`` point arrays of one
+        dimension, or ``times`` does not give one list of times per demonstration.
+    """
+    _check_demo_list(demos)
+    if len(demos) < at_least:
+        raise ValueError("no demonstration to train on: give at least one" if at_least == 1
+                         else f"a skill needs at least {at_least} demonstrations of the motion; "
+                         f"got {len(demos)} (train one demonstration as a path)")
+    demos = [as_patterns(X, f"demonstration {k + 1}") for k, X in enumerate(demos)]
+    dims = sorted({X.shape[1] for X in demos})
+    if len(dims) > 1:
+        raise ValueError(f"{what} must share one dimension; got points of dimension "
+                         f"{', '.join(map(str, dims))}")
+    if len(times) == 0:
+        times = [np.arange(len(X)) * SAMPLE_PERIOD for X in demos]
+    if len(times) != len(demos):
+        raise ValueError(f"got {len(times)} lists of sample times for {len(demos)} "
+                         f"demonstrations")
+    return demos, times
 
 
 def training_patterns(paths: Sequence[np.ndarray], window: int = 2) -> np.ndarray:

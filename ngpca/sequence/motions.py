@@ -22,14 +22,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validation import as_patterns
 from ..model import NGPCA
-from .fitting import SequenceSettings
+from .fitting import SequenceSettings, checked_demonstrations
 from .grouping import Group, group_demonstrations
 from .ladder import fit_verified
 from .metadata import SequenceMetadata
 from .metrics import E_TH
-from .patterns import SAMPLE_PERIOD
 from .sequence_model import Motion, SequenceModel
 from .similarity import dtw_distance
 from .skill import Skill, common_goal, fit_skill
@@ -207,21 +205,7 @@ def fit_motions(demos: Sequence, times: Sequence = (), names: Sequence[str] = ()
 
 
 def _checked(demos, times, names) -> tuple[list, list, list]:
-    if isinstance(demos, str | bytes) or not isinstance(demos, Sequence | np.ndarray):
-        raise ValueError(f"demonstrations must be a list of (N, D) arrays; got "
-                         f"{type(demos).__name__}")
-    if len(demos) == 0:
-        raise ValueError("no demonstration to train on: give at least one")
-    demos = [as_patterns(X, f"demonstration {k + 1}") for k, X in enumerate(demos)]
-    dims = sorted({X.shape[1] for X in demos})
-    if len(dims) > 1:
-        raise ValueError(f"the demonstrations must share one dimension; got points of "
-                         f"dimension {', '.join(map(str, dims))}")
-    if len(times) == 0:
-        times = [np.arange(len(X)) * SAMPLE_PERIOD for X in demos]
-    if len(times) != len(demos):
-        raise ValueError(f"got {len(times)} lists of sample times for {len(demos)} "
-                         f"demonstrations")
+    demos, times = checked_demonstrations(demos, times)
     times = [np.asarray(t, dtype=float).reshape(-1) for t in times]
     if isinstance(names, str) or not all(isinstance(n, str) for n in names):
         raise ValueError(f"names must be a list of strings; got {names!r}"[:200])

@@ -38,10 +38,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .._validation import as_patterns
 from ..model import NGPCA
 from ..preprocess import extent, smooth
-from .patterns import SAMPLE_PERIOD
+from .fitting import checked_demonstrations
 from .quantiles import chi2_quantile
 
 #: A skill's demonstrations are resampled so that the median one has this many steps.
@@ -283,22 +282,8 @@ def motion_frame(demos: Sequence[np.ndarray], noise: float) -> np.ndarray:
 
 
 def _checked(demos: Sequence, times: Sequence) -> tuple[list, list]:
-    if isinstance(demos, str | bytes) or not isinstance(demos, Sequence | np.ndarray):
-        raise ValueError(f"demonstrations must be a list of (N, D) arrays; got "
-                         f"{type(demos).__name__}")
-    if len(demos) < 2:
-        raise ValueError(f"a skill needs at least 2 demonstrations of the motion; got "
-                         f"{len(demos)} (train one demonstration as a path)")
-    demos = [as_patterns(X, f"demonstration {k + 1}") for k, X in enumerate(demos)]
-    dims = sorted({X.shape[1] for X in demos})
-    if len(dims) > 1:
-        raise ValueError(f"the demonstrations of a skill must share one dimension; got points "
-                         f"of dimension {', '.join(map(str, dims))}")
-    if len(times) == 0:
-        times = [np.arange(len(X)) * SAMPLE_PERIOD for X in demos]
-    if len(times) != len(demos):
-        raise ValueError(f"got {len(times)} lists of sample times for {len(demos)} "
-                         f"demonstrations")
+    demos, times = checked_demonstrations(demos, times, at_least=2,
+                                          what="the demonstrations of a skill")
     times = [np.asarray(t, dtype=float).reshape(-1) for t in times]
     for k, (X, t) in enumerate(zip(demos, times, strict=True)):
         if len(t) != len(X) or len(X) < 3:
