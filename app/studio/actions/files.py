@@ -71,15 +71,23 @@ class Files:
         name = demo.name if demo.name.endswith(".csv") else f"{demo.name}.csv"
         self.ctx.send_file(client, name.replace(" ", "_").lower(), data)
 
+    def _played(self, client: viser.ClientHandle | None):
+        """The player of the reproduction just played, or None (the tab is told: nothing
+        was played yet). Call with the studio's lock held."""
+        player = self.playback.player
+        if player is None or player.steps == 0:
+            self.ctx.notify(client, "Nothing played yet", "Press Play or Step first.",
+                            error=True)
+            return None
+        return player
+
     def download_trajectory(self, client: viser.ClientHandle | None) -> None:
         """Send the reproduction just played as ``t,x,y,z,<joints>`` CSV (the format of
         ``ngpca-studio reproduce --through-arm``): the commanded joint values, radians (metres
         for a prismatic joint), with ``x,y,z`` their forward kinematics."""
         with self.ctx.lock:
-            player = self.playback.player
-            if player is None or player.steps == 0:
-                self.ctx.notify(client, "Nothing played yet", "Press Play or Step first.",
-                                error=True)
+            player = self._played(client)
+            if player is None:
                 return
             Q = np.array(player.joints)
             arm = self.ctx.arm
@@ -92,10 +100,8 @@ class Files:
         (:mod:`app.arm.ros_bag`: joint trajectory, joint states, tf, the URDF, the path, the
         demonstrations and the units), for ``ros2 bag play`` or Foxglove."""
         with self.ctx.lock:
-            player = self.playback.player
-            if player is None or player.steps == 0:
-                self.ctx.notify(client, "Nothing played yet", "Press Play or Step first.",
-                                error=True)
+            player = self._played(client)
+            if player is None:
                 return
             played = (np.array(player.times), np.array(player.joints), self.ctx.arm,
                       player.model, player.paths, player.noise, player.positions[0].copy(),
