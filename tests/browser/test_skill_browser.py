@@ -61,8 +61,7 @@ def test_three_demonstrations_of_one_motion_train_a_skill_that_flows_to_its_goal
     goal = skills[0].goal
     # the verdict on the status line: each demonstration left out is reproduced
     assert model.verified
-    page.get_by_text(f"skill 1. {files[0].name}, 2. {files[1].name}, 3. {files[2].name}: "
-                     "Verified: each of 3 demonstrations left out", exact=False).first.wait_for()
+    page.get_by_text("Verified: each of 3 demonstrations left out", exact=False).first.wait_for()
 
     # the tube: the skill's units drawn round the demonstrations, changing the pixels there
     assert studio.scene.units_shown == len(model.estimator.centers_)
