@@ -10,6 +10,7 @@ import socket
 import subprocess
 import sys
 import time
+import urllib.error
 import urllib.request
 from pathlib import Path
 
@@ -89,8 +90,13 @@ def test_the_app_serves_with_the_square_sample(installed):
             if line.startswith("NGPCA Studio: open"):  # printed once the studio is up
                 break
             assert time.monotonic() < deadline, "the app did not start"
-        with urllib.request.urlopen(f"http://127.0.0.1:{port}", timeout=10) as page:
-            assert page.status == 200
+        url = line.split()[3]  # the address with the access token, as printed
+        assert url.startswith(f"http://127.0.0.1:{port}/?token="), line
+        browser = urllib.request.build_opener(urllib.request.HTTPCookieProcessor())
+        with browser.open(url, timeout=10) as page:  # the token sets a cookie, then to /
+            assert page.status == 200 and page.url == f"http://127.0.0.1:{port}/"
+        with pytest.raises(urllib.error.HTTPError, match="403"):  # no token: refused
+            urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=10)
         session = json.loads((outside / "data" / "session.json").read_text())
         assert [d["name"] for d in session["demos"]] == ["Square"]
     finally:
