@@ -16,6 +16,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.slow  # builds and installs the wheel in a fresh venv
+
 ROOT = Path(__file__).resolve().parents[1]
 
 

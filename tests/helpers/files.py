@@ -47,10 +47,10 @@ SKILL_GOAL = np.array([0.25, 0.05, 0.22])
 
 
 def skill_demonstrations(folder: Path, k: int = 3, seed: int = 0) -> list[Path]:
-    """``k`` demonstrations of one LASA-like motion (:mod:`tests.planted_skills`: an arc
+    """``k`` demonstrations of one LASA-like motion (:mod:`tests.helpers.skills`: an arc
     12 cm long, different starts, one goal, at rest at both ends) in the MiniARM's drawing
     plane x = 0.25 m, ending at :data:`SKILL_GOAL`: ``t,x,y,z`` CSV files."""
-    from tests.planted_skills import GOAL, demonstrations
+    from tests.helpers.skills import GOAL, demonstrations
 
     demos, times = demonstrations(k=k, seed=seed, samples=150)
     files = []

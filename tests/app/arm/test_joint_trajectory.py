@@ -43,6 +43,7 @@ def read_trajectory(path: Path) -> tuple[list[str], np.ndarray]:
     return rows[0], np.array(rows[1:], dtype=float)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("flags", [[], ["--reverse"], ["--noise", "0.1"],
                                    ["--reverse", "--noise", "0.15", "--seed", "4"]])
 def test_exported_rows_are_a_feasible_joint_trajectory(eight, urdf, tmp_path, flags):

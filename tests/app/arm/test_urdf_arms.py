@@ -242,6 +242,7 @@ def test_a_mimic_joint_whose_master_is_off_the_chain_is_held(tmp_path):
 # -- the arm in the loop, for any n ------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_the_closed_loop_and_the_learned_kinematics_work_for_four_joints(spatial_path):
     arm = Arm.load(spatial_path)
     plant = ArmPlant(arm)

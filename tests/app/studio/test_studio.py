@@ -65,6 +65,7 @@ def test_training_shows_its_verification(studio):
     assert studio.state.learned.model.metadata.verified is True
 
 
+@pytest.mark.slow
 def test_an_unverified_model_is_shown_with_a_warning(studio):
     studio.panel.preprocess.value = False  # the paper's raw pairs stand still (README)
     studio.panel.window.value = 2
