@@ -102,7 +102,7 @@ def unit_geometry(model: NGPCA, n_std: float = N_STD, point: int = 3) -> UnitGeo
 
 def model_geometry(model: SequenceModel, n_std: float = N_STD) -> UnitGeometry:
     """Every unit of a sequence model: its estimator's, then those of each skill that keeps
-    its own units beside the paths (:attr:`~ngpca.sequence.Motion.skill`, learned in the
+    its own units beside the paths (a motion's ``skill``, learned in the
     motion's frame, placed in the model's here): the skill's tube with the paths' units."""
     parts = [unit_geometry(model.estimator, n_std, point=model.point_dim)]
     for motion in model.motions:

@@ -109,8 +109,8 @@ class Training:
 
     def start(self, setup: TrainingSetup, client: viser.ClientHandle | None = None) -> None:
         """Train in the background on the active demonstration's motion (or every kept
-        demonstration), grouped into motions as the user said (:meth:`StudioState.motion_groups`)
-        and otherwise automatically."""
+        demonstration), grouped into motions as the user said
+        (:meth:`~app.studio.document.StudioState.motion_groups`) and otherwise automatically."""
         self.playback.discard()
         self.replay.stop()
         ctx = self.ctx
