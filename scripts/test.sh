@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Install what the tests need (from Debian: Chromium for the browser tests, gcc and the
-# Cortex-M4 cross compiler for the C header tests; the Python test and docs extras), run
-# them, then build the documentation with warnings as errors (every cross-reference checked,
-# the examples gallery run).
+# Cortex-M4 cross compiler for the C header tests; the Python test and docs extras), build
+# the documentation with warnings as errors (every cross-reference checked, the examples
+# gallery run), then run the tests.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 missing=()
@@ -16,6 +16,6 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 python3 -m pip install -q -e '.[test,docs]'
 python3 -m ruff check ngpca app tests benchmarks scripts examples docs
-python3 -m pytest -q "$@"
 rm -rf docs/_build docs/api/generated docs/auto_examples
 python3 -m sphinx -W --keep-going -n -q -b html docs docs/_build/html
+python3 -m pytest -q "$@"  # last, so that its summary closes the output
