@@ -251,7 +251,7 @@ def cmd_reproduce(args) -> int:
             ros_bag.check_ros_names(arm)
         t, X, Q = reproduce_through_arm(model, arm, args.start, steps, args.reverse,
                                         args.noise, args.seed, support=support(args),
-                                        motion=motion)
+                                        motion=motion, offset=args.offset)
         if bag:
             ros_bag.save_bag(args.output, ros_bag.ArmRun(
                 t, Q, arm, model, carried_paths(model), args.noise, args.start, args.reverse,

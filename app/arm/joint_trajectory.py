@@ -27,7 +27,7 @@ from ngpca.sequence import SUPPORT, Reproducer, SequenceModel
 
 def reproduce_through_arm(model: SequenceModel, arm: Arm, x0, n_steps: int, reverse: bool = False,
                           noise: float = 0.0, rng=None, support: float | None = SUPPORT,
-                          motion: int | str | None = None):
+                          motion: int | str | None = None, offset=None):
     """Reproduce a motion through the arm and record the commanded joint values.
 
     Parameters
@@ -51,6 +51,8 @@ def reproduce_through_arm(model: SequenceModel, arm: Arm, x0, n_steps: int, reve
     motion : int, str or None
         :class:`~ngpca.sequence.Reproducer`'s: the motion played (None: the one that best
         explains ``x0``; ``"any"``: all units).
+    offset : array-like, shape (3,), optional
+        ``P_d`` (eq. 13): the motion played moved by this translation, metres.
 
     Returns
     -------
@@ -75,9 +77,9 @@ def reproduce_through_arm(model: SequenceModel, arm: Arm, x0, n_steps: int, reve
     if not (isinstance(noise, int | float) and 0.0 <= noise <= 1.0):
         raise ValueError(f"noise e must be a number in [0, 1] (eq. 18); got {noise!r}")
     rng = np.random.default_rng(rng)
-    reproducer = Reproducer(model, x0, reverse, support=support, motion=motion)
+    reproducer = Reproducer(model, x0, reverse, support=support, motion=motion, offset=offset)
     plant = ReachAwarePlant(arm)
-    start = reproducer.recent[-1]
+    start = reproducer.recent[-1] + reproducer.offset
     closest = arm.ik(start, arm.home, tol=plant.reach_tol)
     if closest.error > plant.reach_tol:
         raise _out_of_reach("the start point", start, closest.position)

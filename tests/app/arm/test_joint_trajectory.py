@@ -93,6 +93,26 @@ def test_noise_is_on_the_joints_and_seeded(eight):
     np.testing.assert_allclose(P1, ARM.fk(Q1))
 
 
+@pytest.mark.parametrize("offset", [(0.03, 0.0, 0.0), (0.0, -0.02, 0.015)])
+def test_an_offset_moves_the_motion_through_the_arm(eight, tmp_path, offset):
+    """eq. 13: the arm plays the same motion translated by ``P_d``, with the CLI too."""
+    model_path, X = eight
+    model = SequenceModel.load(model_path)
+    offset = np.asarray(offset)
+    _, P0, _ = reproduce_through_arm(model, ARM, X[0], 60)
+    _, P1, _ = reproduce_through_arm(model, ARM, X[0] + offset, 60, offset=offset)
+    # the arm's tip reaches each target within the IK's tolerance (sub-millimetre)
+    np.testing.assert_allclose(P1 - offset, P0, atol=1e-3)
+    assert np.linalg.norm(P1 - P0, axis=1).min() > 0.5 * np.linalg.norm(offset)
+    out = tmp_path / "joints.csv"
+    start = ",".join(repr(float(v)) for v in X[0] + offset)
+    assert main(["reproduce", str(model_path), "--steps", "60", "--start", start,
+                 "--offset", ",".join(repr(float(v)) for v in offset), "--through-arm",
+                 "-o", str(out)]) == 0
+    _, rows = read_trajectory(out)
+    np.testing.assert_allclose(rows[:, 1:4], P1, atol=1e-9)
+
+
 def shifted_model(shift) -> tuple[object, np.ndarray]:
     _, X = load_demo(REPO / "static" / "square.csv")
     X = X + np.asarray(shift)
