@@ -12,10 +12,9 @@ forward or reversed from the same model (paper sections 3 and 5).
 * :mod:`~ngpca.sequence.ladder`: the training policy: fit, verify, retry with other settings;
 * :mod:`~ngpca.sequence.motions`: the one training entry point: demonstrations grouped into
   paths and skills, trained, verified, in one model;
-* :mod:`~ngpca.sequence.carried`: snapshots of training, for a replay.
+* :mod:`~ngpca.sequence.snapshots`: snapshots of training, for a replay.
 """
 
-from .carried import Snapshots
 from .fitting import (
     SEQUENCE_DEFAULTS,
     SequenceSettings,
@@ -66,6 +65,7 @@ from .sequence_model import (
     carried_snapshots,
     start_on,
 )
+from .snapshots import Snapshots
 from .verify import VerificationReport, verify
 
 __all__ = [

@@ -28,7 +28,7 @@ from .sequence_model import SequenceModel, as_sequence_model
 #: NGPCA parameters of :func:`fit_sequence` unless overridden; chosen by measurement on noisy
 #: 10 cm squares, circles and figure eights (see the README's "Choosing the defaults").
 #: Training callbacks of an online fit unless ``callback_every`` is given: the progress a
-#: caller sees and the snapshots a model carries (:mod:`ngpca.sequence.carried`).
+#: caller sees and the snapshots a model carries (:mod:`ngpca.sequence.snapshots`).
 CALLBACKS = 100
 
 #: The estimator's settings when neither the caller nor :func:`capacity` chooses them.

@@ -24,8 +24,8 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from ..model import NGPCA
-from .carried import MAX_SNAPSHOTS, SNAPSHOT_FIELDS, SnapshotRecorder, Snapshots
 from .patterns import windows
+from .snapshots import MAX_SNAPSHOTS, SNAPSHOT_FIELDS, SnapshotRecorder, Snapshots
 
 Callback = Callable[[int, NGPCA], bool | None]
 
@@ -89,7 +89,7 @@ def fit_each_path(paths: Sequence[np.ndarray], units: Sequence[int], params: dic
 def fit_recorded(P: np.ndarray, params: dict, callback: Callback | None = None,
                  limit: int = MAX_SNAPSHOTS) -> tuple[NGPCA, Snapshots | None]:
     """One :class:`NGPCA` fit on ``P`` with at most ``limit`` training snapshots
-    (:class:`~ngpca.sequence.carried.SnapshotRecorder`)."""
+    (:class:`~ngpca.sequence.snapshots.SnapshotRecorder`)."""
     recorder = SnapshotRecorder(limit)
 
     def recording(step: int, fitted: NGPCA):

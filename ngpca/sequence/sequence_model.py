@@ -17,7 +17,7 @@ here and nowhere else:
   distances (eq. 19), start points (eq. 20) and the DDR refer to the model's own paths;
 * ``snapshot_step`` (S,), ``snapshot_centers`` (S, m, d), ``snapshot_components``
   (S, m, d, q), ``snapshot_eigenvalues`` (S, m, q), ``snapshot_sigma2`` (S, m): the units
-  at up to :data:`~ngpca.sequence.carried.MAX_SNAPSHOTS` training callbacks, for a replay.
+  at up to :data:`~ngpca.sequence.snapshots.MAX_SNAPSHOTS` training callbacks, for a replay.
 
 The paths are grouped into motions (:class:`Motion`): one path each, named by the metadata's
 ``demonstrations``, unless the metadata's ``motions`` entry groups them. That entry (written
@@ -45,8 +45,8 @@ import numpy as np
 from ..files import atomic_write_bytes
 from ..model import NGPCA
 from ..model_file import EXTRA_MAX_BYTES, pack_model, read_file_bytes, unpack_model
-from .carried import SNAPSHOT_FIELDS, Snapshots
 from .metadata import SequenceMetadata
+from .snapshots import SNAPSHOT_FIELDS, Snapshots
 
 KINDS = ("path", "skill")
 PATH_PREFIX = "path_"

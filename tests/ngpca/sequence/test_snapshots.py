@@ -22,7 +22,7 @@ from ngpca.sequence import (
     prepared_paths,
     start_on,
 )
-from ngpca.sequence.carried import MAX_SNAPSHOTS, SnapshotRecorder, Snapshots
+from ngpca.sequence.snapshots import MAX_SNAPSHOTS, SnapshotRecorder, Snapshots
 from tests.helpers.models import random_model
 
 
