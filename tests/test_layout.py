@@ -74,6 +74,45 @@ def test_the_library_below_the_sequences_does_not_import_them(path):
     assert not [t for t in imports(path) if t.startswith("ngpca.sequence")]
 
 
+#: Inside the studio the controller parts draw in the panel only through the display side of
+#: their folder (app.studio.views): the panels are imported by nothing but themselves and the
+#: studio that builds them and hands each part its folder; a folder's panel imports no other
+#: folder's (only what every widget starts with, placeholders).
+PANELS = "app.studio.panels"
+PANEL_IMPORTERS = (PANELS, "app.studio.app")
+FOLDER_MAY_IMPORT = (f"{PANELS}.placeholders",)
+
+
+def within(module: str, packages: tuple[str, ...]) -> bool:
+    """Whether ``module`` is one of ``packages`` or inside one."""
+    return any(module == p or module.startswith(p + ".") for p in packages)
+
+
+@pytest.mark.parametrize("path", SOURCES, ids=lambda p: str(p.relative_to(ROOT)))
+def test_only_the_studio_imports_the_panels(path):
+    if within(module_name(path), PANEL_IMPORTERS):
+        return
+    assert not [t for t in imports(path) if within(t, (PANELS,))], \
+        f"{module_name(path)} imports the panel: hand it its folder's view instead"
+
+
+@pytest.mark.parametrize("path", sorted(ROOT.glob("app/studio/panels/*.py")),
+                         ids=lambda p: str(p.relative_to(ROOT)))
+def test_a_folder_of_the_panel_imports_no_other_folder(path):
+    own = module_name(path)
+    if own == PANELS:  # the composition builds every folder
+        return
+    others = [t for t in imports(path) if within(t, (PANELS,)) and t != own
+              and t not in FOLDER_MAY_IMPORT]
+    assert not others, f"{own} imports {others}"
+
+
+def test_the_panel_has_one_module_per_folder():
+    folders = sorted(p.stem for p in (ROOT / "app" / "studio" / "panels").glob("*.py"))
+    assert folders == ["__init__", "experiments", "files", "placeholders", "reproduce",
+                       "teach", "train"]
+
+
 def test_no_module_is_named_with_a_studio_prefix():
     assert not [p for p in SOURCES if p.name.startswith("studio_")]
     top = sorted(p.name for p in (ROOT / "app").glob("*.py"))

@@ -1,10 +1,11 @@
 """The running studio: the composition of document, scene, panel and controller parts.
 
-:class:`Studio` builds the shared :class:`~app.studio.context.StudioContext`, one controller
-part per thing the user does (:mod:`app.studio.actions`), and the panel wired to them; then it
-reopens the data directory. A click travels: panel callback → one part's public method (which
-takes the document's lock) → the document and the model → the scene and the panel's display
-methods.
+:class:`Studio` builds the panel (:mod:`app.studio.panels`, one class per folder), the shared
+:class:`~app.studio.context.StudioContext` and one controller part per thing the user does
+(:mod:`app.studio.actions`), each handed the folder it draws in, and wires the panel to them;
+then it reopens the data directory. A click travels: a folder's callback → one part's public
+method (which takes the document's lock) → the document and the model → the scene and that
+part's folder's display methods.
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ from app.studio.actions import (
 from app.studio.context import StudioContext
 from app.studio.data_dir import Session
 from app.studio.document import StudioState
-from app.studio.panel import StudioPanel
+from app.studio.panels import StudioPanel
 from app.studio.scene import StudioScene, keep_camera_above_floor
 from app.studio.security import unregister
 
@@ -81,17 +82,19 @@ class Studio:
         self.scene = StudioScene(server, arm, self.placement, fast_render=fast_render)
         self.panel = StudioPanel(server)
         self.ctx = StudioContext(server, arm, self.plant, self.placement, self.state, session,
-                                 self.scene, self.panel)
-        self.playback = Playback(self.ctx)
-        self.relocation = Relocation(self.ctx, self.playback)
-        self.replay = Replay(self.ctx, self.playback)
-        self.demos = Demonstrations(self.ctx, self.playback)
-        self.recording = Recording(self.ctx, self.demos, self.playback)
-        self.training = Training(self.ctx, self.demos, self.playback, self.relocation,
-                                 self.replay)
+                                 self.scene)
+        # each part draws in its own folder of the panel
+        panel = self.panel
+        self.playback = Playback(self.ctx, panel.reproduce)
+        self.relocation = Relocation(self.ctx, panel.reproduce, self.playback)
+        self.replay = Replay(self.ctx, panel.train, self.playback)
+        self.demos = Demonstrations(self.ctx, panel.teach, self.playback)
+        self.recording = Recording(self.ctx, panel.teach, self.demos, self.playback)
+        self.training = Training(self.ctx, panel.train, self.demos, self.playback,
+                                 self.relocation, self.replay)
         self.files = Files(self.ctx, self.demos, self.training, self.playback)
-        self.experiments = Experiments(self.ctx, self.playback)
-        self.robots = Robots(self.ctx, robots_in or session.data_dir, switch_arm)
+        self.experiments = Experiments(self.ctx, panel.experiments, self.playback)
+        self.robots = Robots(self.ctx, panel.files, robots_in or session.data_dir, switch_arm)
         self.actions = StudioActions(self.demos, self.recording, self.training, self.playback,
                                      self.relocation, self.replay, self.files,
                                      self.experiments, self.robots)
@@ -135,7 +138,7 @@ class Studio:
                 self.training.adopt(restored.model, restored.trained_on)
             self.demos.changed()
         self.playback.pause()  # shows the readout
-        self.panel.show_files_info(f"Demonstrations and the model are saved as they are made "
+        self.panel.files.show_files_info(f"Demonstrations and the model are saved as they are made "
                                    f"in `{self.session.data_dir}`.")
 
     def client_connected(self, client: viser.ClientHandle) -> None:

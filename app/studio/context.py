@@ -1,16 +1,15 @@
 """What every controller part of the studio shares: the document, the arm, the scene, the
-panel's display side, the data directory, and how to tell the user.
+data directory, and how to tell the user.
 
 The parts (:mod:`app.studio.actions`) never touch each other's attributes: they call each
-other's public methods, and they reach the panel only through :class:`View`, the display
-methods it offers. They read no widget: the panel passes values in its calls.
+other's public methods. Each draws in the panel only through the display side of its own
+folder (:mod:`app.studio.views`), handed to it on its own; they read no widget.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol
 
 import numpy as np
 import viser
@@ -23,40 +22,6 @@ from app.studio.document import OwnedLock, StudioState
 from app.studio.scene import StudioScene
 from app.studio.upload_toasts import UploadToasts
 from ngpca.messages import short_numbers
-
-
-class View(Protocol):
-    """The panel's display side, as the controller parts use it."""
-
-    def show_demos(self, names: list[str], active: int | None, info: str) -> None:
-        """The kept demonstrations' names, the selected one and a line about it."""
-    def show_motion(self, choices: list[str], current: int) -> None:
-        """The motions a demonstration may belong to, and the selected one's."""
-    def show_recording(self, points: int | None) -> None:
-        """Recording on (with the points so far) or off (None)."""
-    def show_training(self, running: bool) -> None:
-        """Whether training runs (the Train and Stop buttons follow)."""
-    def show_progress(self, fraction: float, status: str, history: np.ndarray) -> None:
-        """Training's progress: the fraction done, a status line, the error plot."""
-    def show_report(self, text: str) -> None:
-        """The verification's detail (the fold-out under the status line)."""
-    def show_replay(self, index: int, count: int, step: int | None) -> None:
-        """The replay of training at snapshot ``index`` of ``count`` (its step)."""
-    def show_playback(self, status: str) -> None:
-        """The reproduction's readout."""
-    def show_start_at_tip(self) -> None:
-        """The start is where the arm's tip is now (it was dragged there)."""
-    def show_placement(self, status: str) -> None:
-        """Where the motion is played (eq. 13's P_d): a status line."""
-    def show_files_info(self, text: str) -> None:
-        """The Files folder's line about the model and the data directory."""
-    def show_robots(self, choices: list[str], current: str) -> None:
-        """The arms to choose from and the current one."""
-    def show_experiment(self, running: bool, fraction: float, status: str) -> None:
-        """An experiment's progress: running, the fraction done, a status line."""
-    def show_experiment_plot(self, title: str, x: np.ndarray, series: dict,
-                             x_label: str, log_x: bool) -> None:
-        """An experiment's result as a plot (one line per series)."""
 
 
 @dataclass
@@ -76,8 +41,6 @@ class StudioContext:
     session : Session
         The data directory.
     scene : StudioScene
-    view : View
-        The panel's display methods.
     """
 
     server: viser.ViserServer
@@ -87,7 +50,6 @@ class StudioContext:
     state: StudioState
     session: Session
     scene: StudioScene
-    view: View
 
     def __post_init__(self):
         self._upload_toasts = UploadToasts(self.server)

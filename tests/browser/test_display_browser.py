@@ -67,7 +67,7 @@ def test_the_ddr_box_shows_and_takes_the_ddr(page, studio):
     box.fill("10")
     box.press("Enter")
     wait_until(lambda: studio.playback.ddr == pytest.approx(10.0), what="DDR 10")
-    assert studio.panel.ddr_slider.value == pytest.approx(1.0)  # log10 of the DDR
+    assert studio.panel.reproduce.ddr_slider.value == pytest.approx(1.0)  # log10 of the DDR
     click(page, "Step")
     page.get_by_text("start DDR 10 ·").wait_for()
     # the log slider moves the box: End is DDR 1000, shown as such
@@ -78,7 +78,7 @@ def test_the_ddr_box_shows_and_takes_the_ddr(page, studio):
     page.get_by_text("start DDR 1000 ·").wait_for()
     # the distance of a start 1000 path sizes away reads in metres
     click(page, "Reset")
-    wait_until(lambda: " m**" in studio.panel.play_status.content, what="metres")
+    wait_until(lambda: " m**" in studio.panel.reproduce.play_status.content, what="metres")
 
 
 def test_dragging_the_arm_and_retraining_clear_the_old_reproduction(page, studio):
@@ -150,7 +150,7 @@ def test_an_uploaded_model_reports_its_own_paths_distance(page, studio, tmp_path
     wait_until(lambda: not studio.playback.running, what="pause")
     player = studio.playback.player
     assert player.distance < 1e-3 and player.reached_at is not None
-    assert "Not within" not in studio.panel.play_status.content
+    assert "Not within" not in studio.panel.reproduce.play_status.content
 
 
 def test_the_motion_moved_by_its_handle_is_played_there_through_the_arm(page, studio):
@@ -170,7 +170,7 @@ def test_the_motion_moved_by_its_handle_is_played_there_through_the_arm(page, st
     assert studio.scene.ghost_shown and studio.scene.unreachable_shown == 0
     page.get_by_text("The arm reaches all of it.").wait_for()
     moved = studio.state.learned.paths[0] + offset
-    studio.panel.speed.value = 4.0  # where the steps go is judged, not their pace
+    studio.panel.reproduce.speed.value = 4.0  # where the steps go is judged, not their pace
     wait_until(lambda: studio.playback.speed == 4.0, what="4x playback")
     click(page, "Play")
     wait_until(lambda: studio.playback.player is not None and studio.playback.player.steps > 60,
@@ -199,8 +199,8 @@ def test_the_training_replay_scrubs_through_the_snapshots(page, studio):
     first = studio.scene.unit_centers
     page.get_by_text(f"Snapshot 1 of {len(snapshots)}").wait_for()
     # the error plot has its dot at the snapshot's step
-    rms_mark = studio.panel.error_plot.data[2]
-    marked = studio.panel.error_plot.data[0][np.isfinite(rms_mark)]
+    rms_mark = studio.panel.train.error_plot.data[2]
+    marked = studio.panel.train.error_plot.data[0][np.isfinite(rms_mark)]
     assert list(marked) == [snapshots.step[0]]
     click(page, "Replay training")
     wait_until(lambda: studio.replay.index > len(snapshots) // 2, what="the replay to run")

@@ -147,7 +147,7 @@ def test_noise_and_ddr_sliders(page, studio):
     wait_until(lambda: abs(studio.playback.noise - 0.05) < 1e-9, what="the noise e = 0.05")
     ddr.focus()
     page.keyboard.press("End")
-    wait_until(lambda: studio.panel.start[0] == pytest.approx(1000.0), what="DDR 1000")
+    wait_until(lambda: studio.panel.reproduce.start[0] == pytest.approx(1000.0), what="DDR 1000")
     click(page, "Step")
     wait_until(lambda: studio.playback.player is not None and studio.playback.player.steps == 1,
                what="a step from DDR 1000")
@@ -238,7 +238,7 @@ def test_six_demonstrations_trained_together_each_play_from_their_start(page, st
 
     page.get_by_label("Start from", exact=True).click()
     page.get_by_role("option", name="the demonstration's start").click()
-    studio.panel.speed.value = 4.0  # what is judged is where the steps go, not their pace
+    studio.panel.reproduce.speed.value = 4.0  # what is judged is where the steps go, not their pace
     wait_until(lambda: studio.playback.speed == 4.0, what="4x playback")
     trees = [cKDTree(path) for path in learned.paths]
     spacing = learned.model.metadata.spacing

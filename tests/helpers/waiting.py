@@ -29,6 +29,6 @@ def wait_trained(studio, timeout: float = 180.0) -> None:
 
 def train_quickly(studio, iterations: int = 3000) -> None:
     """Train the studio's current setup for ``iterations`` steps and wait for the model."""
-    studio.panel.iterations.value = iterations
-    studio.training.start(studio.panel.training_setup())
+    studio.panel.train.iterations.value = iterations
+    studio.training.start(studio.panel.train.training_setup())
     wait_trained(studio)

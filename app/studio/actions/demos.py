@@ -14,6 +14,7 @@ from app.studio.context import StudioContext
 from app.studio.document import AUTO, OWN, Demonstration, holding_lock
 from app.studio.scene import demo_color_name
 from app.studio.uploads import check_path
+from app.studio.views import TeachView
 from ngpca.io import load_demo
 from ngpca.messages import plural
 
@@ -24,12 +25,15 @@ class Demonstrations:
     Parameters
     ----------
     ctx : StudioContext
+    view : TeachView
+        Where it draws: the Teach folder: the list of demonstrations and the selected one's motion.
     playback : Playback
         Restarted when the selection (and so the start point) changes.
     """
 
-    def __init__(self, ctx: StudioContext, playback: Playback):
+    def __init__(self, ctx: StudioContext, view: TeachView, playback: Playback):
         self.ctx = ctx
+        self.view = view
         self.playback = playback
         self.show_all = False
 
@@ -185,11 +189,11 @@ class Demonstrations:
         if forgotten:
             info += (f"  \n⚠ The model was trained on {plural(len(forgotten), 'demonstration')} "
                      "no longer kept (**Restore** brings back the last removed).")
-        ctx.view.show_demos(state.names(), state.active, info)
+        self.view.show_demos(state.names(), state.active, info)
         choices = self.motion_choices() if active is not None else []
         current = next((k for k, (_, motion) in enumerate(choices)
                         if active is not None and motion == active.motion), 0)
-        ctx.view.show_motion([label for label, _ in choices], current)
+        self.view.show_motion([label for label, _ in choices], current)
         together = set() if state.active is None else set(state.motion_of(state.active))
         shown = [d.X if self.show_all or i in together else None
                  for i, d in enumerate(state.demos)]

@@ -18,6 +18,7 @@ from app.experiments import reports, sweeps
 from app.studio.actions.playback import Playback
 from app.studio.context import StudioContext
 from app.studio.jobs import Worker
+from app.studio.views import ExperimentsView
 from ngpca.sequence import SequenceModel
 
 LABELS = {"ddr": "DDR sweep", "noise": "Noise sweep"}
@@ -30,6 +31,14 @@ class _Stopped(Exception):
 class Experiments:
     """Runs one sweep at a time on the current model and keeps the last results.
 
+    Parameters
+    ----------
+    ctx : StudioContext
+    view : ExperimentsView
+        Where it draws: the Experiments folder's progress, status and plot.
+    playback : Playback
+        Gives the reference path and the far starts' support, as the Reproduce folder plays.
+
     Attributes
     ----------
     csv : bytes or None
@@ -38,8 +47,9 @@ class Experiments:
         Which sweep they came from ("ddr" or "noise").
     """
 
-    def __init__(self, ctx: StudioContext, playback: Playback):
+    def __init__(self, ctx: StudioContext, view: ExperimentsView, playback: Playback):
         self.ctx = ctx
+        self.view = view
         self.playback = playback
         self._worker = Worker("experiment", ctx.background_error)
         self.csv: bytes | None = None
@@ -59,7 +69,7 @@ class Experiments:
         if not self._worker.start(lambda stop: self._run(kind, model, path, stop, client)):
             ctx.notify(client, "A sweep is running", "Wait for it or press Stop sweep.")
             return
-        ctx.view.show_experiment(True, 0.0, f"{LABELS[kind]}: starting…")
+        self.view.show_experiment(True, 0.0, f"{LABELS[kind]}: starting…")
 
     @property
     def running(self) -> bool:
@@ -68,13 +78,11 @@ class Experiments:
 
     def _run(self, kind: str, model: SequenceModel, path: np.ndarray, stop: threading.Event,
              client: viser.ClientHandle | None) -> None:
-        view = self.ctx.view
-
         def progress(done: int, total: int) -> None:
             if stop.is_set():
                 raise _Stopped
-            view.show_experiment(True, done / total,
-                                  f"{LABELS[kind]}: {done} of {total} reproductions")
+            self.view.show_experiment(True, done / total,
+                                      f"{LABELS[kind]}: {done} of {total} reproductions")
 
         sweep = sweeps.ddr_sweep if kind == "ddr" else sweeps.noise_sweep
         # far starts as the Playback folder plays them
@@ -82,16 +90,16 @@ class Experiments:
         try:
             rows = sweep(model, path, arm=self.ctx.arm, progress=progress, **options)
         except _Stopped:
-            view.show_experiment(False, 0.0, f"{LABELS[kind]} stopped.")
+            self.view.show_experiment(False, 0.0, f"{LABELS[kind]} stopped.")
             return
         except ValueError as exc:
-            view.show_experiment(False, 0.0, f"{LABELS[kind]} failed: {exc}")
+            self.view.show_experiment(False, 0.0, f"{LABELS[kind]} failed: {exc}")
             self.ctx.notify(client, f"{LABELS[kind]} failed", str(exc), error=True)
             return
         self.csv, self.kind = reports.rows_to_csv(rows), kind
         table = reports.ddr_table(rows) if kind == "ddr" else \
             reports.noise_table(rows, compact=True)
-        view.show_experiment(False, 1.0, table)
+        self.view.show_experiment(False, 1.0, table)
         if kind == "ddr":
             self._plot_ddr(rows)
         else:
@@ -104,7 +112,7 @@ class Experiments:
         for e in sorted({r["noise"] for r in rows}):
             by_ddr = {r["ddr"]: r["steps_mean"] for r in rows if r["noise"] == e}
             series["n" if e == 0 else f"n{round(100 * e)}"] = [by_ddr[x] for x in ratios]
-        self.ctx.view.show_experiment_plot("Steps to reach the path (Table 2)",
+        self.view.show_experiment_plot("Steps to reach the path (Table 2)",
                                            np.array(ratios), series, "DDR", log_x=True)
 
     def _plot_noise(self, rows: list[dict]) -> None:
@@ -114,7 +122,7 @@ class Experiments:
         for direction in ("forward", "reverse"):
             by_e = {r["noise"]: r["mean_dist_m"] for r in rows if r["direction"] == direction}
             series[f"{direction} (mm)"] = [1000.0 * by_e[e] for e in levels]
-        self.ctx.view.show_experiment_plot("Mean distance to the path (Fig. 7)",
+        self.view.show_experiment_plot("Mean distance to the path (Fig. 7)",
                                            np.array(levels), series, "e", log_x=False)
 
     def stop(self) -> None:

@@ -10,6 +10,7 @@ from app.studio.document import holding_lock
 from app.studio.jobs import Worker, repeat
 from app.studio.player import Player, StepResult
 from app.studio.texts import playback_status
+from app.studio.views import ReproduceView
 from ngpca.sequence import SAMPLE_PERIOD, SUPPORT, start_at_ddr
 
 DEFAULT_DIRECTION = np.array([1.0, 0.0, 1.0])
@@ -21,10 +22,13 @@ class Playback:
     Parameters
     ----------
     ctx : StudioContext
+    view : ReproduceView
+        Where it draws: the Reproduce folder: the readout and the start.
     """
 
-    def __init__(self, ctx: StudioContext):
+    def __init__(self, ctx: StudioContext, view: ReproduceView):
         self.ctx = ctx
+        self.view = view
         self.player: Player | None = None
         self.noise = 0.0
         self.ddr = 2.0
@@ -95,7 +99,7 @@ class Playback:
             if self.ctx.state.learned is None:
                 return
             self.tip, self.at_tip, self.on_path = point.copy(), True, False
-        self.ctx.view.show_start_at_tip()
+        self.view.show_start_at_tip()
         self.discard()
 
     def start_point(self) -> np.ndarray:
@@ -239,6 +243,6 @@ class Playback:
         start = "its first point" if not self.reverse else "its last point"
         start = "the arm's tip (dragged there)" if self.at_tip else \
             start if self.on_path else self.ddr
-        self.ctx.view.show_playback(playback_status(
+        self.view.show_playback(playback_status(
             self.player, self.running, start,
             learned is not None, self.offset, paths))

@@ -11,6 +11,7 @@ from app.studio.context import StudioContext
 from app.studio.document import AUTO, Demonstration
 from app.studio.jobs import Worker, repeat
 from app.studio.uploads import check_path
+from app.studio.views import TeachView
 from ngpca.sequence import SAMPLE_PERIOD
 
 DT_RANGE = (0.005, 5.0)  # accepted sampling periods, seconds
@@ -22,6 +23,8 @@ class Recording:
     Parameters
     ----------
     ctx : StudioContext
+    view : TeachView
+        Where it draws: the Teach folder: the recording's point count.
     demos : Demonstrations
         Where a finished recording is kept.
     playback : Playback
@@ -29,8 +32,10 @@ class Recording:
         trail, marker and readout no longer describe where the arm is.
     """
 
-    def __init__(self, ctx: StudioContext, demos: Demonstrations, playback: Playback):
+    def __init__(self, ctx: StudioContext, view: TeachView, demos: Demonstrations,
+                 playback: Playback):
         self.ctx = ctx
+        self.view = view
         self.demos = demos
         self.playback = playback
         self._points: list[np.ndarray] = []
@@ -79,14 +84,14 @@ class Recording:
             self._points, self._dt = [], dt
             self.playback.discard()
             self._worker.start(lambda stop: repeat(stop, lambda: dt, self._sample))
-        self.ctx.view.show_recording(0)
+        self.view.show_recording(0)
 
     def _sample(self) -> bool:
         with self.ctx.lock:
             self._points.append(self.ctx.arm.fk(self.ctx.q))
             points = np.array(self._points)
         self.ctx.scene.show_recording(points)
-        self.ctx.view.show_recording(len(points))
+        self.view.show_recording(len(points))
         return True
 
     def stop(self, client: viser.ClientHandle | None = None) -> None:
@@ -95,7 +100,7 @@ class Recording:
             return
         self._worker.stop(wait=True)
         ctx = self.ctx
-        ctx.view.show_recording(None)
+        self.view.show_recording(None)
         with ctx.lock:
             X = np.array(self._points).reshape(-1, 3)
             self._points = []

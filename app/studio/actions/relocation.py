@@ -10,6 +10,7 @@ from app.arm.reach import reach_mask
 from app.studio.actions.playback import Playback
 from app.studio.context import StudioContext
 from app.studio.texts import placement_status
+from app.studio.views import ReproduceView
 
 
 class Relocation:
@@ -23,12 +24,15 @@ class Relocation:
     Parameters
     ----------
     ctx : StudioContext
+    view : ReproduceView
+        Where it draws: the Reproduce folder: the placement line.
     playback : Playback
         Reproduces around the moved paths.
     """
 
-    def __init__(self, ctx: StudioContext, playback: Playback):
+    def __init__(self, ctx: StudioContext, view: ReproduceView, playback: Playback):
         self.ctx = ctx
+        self.view = view
         self.playback = playback
         self._anchor: np.ndarray | None = None
 
@@ -45,7 +49,7 @@ class Relocation:
                 self._anchor = path[np.argmax(path[:, 2])].copy()
             self.ctx.scene.show_place(self._anchor)
             self.ctx.scene.show_ghost([])
-        self.ctx.view.show_placement(placement_status(np.zeros(3), 0.0))
+        self.view.show_placement(placement_status(np.zeros(3), 0.0))
 
     def handle_moved(self, event: viser.TransformControlsEvent) -> None:
         """The handle was dragged: the ghost follows; on release the motion moves there."""
@@ -74,4 +78,4 @@ class Relocation:
         with self.ctx.lock:
             self.ctx.scene.show_place(self._anchor + offset)
             self.ctx.scene.show_ghost(paths, masks)
-        self.ctx.view.show_placement(placement_status(offset, outside))
+        self.view.show_placement(placement_status(offset, outside))

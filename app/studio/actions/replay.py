@@ -8,6 +8,7 @@ from app.studio.actions.playback import Playback
 from app.studio.context import StudioContext
 from app.studio.geometry import unit_geometry
 from app.studio.jobs import Worker, repeat
+from app.studio.views import TrainView
 from ngpca.sequence import Snapshots
 
 REPLAY_RATE = 12.0  # snapshots per second when the replay plays
@@ -20,12 +21,15 @@ class Replay:
     Parameters
     ----------
     ctx : StudioContext
+    view : TrainView
+        Where it draws: the Train folder: the replay slider and the error plot's dot.
     playback : Playback
         Paused while the replay plays (its winner refers to the trained units).
     """
 
-    def __init__(self, ctx: StudioContext, playback: Playback):
+    def __init__(self, ctx: StudioContext, view: TrainView, playback: Playback):
         self.ctx = ctx
+        self.view = view
         self.playback = playback
         self.index = 0
         self._worker = Worker("replay", ctx.background_error)
@@ -48,7 +52,7 @@ class Replay:
             count = 0 if snapshots is None else len(snapshots)
             self.index = max(count - 1, 0)
             step = None if snapshots is None else int(snapshots.step[-1])
-        self.ctx.view.show_replay(self.index, count, step)
+        self.view.show_replay(self.index, count, step)
 
     def show(self, index: int) -> None:
         """Draw the units of snapshot ``index`` (clipped to the snapshots kept)."""
@@ -60,7 +64,7 @@ class Replay:
             model = snapshots.model_at(self.ctx.state.learned.model.estimator, self.index)
             self.ctx.scene.show_units(unit_geometry(model))
             count, step = len(snapshots), int(snapshots.step[self.index])
-        self.ctx.view.show_replay(self.index, count, step)
+        self.view.show_replay(self.index, count, step)
 
     def play(self, client: viser.ClientHandle | None = None) -> None:
         """Play the snapshots from the first (or from here, if paused midway) to the last."""

@@ -17,6 +17,7 @@ from app.studio.robot_files import (
     remove_robot,
     robots_dir,
 )
+from app.studio.views import FilesView
 
 MINIARM = "MiniARM (built in)"
 
@@ -27,6 +28,8 @@ class Robots:
     Parameters
     ----------
     ctx : StudioContext
+    view : FilesView
+        Where it draws: the Files folder: the arms to choose from.
     data_dir : Path
         The data directory the robots are kept in (shared by every arm).
     switch : callable, optional
@@ -34,9 +37,10 @@ class Robots:
         it cannot be loaded, leaving the current one); None where switching is not offered.
     """
 
-    def __init__(self, ctx: StudioContext, data_dir: Path,
+    def __init__(self, ctx: StudioContext, view: FilesView, data_dir: Path,
                  switch: Callable[[ArmSpec], object] | None):
         self.ctx = ctx
+        self.view = view
         self.data_dir = Path(data_dir)
         self._switch = switch
 
@@ -75,7 +79,7 @@ class Robots:
                 raise
             self.ctx.notify(client, "Robot refused", str(exc), error=True)
             return
-        self.ctx.view.show_robots(self.choices(), self.current())
+        self.view.show_robots(self.choices(), self.current())
         self.ctx.notify(client, "Robot kept", f"{urdf.name}: choose it under Arm and press "
                         f"Use this arm.")
 

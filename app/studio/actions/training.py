@@ -19,6 +19,7 @@ from app.studio.document import Demonstration, Learned, holding_lock
 from app.studio.geometry import model_geometry, unit_geometry
 from app.studio.jobs import Worker
 from app.studio.texts import model_summary, verification_detail, verification_status
+from app.studio.views import TrainView
 from ngpca import NGPCA
 from ngpca.messages import plural
 from ngpca.sequence import (
@@ -83,6 +84,8 @@ class Training:
     Parameters
     ----------
     ctx : StudioContext
+    view : TrainView
+        Where it draws: the Train folder: the buttons, progress, error plot and report.
     demos : Demonstrations
         Redrawn and saved with what the new model was trained on.
     playback : Playback
@@ -93,9 +96,10 @@ class Training:
         Scrubs the new model's training snapshots.
     """
 
-    def __init__(self, ctx: StudioContext, demos: Demonstrations, playback: Playback,
-                 relocation: Relocation, replay: Replay):
+    def __init__(self, ctx: StudioContext, view: TrainView, demos: Demonstrations,
+                 playback: Playback, relocation: Relocation, replay: Replay):
         self.ctx = ctx
+        self.view = view
         self.demos = demos
         self.playback = playback
         self.relocation = relocation
@@ -129,12 +133,12 @@ class Training:
             grouping = UserGrouping([[where[i] for i in g] for g in chosen],
                                     [where[i] for i in automatic])
             if not self.running:
-                ctx.view.show_replay(0, 0, None)  # no replay while training
+                self.view.show_replay(0, 0, None)  # no replay while training
             if not self._worker.start(lambda stop: self._train(demos, labels, grouping, setup,
                                                                stop, client)):
                 ctx.notify(client, "Already training", "Wait for it or press Stop training.")
                 return
-        ctx.view.show_training(True)
+        self.view.show_training(True)
 
     def refuse(self, reason: str, client: viser.ClientHandle | None = None) -> None:
         """Say why the Train folder's settings cannot be used (nothing starts)."""
@@ -169,9 +173,9 @@ class Training:
                                   [d.key for d in sources])
         estimator = model.estimator
         history = estimator.history_ if len(estimator.history_) else np.zeros((0, 2))
-        self.ctx.view.show_progress(1.0, f"{model_summary(model)}  \n"
+        self.view.show_progress(1.0, f"{model_summary(model)}  \n"
                                          f"{verification_status(model)}", history)
-        self.ctx.view.show_report(verification_detail(model))
+        self.view.show_report(verification_detail(model))
 
     def _train(self, demos: list[Demonstration], labels: list[str], grouping: UserGrouping,
                setup: TrainingSetup, stop: threading.Event,
@@ -185,7 +189,7 @@ class Training:
             with contextlib.suppress(ValueError):  # a skill's units in its motion's frame (a
                 ctx.scene.show_units(unit_geometry(model))  # plane): drawn once placed
             note = f"  \nRetrying with {retry[0]}: {retry[1]}" if retry else ""
-            ctx.view.show_progress(step / model.n_iter,
+            self.view.show_progress(step / model.n_iter,
                                    f"Training {plural(model.n_units, 'unit')}: step {step:,} "
                                    f"of {model.n_iter:,}{note}", model.history_)
             return stop.is_set()
@@ -198,20 +202,20 @@ class Training:
                               retrying)
         except ValueError as exc:
             ctx.notify(client, "Training failed", str(exc), error=True)
-            ctx.view.show_progress(0.0, f"Training failed: {exc}", np.zeros((0, 2)))
+            self.view.show_progress(0.0, f"Training failed: {exc}", np.zeros((0, 2)))
             return
         finally:
-            ctx.view.show_training(False)
+            self.view.show_training(False)
         seconds = time.perf_counter() - started
         self.playback.discard()
         with ctx.lock:
             self._set_learned(model, model.paths, list(model.metadata.demonstrations))
         estimator = model.estimator
         verb = "Stopped" if estimator.n_iter_ < estimator.n_iter else "Trained"
-        ctx.view.show_progress(1.0, f"{verb} after {plural(estimator.n_iter_, 'step')} in "
+        self.view.show_progress(1.0, f"{verb} after {plural(estimator.n_iter_, 'step')} in "
                                     f"{seconds:.1f} s · {model_summary(model)}  \n"
                                     f"{verification_status(model)}", estimator.history_)
-        ctx.view.show_report(verification_detail(model))
+        self.view.show_report(verification_detail(model))
 
     @staticmethod
     def _fit(demos: list[Demonstration], labels: list[str], groups: list[list[int]] | None,

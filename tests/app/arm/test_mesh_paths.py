@@ -141,9 +141,9 @@ def test_no_reference_reaches_a_file_outside_its_roots(tree, prefix, rest, confi
 def upload(tmp_path, files: dict[str, bytes]):
     told = []
     ctx = SimpleNamespace(notify=lambda client, title, body, error=False: told.append(
-        (title, body)), view=SimpleNamespace(show_robots=lambda *a: None),
-        arm=SimpleNamespace(path=None, is_miniarm=True))
-    robots = Robots(ctx, tmp_path / "data", switch=None)
+        (title, body)), arm=SimpleNamespace(path=None, is_miniarm=True))
+    view = SimpleNamespace(show_robots=lambda *a: None)
+    robots = Robots(ctx, view, tmp_path / "data", switch=None)
     buffer = io.BytesIO()
     with zipfile.ZipFile(buffer, "w") as archive:
         for name, data in files.items():

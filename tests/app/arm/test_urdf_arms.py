@@ -496,7 +496,7 @@ def test_the_studio_scene_builds_for_a_published_arm(tmp_path):
         assert set(arm.joint_names) <= set(names) and "panda_finger_joint1" in names
         studio.scene.show_arm(arm.home)
         assert_allclose(studio.scene.gizmo.position, arm.fk(arm.home), atol=1e-6)
-        studio.training.start(studio.panel.training_setup())  # the defaults
+        studio.training.start(studio.panel.train.training_setup())  # the defaults
         deadline = time.monotonic() + 120
         while (studio.state.learned is None or studio.training.running) and \
                 time.monotonic() < deadline:

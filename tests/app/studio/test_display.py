@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from app.studio.panel import ddr_from_slider, slider_from_ddr
+from app.studio.panels.reproduce import ddr_from_slider, slider_from_ddr
 from app.studio.server import start
 from app.studio.texts import length, placement_status
 
@@ -27,12 +27,12 @@ def test_the_ddr_slider_is_log10_of_the_ddr():
 def test_a_path_moved_out_of_reach_is_marked_before_playing(trained_studio):
     trained_studio.relocation.move_to([0.0, 0.05, 0.03])
     assert trained_studio.scene.ghost_shown and trained_studio.scene.unreachable_shown == 0
-    assert "reaches all of it" in trained_studio.panel.place_status.content
+    assert "reaches all of it" in trained_studio.panel.reproduce.place_status.content
     trained_studio.relocation.move_to([0.0, 0.0, 0.45])  # far above the arm
     path = trained_studio.state.learned.paths[0]
     assert trained_studio.scene.unreachable_shown == len(path) - 1
     assert "100% of the moved path is out of the arm's reach" in \
-        trained_studio.panel.place_status.content
+        trained_studio.panel.reproduce.place_status.content
     np.testing.assert_allclose(trained_studio.playback.reference_path(), path + [0.0, 0.0, 0.45])
     trained_studio.relocation.move_to(np.zeros(3))
     assert not trained_studio.scene.ghost_shown and not np.any(trained_studio.playback.offset)
@@ -51,7 +51,7 @@ def test_the_replay_redraws_a_snapshot_and_play_ends_on_the_trained_units(traine
     assert len(snapshots) >= 2
     trained_studio.replay.show(0)
     np.testing.assert_allclose(trained_studio.scene.unit_centers, snapshots.centers[0][:, :3])
-    assert trained_studio.panel.replay_slider.value == 1
+    assert trained_studio.panel.train.replay_slider.value == 1
     trained_studio.replay.show_trained()
     np.testing.assert_allclose(trained_studio.scene.unit_centers,
                                trained_studio.state.learned.model.estimator.centers_[:, :3],

@@ -24,7 +24,7 @@ def _saved_data_dir(path) -> Session:
     first = start(port=0, data_dir=path)
     try:
         first.demos.load_sample("circle")
-        first.training.start(first.panel.training_setup())
+        first.training.start(first.panel.train.training_setup())
         wait_until(lambda: first.state.learned is not None and not first.training.running,
                    what="training")
     finally:
@@ -127,19 +127,19 @@ def test_clear_and_remove_can_be_restored_and_files_are_kept(studio):
 
 def test_removing_what_the_model_learned_from_is_said(studio):
     studio.demos.keep(_square())
-    studio.panel.iterations.value = 2000
-    studio.training.start(studio.panel.training_setup())
+    studio.panel.train.iterations.value = 2000
+    studio.training.start(studio.panel.train.training_setup())
     wait_trained(studio)
     studio.demos.undo_recording()
     assert "trained on 'my take'" in studio.told[-1][1]
-    assert "no longer kept" in studio.panel.demo_info.content
+    assert "no longer kept" in studio.panel.teach.demo_info.content
     studio.demos.restore()
-    assert "no longer kept" not in studio.panel.demo_info.content
+    assert "no longer kept" not in studio.panel.teach.demo_info.content
 
 
 def test_train_settings_beyond_a_limit_are_refused_with_a_notification(studio):
-    studio.panel.smoothing.value = 5000.0
-    studio.panel.start_training(studio.training)
+    studio.panel.train.smoothing.value = 5000.0
+    studio.panel.train.start_training(studio.training)
     assert studio.told[-1][0] == "Training settings refused"
     assert "smoothing must be 0 (none) or lie in" in studio.told[-1][1]
     assert not studio.training.running

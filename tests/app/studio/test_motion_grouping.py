@@ -152,8 +152,8 @@ def test_record_again_shows_the_selected_motion_once_more_and_survives_a_restart
     again = studio.state.active_demo
     assert again.kind == "recording" and again.motion == first.key
     assert studio.state.motion_of(2) == [1, 2]
-    assert "One motion with 2. Recording 1" in studio.panel.demo_info.content
-    assert studio.panel.motion.value == "same as 2. Recording 1"
+    assert "One motion with 2. Recording 1" in studio.panel.teach.demo_info.content
+    assert studio.panel.teach.motion.value == "same as 2. Recording 1"
     assert len(studio.scene.demo_colors_shown) == 2  # both drawn, each in its own colour
     studio.demos.undo_recording()  # Undo drops it, its link with it
     assert studio.state.motion_groups() == ([], [0, 1])
@@ -170,7 +170,7 @@ def test_record_again_shows_the_selected_motion_once_more_and_survives_a_restart
 def test_the_motion_dropdown_groups_and_a_bad_choice_keeps_the_grouping(studio):
     record(studio)
     record(studio)
-    labels = list(studio.panel.motion.options)
+    labels = list(studio.panel.teach.motion.options)
     assert labels[:2] == ["found when training", "its own"]
     studio.demos.set_motion(labels.index("same as 1. Square"))
     assert studio.state.motion_groups() == ([[0, 2]], [1])
@@ -179,7 +179,7 @@ def test_the_motion_dropdown_groups_and_a_bad_choice_keeps_the_grouping(studio):
     assert studio.state.motion_groups() == ([[0, 2]], [1])
     studio.demos.set_motion(1)  # its own
     assert studio.state.motion_groups() == ([[2]], [0, 1])
-    assert studio.panel.motion.value == "its own"
+    assert studio.panel.teach.motion.value == "its own"
 
 
 def test_record_again_needs_a_selected_demonstration(studio):
@@ -217,9 +217,9 @@ def test_training_all_kept_learns_the_users_skill_beside_a_path_and_draws_both(s
         studio.files.upload_demo(path.name, path.read_bytes())
     for index in (2, 3):  # the second and third arc: the same motion as the first
         studio.demos.select(index)
-        studio.demos.set_motion(list(studio.panel.motion.options).index(
+        studio.demos.set_motion(list(studio.panel.teach.motion.options).index(
             f"same as 2. {files[0].name}"))
-    setup = studio.panel.training_setup()
+    setup = studio.panel.train.training_setup()
     studio.training.start(TrainingSetup(setup.settings, {**setup.params, "n_iter": 3000},
                                         all_demos=True))
     wait_trained(studio)
@@ -231,7 +231,7 @@ def test_training_all_kept_learns_the_users_skill_beside_a_path_and_draws_both(s
         len(skill.skill.model.centers_)
     keys = [d.key for d in studio.state.demos]
     assert studio.state.learned.trained_on == keys  # one per learned path, in their order
-    assert "one skill, as given" in studio.panel.report.content
+    assert "one skill, as given" in studio.panel.train.report.content
     # nothing is lost on a restart: the grouping, the skill beside the path, its tube
     from app.studio.server import start
 

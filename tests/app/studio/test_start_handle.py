@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from app.studio.panel import START_FROM
+from app.studio.panels.reproduce import START_FROM
 
 
 def test_the_dragged_tip_is_where_the_next_reproduction_starts(trained_studio):
@@ -16,8 +16,8 @@ def test_the_dragged_tip_is_where_the_next_reproduction_starts(trained_studio):
     studio.playback.start_from_tip(point)
     # the old reproduction is dropped; the panel says where the next one starts
     assert studio.playback.player is None and studio.playback.at_tip
-    assert studio.panel.start_from.value == START_FROM[2]
-    assert "start at the arm's tip" in studio.panel.play_status.content.lower()
+    assert studio.panel.reproduce.start_from.value == START_FROM[2]
+    assert "start at the arm's tip" in studio.panel.reproduce.play_status.content.lower()
     studio.playback.step()
     np.testing.assert_allclose(studio.playback.player.positions[0], point)
     # the panel's other starts still apply when chosen

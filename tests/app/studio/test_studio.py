@@ -19,7 +19,7 @@ def test_a_new_data_dir_starts_on_the_square_sample(studio):
     demo = studio.state.active_demo
     assert demo.name == "Square" and demo.kind == "sample" and len(studio.state.demos) == 1
     assert studio.state.learned is None and studio.problems == []
-    assert studio.panel.demo.value == "1. Square"
+    assert studio.panel.teach.demo.value == "1. Square"
 
 
 def test_work_is_saved_as_made_and_reopened(data_dir):
@@ -61,17 +61,17 @@ def test_a_corrupted_saved_model_is_reported_and_the_demonstration_kept(data_dir
 def test_training_shows_its_verification(studio):
     train_quickly(studio)
     assert "Verified: follows the demonstration forward and reversed" in \
-        studio.panel.train_status.content
+        studio.panel.train.train_status.content
     assert studio.state.learned.model.metadata.verified is True
 
 
 @pytest.mark.slow
 def test_an_unverified_model_is_shown_with_a_warning(studio):
-    studio.panel.preprocess.value = False  # the paper's raw pairs stand still (README)
-    studio.panel.window.value = 2
-    studio.panel.sigma_floor.value = 0.0
+    studio.panel.train.preprocess.value = False  # the paper's raw pairs stand still (README)
+    studio.panel.train.window.value = 2
+    studio.panel.train.sigma_floor.value = 0.0
     train_quickly(studio)
-    assert "Unverified" in studio.panel.train_status.content
+    assert "Unverified" in studio.panel.train.train_status.content
     assert studio.state.learned.model.metadata.verified is False
     assert studio.session.model_file.exists()  # saved all the same
 
@@ -79,18 +79,18 @@ def test_an_unverified_model_is_shown_with_a_warning(studio):
 def test_stopping_the_work_waits_for_the_training_and_its_model(studio):
     # the server stops, or the scene is cleared for another arm, right after stop_work:
     # nothing may still draw then
-    studio.panel.iterations.value = 2_000_000
-    studio.training.start(studio.panel.training_setup())
-    wait_until(lambda: studio.panel.progress.value > 0.2, what="some training progress")
+    studio.panel.train.iterations.value = 2_000_000
+    studio.training.start(studio.panel.train.training_setup())
+    wait_until(lambda: studio.panel.train.progress.value > 0.2, what="some training progress")
     studio.stop_work()
     assert not studio.training.running
     assert studio.state.learned is not None and studio.state.learned.model.estimator.n_iter_ > 0
 
 
 def test_stop_training_leaves_a_usable_model(studio):
-    studio.panel.iterations.value = 2_000_000
-    studio.training.start(studio.panel.training_setup())
-    wait_until(lambda: studio.panel.progress.value > 0.5, what="some training progress")
+    studio.panel.train.iterations.value = 2_000_000
+    studio.training.start(studio.panel.train.training_setup())
+    wait_until(lambda: studio.panel.train.progress.value > 0.5, what="some training progress")
     studio.training.stop()
     wait_trained(studio)
     model = studio.state.learned.model.estimator
@@ -202,12 +202,12 @@ def test_sweeps_run_in_the_background_and_can_be_stopped(studio):
     wait_until(lambda: not studio.experiments.running, what="the noise sweep")
     header = studio.experiments.csv.decode().splitlines()[0]
     assert header.startswith("noise,direction,mean_dist_m")
-    assert "coverage" in studio.panel.experiment_status.content
+    assert "coverage" in studio.panel.experiments.experiment_status.content
     studio.experiments.start("ddr")
-    wait_until(lambda: studio.panel.experiment_progress.value > 0, what="DDR progress")
+    wait_until(lambda: studio.panel.experiments.experiment_progress.value > 0, what="DDR progress")
     studio.experiments.stop()
     wait_until(lambda: not studio.experiments.running, what="the sweep to stop")
-    assert studio.panel.experiment_status.content == "DDR sweep stopped."
+    assert studio.panel.experiments.experiment_status.content == "DDR sweep stopped."
     assert studio.experiments.kind == "noise"
 
 
@@ -414,7 +414,7 @@ def test_a_reproduction_started_on_the_selected_demonstration_follows_it(studio,
     files = six_demonstrations(tmp_path)[:3:2]  # a square and a figure eight, 13 cm apart
     for path in files:
         studio.demos.open_file(path)
-    studio.panel.train_all.value = True
+    studio.panel.train.train_all.value = True
     train_quickly(studio, iterations=0)  # 0: the capacity of both paths
     learned = studio.state.learned
     assert learned.trained_on == [d.key for d in studio.state.demos]
@@ -428,25 +428,25 @@ def test_a_reproduction_started_on_the_selected_demonstration_follows_it(studio,
         for _ in range(40):
             studio.playback.step()
         assert player.nearest == index and player.distance < 2e-3
-        status = studio.panel.play_status.content
+        status = studio.panel.reproduce.play_status.content
         where = "its last point" if reverse else "its first point"
         assert f"start at {where}" in status and f"on **{files[index].name}**" in status
     studio.playback.set_start(2.0, (1.0, 0.0, 1.0), False)  # back to the start DDR
     studio.playback.reset()
-    assert "start DDR 2" in studio.panel.play_status.content
+    assert "start DDR 2" in studio.panel.reproduce.play_status.content
 
 
 def test_a_retry_is_shown_under_the_progress_bar(studio):
     # six units cannot hold the figure eight: the first rung leaves the path
     studio.demos.load_sample("figure_eight")
-    studio.panel.units.value = 6
+    studio.panel.train.units.value = 6
     statuses = []
-    show = studio.ctx.view.show_progress
-    studio.ctx.view.show_progress = lambda *args: (statuses.append(args[1]), show(*args))
-    studio.training.start(studio.panel.training_setup())
+    show = studio.panel.train.show_progress
+    studio.panel.train.show_progress = lambda *args: (statuses.append(args[1]), show(*args))
+    studio.training.start(studio.panel.train.training_setup())
     wait_trained(studio)
     retried = [s for s in statuses if "Retrying with" in s]
     assert retried and retried[0].startswith("Training 6 units: step")
     assert "Retrying with a sigma floor of 0.825 spacings: the model did not verify: " \
         "demonstration 1 forward leaves the path" in retried[0]
-    assert "Trained with a sigma floor of 0.825 spacings" in studio.panel.train_status.content
+    assert "Trained with a sigma floor of 0.825 spacings" in studio.panel.train.train_status.content
