@@ -123,6 +123,22 @@ class Demonstration:
                 f"extent {self.extent * 100:.1f} cm")
 
 
+@dataclass(frozen=True)
+class MotionChange:
+    """A motion set on a kept demonstration (the Motion dropdown), as the undo stack keeps it.
+
+    Attributes
+    ----------
+    key : str
+        The changed demonstration's key.
+    before : str
+        Its motion before the change (``AUTO``, ``OWN`` or another demonstration's key).
+    """
+
+    key: str
+    before: str
+
+
 @dataclass
 class Learned:
     """A trained model with what it learned from.
@@ -155,7 +171,8 @@ class StudioState:
         self.demos: list[Demonstration] = []
         self.active: int | None = None
         self.learned: Learned | None = None
-        self.removed: list[list[tuple[int, Demonstration]]] = []  # undo stack of removals
+        # the undo stack: removals (each a batch of (index, demonstration)) and motion changes
+        self.removed: list[list[tuple[int, Demonstration]] | MotionChange] = []
 
     # -- demonstrations -----------------------------------------------------------------
     @property
@@ -226,13 +243,30 @@ class StudioState:
                 self.removed.append(list(enumerate(removed)))
             return removed
 
+    def next_restore(self) -> str | None:
+        """What :meth:`restore_removed` takes back next: ``"removal"``, ``"motion"`` (a
+        motion change) or None (nothing)."""
+        with self.lock:
+            if not self.removed:
+                return None
+            return "motion" if isinstance(self.removed[-1], MotionChange) else "removal"
+
     def restore_removed(self) -> list[Demonstration]:
-        """Bring back what the last removal or clear took, at its old places; returns it
-        (empty if nothing was removed)."""
+        """Take back the last removal, clear or motion change: bring back what a removal
+        took, at its old places, or give a demonstration its motion from before the change;
+        returns the demonstrations brought back or changed (empty if there is nothing to
+        take back)."""
         with self.lock:
             if not self.removed:
                 return []
             batch = self.removed.pop()
+            if isinstance(batch, MotionChange):
+                index = next((i for i, d in enumerate(self.demos) if d.key == batch.key), None)
+                if index is None:  # not kept any more (removed without an undo entry)
+                    return []
+                self.demos[index] = dataclasses.replace(self.demos[index], motion=batch.before)
+                self.active = index
+                return [self.demos[index]]
             for index, demo in batch:
                 self.demos.insert(min(index, len(self.demos)), demo)
             self.active = min(batch[-1][0], len(self.demos) - 1)
@@ -241,14 +275,18 @@ class StudioState:
     # -- motions ------------------------------------------------------------------------
     def set_motion(self, index: int, motion: str) -> Demonstration:
         """Say which motion demonstration ``index`` shows: ``AUTO``, ``OWN`` or the key of a
-        kept demonstration of the same motion; returns the changed demonstration."""
+        kept demonstration of the same motion; returns the changed demonstration. A change
+        can be taken back with :meth:`restore_removed`."""
         with self.lock:
             if not 0 <= index < len(self.demos):
                 raise ValueError(f"no demonstration number {index + 1}; "
                                  f"{len(self.demos)} are kept")
             if motion not in (AUTO, OWN) and motion not in {d.key for d in self.demos}:
                 raise ValueError(f"no kept demonstration has the key {motion!r}"[:200])
+            before = self.demos[index].motion
             self.demos[index] = dataclasses.replace(self.demos[index], motion=motion)
+            if motion != before:
+                self.removed.append(MotionChange(self.demos[index].key, before))
             return self.demos[index]
 
     def motion_groups(self, indices: list[int] | None = None

@@ -1,4 +1,5 @@
-"""The demonstrations: the shipped samples, selecting, undoing a recording, clearing."""
+"""The demonstrations: the shipped samples, selecting, undoing a recording or a change of
+motion, clearing."""
 
 from __future__ import annotations
 
@@ -107,16 +108,21 @@ class Demonstrations:
             self._removed(client, "Demonstrations cleared", removed)
 
     def restore(self, client: viser.ClientHandle | None = None) -> None:
-        """Bring back what the last Undo, Remove or Clear took."""
+        """Take back the last Undo, Remove, Clear or change of a demonstration's motion."""
         with self.ctx.lock:
-            back = self.ctx.state.restore_removed()
+            state = self.ctx.state
+            kind = state.next_restore()
+            back = state.restore_removed()
             if not back:
-                self.ctx.notify(client, "Nothing to restore",
-                                "No demonstration was removed in this session.")
+                self.ctx.notify(client, "Nothing to restore", "No demonstration was removed "
+                                "and no motion changed in this session.")
                 return
             self.changed()
+            text = (f"{removed_names(back)} {_is_are(back)} back." if kind == "removal" else
+                    f"{removed_names(back)} shows its motion from before again: "
+                    f"{self._motion_text()}")
         self.playback.restart()
-        self.ctx.notify(client, "Restored", f"{removed_names(back)} {_is_are(back)} back.")
+        self.ctx.notify(client, "Restored", text)
 
     def set_motion(self, choice: int, client: viser.ClientHandle | None = None) -> None:
         """Say which motion the selected demonstration shows: choice ``choice`` of
@@ -129,11 +135,17 @@ class Demonstrations:
                                 "one of the motions offered.", error=True)
                 self.changed()
                 return
+            before = state.active_demo.motion
             try:
-                state.set_motion(state.active, choices[choice][1])
+                changed = state.set_motion(state.active, choices[choice][1])
             except ValueError as exc:
                 self.ctx.notify(client, "Motion not changed", str(exc), error=True)
+                self.changed()
+                return
             self.changed()
+            if changed.motion != before:
+                self.ctx.notify(client, "Motion changed", f"{self._motion_text()} "
+                                "**Restore** takes the change back.")
 
     @holding_lock
     def motion_choices(self) -> list[tuple[str, str]]:

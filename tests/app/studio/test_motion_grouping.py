@@ -246,3 +246,42 @@ def test_training_all_kept_learns_the_users_skill_beside_a_path_and_draws_both(s
         assert reopened.state.motion_groups() == ([[1, 2, 3]], [0])
     finally:
         reopened.stop()
+
+
+def test_restore_takes_back_a_motion_change_and_then_the_removal_before_it():
+    a = demo("a")
+    state = kept(a, demo("b"), demo("c", motion=OWN))
+    state.remove(1)  # b goes: [a, c]
+    state.set_motion(1, a.key)  # c: its own -> same as a
+    assert state.motion_groups() == ([[0, 1]], [])
+    assert state.next_restore() == "motion"
+    back = state.restore_removed()
+    assert [d.name for d in back] == ["c"] and back[0].motion == OWN
+    assert state.motion_groups() == ([[1]], [0]) and state.active == 1
+    assert state.next_restore() == "removal"
+    state.restore_removed()  # b comes back at its place
+    assert [d.name for d in state.demos] == ["a", "b", "c"]
+    assert state.next_restore() is None and state.restore_removed() == []
+
+
+def test_setting_the_motion_a_demonstration_already_shows_leaves_nothing_to_take_back():
+    state = kept(demo("a"), demo("b"))
+    state.set_motion(1, AUTO)
+    assert state.next_restore() is None
+
+
+def test_a_motion_change_in_the_studio_is_undone_by_restore(studio, data_dir):
+    studio.demos.load_sample("circle")
+    square, circle = studio.state.demos
+    studio.told.clear()
+    studio.demos.set_motion(2)  # after "found when training" and "its own": "same as 1. Square"
+    assert studio.state.active_demo.motion == square.key
+    assert studio.panel.motion.value == "same as 1. Square"
+    assert studio.told[-1][0] == "Motion changed" and "Restore" in studio.told[-1][1]
+    studio.demos.restore()
+    assert studio.state.active_demo.key == circle.key
+    assert studio.state.active_demo.motion == AUTO
+    assert studio.panel.motion.value == "found when training"
+    assert studio.told[-1][0] == "Restored" and "from before" in studio.told[-1][1]
+    saved = Session(data_dir).restore()
+    assert [d.motion for d in saved.demos] == [AUTO, AUTO]  # the undo is saved too
