@@ -274,9 +274,16 @@ def motion_frame(demos: Sequence[np.ndarray], noise: float) -> np.ndarray:
     D = points.shape[1]
     if D < 3:
         return np.eye(D)
-    _, singular, Vt = np.linalg.svd(points - points.mean(axis=0), full_matrices=False)
+    centred = points - points.mean(axis=0)
+    _, singular, Vt = np.linalg.svd(centred, full_matrices=False)
     spreads = singular / np.sqrt(len(points))
-    flat = PLANAR * noise + 1e-3 * extent(points)
+    # the extent lies between the range along the first principal direction and the
+    # diagonal of the ranges along all: where these bounds already decide every spread,
+    # the extent's convex hull (most of a noisy 3-D fit's preprocessing) is not needed
+    ranges = np.ptp(centred @ Vt.T, axis=0)
+    lowest, highest = PLANAR * noise + 1e-3 * np.array([ranges[0], np.hypot.reduce(ranges)])
+    decided = np.array_equal(spreads > lowest, spreads > highest)
+    flat = lowest if decided else PLANAR * noise + 1e-3 * extent(points)
     keep = max(2, int((spreads > flat).sum()))
     return Vt[:keep] if keep < D else np.eye(D)
 
