@@ -112,6 +112,59 @@ def dtw_distance(a, b, n: int = RESAMPLED) -> float:
 
 
 @njit(cache=True)
+def _dtw_profile(A, B):
+    """For each point of B, the mean distance of the points of A matched to it along the
+    cheapest monotone alignment (:func:`_dtw`'s, ties broken alike)."""
+    n, m = A.shape[0], B.shape[0]
+    dist = np.empty((n, m))
+    for i in range(n):
+        for j in range(m):
+            d = 0.0
+            for k in range(A.shape[1]):
+                d += (A[i, k] - B[j, k]) ** 2
+            dist[i, j] = np.sqrt(d)
+    cost = np.full((n + 1, m + 1), np.inf)
+    cost[0, 0] = 0.0
+    for i in range(1, n + 1):
+        for j in range(1, m + 1):
+            cost[i, j] = (min(cost[i - 1, j - 1], cost[i - 1, j], cost[i, j - 1])
+                          + dist[i - 1, j - 1])
+    total = np.zeros(m)
+    count = np.zeros(m)
+    i, j = n, m
+    while i > 0 and j > 0:
+        total[j - 1] += dist[i - 1, j - 1]
+        count[j - 1] += 1.0
+        best = cost[i - 1, j - 1]
+        step = 0
+        if cost[i - 1, j] < best:
+            best, step = cost[i - 1, j], 1
+        if cost[i, j - 1] < best:
+            step = 2
+        if step == 0:
+            i, j = i - 1, j - 1
+        elif step == 1:
+            i -= 1
+        else:
+            j -= 1
+    return total / np.maximum(count, 1.0)
+
+
+def dtw_profile(a, b, n: int = RESAMPLED) -> np.ndarray:
+    """How far ``a`` runs from ``b`` along ``b``: both resampled to ``n`` points by arc
+    length and aligned as :func:`dtw_distance` aligns them; for each point of ``b``, the mean
+    distance of the points of ``a`` matched to it.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        In the curves' unit; point ``j`` is ``b`` at the share ``j / (n - 1)`` of its length.
+    """
+    A, B = _pair(a, b)
+    return _dtw_profile(resample_by_arc_length(A, n), resample_by_arc_length(B, n))
+
+
+@njit(cache=True)
 def _frechet(A, B):
     n, m = A.shape[0], B.shape[0]
     ca = np.empty((n, m))

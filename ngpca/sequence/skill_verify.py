@@ -1,34 +1,64 @@
 """Verification that fits a skill: leave one demonstration out, train on the rest, and play
 from its start (the LASA benchmark's held-out protocol, on the user's own demonstrations).
 
-A held-out case passes when the reproduction ends within ``E_TH`` (1 mm, eq. 19) of the
-goal and its DTW distance to the held-out demonstration
-(:func:`~ngpca.sequence.similarity.dtw_distance`) is at most ``DTW_FACTOR`` times that
-demonstration's distance to the nearest of the others, and never less than
-``DTW_EXTENT`` of the motion's extent: the skill must follow a demonstration it did not
-see at least about as well as the nearest one it saw does. The full skill must also bring
-far starts back (DDR 10, eq. 20) to the goal. The skill verifies when every case passes.
+A held-out case is judged on what a user of the skill cares about (:class:`HeldOut`):
+
+* it **reaches the goal**: the reproduction ends within ``E_TH`` (1 mm, eq. 19) of it;
+* it **follows the motion**: its DTW distance
+  (:func:`~ngpca.sequence.similarity.dtw_distance`) to the held-out demonstration is at most
+  ``DTW_FACTOR`` times how far the demonstrations of its motion themselves lie from it (the
+  median DTW distance of the others of its motion: those within ``SAME_MOTION`` times the
+  nearest one's distance; the others of a mix of motions to one goal, LASA's Multi_Models,
+  are another motion), and never less than ``DTW_EXTENT`` of the motion's extent. A run the
+  wrong way round, onto another branch, or of another motion is far from it;
+* it **keeps the demonstrated speed**: no step is faster than ``SPEED_FACTOR`` times the
+  fastest demonstrated speed (no jump), and it arrives within ``DURATION_FACTOR`` of the
+  demonstrations' durations (shortest / factor .. longest x factor).
+
+The full skill must also bring far starts back (DDR 10, eq. 20) to the goal. The skill
+verifies when every case passes. A failing case says how far off the reproduction is, and
+where: the share of the way along the held-out demonstration where it strays farthest
+beyond the other demonstrations of its motion (:func:`~ngpca.sequence.similarity.dtw_profile`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..preprocess import extent
 from .metrics import E_TH
-from .similarity import dtw_distance
-from .skill import RUN_TIME, Skill, fit_prepared, fit_skill, prepared_demonstrations
+from .similarity import dtw_distance, dtw_profile
+from .skill import (
+    RUN_TIME,
+    Skill,
+    fit_prepared,
+    prepared_demonstrations,
+    resampled_by_length,
+)
 
 #: A held-out reproduction may lie this many times farther (DTW) from its demonstration than
-#: the nearest other demonstration does ...
+#: the other demonstrations of its motion do (their median) ...
 DTW_FACTOR = 2.0
 #: ... and at least this share of the motion's extent (a skill trained with far too few
 #: units, or on different motions, lies 10-30 mm from a LASA demonstration 50 mm across;
-#: a working one 0.4-3 mm).
+#: a working one 0.3-3 mm).
 DTW_EXTENT = 0.05
+#: The others of the held-out demonstration's motion: those at most this many times as far
+#: (DTW) from it as the nearest (on LASA's Multi_Models, those of its own motion lie within
+#: 3.2 times the nearest one's distance, those of another 5.3-30 times as far).
+SAME_MOTION = 4.0
+#: No step of a held-out reproduction is faster than this times the fastest demonstrated
+#: speed (the benchmark's "no teleport": the working LASA reproductions stay below 1.0).
+SPEED_FACTOR = 2.0
+#: A held-out reproduction arrives at the goal after between the shortest demonstration's
+#: duration divided by this and the longest one's times this (the LASA reproductions that
+#: reach the goal and follow the motion arrive after 0.87 times the shortest to 1.53 times
+#: the longest, one that wanders about the goal before it settles 1.8 times; a run at 3
+#: times the speed of demonstrations that vary by 10 % after 0.37 times the shortest).
+DURATION_FACTOR = 2.0
 #: Far starts: DDR (eq. 20), along every axis both ways ...
 FAR_DDR = 10.0
 #: ... run this many times longer than a start near the motion (a far start pulled in to
@@ -49,17 +79,75 @@ class HeldOut:
         DTW distance to the held-out demonstration, metres.
     bound : float
         The largest DTW distance that passes, metres.
+    spread : float
+        How far the other demonstrations of its motion lie from it (median DTW), metres.
+    worst_phase : float
+        Share of the way along the held-out demonstration (0 start, 1 end) where the
+        reproduction strays farthest beyond the other demonstrations of its motion.
+    worst_off : float
+        How far the reproduction is from the held-out demonstration there, metres.
+    worst_others : float
+        How far the farthest other demonstration of its motion is from it there, metres.
+    duration : float
+        Seconds until the reproduction first comes within ``E_TH`` of the goal (inf: never).
+    durations : tuple of float
+        The shortest and longest demonstration's duration, seconds.
+    speed : float
+        The reproduction's fastest step over the fastest demonstrated speed.
     """
 
     index: int
     final: float
     dtw: float
     bound: float
+    spread: float = 0.0
+    worst_phase: float = 0.0
+    worst_off: float = 0.0
+    worst_others: float = 0.0
+    duration: float = 0.0
+    durations: tuple = (0.0, np.inf)
+    speed: float = 0.0
+
+    @property
+    def reached(self) -> bool:
+        """It ended within ``E_TH`` (eq. 19) of the goal."""
+        return self.final <= E_TH
+
+    @property
+    def followed(self) -> bool:
+        """Its DTW distance to the held-out demonstration is within ``bound``."""
+        return self.dtw <= self.bound
+
+    @property
+    def timed(self) -> bool:
+        """It arrived within ``DURATION_FACTOR`` of the demonstrated durations and made no
+        step faster than ``SPEED_FACTOR`` times the fastest demonstrated speed."""
+        low, high = self.durations
+        return (low / DURATION_FACTOR <= self.duration <= high * DURATION_FACTOR
+                and self.speed <= SPEED_FACTOR)
 
     @property
     def passed(self) -> bool:
-        """It ended within ``E_TH`` (eq. 19) of the goal and followed within ``bound``."""
-        return self.final <= E_TH and self.dtw <= self.bound
+        """It reached the goal, followed the motion and kept its speed."""
+        return self.reached and self.followed and self.timed
+
+    def problems(self) -> list[str]:
+        """What is wrong with the reproduction, in a user's words (empty if it passed)."""
+        out = []
+        if not self.reached:
+            out.append(f"ends {self.final * 1e3:.1f} mm from the goal")
+        if not self.followed:
+            out.append(f"strays {self.worst_off * 1e3:.1f} mm from it {self.worst_phase:.0%} "
+                       f"of the way along (the other demonstrations of its motion: "
+                       f"{self.worst_others * 1e3:.1f} mm there), DTW {self.dtw * 1e3:.1f} mm "
+                       f"(at most {self.bound * 1e3:.1f} passes)")
+        if self.reached and self.speed > SPEED_FACTOR:
+            out.append(f"jumps: a step {self.speed:.1f} times the fastest demonstrated speed")
+        low, high = self.durations
+        if self.reached and not low / DURATION_FACTOR <= self.duration <= high * DURATION_FACTOR:
+            out.append(f"takes {self.duration:.1f} s to the goal (the demonstrations "
+                       f"{low:.1f}-{high:.1f} s)")
+        return out
 
 
 @dataclass
@@ -91,33 +179,36 @@ class SkillReport:
     def summary(self) -> str:
         """One line: the verdict and why."""
         good = sum(c.passed for c in self.cases)
-        worst = max(self.cases, key=lambda c: c.dtw / c.bound)
         if self.passed:
             return (f"Verified: each of {len(self.cases)} demonstrations left out is "
-                    f"reproduced from its start to the goal (DTW at most "
-                    f"{max(c.dtw for c in self.cases) * 1e3:.1f} mm), and far starts come back")
+                    f"reproduced from its start to the goal, along it (DTW at most "
+                    f"{max(c.dtw for c in self.cases) * 1e3:.1f} mm) at its speed, and far "
+                    f"starts come back")
         failing = [c for c in self.cases if not c.passed]
         if failing:
             c = failing[0]
-            why = (f"ends {c.final * 1e3:.1f} mm from the goal" if c.final > E_TH else
-                   f"runs {c.dtw * 1e3:.1f} mm from it (DTW; at most {c.bound * 1e3:.1f} mm "
-                   f"passes)")
             return (f"Not verified: {good} of {len(self.cases)} demonstrations left out are "
                     f"reproduced; with {self._name(c.index)} left out, the reproduction from "
-                    f"its start {why}")
-        del worst
+                    f"its start {'; '.join(c.problems())}")
         far = sum(f > E_TH for f in self.far_finals)
         return (f"Not verified: {far} of {len(self.far_finals)} far starts (DDR {FAR_DDR:g}) do "
                 f"not come back to the goal")
 
     def lines(self, verbose: bool = False) -> list[str]:
         """The report: the summary and one line per held-out demonstration (at most about
-        15 lines); ``verbose`` adds the far starts one by one."""
+        15 lines); ``verbose`` adds each case's timing and the far starts one by one."""
         out = [self.summary()]
         for c in self.cases:
             out.append(f"  {self._name(c.index)} left out: {'ok' if c.passed else 'FAILED'}, "
                        f"ends {c.final * 1e3:.2f} mm from the goal, DTW {c.dtw * 1e3:.2f} mm "
                        f"(at most {c.bound * 1e3:.2f})")
+            if verbose:
+                low, high = c.durations
+                out.append(f"    farthest off {c.worst_phase:.0%} of the way: "
+                           f"{c.worst_off * 1e3:.2f} mm (the other demonstrations of its "
+                           f"motion {c.worst_others * 1e3:.2f} mm); {c.duration:.2f} s to the "
+                           f"goal (demonstrated {low:.2f}-{high:.2f} s); fastest step "
+                           f"{c.speed:.2f} times the fastest demonstrated")
         back = sum(f <= E_TH for f in self.far_finals)
         out.append(f"  far starts at DDR {FAR_DDR:g}: {back} of {len(self.far_finals)} back "
                    f"at the goal")
@@ -137,31 +228,88 @@ def far_starts(skill: Skill) -> np.ndarray:
     return center + FAR_DDR * extent(points) * directions
 
 
+def arrival(positions: np.ndarray, times: np.ndarray, goal: np.ndarray) -> float:
+    """Seconds until ``positions`` (n, D) first come within ``E_TH`` of ``goal`` (inf:
+    never)."""
+    inside = np.flatnonzero(np.linalg.norm(positions - goal, axis=1) <= E_TH)
+    return float(times[inside[0]] - times[0]) if len(inside) else np.inf
+
+
+def fastest_speed(demos: Sequence[np.ndarray], times: Sequence[np.ndarray],
+                  spacing: float) -> float:
+    """The fastest demonstrated speed, m/s: over steps of ``spacing`` along each
+    demonstration (:func:`~ngpca.sequence.skill.resampled_by_length`, as a skill trains on
+    them), so the hand's noise between samples does not count as speed."""
+    return max(float(spacing / np.diff(resampled_by_length(X, t, spacing)[1]).min())
+               for X, t in zip(demos, times, strict=True))
+
+
+def judge(Y: np.ndarray, T: np.ndarray, k: int, demos: Sequence[np.ndarray],
+          times: Sequence[np.ndarray], ends: np.ndarray, goal: np.ndarray,
+          size: float, top_speed: float) -> HeldOut:
+    """Judge the reproduction ``Y`` (n, D) at times ``T`` (n,) from the start of
+    demonstration ``k`` against it and the other ``demos`` (each ending at its row of
+    ``ends``, (K, D)): see the module's criteria.
+
+    ``goal`` (D,) is where it must end, ``size`` the motion's extent (eq. 20) and
+    ``top_speed`` the fastest demonstrated speed, m/s (:func:`fastest_speed`).
+    """
+    # each demonstration as prepared, ending where it ended (smoothing pulls an end back)
+    whole = [np.vstack([X, end]) for X, end in zip(demos, ends, strict=True)]
+    held = whole[k]
+    rest = [i for i in range(len(whole)) if i != k]
+    distances = np.array([dtw_distance(whole[i], held) for i in rest])
+    same = [i for i, d in zip(rest, distances, strict=True)
+            if d <= SAME_MOTION * distances.min()]
+    spread = float(np.median(distances[distances <= SAME_MOTION * distances.min()]))
+    others = np.max([dtw_profile(whole[i], held) for i in same], axis=0)
+    off = dtw_profile(Y, held)
+    worst = int(np.argmax(off - others))
+    durations = [float(t[-1] - t[0]) for t in times]
+    steps = np.linalg.norm(np.diff(Y, axis=0), axis=1) / np.maximum(np.diff(T), 1e-12)
+    return HeldOut(index=k, final=float(np.linalg.norm(Y[-1] - goal)),
+                   dtw=dtw_distance(Y, held),
+                   bound=float(max(DTW_FACTOR * spread, DTW_EXTENT * size)), spread=spread,
+                   worst_phase=worst / (len(off) - 1), worst_off=float(off[worst]),
+                   worst_others=float(others[worst]), duration=arrival(Y, T, goal),
+                   durations=(min(durations), max(durations)),
+                   speed=float(steps.max() / top_speed) if len(steps) else 0.0)
+
+
 def verify_skill(demos: Sequence, times: Sequence = (), names: Sequence[str] = (),
-                 skill: Skill | None = None, **fit_options) -> SkillReport:
-    """Leave each demonstration out, train on the rest (:func:`fit_skill` with
-    ``fit_options``), play from its start and judge against it; and play the full ``skill``
-    (trained here if not given) from far starts.
+                 skill: Skill | None = None, fit: Callable = fit_prepared,
+                 **fit_options) -> SkillReport:
+    """Leave each demonstration out, train on the rest (``fit``, by default
+    :func:`~ngpca.sequence.skill.fit_prepared`, with ``fit_options``), play from its start
+    and judge against it (:func:`judge`); and play the full ``skill`` (trained here if not
+    given) from far starts.
 
     Returns
     -------
     SkillReport
     """
-    demos, times, ends, noise = prepared_demonstrations(demos, times)
+    return verify_prepared(prepared_demonstrations(demos, times), names, skill, fit,
+                           **fit_options)
+
+
+def verify_prepared(prepared: tuple, names: Sequence[str] = (), skill: Skill | None = None,
+                    fit: Callable = fit_prepared, **fit_options) -> SkillReport:
+    """:func:`verify_skill` on what :func:`~ngpca.sequence.skill.prepared_demonstrations`
+    returned."""
+    demos, times, ends, noise = prepared
     if len(demos) < 3:
         raise ValueError(f"leave-one-out verification needs at least 3 demonstrations; got "
                          f"{len(demos)}")
     full = skill if skill is not None else fit_prepared(demos, times, ends, noise, **fit_options)
+    top_speed = fastest_speed(demos, times, full.spacing)
     report = SkillReport(tuple(names))
     for k in range(len(demos)):
         rest = [i for i in range(len(demos)) if i != k]
-        part = fit_prepared([demos[i] for i in rest], [times[i] for i in rest], ends[rest],
-                            noise, **fit_options)
-        Y, _ = part.reproduce(demos[k][0])
-        nearest = min(dtw_distance(demos[k], demos[i]) for i in rest)
-        bound = max(DTW_FACTOR * nearest, DTW_EXTENT * full.extent)
-        report.cases.append(HeldOut(k, float(np.linalg.norm(Y[-1] - full.goal)),
-                                    dtw_distance(Y, demos[k]), float(bound)))
+        part = fit([demos[i] for i in rest], [times[i] for i in rest], ends[rest], noise,
+                   **fit_options)
+        Y, T = part.reproduce(demos[k][0])
+        report.cases.append(judge(Y, T, k, demos, times, ends, full.goal, full.extent,
+                                  top_speed))
     steps = FAR_RUN * int(np.ceil(RUN_TIME * max(len(Y) for Y in full.paths)))
     for start in far_starts(full):
         Y, _ = full.reproduce(start, n_steps=steps)
@@ -171,6 +319,8 @@ def verify_skill(demos: Sequence, times: Sequence = (), names: Sequence[str] = (
 
 def fit_verified_skill(demos: Sequence, times: Sequence = (), names: Sequence[str] = (),
                        **fit_options) -> tuple[Skill, SkillReport]:
-    """:func:`fit_skill` on all demonstrations and :func:`verify_skill` of it."""
-    skill = fit_skill(demos, times, **fit_options)
-    return skill, verify_skill(demos, times, names, skill=skill, **fit_options)
+    """:func:`~ngpca.sequence.skill.fit_skill` on all demonstrations and
+    :func:`verify_skill` of it (the demonstrations prepared once for both)."""
+    prepared = prepared_demonstrations(demos, times)
+    skill = fit_prepared(*prepared, **fit_options)
+    return skill, verify_prepared(prepared, names, skill, **fit_options)

@@ -34,3 +34,81 @@ def demonstrations(k: int = 7, seed: int = 0, noise: float = 0.0, spread: float 
         demos.append(X + rng.normal(0.0, noise, X.shape))
         times.append(tau * duration * rng.uniform(0.9, 1.1))
     return demos, times
+
+
+def _arc_positions(Y: np.ndarray) -> np.ndarray:
+    """Share of the way along the polyline ``Y`` (n, D) at each of its points."""
+    s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(Y, axis=0), axis=1))]
+    return s / s[-1]
+
+
+def wrong_way_round(Y, T, goal):
+    """Around the other side: mirrored across the line from the start to the goal."""
+    chord = (goal - Y[0]) / np.linalg.norm(goal - Y[0])
+    rel = Y - Y[0]
+    along = rel @ chord
+    return Y[0] + 2.0 * along[:, None] * chord - rel, T
+
+
+def stops_halfway(Y, T, goal):
+    """Stands still from half the way on."""
+    half = int(np.searchsorted(_arc_positions(Y), 0.5))
+    Y = Y.copy()
+    Y[half:] = Y[half]
+    return Y, T
+
+
+def jumps(Y, T, goal):
+    """Jumps from 40 % to 60 % of the way in one ordinary step (a teleport onto a point
+    of the motion further on)."""
+    s = _arc_positions(Y)
+    a, b = int(np.searchsorted(s, 0.4)), int(np.searchsorted(s, 0.6))
+    kept = np.r_[np.arange(a + 1), np.arange(b, len(Y))]
+    return Y[kept], T[: len(kept)]
+
+
+def three_times_as_fast(Y, T, goal):
+    """The same path in a third of the time."""
+    return Y, T / 3.0
+
+
+def another_motion(Y, T, goal):
+    """Straight from the start to the goal at the reproduction's pace (the planted motion
+    bows 4 cm to one side)."""
+    s = _arc_positions(Y)[:, None]
+    return Y[0] + s * (goal - Y[0]), T
+
+
+def backwards(Y, T, goal):
+    """The reproduction played in reverse: from where it ended back to its start."""
+    return Y[::-1], T
+
+
+WRONG = {f.__name__: f for f in (wrong_way_round, stops_halfway, jumps, three_times_as_fast,
+                                 another_motion, backwards)}
+
+
+class PlantedSkill:
+    """A trained skill whose reproductions ``wrong`` (Y, T, goal) -> (Y, T) spoils."""
+
+    def __init__(self, skill, wrong):
+        self.skill, self.wrong = skill, wrong
+
+    def reproduce(self, x0, **options):
+        Y, T = self.skill.reproduce(x0, **options)
+        return self.wrong(Y, T, self.skill.goal)
+
+
+def planted_fit(wrong, trained: dict):
+    """A ``fit`` for :func:`~ngpca.sequence.skill_verify.verify_skill`: the skill trained on
+    the demonstrations given (kept in ``trained`` by their ids, so several planted faults
+    share the training), its reproductions spoilt by ``wrong`` (None: as they are)."""
+    from ngpca.sequence.skill import fit_prepared
+
+    def fit(demos, times, ends, noise, **options):
+        key = tuple(id(X) for X in demos)
+        if key not in trained:
+            trained[key] = fit_prepared(demos, times, ends, noise, **options)
+        return trained[key] if wrong is None else PlantedSkill(trained[key], wrong)
+
+    return fit

@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 from ngpca.sequence.similarity import (
     discrete_frechet,
     dtw_distance,
+    dtw_profile,
     resample_by_arc_length,
     swept_error_area,
 )
@@ -100,3 +101,24 @@ def test_bad_curves_are_refused():
         dtw_distance(np.zeros((3, 2)), np.zeros((3, 3)))
     with pytest.raises(ValueError, match="finite"):
         discrete_frechet(np.array([[0.0, np.nan]]), np.zeros((2, 2)))
+
+
+def test_the_dtw_profile_of_a_shifted_copy_is_the_shift_everywhere():
+    t = np.linspace(0, 1, 300)
+    A = np.c_[t, np.sin(3 * t)]
+    np.testing.assert_allclose(dtw_profile(A + [0.0, 0.002], A), 0.002, rtol=1e-9)
+    assert np.all(dtw_profile(A, A) == 0.0)
+
+
+def test_the_dtw_profile_finds_where_a_curve_leaves_the_other():
+    """A straight line 10 cm long and the same line with a bump 5 mm high over its middle
+    fifth: away from the bump the profile is within about half the spacing of the 200
+    points each is resampled to (0.5 mm; the bump's extra length shifts its points along
+    the line), and it reaches nearly the bump's height at its top."""
+    x = np.linspace(0.0, 0.1, 1001)
+    line = np.c_[x, np.zeros_like(x)]
+    bump = np.c_[x, 0.005 * np.clip(1 - np.abs(x - 0.05) / 0.01, 0, None)]
+    profile = dtw_profile(bump, line)
+    where = np.linspace(0.0, 1.0, len(profile))
+    assert profile[(where < 0.35) | (where > 0.65)].max() < 0.3e-3
+    assert 0.004 < profile.max() <= 0.005 and abs(where[profile.argmax()] - 0.5) < 0.03

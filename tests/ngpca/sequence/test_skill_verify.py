@@ -4,8 +4,9 @@ and the report stays short."""
 import numpy as np
 import pytest
 
-from ngpca.sequence.skill_verify import fit_verified_skill, verify_skill
-from tests.helpers.skills import GOAL, demonstrations
+from ngpca.sequence.skill import fit_prepared, prepared_demonstrations
+from ngpca.sequence.skill_verify import fit_verified_skill, verify_prepared, verify_skill
+from tests.helpers.skills import GOAL, WRONG, demonstrations, planted_fit
 
 
 def test_a_planted_skill_verifies_in_a_short_report():
@@ -50,3 +51,32 @@ def test_verification_needs_three_demonstrations():
     demos, times = demonstrations(k=2)
     with pytest.raises(ValueError, match="at least 3"):
         verify_skill(demos, times)
+
+
+@pytest.fixture(scope="module")
+def planted():
+    """The planted skill's demonstrations, prepared once, its full skill, and the skills
+    trained with each one left out (shared by the planted faults)."""
+    demos, times = demonstrations(k=5, seed=5)
+    prepared = prepared_demonstrations(demos, times)
+    return prepared, fit_prepared(*prepared), {}
+
+
+def test_the_planted_fit_itself_verifies(planted):
+    """The control for the faults below: the same skills, reproductions untouched."""
+    prepared, full, trained = planted
+    report = verify_prepared(prepared, skill=full, fit=planted_fit(None, trained))
+    assert report.passed, "\n".join(report.lines(verbose=True))
+
+
+@pytest.mark.parametrize("wrong, problem", [
+    ("wrong_way_round", "strays"), ("another_motion", "strays"),
+    ("stops_halfway", "from the goal"), ("jumps", "jumps"),
+    ("three_times_as_fast", "takes"), ("backwards", "from the goal")])
+def test_a_planted_wrong_reproduction_does_not_verify_and_says_why(planted, wrong, problem):
+    prepared, full, trained = planted
+    report = verify_prepared(prepared, skill=full, fit=planted_fit(WRONG[wrong], trained))
+    assert not report.passed
+    assert all(not c.passed for c in report.cases)  # every held-out start shows the fault
+    assert problem in report.summary(), report.summary()
+    assert len(report.lines()) <= 15
