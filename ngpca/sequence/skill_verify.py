@@ -100,13 +100,13 @@ class HeldOut:
     final: float
     dtw: float
     bound: float
-    spread: float = 0.0
-    worst_phase: float = 0.0
-    worst_off: float = 0.0
-    worst_others: float = 0.0
-    duration: float = 0.0
-    durations: tuple = (0.0, np.inf)
-    speed: float = 0.0
+    spread: float
+    worst_phase: float
+    worst_off: float
+    worst_others: float
+    duration: float
+    durations: tuple
+    speed: float
 
     @property
     def reached(self) -> bool:
@@ -259,10 +259,10 @@ def judge(Y: np.ndarray, T: np.ndarray, k: int, demos: Sequence[np.ndarray],
     held = whole[k]
     rest = [i for i in range(len(whole)) if i != k]
     distances = np.array([dtw_distance(whole[i], held) for i in rest])
-    same = [i for i, d in zip(rest, distances, strict=True)
-            if d <= SAME_MOTION * distances.min()]
-    spread = float(np.median(distances[distances <= SAME_MOTION * distances.min()]))
-    others = np.max([dtw_profile(whole[i], held) for i in same], axis=0)
+    mates = distances <= SAME_MOTION * distances.min()  # the others of its motion
+    spread = float(np.median(distances[mates]))
+    others = np.max([dtw_profile(whole[i], held)
+                     for i, mate in zip(rest, mates, strict=True) if mate], axis=0)
     off = dtw_profile(Y, held)
     worst = int(np.argmax(off - others))
     durations = [float(t[-1] - t[0]) for t in times]
@@ -283,6 +283,19 @@ def verify_skill(demos: Sequence, times: Sequence = (), names: Sequence[str] = (
     :func:`~ngpca.sequence.skill.fit_prepared`, with ``fit_options``), play from its start
     and judge against it (:func:`judge`); and play the full ``skill`` (trained here if not
     given) from far starts.
+
+    Parameters
+    ----------
+    demos, times : sequence of array-like
+        As :func:`~ngpca.sequence.skill.fit_skill` takes them, at least three.
+    names : sequence of str, optional
+        The demonstrations' names in the report.
+    skill : Skill, optional
+        The skill trained on all of them.
+    fit : callable
+        ``fit(demos, times, ends, noise, **fit_options)`` trains a held-out case's skill:
+        anything whose ``reproduce(start)`` returns positions (n, D) and times (n,) (the
+        tests plant wrong skills through it).
 
     Returns
     -------

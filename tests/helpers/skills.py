@@ -58,18 +58,26 @@ def stops_halfway(Y, T, goal):
     return Y, T
 
 
-def jumps(Y, T, goal):
-    """Jumps from 40 % to 60 % of the way in one ordinary step (a teleport onto a point
-    of the motion further on)."""
-    s = _arc_positions(Y)
-    a, b = int(np.searchsorted(s, 0.4)), int(np.searchsorted(s, 0.6))
-    kept = np.r_[np.arange(a + 1), np.arange(b, len(Y))]
-    return Y[kept], T[: len(kept)]
+def jump_between(start: float, end: float):
+    """A fault that jumps from ``start`` to ``end`` (shares of the way) in one ordinary step:
+    a teleport onto a point of the motion further on."""
+
+    def jump(Y, T, goal):
+        s = _arc_positions(Y)
+        a, b = int(np.searchsorted(s, start)), int(np.searchsorted(s, end))
+        kept = np.r_[np.arange(a + 1), np.arange(b, len(Y))]
+        return Y[kept], T[: len(kept)]
+
+    return jump
 
 
-def three_times_as_fast(Y, T, goal):
-    """The same path in a third of the time."""
-    return Y, T / 3.0
+def faster(factor: float):
+    """A fault that runs the same path ``factor`` times as fast."""
+    return lambda Y, T, goal: (Y, T / factor)
+
+
+jumps = jump_between(0.4, 0.6)
+three_times_as_fast = faster(3.0)
 
 
 def another_motion(Y, T, goal):
@@ -84,8 +92,9 @@ def backwards(Y, T, goal):
     return Y[::-1], T
 
 
-WRONG = {f.__name__: f for f in (wrong_way_round, stops_halfway, jumps, three_times_as_fast,
-                                 another_motion, backwards)}
+WRONG = {"wrong_way_round": wrong_way_round, "stops_halfway": stops_halfway, "jumps": jumps,
+         "three_times_as_fast": three_times_as_fast, "another_motion": another_motion,
+         "backwards": backwards}
 
 
 class PlantedSkill:

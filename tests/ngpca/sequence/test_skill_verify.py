@@ -3,10 +3,19 @@ and the report stays short."""
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from ngpca.sequence.skill import fit_prepared, prepared_demonstrations
 from ngpca.sequence.skill_verify import fit_verified_skill, verify_prepared, verify_skill
-from tests.helpers.skills import GOAL, WRONG, demonstrations, planted_fit
+from tests.helpers.skills import (
+    GOAL,
+    WRONG,
+    demonstrations,
+    faster,
+    jump_between,
+    planted_fit,
+)
 
 
 def test_a_planted_skill_verifies_in_a_short_report():
@@ -80,3 +89,28 @@ def test_a_planted_wrong_reproduction_does_not_verify_and_says_why(planted, wron
     assert all(not c.passed for c in report.cases)  # every held-out start shows the fault
     assert problem in report.summary(), report.summary()
     assert len(report.lines()) <= 15
+
+
+@pytest.mark.slow
+@settings(max_examples=5, deadline=None)
+@given(start=st.floats(0.05, 0.75), span=st.floats(0.1, 0.2))
+def test_any_jump_along_the_motion_does_not_verify(planted, start, span):
+    """A teleport over a tenth to a fifth of the way, anywhere along it (the planted motion
+    is 12 cm long, its spacing about 1.2 mm: such a step is 10-20 spacings)."""
+    prepared, full, trained = planted
+    fault = jump_between(start, start + span)
+    report = verify_prepared(prepared, skill=full, fit=planted_fit(fault, trained))
+    assert not report.passed and "jumps" in report.summary()
+
+
+@pytest.mark.slow
+@settings(max_examples=5, deadline=None)
+@given(factor=st.one_of(st.floats(2.5, 6.0), st.floats(1 / 6.0, 1 / 3.0)))
+def test_a_run_much_faster_or_slower_than_shown_does_not_verify(planted, factor):
+    """The demonstrations' durations vary by 10 % and the arrival may lie within half the
+    shortest and twice the longest: 2.5-6 times as fast, or 3-6 times as slow, is out (the
+    planted run arrives within 1 mm of the goal after about 0.8 of a demonstration's
+    duration, so a little more slowness than speed is needed)."""
+    prepared, full, trained = planted
+    report = verify_prepared(prepared, skill=full, fit=planted_fit(faster(factor), trained))
+    assert not report.passed and "takes" in report.summary()
