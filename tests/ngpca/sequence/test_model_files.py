@@ -19,8 +19,10 @@ NAMES = ("single_path", "several_paths", "unverified", "raw_pairs")
 RECORDED = np.load(DATA / "rollouts.npz")
 #: A rollout from a loaded model is the same arithmetic on the same numbers; on the host that
 #: recorded them they agree bit for bit. Another CPU may round a compiled sum differently in
-#: the last bits, which an on-path reproduction (contracting towards the path) keeps small.
-TOLERANCE = 1e-12
+#: the last bits, and 300 steps carry that along: 1.1e-12 m on an AVX-512 host (one point of
+#: 903). A nanometre is a thousand times that and still a millionth of the millimetres by
+#: which a changed model or a changed recall moves a reproduction.
+TOLERANCE = 1e-9
 
 
 @pytest.mark.parametrize("name", NAMES)
