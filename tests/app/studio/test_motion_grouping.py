@@ -276,12 +276,12 @@ def test_a_motion_change_in_the_studio_is_undone_by_restore(studio, data_dir):
     studio.told.clear()
     studio.demos.set_motion(2)  # after "found when training" and "its own": "same as 1. Square"
     assert studio.state.active_demo.motion == square.key
-    assert studio.panel.motion.value == "same as 1. Square"
+    assert studio.panel.teach.motion.value == "same as 1. Square"
     assert studio.told[-1][0] == "Motion changed" and "Restore" in studio.told[-1][1]
     studio.demos.restore()
     assert studio.state.active_demo.key == circle.key
     assert studio.state.active_demo.motion == AUTO
-    assert studio.panel.motion.value == "found when training"
+    assert studio.panel.teach.motion.value == "found when training"
     assert studio.told[-1][0] == "Restored" and "from before" in studio.told[-1][1]
     saved = Session(data_dir).restore()
     assert [d.motion for d in saved.demos] == [AUTO, AUTO]  # the undo is saved too
