@@ -25,7 +25,7 @@ from .metadata import SequenceMetadata
 from .patterns import SAMPLE_PERIOD, point_dim, step_constraint
 from .quantiles import chi2_quantile
 from .sequence_model import SequenceModel, as_sequence_model
-from .skill import CAPTURE, REST, SKILL_SUPPORT
+from .skill import CAPTURE, GUIDE, REST, SKILL_SUPPORT
 from .skill import MIN_STEP as SKILL_MIN_STEP
 
 Plant = Callable[[np.ndarray, float, np.random.Generator], np.ndarray]
@@ -251,6 +251,9 @@ class Reproducer:
         self.recent = deque([x0.copy()] * (self.window - 1), maxlen=self.window - 1)
         self._previous = None
         self._last_seconds = None
+        self._guide = None  # a skill's forward run from among its starts: its plan
+        if GUIDE and self.skill is not None and not self.reverse and self.support is not None:
+            self._guide = self.skill.guide(self.skill.inside(x0[None])[0])
         if self.skill is None:
             self._p[:] = 0.0
             self._p[self._known_slice] = np.tile(x0, self.window - 1)
@@ -259,9 +262,10 @@ class Reproducer:
     def _skill_step(self) -> tuple[np.ndarray, int]:
         """A skill's step (:meth:`~ngpca.sequence.skill.Skill.step`, in its motion's frame)
         from the current point, the point before it its memory, as
-        :meth:`~ngpca.sequence.skill.Skill.reproduce` takes it: a part off a planar motion's
-        plane comes in by ``CAPTURE`` a step, and a forward run at the goal rests there. With
-        ``support=None`` the paper's completion."""
+        :meth:`~ngpca.sequence.skill.Skill.reproduce` takes it: a forward run from among the
+        skill's starts by its plan (:meth:`~ngpca.sequence.skill.Skill.guide`), a part off a
+        planar motion's plane comes in by ``CAPTURE`` a step, and a forward run at the goal
+        rests there. With ``support=None`` the paper's completion (no plan)."""
         skill, current = self.skill, self.recent[-1]
         inner = skill.inside(current[None])[0]
         off = current - skill.goal - inner @ skill.basis
@@ -269,6 +273,9 @@ class Reproducer:
             following, self._last_seconds = inner, SKILL_MIN_STEP * skill.spacing * \
                 float(skill.paces.min())
             winner = -1
+        elif self._guide is not None:
+            following, self._last_seconds = self._guide.step(inner)
+            winner = skill.winner(inner)
         else:
             before = None if self._previous is None else skill.inside(self._previous[None])[0]
             following, self._last_seconds = skill.step(

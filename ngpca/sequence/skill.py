@@ -42,6 +42,7 @@ from ..model import NGPCA
 from ..preprocess import extent, smooth
 from .fitting import checked_demonstrations
 from .quantiles import chi2_quantile
+from .similarity import dtw_distance
 
 #: A skill's demonstrations are resampled so that the median one has this many steps.
 STEPS_PER_DEMONSTRATION = 100
@@ -89,6 +90,33 @@ COMPONENTS = 2
 #: A motion in 3-D whose demonstrations spread along a direction by no more than this many
 #: times the hand's noise is learned in the plane of the others (:func:`motion_frame`).
 PLANAR = 3.0
+#: A forward run from a start among the demonstrations' starts is guided (:class:`Guide`):
+#: it follows a plan made of the skill's own runs from those starts (:meth:`Skill.guide`),
+#: its offset from the plan's start fading in proportion to the way left, as a DMP's start
+#: offset fades with its phase. The units split the tube across (a unit per few
+#: demonstrations), so the step alone follows the nearest of them: a copy. Leave one out
+#: over all 30 LASA motions (idle 2-core Xeon): median DTW 1.15 mm with the step alone, 0.96
+#: with the plain blend of the runs, 1.00 with the blend regressed on the start (``LINEAR``;
+#: ProMP 1.05); at or below the best peer on 11, 18 and 20 of 30.
+GUIDE = True
+#: A start is among the demonstrations' starts within this many times their spread (the
+#: farthest from their mean) of its blended start, plus ``CAPTURE_STEPS`` spacings.
+GUIDE_REACH = 2.0
+#: A plan uses only the skill's runs that go the way its step alone goes from the start:
+#: within this share of the motion's extent of that run (DTW). The step decides the branch
+#: where one skill holds several motions to one goal (LASA's Multi_Models); the runs, the
+#: shape. Leave one out on all 30 LASA motions, the runs of one branch lie within 0.12 of
+#: the extent of the step's run, those of another 0.19 and more. Without it, a plan blended
+#: branches: Multi_Models_4's median DTW 1.47 -> 4.35 mm.
+BRANCH = 0.15
+#: The plan is the runs' kernel-weighted linear regression on their starts (as ProMP's
+#: conditioning regresses a trajectory on its start), ridged by ``RIDGE`` times the starts'
+#: weighted variance; False: their kernel-weighted mean. Leave one out on LASA, a ridge of
+#: 0.1, 0.5, 1 and 3 gave median DTW 1.01, 1.00, 1.01, 1.00 mm and 17, 17, 19, 20 motions at
+#: or below the best peer (the constants were chosen on LASA itself: the 3-D variant, with
+#: its noise and tilt, and the planted skills of the tests are the cases held out).
+LINEAR = True
+RIDGE = 3.0
 #: A forward run lasts at most this many times the longest demonstration.
 RUN_TIME = 2.0
 #: The capture radius: the demonstrations' ends' spread plus this many spacings.
@@ -144,6 +172,7 @@ class Skill:
     def __post_init__(self):
         self._tree = cKDTree(self.inside(np.vstack(self.paths)))
         self._recalls = {}
+        self._flows = None
 
     def inside(self, X: np.ndarray) -> np.ndarray:
         """Points (n, D) in the motion's frame, relative to the goal, shape (n, D')."""
@@ -234,13 +263,23 @@ class Skill:
         self.last_winner = int(winner)
         return x + move, float(length * self.paces[winner])
 
-    def reproduce(self, x0, reverse: bool = False, n_steps: int | None = None, **options
-                  ) -> tuple[np.ndarray, np.ndarray]:
+    def winner(self, y: np.ndarray) -> int:
+        """The unit that wins the forward step's completion of ``y`` (D', eq. 8)."""
+        recall, known, _ = self._recall(False, False)
+        p = np.zeros(self.model.n_features_in_)
+        p[known] = y
+        return int(recall.complete_one_with_energy(p, "the current point")[1])
+
+    def reproduce(self, x0, reverse: bool = False, n_steps: int | None = None,
+                  guide: bool | None = None, **options) -> tuple[np.ndarray, np.ndarray]:
         """A reproduction from ``x0`` (D,): positions (n + 1, D) and their times (n + 1,).
 
         ``options`` go to :meth:`step`; ``n_steps`` by default covers ``RUN_TIME`` times the
-        longest demonstration's length. A start off a planar motion's plane comes into it
-        by ``CAPTURE`` of the way each step.
+        longest demonstration's length. A forward run from a start among the
+        demonstrations' starts follows its :meth:`guide` (``guide`` None: as ``GUIDE`` says;
+        ``guide=False`` or ``support=None``: the step alone).
+        A start off a planar motion's plane comes into it by ``CAPTURE`` of the way each
+        step.
         """
         x = np.asarray(x0, dtype=float).reshape(len(self.goal))
         if not np.isfinite(x).all():
@@ -249,20 +288,147 @@ class Skill:
             n_steps = int(np.ceil(RUN_TIME * max(len(Y) for Y in self.paths)))
         y = self.inside(x[None])[0]
         off = x - self.goal - y @ self.basis  # the part off the motion's plane
+        faithful = options.get("support", SKILL_SUPPORT) is None  # the paper's recall
+        guided = GUIDE if guide is None else guide
+        plan = self.guide(y) if guided and not reverse and not faithful else None
+        inner, seconds = self._run(y, reverse, n_steps, plan, options)
+        fading = (1.0 - CAPTURE) ** np.arange(n_steps + 1)
+        out = self.goal + inner @ self.basis + fading[:, None] * off
+        return out, np.cumsum(seconds)
+
+    def _run(self, y: np.ndarray, reverse: bool, n_steps: int, plan: Guide | None,
+             options: dict) -> tuple[np.ndarray, np.ndarray]:
+        """Points (n_steps + 1, D') of a run from ``y`` in the motion's frame (by ``plan``'s
+        steps if given, else :meth:`step`'s) and each step's seconds (n_steps + 1,)."""
         inner = np.empty((n_steps + 1, len(y)))
         seconds = np.zeros(n_steps + 1)
         inner[0] = y
         for i in range(n_steps):
-            inner[i + 1], seconds[i + 1] = self.step(inner[i], reverse,
-                                                     previous=inner[i - 1] if i else None,
-                                                     **options)
+            if plan is not None:
+                inner[i + 1], seconds[i + 1] = plan.step(inner[i])
+            else:
+                inner[i + 1], seconds[i + 1] = self.step(inner[i], reverse,
+                                                         previous=inner[i - 1] if i else None,
+                                                         **options)
             if not reverse and np.linalg.norm(inner[i + 1]) <= REST * self.spacing:
                 inner[i + 2 :] = inner[i + 1]  # at rest at the goal: nothing more happens
                 seconds[i + 2 :] = MIN_STEP * self.spacing * self.paces.min()
                 break
-        fading = (1.0 - CAPTURE) ** np.arange(n_steps + 1)
-        out = self.goal + inner @ self.basis + fading[:, None] * off
-        return out, np.cumsum(seconds)
+        return inner, seconds
+
+    def _own_flows(self) -> list:
+        """The skill's own forward runs (:meth:`step` alone) from each demonstration's
+        start, in the motion's frame, up to where they rest: (points (n, D'), seconds
+        since the start (n,)) each, None for a run that does not reach the capture radius
+        (then no run is guided); computed once."""
+        if self._flows is None:
+            n_steps = int(np.ceil(RUN_TIME * max(len(Y) for Y in self.paths)))
+            self._flows = []
+            for start in self.inside(self.starts):
+                inner, seconds = self._run(start, False, n_steps, None, {})
+                if np.linalg.norm(inner[-1]) > self.capture:
+                    self._flows.append(None)
+                    continue
+                lengths = np.linalg.norm(np.diff(inner, axis=0), axis=1)
+                moving = np.r_[True, lengths > 0]
+                self._flows.append((inner[moving], np.cumsum(seconds)[moving]))
+        return self._flows
+
+    def guide(self, y0: np.ndarray) -> Guide | None:
+        """The plan of a forward run from ``y0`` (D', the motion's frame) among the
+        demonstrations' starts (``GUIDE``), None elsewhere (the step alone brings it in).
+
+        Each of the skill's own runs from a demonstration's start (:meth:`_own_flows`) that
+        goes the way the step alone goes from ``y0`` (``BRANCH``) is weighted by
+        ``w_k = exp(-d_k^2 / 2 h^2)`` (``d_k`` its start's distance to ``y0``, ``h`` their
+        median), and the runs are taken at equal fractions of their arc length. The plan at
+        each fraction is their weighted regression on the start evaluated at ``y0``
+        (``LINEAR``; else their weighted mean), plus what is left of ``y0``'s offset from the
+        plan's start, fading linearly to none at the goal; its timing is the runs' weighted
+        mean.
+        """
+        flows = self._own_flows()
+        if any(f is None for f in flows):  # the step does not bring every start home:
+            return None  # no plan hides that
+        n_steps = int(np.ceil(RUN_TIME * max(len(Y) for Y in self.paths)))
+        alone = self._run(y0, False, n_steps, None, {})[0]
+        branch = [dtw_distance(alone, X) <= BRANCH * self.extent for X, _ in flows]
+        if not any(branch):
+            return None
+        starts = self.inside(self.starts)[branch]
+        flows = [f for f, kept in zip(flows, branch, strict=True) if kept]
+        distances = np.linalg.norm(starts - y0, axis=1)
+        h = max(float(np.median(distances)), self.spacing)
+        weights = np.exp(-0.5 * (distances / h) ** 2)
+        weights /= weights.sum()
+        spread = float(np.linalg.norm(starts - starts.mean(axis=0), axis=1).max())
+        if np.linalg.norm(y0 - weights @ starts) > (GUIDE_REACH * spread
+                                                     + CAPTURE_STEPS * self.spacing):
+            return None
+        n = max(2, int(round(float(weights @ [len(X) for X, _ in flows]))))
+        fractions = np.linspace(0.0, 1.0, n)
+        resampled = [_at_fractions(X, t, fractions) for X, t in flows]
+        points = np.stack([X for X, _ in resampled])  # (K, n, D')
+        times = np.stack([t for _, t in resampled])  # (K, n)
+        plan = regressed(points, starts, weights, y0, RIDGE if LINEAR else None)
+        fade = 1.0 - fractions
+        return Guide(plan + fade[:, None] * (y0 - plan[0]), np.diff(weights @ times), fade)
+
+
+def regressed(points: np.ndarray, starts: np.ndarray, weights: np.ndarray, y0: np.ndarray,
+              ridge: float | None) -> np.ndarray:
+    """Runs' points (K, n, D') regressed on their starts (K, D') and evaluated at ``y0``.
+
+    At each of the n points, the weighted least-squares fit ``a + B (s - s_w)`` (``s_w`` the
+    starts' weighted mean, weights (K,) summing to 1) with ``ridge`` times the starts'
+    weighted variance per coordinate added to their scatter; ``ridge=None``: the weighted
+    mean ``a`` alone. Returns shape (n, D').
+    """
+    mean = np.einsum("k,knd->nd", weights, points)
+    if ridge is None:
+        return mean
+    offsets = starts - weights @ starts
+    scatter = (weights[:, None] * offsets).T @ offsets
+    damping = ridge * np.trace(scatter) / len(y0) + 1e-12
+    slopes = np.einsum("k,knd,ke->nde", weights, points - mean, offsets) @ \
+        np.linalg.inv(scatter + damping * np.eye(len(y0)))
+    return mean + slopes @ (y0 - weights @ starts)
+
+
+def _at_fractions(X: np.ndarray, t: np.ndarray, fractions: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """A run's points (n, D') and times (n,) at these fractions of its arc length."""
+    s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(X, axis=0), axis=1))]
+    u = s / s[-1] if s[-1] > 0 else np.linspace(0.0, 1.0, len(s))
+    return (np.column_stack([np.interp(fractions, u, X[:, k]) for k in range(X.shape[1])]),
+            np.interp(fractions, u, t))
+
+
+class Guide:
+    """A forward run's plan (:meth:`Skill.guide`), stepped from wherever the run is.
+
+    Parameters
+    ----------
+    points : ndarray, shape (n, D')
+        The plan in the motion's frame, ending at the goal.
+    seconds : ndarray, shape (n - 1,)
+        Each of its steps' seconds.
+    fade : ndarray, shape (n,)
+        The share of the start's offset left at each point (1 to 0).
+    """
+
+    def __init__(self, points: np.ndarray, seconds: np.ndarray, fade: np.ndarray):
+        self.points, self.seconds, self.fade = points, seconds, fade
+        self.index = 0
+
+    def step(self, x: np.ndarray) -> tuple[np.ndarray, float]:
+        """The next point after ``x`` (D') and the step's seconds: the plan's next point
+        plus ``x``'s deviation from the plan's current one, fading as the start's offset
+        does (none with the plan's last point)."""
+        i = min(self.index, len(self.points) - 2)
+        self.index += 1
+        kept = self.fade[i + 1] / self.fade[i] if self.fade[i] > 0 else 0.0
+        return self.points[i + 1] + kept * (x - self.points[i]), float(self.seconds[i])
 
 
 def motion_frame(demos: Sequence[np.ndarray], noise: float) -> np.ndarray:

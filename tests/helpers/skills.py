@@ -36,6 +36,12 @@ def demonstrations(k: int = 7, seed: int = 0, noise: float = 0.0, spread: float 
     return demos, times
 
 
+def share_of_way(Y: np.ndarray, first: float, last: float) -> np.ndarray:
+    """The points of ``Y`` (n, D) between these shares of its arc length."""
+    s = _arc_positions(Y)
+    return Y[(s >= first) & (s <= last)]
+
+
 def _arc_positions(Y: np.ndarray) -> np.ndarray:
     """Share of the way along the polyline ``Y`` (n, D) at each of its points."""
     s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(Y, axis=0), axis=1))]

@@ -7,7 +7,7 @@ import pytest
 
 from ngpca.sequence.metrics import distance_to_path
 from ngpca.sequence.skill import fit_skill
-from tests.helpers.skills import GOAL, demonstrations, planted_curve
+from tests.helpers.skills import GOAL, demonstrations, planted_curve, share_of_way
 
 PLANTED = planted_curve(np.linspace(0, 1, 2000))
 
@@ -28,15 +28,18 @@ def test_new_starts_inside_and_near_the_tube_flow_to_the_goal_without_a_jump(ski
     top = fastest(demos, times)
     rng = np.random.default_rng(11)
     starts = planted_curve(np.zeros(1)) + rng.uniform(-0.012, 0.012, (8, 2))
+    # the demonstrations keep (1 - s)^2 of their start's offset: over the second quarter of
+    # their way they lie up to this far from the planted curve (7.9 mm at seed 3)
+    spread = max(distance_to_path(share_of_way(X, 0.25, 0.5), PLANTED).max() for X in demos)
     for start in starts:
         Y, T = model.reproduce(start)
         assert np.linalg.norm(Y[-1] - GOAL) < 1e-3
         speeds = np.linalg.norm(np.diff(Y, axis=0), axis=1) / np.diff(T)
         assert speeds.max() <= 2.0 * top
-        # along the motion: the middle half of the run lies near the planted curve (the
-        # starts' offsets fade out by then; 4 mm is 3 % of the motion's length)
-        middle = Y[len(Y) // 4 : len(Y) // 2]
-        assert distance_to_path(middle, PLANTED).max() < 4e-3
+        # along the motion: over the same share of its way the run lies within the
+        # demonstrations' spread about the planted curve (plus 3 mm: the starts reach up to
+        # 1.4 mm farther out than any demonstration's)
+        assert distance_to_path(share_of_way(Y, 0.25, 0.5), PLANTED).max() < spread + 3e-3
 
 
 def test_timing_follows_the_demonstrations(skill):

@@ -1,0 +1,113 @@
+"""A skill's guided run (:meth:`~ngpca.sequence.skill.Skill.guide`): the regression of its
+own runs on their starts against an independent least-squares solution, a held-out
+demonstration of a planted family followed more closely than a copy of the nearest one, and
+a skill of two motions to one goal whose plan keeps to the motion the start belongs to."""
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from ngpca.sequence.metrics import distance_to_path
+from ngpca.sequence.similarity import dtw_distance
+from ngpca.sequence.skill import fit_skill, regressed
+from tests.helpers.skills import GOAL, demonstrations, planted_curve, share_of_way
+
+
+def lstsq_regressed(points, starts, weights, y0, ridge):
+    """The same fit written as one augmented least-squares problem: rows sqrt(w_k) [1, c_k]
+    for the runs, rows [0, sqrt(damping) e_j] for the ridge on the slopes."""
+    K, n, D = points.shape
+    centre = weights @ starts
+    c = starts - centre
+    damping = ridge * np.trace((weights[:, None] * c).T @ c) / D + 1e-12
+    rows = np.vstack([np.sqrt(weights)[:, None] * np.c_[np.ones(K), c],
+                      np.c_[np.zeros(D), np.sqrt(damping) * np.eye(D)]])
+    out = np.empty((n, D))
+    for i in range(n):
+        target = np.vstack([np.sqrt(weights)[:, None] * points[:, i], np.zeros((D, D))])
+        coef = np.linalg.lstsq(rows, target, rcond=None)[0]
+        out[i] = np.r_[1.0, y0 - centre] @ coef
+    return out
+
+
+@settings(max_examples=40, deadline=None)
+@given(K=st.integers(5, 8), n=st.integers(2, 6), D=st.integers(2, 3),
+       ridge=st.sampled_from([0.0, 0.1, 3.0]), seed=st.integers(0, 10_000))
+def test_the_regression_is_the_weighted_ridged_least_squares_fit(K, n, D, ridge, seed):
+    rng = np.random.default_rng(seed)
+    points, starts = rng.normal(size=(K, n, D)), rng.normal(size=(K, D))
+    weights = rng.uniform(0.1, 1.0, K)
+    weights /= weights.sum()
+    y0 = rng.normal(size=D)
+    np.testing.assert_allclose(regressed(points, starts, weights, y0, ridge),
+                               lstsq_regressed(points, starts, weights, y0, ridge),
+                               atol=1e-8)
+    np.testing.assert_allclose(regressed(points, starts, weights, y0, None),
+                               np.einsum("k,knd->nd", weights, points), atol=1e-12)
+
+
+def test_runs_linear_in_their_start_are_recovered_without_a_ridge():
+    rng = np.random.default_rng(4)
+    starts = rng.normal(size=(6, 2))
+    base, slope = rng.normal(size=(5, 2)), rng.normal(size=(5, 2, 2))
+    points = base + np.einsum("nde,ke->knd", slope, starts)
+    y0 = np.array([3.0, -2.0])  # outside the starts: extrapolated
+    np.testing.assert_allclose(regressed(points, starts, np.full(6, 1 / 6), y0, 0.0),
+                               base + slope @ y0, atol=1e-8)
+
+
+def held_out_runs(seed):
+    """(DTW of the guided run, of the step alone, of the nearest other demonstration) to
+    each held-out demonstration of a planted family, in metres."""
+    demos, times = demonstrations(seed=seed, spread=0.015)
+    out = []
+    for k in range(len(demos)):
+        keep = [i for i in range(len(demos)) if i != k]
+        skill = fit_skill([demos[i] for i in keep], [times[i] for i in keep])
+        guided = skill.reproduce(demos[k][0])[0]
+        alone = skill.reproduce(demos[k][0], guide=False)[0]
+        nearest = min(dtw_distance(demos[k], demos[i]) for i in keep)
+        out.append((dtw_distance(guided, demos[k]), dtw_distance(alone, demos[k]), nearest))
+    return np.array(out)
+
+
+def test_a_held_out_demonstration_is_followed_not_copied():
+    results = np.vstack([held_out_runs(seed) for seed in (1, 2, 5)])
+    guided, alone, nearest = results.T
+    assert np.median(guided) < 0.8 * np.median(nearest)
+    assert np.median(guided) < 0.8 * np.median(alone)
+    assert (guided < nearest).mean() >= 0.7
+
+
+
+TURN = np.deg2rad(50.0)
+ROTATION = np.array([[np.cos(TURN), -np.sin(TURN)], [np.sin(TURN), np.cos(TURN)]])
+
+
+def other_motion(X):
+    """The planted arc's mirror image about the line from its start to the goal, turned by
+    50 degrees about the goal: another motion to the same goal from another side."""
+    mirrored = X * [1, -1] + [0, 2 * GOAL[1]]
+    return GOAL + (mirrored - GOAL) @ ROTATION.T
+
+
+def two_motions(seed=0):
+    """Four demonstrations of the planted arc and four of :func:`other_motion`."""
+    demos, times = demonstrations(k=8, seed=seed, spread=0.008)
+    return demos[:4] + [other_motion(X) for X in demos[4:]], times
+
+
+def test_a_skill_of_two_motions_follows_the_one_its_start_belongs_to():
+    arc = planted_curve(np.linspace(0, 1, 2000))
+    other = other_motion(arc)
+    for seed in (0, 3):
+        demos, times = two_motions(seed)
+        for k, own, not_own in ((0, arc, other), (2, arc, other), (5, other, arc),
+                                (7, other, arc)):
+            keep = [i for i in range(8) if i != k]
+            skill = fit_skill([demos[i] for i in keep], [times[i] for i in keep])
+            Y = skill.reproduce(demos[k][0])[0]
+            assert np.linalg.norm(Y[-1] - GOAL) < 1e-3
+            middle = share_of_way(Y, 0.1, 0.5)  # where the two motions lie apart
+            assert distance_to_path(middle, own).max() < \
+                0.25 * distance_to_path(middle, not_own).min()
