@@ -338,7 +338,7 @@ class Skill:
         """The plan of a forward run from ``y0`` (D', the motion's frame) among the
         demonstrations' starts (``GUIDE``), None elsewhere (the step alone brings it in).
 
-        Each of the skill's own runs from a demonstration's start (:meth:`_own_flows`) that
+        Each of the skill's own runs from a demonstration's start (``_own_flows``) that
         goes the way the step alone goes from ``y0`` (``BRANCH``) is weighted by
         ``w_k = exp(-d_k^2 / 2 h^2)`` (``d_k`` its start's distance to ``y0``, ``h`` their
         median), and the runs are taken at equal fractions of their arc length. The plan at
