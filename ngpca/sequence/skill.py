@@ -119,6 +119,15 @@ LINEAR = True
 RIDGE = 3.0
 #: A forward run lasts at most this many times the longest demonstration.
 RUN_TIME = 2.0
+#: Within this many capture radii of the goal, on the last ``FINAL_SHARE`` of the way (by
+#: the nearest demonstrated point), a forward step never takes the run farther from the
+#: goal: one that would is turned onto the goal (its length kept). The demonstrations come
+#: in to their goal; a run on LASA lifted to 3-D with hand noise (Leaf_2, heee) circled it
+#: at 4-14 mm, just outside the capture radius, and left. By distance alone, it cut short
+#: DoubleBendedLine, whose way passes near its goal before its last bend (3-D: median DTW
+#: 15 mm).
+APPROACH = 3.0
+FINAL_SHARE = 0.8
 #: The capture radius: the demonstrations' ends' spread plus this many spacings.
 CAPTURE_STEPS = 2.0
 #: A forward run within this many spacings of the goal has come to rest there.
@@ -171,6 +180,7 @@ class Skill:
 
     def __post_init__(self):
         self._tree = cKDTree(self.inside(np.vstack(self.paths)))
+        self._way = np.concatenate([share_of_the_way(Y) for Y in self.paths])
         self._recalls = {}
         self._flows = None
 
@@ -241,7 +251,7 @@ class Skill:
         if in_capture:
             target = (1.0 - CAPTURE) * x
         move = target - x
-        here = self._tree.query(x)[0]
+        here, nearest = self._tree.query(x)
         if limit_speed and here <= self.extent:
             length = np.linalg.norm(move)
             cap = SPEED_LIMIT * self.spacing
@@ -259,6 +269,11 @@ class Skill:
                 # (within the speed limit) instead
                 length = np.linalg.norm(proposed)
                 move = proposed * min(1.0, cap / length) if length > 0 else proposed
+        distance = np.linalg.norm(x)
+        if (capture and not reverse and not in_capture and distance <= APPROACH * self.capture
+                and self._way[nearest] >= FINAL_SHARE
+                and np.linalg.norm(x + move) > distance):  # it would turn away from the goal
+            move = -x * (min(np.linalg.norm(move), distance) / distance)
         length = np.clip(np.linalg.norm(move), MIN_STEP * self.spacing, MAX_STEP * self.spacing)
         self.last_winner = int(winner)
         return x + move, float(length * self.paces[winner])
@@ -320,7 +335,7 @@ class Skill:
         """The skill's own forward runs (:meth:`step` alone) from each demonstration's
         start, in the motion's frame, up to where they rest: (points (n, D'), seconds
         since the start (n,)) each, None for a run that does not reach the capture radius
-        (then no run is guided); computed once."""
+        (a plan leaves it out); computed once."""
         if self._flows is None:
             n_steps = int(np.ceil(RUN_TIME * max(len(Y) for Y in self.paths)))
             self._flows = []
@@ -338,8 +353,9 @@ class Skill:
         """The plan of a forward run from ``y0`` (D', the motion's frame) among the
         demonstrations' starts (``GUIDE``), None elsewhere (the step alone brings it in).
 
-        Each of the skill's own runs from a demonstration's start (``_own_flows``) that
-        goes the way the step alone goes from ``y0`` (``BRANCH``) is weighted by
+        Each of the skill's own runs from a demonstration's start that comes home
+        (``_own_flows``) and goes the way the step alone goes from ``y0`` (``BRANCH``; where
+        that does not come home, the way of the nearest start's run) is weighted by
         ``w_k = exp(-d_k^2 / 2 h^2)`` (``d_k`` its start's distance to ``y0``, ``h`` their
         median), and the runs are taken at equal fractions of their arc length. The plan at
         each fraction is their weighted regression on the start evaluated at ``y0``
@@ -347,15 +363,19 @@ class Skill:
         plan's start, fading linearly to none at the goal; its timing is the runs' weighted
         mean.
         """
-        flows = self._own_flows()
-        if any(f is None for f in flows):  # the step does not bring every start home:
-            return None  # no plan hides that
+        home = [f is not None for f in self._own_flows()]  # the runs that come home
+        if not any(home):
+            return None
+        flows = [f for f in self._own_flows() if f is not None]
         n_steps = int(np.ceil(RUN_TIME * max(len(Y) for Y in self.paths)))
-        alone = self._run(y0, False, n_steps, None, {})[0]
-        branch = [dtw_distance(alone, X) <= BRANCH * self.extent for X, _ in flows]
+        way = self._run(y0, False, n_steps, None, {})[0]  # the step alone's
+        if np.linalg.norm(way[-1]) > self.capture:  # it does not come home: the way of the
+            nearest = np.argmin(np.linalg.norm(self.inside(self.starts)[home] - y0, axis=1))
+            way = flows[int(nearest)][0]  # nearest demonstrated start's run
+        branch = [dtw_distance(way, X) <= BRANCH * self.extent for X, _ in flows]
         if not any(branch):
             return None
-        starts = self.inside(self.starts)[branch]
+        starts = self.inside(self.starts)[home][branch]
         flows = [f for f, kept in zip(flows, branch, strict=True) if kept]
         distances = np.linalg.norm(starts - y0, axis=1)
         h = max(float(np.median(distances)), self.spacing)
@@ -395,11 +415,16 @@ def regressed(points: np.ndarray, starts: np.ndarray, weights: np.ndarray, y0: n
     return mean + slopes @ (y0 - weights @ starts)
 
 
+def share_of_the_way(Y: np.ndarray) -> np.ndarray:
+    """The share of its arc length (0 to 1) at each point of the polyline ``Y`` (n, D)."""
+    s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(Y, axis=0), axis=1))]
+    return s / s[-1] if s[-1] > 0 else np.zeros(len(Y))
+
+
 def _at_fractions(X: np.ndarray, t: np.ndarray, fractions: np.ndarray
                   ) -> tuple[np.ndarray, np.ndarray]:
     """A run's points (n, D') and times (n,) at these fractions of its arc length."""
-    s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(X, axis=0), axis=1))]
-    u = s / s[-1] if s[-1] > 0 else np.linspace(0.0, 1.0, len(s))
+    u = share_of_the_way(X)
     return (np.column_stack([np.interp(fractions, u, X[:, k]) for k in range(X.shape[1])]),
             np.interp(fractions, u, t))
 

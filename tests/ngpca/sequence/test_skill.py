@@ -85,3 +85,18 @@ def test_bad_input_is_refused():
     far, _ = demonstrations(k=3, goal_offsets=[(0, 0), (0, 0), (0.0, 0.05)])
     with pytest.raises(ValueError, match="no common goal"):
         fit_skill(far, times)
+
+
+def test_near_the_goal_no_forward_step_leads_away_from_it(skill):
+    """Within ``APPROACH`` capture radii of the goal (outside the capture radius), from
+    points on and off the demonstrations, a forward step ends nearer the goal."""
+    from ngpca.sequence.skill import APPROACH
+
+    model = skill[0]
+    rng = np.random.default_rng(5)
+    directions = rng.normal(size=(300, 2))
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    radii = model.capture * rng.uniform(1.01, APPROACH, 300)
+    for y in directions * radii[:, None]:
+        after, _ = model.step(y, previous=y - 0.5 * model.spacing * directions[0])
+        assert np.linalg.norm(after) < np.linalg.norm(y)

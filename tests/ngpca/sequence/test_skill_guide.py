@@ -4,6 +4,7 @@ demonstration of a planted family followed more closely than a copy of the neare
 a skill of two motions to one goal whose plan keeps to the motion the start belongs to."""
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -111,3 +112,26 @@ def test_a_skill_of_two_motions_follows_the_one_its_start_belongs_to():
             middle = share_of_way(Y, 0.1, 0.5)  # where the two motions lie apart
             assert distance_to_path(middle, own).max() < \
                 0.25 * distance_to_path(middle, not_own).min()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["Multi_Models_1", "Multi_Models_2", "Multi_Models_3",
+                                  "Multi_Models_4"])
+def test_every_held_out_start_of_lasas_multi_models_reaches_the_goal(name):
+    """Two or three motions to one goal, each shown two to four times: with any one left
+    out, the run from its start comes home (with Multi_Models_3's first left out, the step
+    alone stopped 31 mm short and no other run went its way: the plan then takes the branch
+    of the nearest demonstrated start's run)."""
+    from benchmarks.lasa_data import load
+
+    motion = load(name)
+    for k in range(7):
+        keep = [i for i in range(7) if i != k]
+        skill = fit_skill([motion.demos[i] for i in keep], [motion.times[i] for i in keep])
+        Y, T = skill.reproduce(motion.demos[k][0])
+        assert np.linalg.norm(Y[-1] - motion.goal) < 1e-3, f"{name}, demonstration {k}"
+        top = max((np.linalg.norm(np.diff(motion.demos[i], axis=0), axis=1)
+                   / np.diff(motion.times[i])).max() for i in keep)
+        moving = np.diff(T) > 0
+        speeds = np.linalg.norm(np.diff(Y, axis=0), axis=1)[moving] / np.diff(T)[moving]
+        assert speeds.max() <= 2.0 * top, f"{name}, demonstration {k}"
