@@ -117,3 +117,15 @@ def test_no_module_is_named_with_a_studio_prefix():
     assert not [p for p in SOURCES if p.name.startswith("studio_")]
     top = sorted(p.name for p in (ROOT / "app").glob("*.py"))
     assert top == ["__init__.py", "cli.py", "resources.py"]
+
+
+def test_every_package_is_in_the_wheel():
+    """A package folder missing from pyproject's list installs without it (the studio's
+    panels once did: the installed app could not start)."""
+    import tomllib
+
+    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+                 ["packages"])
+    found = {".".join(p.parent.relative_to(ROOT).parts)
+             for top in ("ngpca", "app") for p in (ROOT / top).rglob("__init__.py")}
+    assert found <= listed, f"not in pyproject.toml's packages: {sorted(found - listed)}"
