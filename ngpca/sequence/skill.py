@@ -102,12 +102,15 @@ GUIDE = True
 #: A start is among the demonstrations' starts within this many times their spread (the
 #: farthest from their mean) of its blended start, plus ``CAPTURE_STEPS`` spacings.
 GUIDE_REACH = 2.0
-#: A plan uses only the skill's runs that go the way its step alone goes from the start:
-#: within this share of the motion's extent of that run (DTW). The step decides the branch
-#: where one skill holds several motions to one goal (LASA's Multi_Models); the runs, the
-#: shape. Leave one out on all 30 LASA motions, the runs of one branch lie within 0.12 of
-#: the extent of the step's run, those of another 0.19 and more. Without it, a plan blended
-#: branches: Multi_Models_4's median DTW 1.47 -> 4.35 mm.
+#: A plan uses only the skill's runs that go the way the run from the nearest demonstrated
+#: start goes: within this share of the motion's extent of that run (DTW). The nearest
+#: start decides the branch where one skill holds several motions to one goal (LASA's
+#: Multi_Models); the runs, the shape. Leave one out on all 30 LASA motions, the runs of one
+#: branch lie within 0.12 of the extent of each other, those of another 0.19 and more.
+#: Without it, a plan blended branches: Multi_Models_4's median DTW 1.47 -> 4.35 mm. Letting
+#: the step alone from the new start decide instead sent Multi_Models_4's first
+#: demonstration, left out, down another motion's branch (22 mm off), and Multi_Models_3's
+#: stop 31 mm short.
 BRANCH = 0.15
 #: The plan is the runs' kernel-weighted linear regression on their starts (as ProMP's
 #: conditioning regresses a trajectory on its start), ridged by ``RIDGE`` times the starts'
@@ -354,8 +357,8 @@ class Skill:
         demonstrations' starts (``GUIDE``), None elsewhere (the step alone brings it in).
 
         Each of the skill's own runs from a demonstration's start that comes home
-        (``_own_flows``) and goes the way the step alone goes from ``y0`` (``BRANCH``; where
-        that does not come home, the way of the nearest start's run) is weighted by
+        (``_own_flows``) and goes the way of the run from the start nearest ``y0``
+        (``BRANCH``) is weighted by
         ``w_k = exp(-d_k^2 / 2 h^2)`` (``d_k`` its start's distance to ``y0``, ``h`` their
         median), and the runs are taken at equal fractions of their arc length. The plan at
         each fraction is their weighted regression on the start evaluated at ``y0``
@@ -367,14 +370,9 @@ class Skill:
         if not any(home):
             return None
         flows = [f for f in self._own_flows() if f is not None]
-        n_steps = int(np.ceil(RUN_TIME * max(len(Y) for Y in self.paths)))
-        way = self._run(y0, False, n_steps, None, {})[0]  # the step alone's
-        if np.linalg.norm(way[-1]) > self.capture:  # it does not come home: the way of the
-            nearest = np.argmin(np.linalg.norm(self.inside(self.starts)[home] - y0, axis=1))
-            way = flows[int(nearest)][0]  # nearest demonstrated start's run
+        nearest = np.argmin(np.linalg.norm(self.inside(self.starts)[home] - y0, axis=1))
+        way = flows[int(nearest)][0]  # the run from the nearest demonstrated start
         branch = [dtw_distance(way, X) <= BRANCH * self.extent for X, _ in flows]
-        if not any(branch):
-            return None
         starts = self.inside(self.starts)[home][branch]
         flows = [f for f, kept in zip(flows, branch, strict=True) if kept]
         distances = np.linalg.norm(starts - y0, axis=1)

@@ -119,9 +119,8 @@ def test_a_skill_of_two_motions_follows_the_one_its_start_belongs_to():
                                   "Multi_Models_4"])
 def test_every_held_out_start_of_lasas_multi_models_reaches_the_goal(name):
     """Two or three motions to one goal, each shown two to four times: with any one left
-    out, the run from its start comes home (with Multi_Models_3's first left out, the step
-    alone stopped 31 mm short and no other run went its way: the plan then takes the branch
-    of the nearest demonstrated start's run)."""
+    out, the run from its start comes home at the demonstrated speed (with the branch
+    chosen by the step alone, Multi_Models_3's first stopped 31 mm short)."""
     from benchmarks.lasa_data import load
 
     motion = load(name)
