@@ -62,7 +62,6 @@ from ngpca.sequence import (
     rollout,
     sequence_point_dim,
 )
-from ngpca.sequence.skill import RUN_TIME
 
 #: Options whose value is a comma-separated vector, which may start with a minus sign.
 VECTOR_OPTIONS = ("--start", "--home", "--offset")
@@ -241,7 +240,7 @@ def cmd_reproduce(args) -> int:
         if played.skill is None:
             raise ValueError("--steps is needed to play a path (a skill plays until it rests "
                              "at its goal)")
-        steps = int(np.ceil(RUN_TIME * max(len(Y) for Y in played.skill.paths)))
+        steps = played.skill.run_steps
     if played.motion is not None:
         record = model.motions[played.motion]
         print(f"playing motion {played.motion + 1} ({record.name or 'unnamed'}, {record.kind})")

@@ -25,7 +25,7 @@ from .metadata import SequenceMetadata
 from .patterns import SAMPLE_PERIOD, point_dim, step_constraint
 from .quantiles import chi2_quantile
 from .sequence_model import SequenceModel, as_sequence_model
-from .skill import CAPTURE, GUIDE, REST, SKILL_SUPPORT
+from .skill import CAPTURE, REST, SKILL_SUPPORT
 from .skill import MIN_STEP as SKILL_MIN_STEP
 
 Plant = Callable[[np.ndarray, float, np.random.Generator], np.ndarray]
@@ -251,9 +251,8 @@ class Reproducer:
         self.recent = deque([x0.copy()] * (self.window - 1), maxlen=self.window - 1)
         self._previous = None
         self._last_seconds = None
-        self._guide = None  # a skill's forward run from among its starts: its plan
-        if GUIDE and self.skill is not None and not self.reverse and self.support is not None:
-            self._guide = self.skill.guide(self.skill.inside(x0[None])[0])
+        self._guide = None if self.skill is None else \
+            self.skill.plan(self.skill.inside(x0[None])[0], self.reverse, self.support)
         if self.skill is None:
             self._p[:] = 0.0
             self._p[self._known_slice] = np.tile(x0, self.window - 1)

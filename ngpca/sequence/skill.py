@@ -187,6 +187,11 @@ class Skill:
         self._recalls = {}
         self._flows = None
 
+    @property
+    def run_steps(self) -> int:
+        """Steps of a forward run by default: ``RUN_TIME`` times the longest demonstration's."""
+        return int(np.ceil(RUN_TIME * max(len(Y) for Y in self.paths)))
+
     def inside(self, X: np.ndarray) -> np.ndarray:
         """Points (n, D) in the motion's frame, relative to the goal, shape (n, D')."""
         return (np.asarray(X, dtype=float) - self.goal) @ self.basis.T
@@ -303,12 +308,10 @@ class Skill:
         if not np.isfinite(x).all():
             raise ValueError("the start point must be finite")
         if n_steps is None:
-            n_steps = int(np.ceil(RUN_TIME * max(len(Y) for Y in self.paths)))
+            n_steps = self.run_steps
         y = self.inside(x[None])[0]
         off = x - self.goal - y @ self.basis  # the part off the motion's plane
-        faithful = options.get("support", SKILL_SUPPORT) is None  # the paper's recall
-        guided = GUIDE if guide is None else guide
-        plan = self.guide(y) if guided and not reverse and not faithful else None
+        plan = self.plan(y, reverse, options.get("support", SKILL_SUPPORT), guide)
         inner, seconds = self._run(y, reverse, n_steps, plan, options)
         fading = (1.0 - CAPTURE) ** np.arange(n_steps + 1)
         out = self.goal + inner @ self.basis + fading[:, None] * off
@@ -340,10 +343,9 @@ class Skill:
         since the start (n,)) each, None for a run that does not reach the capture radius
         (a plan leaves it out); computed once."""
         if self._flows is None:
-            n_steps = int(np.ceil(RUN_TIME * max(len(Y) for Y in self.paths)))
             self._flows = []
             for start in self.inside(self.starts):
-                inner, seconds = self._run(start, False, n_steps, None, {})
+                inner, seconds = self._run(start, False, self.run_steps, None, {})
                 if np.linalg.norm(inner[-1]) > self.capture:
                     self._flows.append(None)
                     continue
@@ -351,6 +353,15 @@ class Skill:
                 moving = np.r_[True, lengths > 0]
                 self._flows.append((inner[moving], np.cumsum(seconds)[moving]))
         return self._flows
+
+    def plan(self, y0: np.ndarray, reverse: bool = False, support: float | None = SKILL_SUPPORT,
+             guide: bool | None = None) -> Guide | None:
+        """The plan a run from ``y0`` (D', the motion's frame) follows: a forward run's
+        :meth:`guide` where ``guide`` (None: ``GUIDE``) says so; none for a reversed run or
+        the paper's recall (``support=None``)."""
+        if reverse or support is None or not (GUIDE if guide is None else guide):
+            return None
+        return self.guide(y0)
 
     def guide(self, y0: np.ndarray) -> Guide | None:
         """The plan of a forward run from ``y0`` (D', the motion's frame) among the
@@ -366,14 +377,14 @@ class Skill:
         plan's start, fading linearly to none at the goal; its timing is the runs' weighted
         mean.
         """
-        home = [f is not None for f in self._own_flows()]  # the runs that come home
-        if not any(home):
+        home = np.array([f is not None for f in self._own_flows()])  # the runs that come home
+        if not home.any():
             return None
         flows = [f for f in self._own_flows() if f is not None]
-        nearest = np.argmin(np.linalg.norm(self.inside(self.starts)[home] - y0, axis=1))
-        way = flows[int(nearest)][0]  # the run from the nearest demonstrated start
-        branch = [dtw_distance(way, X) <= BRANCH * self.extent for X, _ in flows]
-        starts = self.inside(self.starts)[home][branch]
+        starts = self.inside(self.starts)[home]
+        way = flows[int(np.argmin(np.linalg.norm(starts - y0, axis=1)))][0]  # the nearest's
+        branch = np.array([dtw_distance(way, X) <= BRANCH * self.extent for X, _ in flows])
+        starts = starts[branch]
         flows = [f for f, kept in zip(flows, branch, strict=True) if kept]
         distances = np.linalg.norm(starts - y0, axis=1)
         h = max(float(np.median(distances)), self.spacing)

@@ -32,7 +32,6 @@ from ..preprocess import extent
 from .metrics import E_TH
 from .similarity import dtw_distance, dtw_profile
 from .skill import (
-    RUN_TIME,
     Skill,
     fit_prepared,
     prepared_demonstrations,
@@ -119,12 +118,16 @@ class HeldOut:
         return self.dtw <= self.bound
 
     @property
-    def timed(self) -> bool:
-        """It arrived within ``DURATION_FACTOR`` of the demonstrated durations and made no
-        step faster than ``SPEED_FACTOR`` times the fastest demonstrated speed."""
+    def on_time(self) -> bool:
+        """It arrived within ``DURATION_FACTOR`` of the demonstrated durations."""
         low, high = self.durations
-        return (low / DURATION_FACTOR <= self.duration <= high * DURATION_FACTOR
-                and self.speed <= SPEED_FACTOR)
+        return low / DURATION_FACTOR <= self.duration <= high * DURATION_FACTOR
+
+    @property
+    def timed(self) -> bool:
+        """It arrived on time and made no step faster than ``SPEED_FACTOR`` times the fastest
+        demonstrated speed."""
+        return self.on_time and self.speed <= SPEED_FACTOR
 
     @property
     def passed(self) -> bool:
@@ -144,7 +147,7 @@ class HeldOut:
         if self.reached and self.speed > SPEED_FACTOR:
             out.append(f"jumps: a step {self.speed:.1f} times the fastest demonstrated speed")
         low, high = self.durations
-        if self.reached and not low / DURATION_FACTOR <= self.duration <= high * DURATION_FACTOR:
+        if self.reached and not self.on_time:
             out.append(f"takes {self.duration:.1f} s to the goal (the demonstrations "
                        f"{low:.1f}-{high:.1f} s)")
         return out
@@ -323,7 +326,7 @@ def verify_prepared(prepared: tuple, names: Sequence[str] = (), skill: Skill | N
         Y, T = part.reproduce(demos[k][0])
         report.cases.append(judge(Y, T, k, demos, times, ends, full.goal, full.extent,
                                   top_speed))
-    steps = FAR_RUN * int(np.ceil(RUN_TIME * max(len(Y) for Y in full.paths)))
+    steps = FAR_RUN * full.run_steps
     for start in far_starts(full):
         Y, _ = full.reproduce(start, n_steps=steps)
         report.far_finals.append(float(np.linalg.norm(Y[-1] - full.goal)))
