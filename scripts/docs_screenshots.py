@@ -16,7 +16,7 @@ from pathlib import Path
 
 from playwright.sync_api import sync_playwright
 
-from app.studio.server import start
+from app.studio.server import start, url_of
 from scripts.screenshot import CHROMIUM, LAUNCH_ARGS, wait
 
 FOLDERS = ("Teach", "Train", "Reproduce", "Experiments", "Files")
@@ -40,7 +40,7 @@ def main(out: Path) -> None:
             with sync_playwright() as playwright:
                 browser = playwright.chromium.launch(executable_path=CHROMIUM, args=LAUNCH_ARGS)
                 page = browser.new_page(viewport={"width": WIDTH, "height": 860})
-                page.goto(f"http://127.0.0.1:{studio.server.get_port()}")
+                page.goto(url_of(studio.server))
                 train = page.get_by_role("button", name="Train", exact=True)
                 train.wait_for(timeout=60_000)
                 train.click()

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from playwright.sync_api import sync_playwright
 
-from app.studio.server import start
+from app.studio.server import start, url_of
 
 CHROMIUM = "/usr/bin/chromium"
 LAUNCH_ARGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-quic",
@@ -42,7 +42,7 @@ def main(out: Path) -> None:
             with sync_playwright() as playwright:
                 browser = playwright.chromium.launch(executable_path=CHROMIUM, args=LAUNCH_ARGS)
                 page = browser.new_page(viewport={"width": 1400, "height": 860})
-                page.goto(f"http://127.0.0.1:{studio.server.get_port()}")
+                page.goto(url_of(studio.server))
                 page.get_by_role("button", name="Train", exact=True).wait_for(timeout=30_000)
                 page.get_by_role("button", name="Train", exact=True).click()
                 wait(lambda: studio.state.learned is not None and not studio.training.running)
