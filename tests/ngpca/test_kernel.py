@@ -16,7 +16,7 @@ import sys
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose, assert_array_equal
 
@@ -36,6 +36,11 @@ def assert_close(actual, desired):
 
 
 
+def pattern_scale(P: np.ndarray) -> float:
+    """The patterns' mean squared distance from their mean."""
+    return float(np.mean(np.sum((P - P.mean(axis=0)) ** 2, axis=1)))
+
+
 def run_both(P, state, order, eps_t, rho_t, chunks, floor, ranking, cutoff=True, rank_floor=0.0):
     """Run reference and kernel on copies of ``state`` chunk by chunk, comparing as they go."""
     expected = [a.copy() for a in state]
@@ -46,7 +51,10 @@ def run_both(P, state, order, eps_t, rho_t, chunks, floor, ranking, cutoff=True,
         error_ref = reference.online_steps(*args, *expected, floor, ranking, rank_floor)
         error = driver.online_steps(*args, *compiled, floor, ranking, cutoff=cutoff,
                                     rank_floor=rank_floor)
-        assert error == pytest.approx(error_ref, rel=RTOL, abs=1e-300)
+        # the error xi^T xi - y^T y cancels: it is as exact as the patterns' squared scale
+        # allows, not relative to itself (a winner 1.5e-7 off its patterns of scale 1 came
+        # out 2.2e-15 apart on an AVX-512 host)
+        assert error == pytest.approx(error_ref, rel=RTOL, abs=1e-12 * pattern_scale(P))
         for got, want in zip(compiled, expected, strict=True):
             assert_close(got, want)
     return compiled
@@ -61,6 +69,7 @@ def run_both(P, state, order, eps_t, rho_t, chunks, floor, ranking, cutoff=True,
     ranking=st.sampled_from(reference.RANKINGS),
     chunks=st.lists(st.integers(1, 150), min_size=1, max_size=4),
 )
+@example(seed=82974121, m=10, d=3, q=2, ranking="potential", chunks=[68, 150, 150, 1])
 def test_kernel_equals_reference_chunk_by_chunk(seed, m, d, q, ranking, chunks):
     q = min(q, d - 1)
     rng = np.random.default_rng(seed)
