@@ -36,6 +36,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.ndimage import gaussian_filter1d
 from scipy.spatial import cKDTree
 
 from ..model import NGPCA
@@ -59,9 +60,14 @@ CAPTURE = 0.3
 #: The demonstrations' ends lie within this share of the motion's extent of their mean, or
 #: they have no common goal.
 GOAL_SPREAD = 0.08
-#: Noisy demonstrations are smoothed until the noise left in a point is this share of the
-#: spacing (:func:`denoised`).
-NOISE_LEFT = 0.1
+#: Noisy demonstrations are smoothed by the Gaussian width of least estimated error
+#: (:func:`denoised`), tried at this many widths from half a sample to a tenth of the
+#: demonstration.
+WIDTHS = 24
+#: A hand whose noise (:func:`hand_noise`) is below this share of the spacing is clean: its
+#: second differences are its bends, and it is left as it is (LASA's own demonstrations:
+#: 0.0012 at most; lifted to 3-D with 2 mm of noise: 2.7 at least).
+CLEAN = 0.05
 #: Blend the units' completions (eq. 10, 15) by their potentials' likelihoods
 #: ``exp(-E_j / 2)`` (eq. 8) instead of taking the winner's alone (GMR's soft recall).
 BLEND = True
@@ -100,7 +106,11 @@ PLANAR = 3.0
 #: ProMP 1.05); at or below the best peer on 11, 18 and 20 of 30.
 GUIDE = True
 #: A start is among the demonstrations' starts within this many times their spread (the
-#: farthest from their mean) of its blended start, plus ``CAPTURE_STEPS`` spacings.
+#: farthest from the mean of all that come home) of its branch's blended start, plus
+#: ``CAPTURE_STEPS`` spacings. (The spread of its branch alone is none where one
+#: demonstration shows a branch: Multi_Models_1 in 3-D, its one demonstration of a branch
+#: left out, then had no plan for the other's start 4 mm away, and the step alone stood
+#: still 17 mm from the goal.)
 GUIDE_REACH = 2.0
 #: A plan uses only the skill's runs that go the way the run from the nearest demonstrated
 #: start goes: within this share of the motion's extent of that run (DTW). The nearest
@@ -382,6 +392,7 @@ class Skill:
             return None
         flows = [f for f in self._own_flows() if f is not None]
         starts = self.inside(self.starts)[home]
+        spread = float(np.linalg.norm(starts - starts.mean(axis=0), axis=1).max())
         way = flows[int(np.argmin(np.linalg.norm(starts - y0, axis=1)))][0]  # the nearest's
         branch = np.array([dtw_distance(way, X) <= BRANCH * self.extent for X, _ in flows])
         starts = starts[branch]
@@ -390,7 +401,6 @@ class Skill:
         h = max(float(np.median(distances)), self.spacing)
         weights = np.exp(-0.5 * (distances / h) ** 2)
         weights /= weights.sum()
-        spread = float(np.linalg.norm(starts - starts.mean(axis=0), axis=1).max())
         if np.linalg.norm(y0 - weights @ starts) > (GUIDE_REACH * spread
                                                      + CAPTURE_STEPS * self.spacing):
             return None
@@ -540,13 +550,40 @@ def hand_noise(X: np.ndarray) -> float:
 
 
 def denoised(X: np.ndarray, spacing: float) -> np.ndarray:
-    """``X`` smoothed along time (:func:`~ngpca.preprocess.smooth`) just enough that the
-    noise left in a point is about ``NOISE_LEFT`` of ``spacing`` (a Gaussian of ``w``
-    samples leaves ``sigma / sqrt(2 sqrt(pi) w)``), at most over ``len(X) / 20`` samples;
-    unchanged when the noise is already below that."""
+    """``X`` (n, D) smoothed along time (:func:`~ngpca.preprocess.smooth`) by the Gaussian
+    width of least estimated error; unchanged where no width lowers it, or where the hand
+    is clean (its noise below ``CLEAN`` of the ``spacing`` the skill resamples at).
+
+    The error of a linear smoother ``S`` on independent noise of ``sigma`` per coordinate
+    (:func:`hand_noise`) is estimated without the clean path by Stein's unbiased risk
+    estimate, ``|S X - X|^2 - n D sigma^2 + 2 D sigma^2 tr S`` (Stein 1981; ``tr S``
+    taken as ``n`` times the kernel's centre weight), at ``WIDTHS`` widths from half a
+    sample to ``n / 10``. Smoothing down to a fixed share of noise instead (0.1 of the
+    spacing) took the widest width allowed on LASA lifted to 3-D with 2 mm of noise and
+    rounded its corners: the smoothed demonstrations lay 0.76 mm (median DTW) from the
+    clean ones, against 0.39 mm at the least estimated error (the best width in
+    hindsight: 0.375).
+    """
     sigma = hand_noise(X)
-    width = min((sigma / (NOISE_LEFT * spacing)) ** 2 / (2.0 * np.sqrt(np.pi)), len(X) / 20)
-    return smooth(X, width) if width >= 0.5 else X
+    n, D = X.shape
+    best, least = X, n * D * sigma**2  # the risk of no smoothing
+    if sigma < CLEAN * spacing or n < 10:
+        return X
+    for width in np.geomspace(0.5, n / 10, WIDTHS):
+        Y = smooth(X, width)
+        risk = (np.sum((Y - X) ** 2) - n * D * sigma**2
+                + 2.0 * D * sigma**2 * n * _centre_weight(width))
+        if risk < least:
+            best, least = Y, risk
+    return best
+
+
+def _centre_weight(width: float) -> float:
+    """The weight a Gaussian smoothing of ``width`` samples gives the sample itself."""
+    half = int(np.ceil(4.0 * width)) + 1
+    impulse = np.zeros(2 * half + 1)
+    impulse[half] = 1.0
+    return float(gaussian_filter1d(impulse, width)[half])
 
 
 def resampled_by_length(X: np.ndarray, t: np.ndarray, spacing: float

@@ -114,6 +114,25 @@ def test_a_skill_of_two_motions_follows_the_one_its_start_belongs_to():
                 0.25 * distance_to_path(middle, not_own).min()
 
 
+def test_a_motion_shown_once_still_guides_a_start_beside_its_start():
+    """Four demonstrations of one motion and one of another: the start of the other's
+    second, left out, is guided (its branch has no spread of its own; measured on
+    the whole skill's starts) and keeps to its motion."""
+    arc = planted_curve(np.linspace(0, 1, 2000))
+    other = other_motion(arc)
+    for seed in (0, 3):
+        demos, times = two_motions(seed)
+        keep = [0, 1, 2, 3, 4]
+        skill = fit_skill([demos[i] for i in keep], [times[i] for i in keep])
+        start = demos[5][0]
+        assert skill.guide(skill.inside(start[None])[0]) is not None
+        Y = skill.reproduce(start)[0]
+        assert np.linalg.norm(Y[-1] - GOAL) < 1e-3
+        middle = share_of_way(Y, 0.1, 0.5)
+        assert distance_to_path(middle, other).max() < \
+            0.25 * distance_to_path(middle, arc).min()
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["Multi_Models_1", "Multi_Models_2", "Multi_Models_3",
                                   "Multi_Models_4"])
