@@ -106,11 +106,13 @@ PLANAR = 3.0
 #: ProMP 1.05); at or below the best peer on 11, 18 and 20 of 30.
 GUIDE = True
 #: A start is among the demonstrations' starts within this many times their spread (the
-#: farthest from the mean of all that come home) of its branch's blended start, plus
-#: ``CAPTURE_STEPS`` spacings. (The spread of its branch alone is none where one
-#: demonstration shows a branch: Multi_Models_1 in 3-D, its one demonstration of a branch
-#: left out, then had no plan for the other's start 4 mm away, and the step alone stood
-#: still 17 mm from the goal.)
+#: farthest from the mean of its branch's, ``BRANCH``) of its branch's blended start, plus
+#: ``CAPTURE_STEPS`` spacings. A branch shown once has no spread of its own and takes the
+#: widest of the other branches': Multi_Models_1 in 3-D, the one other demonstration of a
+#: branch left out, had no plan for its start 4 mm away, and the step alone stood still
+#: 17 mm from the goal. (All the starts' spread instead let ring starts between the
+#: branches of Multi_Models_1-3 be guided: 12 runs with a step over twice the
+#: demonstrated speed.)
 GUIDE_REACH = 2.0
 #: A plan uses only the skill's runs that go the way the run from the nearest demonstrated
 #: start goes: within this share of the motion's extent of that run (DTW). The nearest
@@ -196,6 +198,7 @@ class Skill:
         self._way = np.concatenate([share_of_the_way(Y) for Y in self.paths])
         self._recalls = {}
         self._flows = None
+        self._branches = {}
 
     @property
     def run_steps(self) -> int:
@@ -364,6 +367,15 @@ class Skill:
                 self._flows.append((inner[moving], np.cumsum(seconds)[moving]))
         return self._flows
 
+    def _branch(self, k: int) -> np.ndarray:
+        """Which of the own runs that come home (``_own_flows``) go the way the ``k``-th of
+        them goes: within ``BRANCH`` of the extent of it (DTW); each computed once."""
+        if k not in self._branches:
+            runs = [f[0] for f in self._own_flows() if f is not None]
+            self._branches[k] = np.array([dtw_distance(runs[k], X) <= BRANCH * self.extent
+                                          for X in runs])
+        return self._branches[k]
+
     def plan(self, y0: np.ndarray, reverse: bool = False, support: float | None = SKILL_SUPPORT,
              guide: bool | None = None) -> Guide | None:
         """The plan a run from ``y0`` (D', the motion's frame) follows: a forward run's
@@ -392,9 +404,14 @@ class Skill:
             return None
         flows = [f for f in self._own_flows() if f is not None]
         starts = self.inside(self.starts)[home]
-        spread = float(np.linalg.norm(starts - starts.mean(axis=0), axis=1).max())
-        way = flows[int(np.argmin(np.linalg.norm(starts - y0, axis=1)))][0]  # the nearest's
-        branch = np.array([dtw_distance(way, X) <= BRANCH * self.extent for X, _ in flows])
+        nearest = int(np.argmin(np.linalg.norm(starts - y0, axis=1)))
+        branch = self._branch(nearest)
+        if branch.sum() > 1:
+            spread = _spread(starts[branch])
+        else:  # a branch shown once: as far as the others' starts spread at most
+            spreads = [_spread(starts[self._branch(k)]) for k in range(len(starts))
+                       if self._branch(k).sum() > 1]
+            spread = max(spreads) if spreads else _spread(starts)
         starts = starts[branch]
         flows = [f for f, kept in zip(flows, branch, strict=True) if kept]
         distances = np.linalg.norm(starts - y0, axis=1)
@@ -432,6 +449,11 @@ def regressed(points: np.ndarray, starts: np.ndarray, weights: np.ndarray, y0: n
     slopes = np.einsum("k,knd,ke->nde", weights, points - mean, offsets) @ \
         np.linalg.inv(scatter + damping * np.eye(len(y0)))
     return mean + slopes @ (y0 - weights @ starts)
+
+
+def _spread(starts: np.ndarray) -> float:
+    """How far the farthest of these starts (K, D') lies from their mean."""
+    return float(np.linalg.norm(starts - starts.mean(axis=0), axis=1).max())
 
 
 def share_of_the_way(Y: np.ndarray) -> np.ndarray:
@@ -566,16 +588,17 @@ def denoised(X: np.ndarray, spacing: float) -> np.ndarray:
     """
     sigma = hand_noise(X)
     n, D = X.shape
-    best, least = X, n * D * sigma**2  # the risk of no smoothing
     if sigma < CLEAN * spacing or n < 10:
         return X
+    best, least = 0.0, n * D * sigma**2  # the risk of no smoothing
     for width in np.geomspace(0.5, n / 10, WIDTHS):
-        Y = smooth(X, width)
+        # the risk of the Gaussian filter alone (smooth's ends differ in a few samples)
+        Y = gaussian_filter1d(X, width, axis=0, mode="nearest")
         risk = (np.sum((Y - X) ** 2) - n * D * sigma**2
                 + 2.0 * D * sigma**2 * n * _centre_weight(width))
         if risk < least:
-            best, least = Y, risk
-    return best
+            best, least = width, risk
+    return smooth(X, best) if best > 0 else X
 
 
 def _centre_weight(width: float) -> float:
