@@ -4,6 +4,7 @@
     python -m benchmarks.lasa --quick              # 6 motions
     python -m benchmarks.lasa --motions Angle,Sine --protocol loo
     python -m benchmarks.lasa --variant 3d         # lifted into a tilted plane, 2 mm noise
+    python -m benchmarks.lasa --variant 3d --noise-seed 1   # another draw of the noise
     python -m benchmarks.lasa --markdown results.md
 
 Protocols (every method trained and run in this process on the same data, metres):
@@ -337,6 +338,8 @@ def main(argv=None) -> int:
     parser.add_argument("--methods", default="ngpca,dmp,promp,gmr",
                         help="comma-separated of " + ", ".join(METHODS))
     parser.add_argument("--variant", choices=("2d", "3d"), default="2d")
+    parser.add_argument("--noise-seed", type=int, default=0,
+                        help="the 3-D variant's draw of hand noise (default 0)")
     parser.add_argument("--quick", action="store_true", help="6 motions: " + ", ".join(QUICK))
     parser.add_argument("--markdown", metavar="PATH", help="also write the tables as markdown")
     args = parser.parse_args(argv)
@@ -355,14 +358,15 @@ def main(argv=None) -> int:
     costs = []
     for name in names:
         clean = load(name)
-        motion = lifted(clean) if args.variant == "3d" else clean
+        motion = lifted(clean, args.noise_seed) if args.variant == "3d" else clean
         t0 = time.perf_counter()
         run_motion(motion, clean, methods, protocols, results)
         if "ngpca" in methods:
             costs.append(cost(motion))
         print(f"  {name}: {time.perf_counter() - t0:.1f} s", flush=True)
     load_avg = os.getloadavg()
-    header = (f"LASA handwriting, {args.variant}, {len(names)} motions; "
+    noise = f" (noise draw {args.noise_seed})" if args.variant == "3d" else ""
+    header = (f"LASA handwriting, {args.variant}{noise}, {len(names)} motions; "
               f"{time.perf_counter() - began:.0f} s; load average {load_avg[0]:.2f} "
               f"{load_avg[1]:.2f} {load_avg[2]:.2f} on {os.cpu_count()} CPUs")
     command = "python -m benchmarks.lasa " + " ".join(sys.argv[1:] if argv is None else argv)
