@@ -139,18 +139,24 @@ def sample_noise(X: np.ndarray) -> float:
     return float(np.median(np.abs(second)) / (0.6745 * np.sqrt(6.0)))
 
 
-def smoothing_gain(sigma: float, twicing: bool = False) -> float:
-    """How much of independent per-sample noise :func:`smooth` (or :func:`smooth_twiced`)
-    leaves away from the ends: the root of the sum of its squared weights."""
-    if sigma <= 0:
-        return 1.0
+def smoothing_weights(sigma: float, twicing: bool = False) -> np.ndarray:
+    """The weights :func:`smooth` (or :func:`smooth_twiced`) gives the samples around a point
+    away from the ends, the point's own in the middle; shape (2 h + 1,), ``h > 8 sigma``."""
     half = int(np.ceil(8.0 * sigma)) + 1
     impulse = np.zeros(2 * half + 1)
     impulse[half] = 1.0
     weights = gaussian_filter1d(impulse, sigma)
     if twicing:
         weights = 2.0 * weights - gaussian_filter1d(weights, sigma)
-    return float(np.sqrt((weights**2).sum()))
+    return weights
+
+
+def smoothing_gain(sigma: float, twicing: bool = False) -> float:
+    """How much of independent per-sample noise :func:`smooth` (or :func:`smooth_twiced`)
+    leaves away from the ends: the root of the sum of its squared weights."""
+    if sigma <= 0:
+        return 1.0
+    return float(np.sqrt((smoothing_weights(sigma, twicing) ** 2).sum()))
 
 
 def noise_spacing(X: np.ndarray, sigma: float, twicing: bool = False) -> float:

@@ -40,7 +40,7 @@ from scipy.ndimage import gaussian_filter1d
 from scipy.spatial import cKDTree
 
 from ..model import NGPCA
-from ..preprocess import extent, smooth
+from ..preprocess import extent, smooth, smoothing_weights
 from .fitting import checked_demonstrations
 from .quantiles import chi2_quantile
 from .similarity import dtw_distance
@@ -579,7 +579,7 @@ def denoised(X: np.ndarray, spacing: float) -> np.ndarray:
     The error of a linear smoother ``S`` on independent noise of ``sigma`` per coordinate
     (:func:`hand_noise`) is estimated without the clean path by Stein's unbiased risk
     estimate, ``|S X - X|^2 - n D sigma^2 + 2 D sigma^2 tr S`` (Stein 1981; ``tr S``
-    taken as ``n`` times the kernel's centre weight), at ``WIDTHS`` widths from half a
+    taken as ``n`` times the weight of a sample's own value), at ``WIDTHS`` widths from half a
     sample to ``n / 10``. Smoothing down to a fixed share of noise instead (0.1 of the
     spacing) took the widest width allowed on LASA lifted to 3-D with 2 mm of noise and
     rounded its corners: the smoothed demonstrations lay 0.76 mm (median DTW) from the
@@ -595,18 +595,16 @@ def denoised(X: np.ndarray, spacing: float) -> np.ndarray:
         # the risk of the Gaussian filter alone (smooth's ends differ in a few samples)
         Y = gaussian_filter1d(X, width, axis=0, mode="nearest")
         risk = (np.sum((Y - X) ** 2) - n * D * sigma**2
-                + 2.0 * D * sigma**2 * n * _centre_weight(width))
+                + 2.0 * D * sigma**2 * n * _own_weight(width))
         if risk < least:
             best, least = width, risk
     return smooth(X, best) if best > 0 else X
 
 
-def _centre_weight(width: float) -> float:
-    """The weight a Gaussian smoothing of ``width`` samples gives the sample itself."""
-    half = int(np.ceil(4.0 * width)) + 1
-    impulse = np.zeros(2 * half + 1)
-    impulse[half] = 1.0
-    return float(gaussian_filter1d(impulse, width)[half])
+def _own_weight(width: float) -> float:
+    """The weight the Gaussian smoothing of ``width`` samples gives the sample itself."""
+    weights = smoothing_weights(width)
+    return float(weights[len(weights) // 2])
 
 
 def resampled_by_length(X: np.ndarray, t: np.ndarray, spacing: float

@@ -116,8 +116,8 @@ def test_a_skill_of_two_motions_follows_the_one_its_start_belongs_to():
 
 def test_a_motion_shown_once_still_guides_a_start_beside_its_start():
     """Four demonstrations of one motion and one of another: the start of the other's
-    second, left out, is guided (its branch has no spread of its own; measured on
-    the whole skill's starts) and keeps to its motion."""
+    second, left out, is guided (its branch has no spread of its own and takes the other
+    branch's) and keeps to its motion."""
     arc = planted_curve(np.linspace(0, 1, 2000))
     other = other_motion(arc)
     for seed in (0, 3):
