@@ -68,6 +68,12 @@ WIDTHS = 24
 #: second differences are its bends, and it is left as it is (LASA's own demonstrations:
 #: 0.0012 at most; lifted to 3-D with 2 mm of noise: 2.7 at least).
 CLEAN = 0.05
+#: A demonstration's end is fitted to its last 2 % of samples, 4 % for a noisy hand
+#: (:func:`demonstration_end`): on LASA lifted to 3-D with 2 mm of noise, the goals of 6
+#: draws x 30 motions x 7 held-out folds lay 0.39 mm (median; 0.83 at most) from the true
+#: one, against 0.64 (1.11 at most, beyond the 1 mm a run must reach) with 2 % of the
+#: samples; on clean LASA 4 % would lie up to 0.63 mm off, 2 % 0.36.
+END_SHARE, NOISY_END_SHARE = 0.02, 0.04
 #: Blend the units' completions (eq. 10, 15) by their potentials' likelihoods
 #: ``exp(-E_j / 2)`` (eq. 8) instead of taking the winner's alone (GMR's soft recall).
 BLEND = True
@@ -180,6 +186,10 @@ class Skill:
         Orthonormal rows spanning the motion's frame (the identity unless the
         demonstrations lie in a plane: :func:`motion_frame`); the model sees
         ``(x - goal) @ basis.T``.
+    noise : float
+        The hand's noise per coordinate, metres (:func:`hand_noise`; 0 for a clean hand,
+        as ``CLEAN`` says): how much of a start's offset from the plan :meth:`guide` takes
+        for noise.
     """
 
     model: NGPCA
@@ -192,6 +202,7 @@ class Skill:
     paths: list
     duration: float
     basis: np.ndarray
+    noise: float = 0.0
 
     def __post_init__(self):
         self._tree = cKDTree(self.inside(np.vstack(self.paths)))
@@ -396,8 +407,9 @@ class Skill:
         median), and the runs are taken at equal fractions of their arc length. The plan at
         each fraction is their weighted regression on the start evaluated at ``y0``
         (``LINEAR``; else their weighted mean), plus what is left of ``y0``'s offset from the
-        plan's start, fading linearly to none at the goal; its timing is the runs' weighted
-        mean.
+        plan's start: its share beyond the hand's noise (:func:`beyond_noise`) fading
+        linearly to none at the goal, the rest by ``CAPTURE`` of it each step (as a start
+        off a planar motion's plane comes into it); its timing is the runs' weighted mean.
         """
         home = np.array([f is not None for f in self._own_flows()])  # the runs that come home
         if not home.any():
@@ -427,8 +439,12 @@ class Skill:
         points = np.stack([X for X, _ in resampled])  # (K, n, D')
         times = np.stack([t for _, t in resampled])  # (K, n)
         plan = regressed(points, starts, weights, y0, RIDGE if LINEAR else None)
+        offset = y0 - plan[0]
+        kept = beyond_noise(offset, self.noise)
         fade = 1.0 - fractions
-        return Guide(plan + fade[:, None] * (y0 - plan[0]), np.diff(weights @ times), fade)
+        settling = (1.0 - CAPTURE) ** np.arange(n)
+        plan += fade[:, None] * (kept * offset) + settling[:, None] * ((1.0 - kept) * offset)
+        return Guide(plan, np.diff(weights @ times), fade)
 
 
 def regressed(points: np.ndarray, starts: np.ndarray, weights: np.ndarray, y0: np.ndarray,
@@ -449,6 +465,23 @@ def regressed(points: np.ndarray, starts: np.ndarray, weights: np.ndarray, y0: n
     slopes = np.einsum("k,knd,ke->nde", weights, points - mean, offsets) @ \
         np.linalg.inv(scatter + damping * np.eye(len(y0)))
     return mean + slopes @ (y0 - weights @ starts)
+
+
+def beyond_noise(offset: np.ndarray, noise: float) -> float:
+    """The share of a start's ``offset`` (D',) from a plan that is more than the hand's
+    ``noise`` (per coordinate, metres) would make: ``max(0, 1 - D' noise^2 / |offset|^2)``,
+    the positive-part James-Stein shrinkage (James and Stein 1961) of the offset towards
+    none; 1 for a clean hand.
+
+    On LASA lifted to 3-D with 2 mm of noise, settling the noise's share within a few steps
+    instead of fading it out along the whole way brought the median DTW of the held-out
+    reproductions down on each of 5 noise draws (1.50 to 1.39 mm on the first, 1.63 to 1.53
+    on the fourth, 0.01 mm on the others).
+    """
+    squared = float(offset @ offset)
+    if noise <= 0.0 or squared == 0.0:
+        return 1.0
+    return max(0.0, 1.0 - len(offset) * noise**2 / squared)
 
 
 def _spread(starts: np.ndarray) -> float:
@@ -534,10 +567,11 @@ def _checked(demos: Sequence, times: Sequence) -> tuple[list, list]:
     return demos, times
 
 
-def demonstration_end(X: np.ndarray) -> np.ndarray:
-    """Where a demonstration ends: the mean of its last few samples' straight-line fit at the
-    last sample (averages the hand's noise; exact on a clean end)."""
-    k = min(len(X), max(3, len(X) // 50))
+def demonstration_end(X: np.ndarray, noisy: bool = False) -> np.ndarray:
+    """Where a demonstration ends: its last ``END_SHARE`` of samples' straight-line fit at
+    the last sample (averages the hand's noise; exact on a clean end), ``NOISY_END_SHARE``
+    of them for a ``noisy`` hand."""
+    k = min(len(X), max(3, int(len(X) * (NOISY_END_SHARE if noisy else END_SHARE) + 1e-9)))
     tail = X[-k:]
     s = np.arange(k) - (k - 1)
     slope = ((s - s.mean())[:, None] * (tail - tail.mean(axis=0))).sum(axis=0) / (
@@ -639,10 +673,11 @@ def prepared_demonstrations(demos: Sequence, times: Sequence = ()
     """
     demos, times = _checked(demos, times)
     common_goal(demos)
-    ends = np.array([demonstration_end(X) for X in demos])
     rough = extent(np.vstack(demos)) / STEPS_PER_DEMONSTRATION
-    noise = max(hand_noise(X) for X in demos)
-    return [denoised(X, rough) for X in demos], times, ends, noise
+    noises = [hand_noise(X) for X in demos]
+    ends = np.array([demonstration_end(X, noisy=sigma >= CLEAN * rough)
+                     for X, sigma in zip(demos, noises, strict=True)])
+    return [denoised(X, rough) for X in demos], times, ends, max(noises)
 
 
 def fit_skill(demos: Sequence, times: Sequence = (), n_units: int | None = None,
@@ -672,10 +707,15 @@ def fit_skill(demos: Sequence, times: Sequence = (), n_units: int | None = None,
 def fit_prepared(demos: list, times: list, ends: np.ndarray, noise: float = 0.0,
                  n_units: int | None = None, seed: int = 0, solver: str = "online") -> Skill:
     """:func:`fit_skill` on what :func:`prepared_demonstrations` returned; the goal is the
-    mean of the ``ends`` (K, D) given, the frame :func:`motion_frame`'s at ``noise``."""
+    mean of the ``ends`` (K, D) given, moved into the plane of a planar motion (its ends'
+    noise off the plane averages over far fewer samples than the plane's), the frame
+    :func:`motion_frame`'s at ``noise``."""
     ends = np.asarray(ends, dtype=float)
-    goal = ends.mean(axis=0)
     basis = motion_frame(demos, noise)
+    goal = ends.mean(axis=0)
+    if len(basis) < len(goal):
+        centre = np.vstack(demos).mean(axis=0)
+        goal = centre + (goal - centre) @ basis.T @ basis
     lengths = np.array([np.linalg.norm(np.diff(X, axis=0), axis=1).sum() for X in demos])
     spacing = float(np.median(lengths)) / STEPS_PER_DEMONSTRATION
     timed = [resampled_by_length(X, t, spacing) for X, t in zip(demos, times, strict=True)]
@@ -693,7 +733,8 @@ def fit_prepared(demos: list, times: list, ends: np.ndarray, noise: float = 0.0,
                  paces=unit_paces(model, patterns, inner, [t for _, t in timed]),
                  capture=capture, extent=float(extent(np.vstack(paths))),
                  starts=np.array([X[0] for X in demos]), paths=paths,
-                 duration=float(durations.max()), basis=basis)
+                 duration=float(durations.max()), basis=basis,
+                 noise=noise if noise >= CLEAN * spacing else 0.0)
 
 
 def unit_paces(model: NGPCA, patterns: np.ndarray, paths: Sequence[np.ndarray],

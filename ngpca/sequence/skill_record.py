@@ -17,7 +17,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .._validation import finite_float, positive_float
+from .._validation import finite_float, non_negative_float, positive_float
 from ..model import NGPCA
 from .sequence_model import SKILL_FILES
 from .skill import Skill
@@ -32,6 +32,7 @@ def skill_record(skill: Skill) -> dict:
     return {"goal": [float(v) for v in skill.goal],
             "basis": np.asarray(skill.basis, dtype=float).tolist(),
             **{name: float(getattr(skill, name)) for name in NUMBERS},
+            "noise": float(skill.noise),
             "paces": [float(v) for v in skill.paces],
             "n_components": int(model.n_components),
             "min_variance": float(model.min_variance),
@@ -98,8 +99,9 @@ def skill_from_record(record, paths: Sequence[np.ndarray], extras: dict[str, np.
     if paces.shape != (len(centers),) or not np.all(np.isfinite(paces) & (paces > 0)):
         raise ValueError(f"motion {place + 1}'s skill paces must be one positive number per "
                          f"unit ({len(centers)})")
+    noise = non_negative_float(record.get("noise", 0.0), "skill noise")  # older files: none kept
     return Skill(model=model, goal=goal, paces=paces, starts=np.array([Y[0] for Y in paths]),
-                 paths=list(paths), basis=basis, **numbers)
+                 paths=list(paths), basis=basis, noise=noise, **numbers)
 
 
 SKILL_FILES.update(skill_record=skill_record, skill_from_record=skill_from_record,

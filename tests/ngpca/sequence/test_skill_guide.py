@@ -1,7 +1,10 @@
 """A skill's guided run (:meth:`~ngpca.sequence.skill.Skill.guide`): the regression of its
 own runs on their starts against an independent least-squares solution, a held-out
 demonstration of a planted family followed more closely than a copy of the nearest one, and
-a skill of two motions to one goal whose plan keeps to the motion the start belongs to."""
+a skill of two motions to one goal whose plan keeps to the motion the start belongs to, and
+a start off the plan by the hand's noise settled onto it at once, one off by more kept."""
+
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -10,7 +13,7 @@ from hypothesis import strategies as st
 
 from ngpca.sequence.metrics import distance_to_path
 from ngpca.sequence.similarity import dtw_distance
-from ngpca.sequence.skill import fit_skill, regressed
+from ngpca.sequence.skill import beyond_noise, fit_skill, regressed
 from tests.helpers.skills import GOAL, demonstrations, planted_curve, share_of_way
 
 
@@ -153,3 +156,44 @@ def test_every_held_out_start_of_lasas_multi_models_reaches_the_goal(name):
         moving = np.diff(T) > 0
         speeds = np.linalg.norm(np.diff(Y, axis=0), axis=1)[moving] / np.diff(T)[moving]
         assert speeds.max() <= 2.0 * top, f"{name}, demonstration {k}"
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(-1.0, 1.0), min_size=2, max_size=4),
+       st.floats(0.0, 1.0), st.floats(1.0, 10.0))
+def test_the_share_beyond_the_noise_lies_between_none_and_all_and_grows_with_the_offset(
+        offset, noise, factor):
+    offset = np.array(offset)
+    share = beyond_noise(offset, noise)
+    assert 0.0 <= share <= 1.0
+    assert beyond_noise(factor * offset, noise) >= share
+    assert beyond_noise(offset, 0.0) == 1.0
+
+
+NOISE = 0.002
+
+
+def offset_runs(scale):
+    """Runs from a demonstrated start moved by ``scale`` times the size a hand's noise of
+    ``NOISE`` gives an offset (``sqrt(D) NOISE``), from the skill taking that noise and
+    from the same skill taking none, and the run from the start itself."""
+    demos, times = demonstrations(seed=1, spread=0.015)
+    skill = fit_skill(demos[1:], times[1:])
+    start = demos[3][0]
+    direction = np.array([0.6, 0.8])
+    moved = start + scale * np.sqrt(2.0) * NOISE * direction
+    noisy, clean = replace(skill, noise=NOISE), replace(skill, noise=0.0)
+    return noisy.reproduce(moved)[0], clean.reproduce(moved)[0], clean.reproduce(start)[0]
+
+
+def test_a_start_off_by_the_hands_noise_settles_onto_the_plan_within_a_few_steps():
+    noisy, clean, own = offset_runs(1.0)
+    left = np.linalg.norm(noisy[10] - own[10])
+    assert left < 0.5 * np.linalg.norm(clean[10] - own[10])
+    steps = lambda Y: np.linalg.norm(np.diff(Y, axis=0), axis=1).max()  # noqa: E731
+    assert steps(noisy) < 2.0 * steps(own)
+
+
+def test_a_start_off_by_far_more_than_the_noise_keeps_its_offset():
+    noisy, clean, own = offset_runs(5.0)  # 14 mm: still guided
+    assert np.linalg.norm(noisy[10] - clean[10]) < 0.1 * np.linalg.norm(clean[10] - own[10])
