@@ -141,15 +141,13 @@ RIDGE = 3.0
 #: A forward run lasts at most this many times the longest demonstration.
 RUN_TIME = 2.0
 #: Within this many capture radii of the goal, on the last ``FINAL_SHARE`` of the way (by
-#: the nearest demonstrated point) and where that demonstration closes in on the goal
-#: (:func:`closing_in`), a forward step never takes the run farther from the goal: one that
-#: would is turned onto the goal (its length kept). The demonstrations come in to their
-#: goal; a run on LASA lifted to 3-D with hand noise (Leaf_2, heee) circled it at 4-14 mm,
-#: just outside the capture radius, and left, and ring starts of Multi_Models_2 at 10 mm
-#: (3 radii: 7 mm). By distance alone, it cut short DoubleBendedLine, whose way passes near
-#: its goal before its last bend (3-D: median DTW 15 mm); without the demonstrations
-#: closing in, Leaf_2's, whose end curls in (3-D: up to 0.5 mm more).
-APPROACH = 5.0
+#: the nearest demonstrated point), a forward step never takes the run farther from the
+#: goal: one that would is turned onto the goal (its length kept). The demonstrations come
+#: in to their goal; a run on LASA lifted to 3-D with hand noise (Leaf_2, heee) circled it
+#: at 4-14 mm, just outside the capture radius, and left. By distance alone, it cut short
+#: DoubleBendedLine, whose way passes near its goal before its last bend (3-D: median DTW
+#: 15 mm).
+APPROACH = 3.0
 FINAL_SHARE = 0.8
 #: The capture radius: the demonstrations' ends' spread plus this many spacings.
 CAPTURE_STEPS = 2.0
@@ -214,7 +212,6 @@ class Skill:
     def __post_init__(self):
         self._tree = cKDTree(self.inside(np.vstack(self.paths)))
         self._way = np.concatenate([share_of_the_way(Y) for Y in self.paths])
-        self._closing = np.concatenate([closing_in(self.inside(Y)) for Y in self.paths])
         self._recalls = {}
         self._flows = None
         self._branches = {}
@@ -311,7 +308,7 @@ class Skill:
                 move = proposed * min(1.0, cap / length) if length > 0 else proposed
         distance = np.linalg.norm(x)
         if (capture and not reverse and not in_capture and distance <= APPROACH * self.capture
-                and self._way[nearest] >= FINAL_SHARE and self._closing[nearest]
+                and self._way[nearest] >= FINAL_SHARE
                 and np.linalg.norm(x + move) > distance):  # it would turn away from the goal
             move = -x * (min(np.linalg.norm(move), distance) / distance)
         length = np.clip(np.linalg.norm(move), MIN_STEP * self.spacing, MAX_STEP * self.spacing)
@@ -497,13 +494,6 @@ def beyond_noise(offset: np.ndarray, noise: float) -> float:
 def _spread(starts: np.ndarray) -> float:
     """How far the farthest of these starts (K, D') lies from their mean."""
     return float(np.linalg.norm(starts - starts.mean(axis=0), axis=1).max())
-
-
-def closing_in(Y: np.ndarray) -> np.ndarray:
-    """Whether a demonstration ``Y`` (n, D', the goal at the origin) comes closer to the
-    goal from each of its points to the next (its last point: True)."""
-    distance = np.linalg.norm(Y, axis=1)
-    return np.r_[distance[1:] < distance[:-1], True]
 
 
 def share_of_the_way(Y: np.ndarray) -> np.ndarray:

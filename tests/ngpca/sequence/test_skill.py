@@ -100,13 +100,3 @@ def test_near_the_goal_no_forward_step_leads_away_from_it(skill):
     for y in directions * radii[:, None]:
         after, _ = model.step(y, previous=y - 0.5 * model.spacing * directions[0])
         assert np.linalg.norm(after) < np.linalg.norm(y)
-
-
-def test_a_demonstration_closes_in_where_its_next_point_is_nearer_the_goal():
-    """A straight path passing the goal 0.1 beside it closes in up to its nearest point,
-    recedes after it; its last point counts as closing in."""
-    from ngpca.sequence.skill import closing_in
-
-    t = np.linspace(-1.0, 1.0, 101)  # nearest the goal at t = 0, the 51st point
-    closing = closing_in(np.c_[t, np.full_like(t, 0.1)])
-    assert closing[:50].all() and not closing[50:-1].any() and closing[-1]

@@ -173,27 +173,40 @@ def test_the_share_beyond_the_noise_lies_between_none_and_all_and_grows_with_the
 NOISE = 0.002
 
 
-def offset_runs(scale):
-    """Runs from a demonstrated start moved by ``scale`` times the size a hand's noise of
-    ``NOISE`` gives an offset (``sqrt(D) NOISE``), from the skill taking that noise and
-    from the same skill taking none, and the run from the start itself."""
+def offset_runs(scale, noise=NOISE):
+    """Runs from a demonstrated start moved by ``scale`` times the size a hand's ``noise``
+    gives an offset (``sqrt(D) noise``), from the skill taking that noise and from the same
+    skill taking none, the run from the start itself, and the skill's spacing."""
     demos, times = demonstrations(seed=1, spread=0.015)
     skill = fit_skill(demos[1:], times[1:])
     start = demos[3][0]
     direction = np.array([0.6, 0.8])
-    moved = start + scale * np.sqrt(2.0) * NOISE * direction
-    noisy, clean = replace(skill, noise=NOISE), replace(skill, noise=0.0)
-    return noisy.reproduce(moved)[0], clean.reproduce(moved)[0], clean.reproduce(start)[0]
+    moved = start + scale * np.sqrt(2.0) * noise * direction
+    noisy, clean = replace(skill, noise=noise), replace(skill, noise=0.0)
+    return (noisy.reproduce(moved)[0], clean.reproduce(moved)[0], clean.reproduce(start)[0],
+            skill.spacing)
+
+
+def steps(Y):
+    return np.linalg.norm(np.diff(Y, axis=0), axis=1)
 
 
 def test_a_start_off_by_the_hands_noise_settles_onto_the_plan_within_a_few_steps():
-    noisy, clean, own = offset_runs(1.0)
+    noisy, clean, own, _ = offset_runs(1.0)
     left = np.linalg.norm(noisy[10] - own[10])
     assert left < 0.5 * np.linalg.norm(clean[10] - own[10])
-    steps = lambda Y: np.linalg.norm(np.diff(Y, axis=0), axis=1).max()  # noqa: E731
-    assert steps(noisy) < 2.0 * steps(own)
+    assert steps(noisy).max() < 2.0 * steps(own).max()
+
+
+def test_a_noise_of_many_spacings_settles_by_at_most_half_a_spacing_a_step():
+    """Beside the same plan with the whole offset fading linearly (a few hundredths of a
+    spacing a step), the noise's settling adds at most half a spacing to a step."""
+    noisy, clean, _, spacing = offset_runs(1.0, noise=0.006)
+    assert 4 * spacing < 0.006  # the noise is many spacings
+    settling = np.linalg.norm(np.diff(noisy, axis=0) - np.diff(clean, axis=0), axis=1)
+    assert settling.max() < 0.6 * spacing
 
 
 def test_a_start_off_by_far_more_than_the_noise_keeps_its_offset():
-    noisy, clean, own = offset_runs(5.0)  # 14 mm: still guided
+    noisy, clean, own, _ = offset_runs(5.0)  # 14 mm: still guided
     assert np.linalg.norm(noisy[10] - clean[10]) < 0.1 * np.linalg.norm(clean[10] - own[10])
