@@ -395,7 +395,8 @@ def test_ctrl_c_at_any_moment_leaves_the_earlier_bag_or_a_whole_one(square_model
     subprocess.run(command, env=env, check=True, capture_output=True, timeout=300)
     whole = time.monotonic() - began
     outcomes = set()
-    for fraction in (0.5, 0.85, 0.95, 0.99):
+    for fraction in (0.25, 0.5, 0.85, 0.95, 0.99):  # 0.25: before the rename, even if
+        # this run is much faster than the timed one (a loaded machine)
         out.write_bytes(b"the earlier bag")
         process = subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL,
                                    stderr=subprocess.DEVNULL)
