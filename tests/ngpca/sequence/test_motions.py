@@ -72,6 +72,21 @@ def test_a_skill_file_round_trips_bit_for_bit(skill_model, tmp_path):
     assert back.to_bytes() == skill_model.to_bytes()
 
 
+
+def test_a_noisy_hands_skill_keeps_its_noise_in_the_file(tmp_path):
+    """The hand's noise settles a start's offset (``Skill.noise``): written and read, the
+    skill keeps it, and a guided run from a start off by about the noise is the same."""
+    demos, times = demonstrations(k=5, seed=3, noise=0.002, samples=1000)
+    model = fit_motions(demos, times)
+    (motion,) = model.motions
+    assert motion.skill.noise > 0.001
+    model.save(tmp_path / "noisy.npz")
+    back = SequenceModel.load(tmp_path / "noisy.npz")
+    assert back.motions[0].skill.noise == motion.skill.noise
+    start = motion.paths[1][0] + np.r_[0.002, -0.002]
+    np.testing.assert_array_equal(rollout(model, start, 150).positions,
+                                  rollout(back, start, 150).positions)
+
 @pytest.mark.slow
 def test_a_skill_beside_a_path_keeps_its_own_units_in_the_file(tmp_path):
     demos, times = demonstrations(k=3, seed=7)
