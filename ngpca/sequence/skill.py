@@ -113,12 +113,14 @@ PLANAR = 3.0
 GUIDE = True
 #: A start is among the demonstrations' starts within this many times their spread (the
 #: farthest from the mean of its branch's, ``BRANCH``) of its branch's blended start, plus
-#: ``CAPTURE_STEPS`` spacings. A branch shown once has no spread of its own and takes the
-#: widest of the other branches': Multi_Models_1 in 3-D, the one other demonstration of a
-#: branch left out, had no plan for its start 4 mm away, and the step alone stood still
-#: 17 mm from the goal. (All the starts' spread instead let ring starts between the
-#: branches of Multi_Models_1-3 be guided: 12 runs with a step over twice the
-#: demonstrated speed.)
+#: ``CAPTURE_STEPS`` spacings, or within the widest branch's spread, regressed at the edge of
+#: its own (:meth:`Skill.guide`). A branch shown once has no spread of its own:
+#: Multi_Models_1 in 3-D, the one other demonstration of a branch left out, had no plan for
+#: its start 4 mm away, and the step alone stood still 17 mm from the goal; Multi_Models_3,
+#: whose two other demonstrations of a branch start 0.3 mm apart, had none 3 mm away, and
+#: strayed 13.8 mm (with the regression extrapolated instead: a step 2.7 times the fastest
+#: demonstrated). (All the starts' spread instead let ring starts between the branches of
+#: Multi_Models_1-3 be guided: 12 runs with a step over twice the demonstrated speed.)
 GUIDE_REACH = 2.0
 #: A plan uses only the skill's runs that go the way the run from the nearest demonstrated
 #: start goes: within this share of the motion's extent of that run (DTW). The nearest
@@ -405,6 +407,13 @@ class Skill:
         """The plan of a forward run from ``y0`` (D', the motion's frame) among the
         demonstrations' starts (``GUIDE``), None elsewhere (the step alone brings it in).
 
+        A start is guided within ``GUIDE_REACH`` times its branch's spread (plus
+        ``CAPTURE_STEPS`` spacings) of its branch's starts, and within that of the widest
+        branch's spread: beyond its own branch's reach, the regression below is taken at
+        the edge of that reach, not extrapolated from starts that lie close together (a
+        branch shown once, or twice from nearly one start, as LASA's Multi_Models_3: one
+        held-out run strayed 13.8 mm by the step alone).
+
         Each of the skill's own runs from a demonstration's start that comes home
         (``_own_flows``) and goes the way of the run from the start nearest ``y0``
         (``BRANCH``) is weighted by
@@ -424,27 +433,30 @@ class Skill:
         starts = self.inside(self.starts)[home]
         nearest = int(np.argmin(np.linalg.norm(starts - y0, axis=1)))
         branch = self._branch(nearest)
-        if branch.sum() > 1:
-            spread = _spread(starts[branch])
-        else:  # a branch shown once: as far as the others' starts spread at most
-            spreads = [_spread(starts[self._branch(k)]) for k in range(len(starts))
-                       if self._branch(k).sum() > 1]
-            spread = max(spreads) if spreads else _spread(starts)
+        own = _spread(starts[branch]) if branch.sum() > 1 else 0.0
+        spreads = [_spread(starts[self._branch(k)]) for k in range(len(starts))
+                   if self._branch(k).sum() > 1]
+        widest = max(spreads) if spreads else _spread(starts)
         starts = starts[branch]
         flows = [f for f, kept in zip(flows, branch, strict=True) if kept]
         distances = np.linalg.norm(starts - y0, axis=1)
         h = max(float(np.median(distances)), self.spacing)
         weights = np.exp(-0.5 * (distances / h) ** 2)
         weights /= weights.sum()
-        if np.linalg.norm(y0 - weights @ starts) > (GUIDE_REACH * spread
-                                                     + CAPTURE_STEPS * self.spacing):
+        away = y0 - weights @ starts
+        reach = GUIDE_REACH * own + CAPTURE_STEPS * self.spacing
+        if np.linalg.norm(away) > max(reach, GUIDE_REACH * widest
+                                      + CAPTURE_STEPS * self.spacing):
             return None
+        # beyond its own reach (but within the widest branch's), the regression is taken
+        # at the edge of its own: not extrapolated from starts close together
+        at = y0 - away * max(0.0, 1.0 - reach / max(float(np.linalg.norm(away)), 1e-300))
         n = max(2, int(round(float(weights @ [len(X) for X, _ in flows]))))
         fractions = np.linspace(0.0, 1.0, n)
         resampled = [_at_fractions(X, t, fractions) for X, t in flows]
         points = np.stack([X for X, _ in resampled])  # (K, n, D')
         times = np.stack([t for _, t in resampled])  # (K, n)
-        plan = regressed(points, starts, weights, y0, RIDGE if LINEAR else None)
+        plan = regressed(points, starts, weights, at, RIDGE if LINEAR else None)
         offset = y0 - plan[0]
         kept = beyond_noise(offset, self.noise)
         noise = (1.0 - kept) * offset

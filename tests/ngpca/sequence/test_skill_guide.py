@@ -210,3 +210,29 @@ def test_a_noise_of_many_spacings_settles_by_at_most_half_a_spacing_a_step():
 def test_a_start_off_by_far_more_than_the_noise_keeps_its_offset():
     noisy, clean, own, _ = offset_runs(5.0)  # 14 mm: still guided
     assert np.linalg.norm(noisy[10] - clean[10]) < 0.1 * np.linalg.norm(clean[10] - own[10])
+
+
+def test_a_branch_shown_from_nearly_one_start_guides_a_start_a_few_millimetres_away():
+    """Four demonstrations of one motion and two of another from starts 0.3 mm apart: a
+    start of the other 3 mm from them is guided along its motion, with no jump, closer to
+    its own demonstration than the step alone (its branch's own reach is under 3 mm; the
+    regression is not extrapolated from 0.3 mm)."""
+    arc = planted_curve(np.linspace(0, 1, 2000))
+    other = other_motion(arc)
+    demos, times = demonstrations(k=4, seed=2, spread=0.008)
+    tau = np.linspace(0.0, 1.0, 400)
+    s = 10 * tau**3 - 15 * tau**4 + 6 * tau**5
+    moved = [other_motion(planted_curve(s) + np.asarray(d) * (1 - s)[:, None] ** 2)
+             for d in ([0.0, 0.0], [0.0003, 0.0], [0.003, 0.0012])]
+    skill = fit_skill(demos + moved[:2], times + [tau * 2.0] * 2)
+    start = moved[2][0]
+    assert skill.guide(skill.inside(start[None])[0]) is not None
+    Y, T = skill.reproduce(start)
+    assert np.linalg.norm(Y[-1] - GOAL) < 1e-3
+    middle = share_of_way(Y, 0.1, 0.5)
+    assert distance_to_path(middle, other).max() < 0.25 * distance_to_path(middle, arc).min()
+    shown = max(float((steps(X) / np.diff(t)).max()) for X, t in
+                zip(demos + moved[:2], times + [tau * 2.0] * 2, strict=True))
+    assert (steps(Y) / np.diff(T)).max() < 2.0 * shown
+    alone = skill.reproduce(start, guide=False)[0]  # 0.43 mm from it; guided: 0.33
+    assert dtw_distance(Y, moved[2]) < 0.9 * dtw_distance(alone, moved[2])
