@@ -394,6 +394,13 @@ class Skill:
                                           for X in runs])
         return self._branches[k]
 
+    def _widest_spread(self, starts: np.ndarray) -> float:
+        """The widest spread (:func:`_spread`) of a branch's starts among the ``starts``
+        (K, D') of the own runs that come home (all of them if no branch has two)."""
+        spreads = [_spread(starts[self._branch(k)]) for k in range(len(starts))
+                   if self._branch(k).sum() > 1]
+        return max(spreads) if spreads else _spread(starts)
+
     def plan(self, y0: np.ndarray, reverse: bool = False, support: float | None = SKILL_SUPPORT,
              guide: bool | None = None) -> Guide | None:
         """The plan a run from ``y0`` (D', the motion's frame) follows: a forward run's
@@ -434,19 +441,16 @@ class Skill:
         nearest = int(np.argmin(np.linalg.norm(starts - y0, axis=1)))
         branch = self._branch(nearest)
         own = _spread(starts[branch]) if branch.sum() > 1 else 0.0
-        spreads = [_spread(starts[self._branch(k)]) for k in range(len(starts))
-                   if self._branch(k).sum() > 1]
-        widest = max(spreads) if spreads else _spread(starts)
-        starts = starts[branch]
+        mine = starts[branch]
         flows = [f for f, kept in zip(flows, branch, strict=True) if kept]
-        distances = np.linalg.norm(starts - y0, axis=1)
+        distances = np.linalg.norm(mine - y0, axis=1)
         h = max(float(np.median(distances)), self.spacing)
         weights = np.exp(-0.5 * (distances / h) ** 2)
         weights /= weights.sum()
-        away = y0 - weights @ starts
+        away = y0 - weights @ mine
         reach = GUIDE_REACH * own + CAPTURE_STEPS * self.spacing
-        if np.linalg.norm(away) > max(reach, GUIDE_REACH * widest
-                                      + CAPTURE_STEPS * self.spacing):
+        if np.linalg.norm(away) > reach and np.linalg.norm(away) > (
+                GUIDE_REACH * self._widest_spread(starts) + CAPTURE_STEPS * self.spacing):
             return None
         # beyond its own reach (but within the widest branch's), the regression is taken
         # at the edge of its own: not extrapolated from starts close together
@@ -456,7 +460,7 @@ class Skill:
         resampled = [_at_fractions(X, t, fractions) for X, t in flows]
         points = np.stack([X for X, _ in resampled])  # (K, n, D')
         times = np.stack([t for _, t in resampled])  # (K, n)
-        plan = regressed(points, starts, weights, at, RIDGE if LINEAR else None)
+        plan = regressed(points, mine, weights, at, RIDGE if LINEAR else None)
         offset = y0 - plan[0]
         kept = beyond_noise(offset, self.noise)
         noise = (1.0 - kept) * offset
