@@ -195,7 +195,7 @@ class Skill:
         ``(x - goal) @ basis.T``.
     noise : float
         The hand's noise per coordinate, metres (:func:`hand_noise`; 0 for a clean hand,
-        as ``CLEAN`` says): how much of a start's offset from the plan :meth:`guide` takes
+        :func:`is_clean`): how much of a start's offset from the plan :meth:`guide` takes
         for noise.
     """
 
@@ -440,8 +440,8 @@ class Skill:
         starts = self.inside(self.starts)[home]
         nearest = int(np.argmin(np.linalg.norm(starts - y0, axis=1)))
         branch = self._branch(nearest)
-        own = _spread(starts[branch]) if branch.sum() > 1 else 0.0
         mine = starts[branch]
+        own = _spread(mine) if len(mine) > 1 else 0.0
         flows = [f for f, kept in zip(flows, branch, strict=True) if kept]
         distances = np.linalg.norm(mine - y0, axis=1)
         h = max(float(np.median(distances)), self.spacing)
@@ -628,6 +628,12 @@ def hand_noise(X: np.ndarray) -> float:
     return float(np.mean(np.median(np.abs(second), axis=0)) / 0.6745 / np.sqrt(6.0))
 
 
+def is_clean(sigma: float, spacing: float) -> bool:
+    """Whether a hand's noise ``sigma`` (:func:`hand_noise`, metres) is below ``CLEAN`` of
+    the ``spacing``: its second differences are then its bends, not noise."""
+    return sigma < CLEAN * spacing
+
+
 def denoised(X: np.ndarray, spacing: float) -> np.ndarray:
     """``X`` (n, D) smoothed along time (:func:`~ngpca.preprocess.smooth`) by the Gaussian
     width of least estimated error; unchanged where no width lowers it, or where the hand
@@ -645,7 +651,7 @@ def denoised(X: np.ndarray, spacing: float) -> np.ndarray:
     """
     sigma = hand_noise(X)
     n, D = X.shape
-    if sigma < CLEAN * spacing or n < 10:
+    if is_clean(sigma, spacing) or n < 10:
         return X
     best, least = 0.0, n * D * sigma**2  # the risk of no smoothing
     for width in np.geomspace(0.5, n / 10, WIDTHS):
@@ -698,7 +704,7 @@ def prepared_demonstrations(demos: Sequence, times: Sequence = ()
     common_goal(demos)
     rough = extent(np.vstack(demos)) / STEPS_PER_DEMONSTRATION
     noises = [hand_noise(X) for X in demos]
-    ends = np.array([demonstration_end(X, noisy=sigma >= CLEAN * rough)
+    ends = np.array([demonstration_end(X, noisy=not is_clean(sigma, rough))
                      for X, sigma in zip(demos, noises, strict=True)])
     return [denoised(X, rough) for X in demos], times, ends, max(noises)
 
@@ -757,7 +763,7 @@ def fit_prepared(demos: list, times: list, ends: np.ndarray, noise: float = 0.0,
                  capture=capture, extent=float(extent(np.vstack(paths))),
                  starts=np.array([X[0] for X in demos]), paths=paths,
                  duration=float(durations.max()), basis=basis,
-                 noise=noise if noise >= CLEAN * spacing else 0.0)
+                 noise=0.0 if is_clean(noise, spacing) else noise)
 
 
 def unit_paces(model: NGPCA, patterns: np.ndarray, paths: Sequence[np.ndarray],
