@@ -160,6 +160,14 @@ REST = 1e-6
 #: LASA motion resampled every 0.3 mm settled 0.95 mm in its first step: 2.9 times the
 #: fastest demonstrated speed).
 SETTLE = 0.5
+#: A skill is trained again with the next seed, up to this many fits in all, while some of
+#: its own runs from the demonstrations' starts (:meth:`Skill.astray`) do not come home: a
+#: sink of the step the training fell into. The fit with the fewest is kept. Leave one out
+#: on LASA at training seed 3, none of WShape's six own runs came home in one fold (a sink
+#: in its last valley), and the held-out run stopped 21 mm from the goal; over seeds 0-3, 1,
+#: 2, 4 and 7 of 1260 own runs did not come home, and with the refits all 4 x 210 held-out
+#: runs reach the goal.
+FITS = 3
 #: A step is timed as if it were at least MIN_STEP and at most MAX_STEP spacings long (as
 #: :class:`~ngpca.sequence.reproduce.Reproducer` does).
 MIN_STEP, MAX_STEP = 0.25, 2.0
@@ -384,6 +392,11 @@ class Skill:
                 moving = np.r_[True, lengths > 0]
                 self._flows.append((inner[moving], np.cumsum(seconds)[moving]))
         return self._flows
+
+    def astray(self) -> int:
+        """How many of the skill's own runs from the demonstrations' starts do not come
+        home (``_own_flows``): 0 for a step without sinks along the demonstrations."""
+        return sum(flow is None for flow in self._own_flows())
 
     def _branch(self, k: int) -> np.ndarray:
         """Which of the own runs that come home (``_own_flows``) go the way the ``k``-th of
@@ -723,6 +736,8 @@ def fit_skill(demos: Sequence, times: Sequence = (), n_units: int | None = None,
         Units of the model; by default ``UNITS_PER_STEP`` per step of the median
         demonstration.
     seed : int
+        The training's; a fit whose own runs do not all come home is trained again with
+        the next seeds (``FITS``).
     solver : {"online", "batch"}
 
     Returns
@@ -753,17 +768,29 @@ def fit_prepared(demos: list, times: list, ends: np.ndarray, noise: float = 0.0,
     patterns = np.vstack([np.hstack([Y[k : len(Y) - WINDOW + 1 + k] for k in range(WINDOW)])
                           for Y in inner])
     units = n_units or max(4, int(round(UNITS_PER_STEP * STEPS_PER_DEMONSTRATION)))
-    model = NGPCA(n_units=units, n_components=COMPONENTS, n_iter=ITERATIONS_PER_UNIT * units,
-                  min_variance=(SIGMA_FLOOR * spacing) ** 2, solver=solver, seed=seed)
-    model.fit(patterns)
     durations = np.array([t[-1] - t[0] for t in times])
     capture = float(np.linalg.norm(ends - goal, axis=1).max() + CAPTURE_STEPS * spacing)
-    return Skill(model=model, goal=goal, spacing=spacing,
-                 paces=unit_paces(model, patterns, inner, [t for _, t in timed]),
-                 capture=capture, extent=float(extent(np.vstack(paths))),
-                 starts=np.array([X[0] for X in demos]), paths=paths,
-                 duration=float(durations.max()), basis=basis,
-                 noise=0.0 if is_clean(noise, spacing) else noise)
+
+    def trained(fit_seed: int) -> Skill:
+        model = NGPCA(n_units=units, n_components=COMPONENTS,
+                      n_iter=ITERATIONS_PER_UNIT * units,
+                      min_variance=(SIGMA_FLOOR * spacing) ** 2, solver=solver, seed=fit_seed)
+        model.fit(patterns)
+        return Skill(model=model, goal=goal, spacing=spacing,
+                     paces=unit_paces(model, patterns, inner, [t for _, t in timed]),
+                     capture=capture, extent=float(extent(np.vstack(paths))),
+                     starts=np.array([X[0] for X in demos]), paths=paths,
+                     duration=float(durations.max()), basis=basis,
+                     noise=0.0 if is_clean(noise, spacing) else noise)
+
+    best = trained(seed)
+    for attempt in range(1, FITS):
+        if best.astray() == 0:
+            break
+        again = trained(seed + attempt)
+        if again.astray() < best.astray():
+            best = again
+    return best
 
 
 def unit_paces(model: NGPCA, patterns: np.ndarray, paths: Sequence[np.ndarray],
