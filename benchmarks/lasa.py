@@ -6,6 +6,7 @@
     python -m benchmarks.lasa --variant 3d         # lifted into a tilted plane, 2 mm noise
     python -m benchmarks.lasa --variant 3d --noise-seed 1   # another draw of the noise
     python -m benchmarks.lasa --markdown results.md
+    python -m benchmarks.lasa --protocol loo --training-seeds 1,2,3   # the skill's spread
 
 Protocols (every method trained and run in this process on the same data, metres):
 
@@ -24,6 +25,10 @@ Metrics (:mod:`ngpca.sequence.similarity`): DTW distance (mean matched distance 
 curves resampled to 200 points by arc length), swept error area, discrete Fréchet distance,
 final distance to the goal, reached (the last point within 1 mm of the goal), duration (time
 to first come within 1 mm of the goal) over the demonstration's.
+
+``--training-seeds`` repeats the skill's leave-one-out at other seeds of its training and
+counts each against the peers' medians: a trained figure moves with the seed, and a count
+of motions won is only as good as its spread over seeds.
 """
 
 from __future__ import annotations
@@ -60,8 +65,11 @@ class SkillMethod:
 
     name = "NGPCA skill"
 
+    def __init__(self, seed: int = 0):
+        self.seed = seed
+
     def fit(self, demos, times) -> SkillMethod:
-        self.skill = fit_skill(demos, times)
+        self.skill = fit_skill(demos, times, seed=self.seed)
         return self
 
     def reproduce(self, start):
@@ -165,7 +173,15 @@ def ring_starts(motion: Motion) -> np.ndarray:
                      for r in RING_RADII for a in angles])
 
 
-def run_motion(motion: Motion, clean: Motion, methods, protocols, results: Results) -> None:
+def seed_protocol(seed: int) -> str:
+    """The protocol name of the skill's leave-one-out at another training seed."""
+    return f"loo seed {seed}"
+
+
+def run_motion(motion: Motion, clean: Motion, methods, protocols, results: Results,
+               seeds=()) -> None:
+    """Every method's runs on ``motion`` under the ``protocols``, and the skill's
+    leave-one-out again at each training seed of ``seeds``, appended to ``results``."""
     top = fastest_speed(motion, clean)
     K = len(motion.demos)
     references = motion.references or motion.demos
@@ -190,6 +206,14 @@ def run_motion(motion: Motion, clean: Motion, methods, protocols, results: Resul
                 Y, T = model.reproduce(motion.demos[k][0])
                 results.runs.append(judge(motion, label, "loo", Y, T, references[k],
                                           motion.times[k], top))
+    for seed in seeds if "ngpca" in methods else ():
+        for k in range(K):
+            keep = [i for i in range(K) if i != k]
+            model = SkillMethod(seed).fit([motion.demos[i] for i in keep],
+                                          [motion.times[i] for i in keep])
+            Y, T = model.reproduce(motion.demos[k][0])
+            results.runs.append(judge(motion, SkillMethod.name, seed_protocol(seed), Y, T,
+                                      references[k], motion.times[k], top))
 
 
 def _median(values) -> float:
@@ -234,15 +258,17 @@ TITLES = {"all": "Train on all 7, start at each one's start",
           "ring": "Ring starts (36 per motion, 10-30 % of the extent from the mean start)"}
 
 
-def per_motion_rows(results: Results, methods) -> tuple[list[list[str]], int, int]:
-    """Leave-one-out median DTW per motion and method; the project's wins over the best
-    peer."""
+def per_motion_rows(results: Results, methods, skill_protocol: str = "loo"
+                    ) -> tuple[list[list[str]], int, int]:
+    """Leave-one-out median DTW per motion and method (the skill's from ``skill_protocol``'s
+    runs); the project's wins over the best peer."""
     labels = [METHODS[k].name for k in methods]
     motions = list(dict.fromkeys(r.motion for r in results.runs if r.protocol == "loo"))
     rows, at_or_below, compared = [], 0, 0
     for name in motions:
         medians = {label: _median(r.dtw for r in results.runs if r.motion == name
-                                  and r.method == label and r.protocol == "loo")
+                                  and r.method == label and r.protocol == (
+                                      skill_protocol if label == SkillMethod.name else "loo"))
                    for label in labels}
         peers = [v for label, v in medians.items() if label != SkillMethod.name]
         best = min(peers) if peers else np.nan
@@ -256,6 +282,24 @@ def per_motion_rows(results: Results, methods) -> tuple[list[list[str]], int, in
                 mark = "no"
         rows.append([name, *[f"{medians[label] * 1e3:.2f}" for label in labels], mark])
     return rows, at_or_below, compared
+
+
+SEED_HEADERS = ["training seed", "reached", "DTW mm (median)", "motions at or below the best peer"]
+
+
+def seed_rows(results: Results, methods, seeds) -> list[list[str]]:
+    """The skill's leave-one-out at the default seed (0) and each of ``seeds``: runs that
+    reach the goal, median DTW, and motions at or below the best peer's median."""
+    rows = []
+    for seed in (0, *seeds):
+        protocol = "loo" if seed == 0 else seed_protocol(seed)
+        runs = [r for r in results.runs if r.method == SkillMethod.name
+                and r.protocol == protocol]
+        _, at_or_below, compared = per_motion_rows(results, methods, protocol)
+        rows.append([str(seed), f"{sum(r.reached for r in runs)}/{len(runs)}",
+                     f"{_median(r.dtw for r in runs) * 1e3:.2f}",
+                     f"{at_or_below} of {compared}"])
+    return rows
 
 
 def table(headers, rows) -> str:
@@ -342,6 +386,9 @@ def main(argv=None) -> int:
                         help="the 3-D variant's draw of hand noise (default 0)")
     parser.add_argument("--quick", action="store_true", help="6 motions: " + ", ".join(QUICK))
     parser.add_argument("--markdown", metavar="PATH", help="also write the tables as markdown")
+    parser.add_argument("--training-seeds", default="", metavar="SEEDS",
+                        help="comma-separated: the skill's leave-one-out again at these "
+                             "training seeds (default: none; the tables use seed 0)")
     args = parser.parse_args(argv)
     names = (args.motions.split(",") if args.motions else list(QUICK if args.quick
                                                                 else MOTIONS))
@@ -353,6 +400,12 @@ def main(argv=None) -> int:
     for m in methods:
         if m not in METHODS:
             parser.error(f"unknown method {m!r}")
+    try:
+        seeds = [int(x) for x in args.training_seeds.split(",") if x]
+    except ValueError:
+        parser.error(f"--training-seeds takes integers, not {args.training_seeds!r}")
+    if seeds and ("loo" not in protocols or "ngpca" not in methods):
+        parser.error("--training-seeds needs the loo protocol and the ngpca method")
     results = Results()
     began = time.perf_counter()
     costs = []
@@ -360,7 +413,7 @@ def main(argv=None) -> int:
         clean = load(name)
         motion = lifted(clean, args.noise_seed) if args.variant == "3d" else clean
         t0 = time.perf_counter()
-        run_motion(motion, clean, methods, protocols, results)
+        run_motion(motion, clean, methods, protocols, results, seeds)
         if "ngpca" in methods:
             costs.append(cost(motion))
         print(f"  {name}: {time.perf_counter() - t0:.1f} s", flush=True)
@@ -385,6 +438,11 @@ def main(argv=None) -> int:
         text += ["Leave one out, median DTW per motion", table(headers, rows), ""]
         md += ["**Leave one out, median DTW per motion (mm)**", "", markdown(headers, rows),
                ""]
+    if seeds:
+        rows = seed_rows(results, methods, seeds)
+        title = "Leave one out, the skill at other training seeds (peers as above)"
+        text += [title, table(SEED_HEADERS, rows), ""]
+        md += [f"**{title}**", "", markdown(SEED_HEADERS, rows), ""]
     lines = targets(results, methods, at_or_below, compared, args.variant)
     if costs:
         seconds = [c for c, _ in costs]
