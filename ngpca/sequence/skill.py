@@ -122,6 +122,12 @@ GUIDE = True
 #: demonstrated). (All the starts' spread instead let ring starts between the branches of
 #: Multi_Models_1-3 be guided: 12 runs with a step over twice the demonstrated speed.)
 GUIDE_REACH = 2.0
+#: A noisy hand's starts scatter by its noise, so the reach grows by this many times the
+#: size the noise gives an offset (``sqrt(D') noise``). LASA in 3-D with 2 mm of noise:
+#: Multi_Models_1's sixth start lies 5.9 mm (denoised) from the seventh's, the one other of
+#: its branch, beyond the 2.8 mm its spread and spacing reached, and the step alone strayed
+#: 21.8 mm from it; with this, all 30 skills verify (29 before).
+NOISE_REACH = 2.0
 #: A plan uses only the skill's runs that go the way the run from the nearest demonstrated
 #: start goes: within this share of the motion's extent of that run (DTW). The nearest
 #: start decides the branch where one skill holds several motions to one goal (LASA's
@@ -428,8 +434,8 @@ class Skill:
         demonstrations' starts (``GUIDE``), None elsewhere (the step alone brings it in).
 
         A start is guided within ``GUIDE_REACH`` times its branch's spread (plus
-        ``CAPTURE_STEPS`` spacings) of its branch's starts, and within that of the widest
-        branch's spread: beyond its own branch's reach, the regression below is taken at
+        ``CAPTURE_STEPS`` spacings and ``NOISE_REACH`` times the hand's noise) of its
+        branch's starts, and within that of the widest branch's spread: beyond its own branch's reach, the regression below is taken at
         the edge of that reach, not extrapolated from starts that lie close together (a
         branch shown once, or twice from nearly one start, as LASA's Multi_Models_3: one
         held-out run strayed 13.8 mm by the step alone).
@@ -461,9 +467,10 @@ class Skill:
         weights = np.exp(-0.5 * (distances / h) ** 2)
         weights /= weights.sum()
         away = y0 - weights @ mine
-        reach = GUIDE_REACH * own + CAPTURE_STEPS * self.spacing
+        slack = CAPTURE_STEPS * self.spacing + NOISE_REACH * np.sqrt(len(y0)) * self.noise
+        reach = GUIDE_REACH * own + slack
         if np.linalg.norm(away) > reach and np.linalg.norm(away) > (
-                GUIDE_REACH * self._widest_spread(starts) + CAPTURE_STEPS * self.spacing):
+                GUIDE_REACH * self._widest_spread(starts) + slack):
             return None
         # beyond its own reach (but within the widest branch's), the regression is taken
         # at the edge of its own: not extrapolated from starts close together

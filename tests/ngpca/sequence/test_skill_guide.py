@@ -236,3 +236,20 @@ def test_a_branch_shown_from_nearly_one_start_guides_a_start_a_few_millimetres_a
     assert (steps(Y) / np.diff(T)).max() < 2.0 * shown
     alone = skill.reproduce(start, guide=False)[0]  # 0.43 mm from it; guided: 0.33
     assert dtw_distance(Y, moved[2]) < 0.9 * dtw_distance(alone, moved[2])
+
+
+def test_a_noisy_hands_start_is_guided_as_far_from_the_others_as_its_noise_scatters_it():
+    """Demonstrations from starts 1 mm apart by a hand with 2 mm of noise: a start 5 mm from
+    theirs (within the scatter of such a hand) is guided home at the demonstrated pace; the
+    same skill taking no noise leaves it to the step alone."""
+    demos, times = demonstrations(seed=4, spread=0.001)
+    skill = fit_skill(demos, times)
+    start = np.mean([X[0] for X in demos], axis=0) + 0.005 * np.array([0.6, 0.8])
+    at = skill.inside(start[None])[0]
+    noisy, clean = replace(skill, noise=NOISE), replace(skill, noise=0.0)
+    assert clean.guide(at) is None
+    assert noisy.guide(at) is not None
+    Y, T = noisy.reproduce(start)
+    assert np.linalg.norm(Y[-1] - GOAL) < 1e-3
+    shown = max(float((steps(X) / np.diff(t)).max()) for X, t in zip(demos, times, strict=True))
+    assert (steps(Y) / np.diff(T)).max() < 2.0 * shown
