@@ -11,9 +11,16 @@ def planted_curve(s: np.ndarray) -> np.ndarray:
     return GOAL + np.c_[-0.10 * (1 - s), 0.04 * np.sin(np.pi * s) * (1 - 0.3 * s)]
 
 
+def planted_wave(s: np.ndarray) -> np.ndarray:
+    """A motion that bends one way and then the other (one affine map cannot follow it), s
+    in [0, 1]: a sine wave 10 cm long and 3 cm high from (-0.1, 0) to the goal."""
+    return GOAL + np.c_[-0.10 * (1 - s), 0.03 * np.sin(2 * np.pi * s)]
+
+
 def demonstrations(k: int = 7, seed: int = 0, noise: float = 0.0, spread: float = 0.01,
-                   goal_offsets=None, samples: int = 400, duration: float = 2.0):
-    """``k`` demonstrations: the planted curve, each with its start moved by up to
+                   goal_offsets=None, samples: int = 400, duration: float = 2.0,
+                   curve=planted_curve):
+    """``k`` demonstrations: the planted ``curve``, each with its start moved by up to
     ``spread`` (metres) and the move fading out along the motion, timed by a minimum-jerk
     law (at rest at both ends), plus Gaussian hand noise.
 
@@ -28,7 +35,7 @@ def demonstrations(k: int = 7, seed: int = 0, noise: float = 0.0, spread: float 
     demos, times = [], []
     for j in range(k):
         offset = rng.uniform(-spread, spread, 2)
-        X = planted_curve(s) + offset * (1 - s)[:, None] ** 2
+        X = curve(s) + offset * (1 - s)[:, None] ** 2
         if goal_offsets is not None:
             X = X + np.asarray(goal_offsets[j]) * s[:, None]
         demos.append(X + rng.normal(0.0, noise, X.shape))

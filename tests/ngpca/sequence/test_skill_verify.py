@@ -15,6 +15,7 @@ from tests.helpers.skills import (
     faster,
     jump_between,
     planted_fit,
+    planted_wave,
 )
 
 
@@ -38,11 +39,15 @@ def test_noisy_planted_skills_verify():
 
 
 def test_far_too_few_units_do_not_verify():
-    """One unit is one affine map for a curved motion (two, blended, do follow this arc)."""
-    demos, times = demonstrations(k=5, seed=5)
-    report = verify_skill(demos, times, n_units=1)
-    assert not report.passed
-    assert report.summary().startswith("Not verified")
+    """One unit is one affine map: it cannot follow a motion that bends one way and then the
+    other, which the default units learn. (An affine map's spiral does follow a plain arc:
+    on an AVX2 host one unit verified the planted arc within its demonstrations' spread.)"""
+    for seed in (0, 3):
+        demos, times = demonstrations(k=5, seed=seed, curve=planted_wave)
+        report = verify_skill(demos, times, n_units=1)
+        assert not report.passed, f"seed {seed}"
+        assert report.summary().startswith("Not verified")
+    assert verify_skill(demos, times).passed
 
 
 def test_different_motions_to_one_goal_forced_into_a_skill_do_not_verify():
