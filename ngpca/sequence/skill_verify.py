@@ -9,8 +9,9 @@ A held-out case is judged on what a user of the skill cares about (:class:`HeldO
   ``DTW_FACTOR`` times how far the demonstrations of its motion themselves lie from it (the
   median DTW distance of the others of its motion: those within ``SAME_MOTION`` times the
   nearest one's distance; the others of a mix of motions to one goal, LASA's Multi_Models,
-  are another motion), and never less than ``DTW_EXTENT`` of the motion's extent. A run the
-  wrong way round, onto another branch, or of another motion is far from it;
+  are another motion), never less than ``DTW_EXTENT`` of the motion's extent and never more
+  than ``BRANCH`` of it (farther, a run follows another branch by the skill's own measure).
+  A run the wrong way round, onto another branch, or of another motion is far from it;
 * it **keeps the demonstrated speed**: no step is faster than ``SPEED_FACTOR`` times the
   fastest demonstrated speed (no jump), and it arrives within ``DURATION_FACTOR`` of the
   demonstrations' durations (shortest / factor .. longest x factor).
@@ -32,6 +33,7 @@ from ..preprocess import extent
 from .metrics import E_TH
 from .similarity import dtw_distance, dtw_profile
 from .skill import (
+    BRANCH,
     Skill,
     fit_prepared,
     prepared_demonstrations,
@@ -39,7 +41,10 @@ from .skill import (
 )
 
 #: A held-out reproduction may lie this many times farther (DTW) from its demonstration than
-#: the other demonstrations of its motion do (their median) ...
+#: the other demonstrations of its motion do (their median), but no farther than ``BRANCH``
+#: of the motion's extent: on LASA twice the median reaches 0.22 of it (CShape), and three
+#: routes to one goal each shown once, forced into a skill, 0.6 of it (one route, left out,
+#: passed 48 mm from its demonstration, 0.45 of the extent) ...
 DTW_FACTOR = 2.0
 #: ... and at least this share of the motion's extent (a skill trained with far too few
 #: units, or on different motions, lies 10-30 mm from a LASA demonstration 50 mm across;
@@ -139,7 +144,12 @@ class HeldOut:
         out = []
         if not self.reached:
             out.append(f"ends {self.final * 1e3:.1f} mm from the goal")
-        if not self.followed:
+        if not self.followed and DTW_FACTOR * self.spread > self.bound:
+            out.append(f"lies {self.dtw * 1e3:.1f} mm from it (DTW; at most "
+                       f"{self.bound * 1e3:.1f} passes), but so do the others: they lie "
+                       f"{self.spread * 1e3:.1f} mm from it, another motion (show this one "
+                       f"again, or train it apart)")
+        elif not self.followed:
             out.append(f"strays {self.worst_off * 1e3:.1f} mm from it {self.worst_phase:.0%} "
                        f"of the way along (the other demonstrations of its motion: "
                        f"{self.worst_others * 1e3:.1f} mm there), DTW {self.dtw * 1e3:.1f} mm "
@@ -272,7 +282,8 @@ def judge(Y: np.ndarray, T: np.ndarray, k: int, demos: Sequence[np.ndarray],
     steps = np.linalg.norm(np.diff(Y, axis=0), axis=1) / np.maximum(np.diff(T), 1e-12)
     return HeldOut(index=k, final=float(np.linalg.norm(Y[-1] - goal)),
                    dtw=dtw_distance(Y, held),
-                   bound=float(max(DTW_FACTOR * spread, DTW_EXTENT * size)), spread=spread,
+                   bound=float(max(min(DTW_FACTOR * spread, BRANCH * size), DTW_EXTENT * size)),
+                   spread=spread,
                    worst_phase=worst / (len(off) - 1), worst_off=float(off[worst]),
                    worst_others=float(others[worst]), duration=arrival(Y, T, goal),
                    durations=(min(durations), max(durations)),

@@ -52,13 +52,17 @@ def test_far_too_few_units_do_not_verify():
 
 def test_different_motions_to_one_goal_forced_into_a_skill_do_not_verify():
     """Three different routes to one goal (over, straight, under), each shown once: left
-    out, none is reproduced from its start by the other two."""
+    out, none is reproduced from its start by the other two, and the report says the others
+    show another motion. (Twice how far the others lie let a run 48 mm from its route pass,
+    on an AVX2 EPYC host; the bound is capped at the skill's own branch measure.)"""
     s = np.linspace(0, 1, 300)
     law = 10 * s**3 - 15 * s**4 + 6 * s**5
     demos = [GOAL + np.c_[-0.1 * (1 - law), bow * np.sin(np.pi * law)]
              for bow in (0.05, 0.0, -0.05)]
     times = [s * 2.0] * 3
-    assert not verify_skill(demos, times).passed
+    report = verify_skill(demos, times)
+    assert not report.passed
+    assert "another motion" in report.summary()
 
 
 def test_verification_needs_three_demonstrations():
