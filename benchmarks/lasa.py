@@ -45,6 +45,7 @@ from ngpca.sequence.similarity import discrete_frechet, dtw_distance, swept_erro
 from ngpca.sequence.skill import fit_skill
 
 from .lasa_data import MOTIONS, Motion, lifted, load
+from .markdown import machine
 from .peers import DMPPeer, GMRField, ProMPPeer
 
 #: "Reached": the last point within this of the goal, metres.
@@ -421,7 +422,7 @@ def main(argv=None) -> int:
     noise = f" (noise draw {args.noise_seed})" if args.variant == "3d" else ""
     header = (f"LASA handwriting, {args.variant}{noise}, {len(names)} motions; "
               f"{time.perf_counter() - began:.0f} s; load average {load_avg[0]:.2f} "
-              f"{load_avg[1]:.2f} {load_avg[2]:.2f} on {os.cpu_count()} CPUs")
+              f"{load_avg[1]:.2f} {load_avg[2]:.2f} on {machine()}")
     command = "python -m benchmarks.lasa " + " ".join(sys.argv[1:] if argv is None else argv)
     title = f"# LASA handwriting benchmark, {'2-D' if args.variant == '2d' else '3-D variant'}"
     text, md = [header, ""], [title, "", f"Made by `{command}`. _{header}_", ""]

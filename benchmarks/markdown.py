@@ -1,8 +1,8 @@
 """A benchmark's printed tables, also written as a Markdown page (``--markdown PATH``).
 
 The documentation's Results pages are these files, made by the benchmarks and committed, never
-typed by hand. The page says how it was made: the command, the date, the machine and the
-load average before and after.
+typed by hand. The page says how it was made: the command, the date, the machine (its CPU
+model and vector instructions, read from the host) and the load average before and after.
 """
 
 from __future__ import annotations
@@ -18,6 +18,59 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from ngpca.files import atomic_write_bytes
+
+#: Vector instruction sets, widest first, with the float64 lanes of one fused multiply-add.
+VECTOR_LANES = (("avx512f", 8), ("avx2", 4), ("avx", 4), ("sse2", 2))
+#: Fused multiply-add units per core: not readable from the host; two on the x86 server cores
+#: these benchmarks run on (Skylake-SP and later Xeons, Zen EPYCs).
+FMA_UNITS = 2
+
+
+def cpu_info(text: str | None = None) -> dict[str, str]:
+    """The first processor's fields of ``/proc/cpuinfo`` (``text`` instead, if given; empty
+    where the host has none)."""
+    if text is None:
+        try:
+            text = Path("/proc/cpuinfo").read_text()
+        except OSError:
+            return {}
+    fields = {}
+    for line in text.split("\n\n")[0].splitlines():
+        key, _, value = line.partition(":")
+        fields[key.strip()] = value.strip()
+    return fields
+
+
+def vector_isa(info: dict[str, str]) -> tuple[str, int]:
+    """The widest vector instruction set the host has and its float64 lanes (``"none"``,
+    1 if it names none)."""
+    flags = set(info.get("flags", "").split())
+    for name, lanes in VECTOR_LANES:
+        if name in flags:
+            return name, lanes
+    return "none", 1
+
+
+def peak_gflops(info: dict[str, str]) -> float | None:
+    """One core's float64 peak, GFLOP/s, from the host: its clock (``cpu MHz``) x the lanes of
+    its widest vector instructions x 2 (a multiply and an add) x ``FMA_UNITS`` where it has
+    FMA (else one add and one multiply unit). None where the clock is not known."""
+    try:
+        ghz = float(info["cpu MHz"]) / 1e3
+    except (KeyError, ValueError):
+        return None
+    _, lanes = vector_isa(info)
+    units = FMA_UNITS if "fma" in info.get("flags", "").split() else 1
+    return ghz * lanes * 2 * units
+
+
+def machine(info: dict[str, str] | None = None) -> str:
+    """The host in a few words: CPU model, cores, widest vector instructions, Python."""
+    info = cpu_info() if info is None else info
+    model = info.get("model name", platform.processor() or platform.machine())
+    isa, _ = vector_isa(info)
+    return (f"{model}, {os.cpu_count()} cores, {isa.upper()}, "
+            f"Python {platform.python_version()}")
 
 
 class _Tee(io.TextIOBase):
@@ -49,10 +102,9 @@ def page(title: str, intro: str, printed: str, command: str, load: tuple[float, 
         body = [re.sub(r"^(#+) ", lambda m: "#" * (len(m.group(1)) + shift) + " ", line)
                 for line in body]
     when = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC")
-    machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
     return "\n".join([
         f"# {title}", "", intro, "",
-        f"Made by `{command}` on {when} ({machine}; load average {load[0]:.2f} before, "
+        f"Made by `{command}` on {when} ({machine()}; load average {load[0]:.2f} before, "
         f"{load[1]:.2f} after). Do not edit: run the command again.", "",
         *body, ""])
 

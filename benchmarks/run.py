@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -28,7 +27,7 @@ from sklearn.mixture import GaussianMixture
 from app.arm.kinematics import Arm
 from app.arm.learned_kinematics import fit_kinematics, kinematics_errors, kinematics_patterns
 from app.resources import sample_path
-from benchmarks.markdown import markdown_copy
+from benchmarks.markdown import cpu_info, machine, markdown_copy, peak_gflops
 from ngpca import NGPCA
 from ngpca._kernels import reference
 from ngpca._kernels.fused import driver
@@ -119,7 +118,6 @@ def per_call(fn: Callable[[], object], n: int) -> float:
 # logarithm or exponential counts as one), per unit unless noted, d = 6, q = 2
 RANKING_FLOPS = 55  # xi, xi^T xi, y = W^T xi, y^T y, y^T Lambda^-1 y, eq. 6 (2d + 2qd + ...)
 UPDATE_FLOPS = 205  # eq. 1, RRLSA with Gram-Schmidt (eq. 5), eq. 4, the cached log volume
-PEAK_GFLOPS = 2.1 * 32  # one core: 2.1 GHz (lscpu: BogoMIPS 4200) x 2 AVX-512 FMA x 8 x 2
 
 
 def online_flops(m: int) -> int:
@@ -183,6 +181,8 @@ def main_table(P: np.ndarray) -> list[str]:
     default_m = default_model.estimator.n_units
     gated_ops = recall_flops(default_m, default_d, POINT) + recall_flops(
         default_m, default_d, default_d - POINT)
+    host_peak = peak_gflops(cpu_info())
+    peak = "unknown" if host_peak is None else f"{host_peak:.0f}"
     return [
         f"### This project (m = {M_UNITS}, d = 6, q = {Q}, N = {n_pairs} pairs)",
         "",
@@ -226,19 +226,19 @@ def main_table(P: np.ndarray) -> list[str]:
         "",
         "### Floating-point operations",
         "",
-        "| operation | flops | achieved | GFLOP/s | one core's peak |",
+        "| operation | flops | achieved | GFLOP/s | one core's peak (this host) |",
         "| --- | ---: | ---: | ---: | ---: |",
         f"| online step, untruncated (m = {M_UNITS}: {RANKING_FLOPS} ranking + {UPDATE_FLOPS} "
         f"update per unit) | {flops:,} | {rate_untruncated:,.0f} /s "
-        f"| {flops * rate_untruncated / 1e9:.2f} | {PEAK_GFLOPS:.0f} |",
+        f"| {flops * rate_untruncated / 1e9:.2f} | {peak} |",
         f"| online step with the cut-off, counted as untruncated | {flops:,} "
         f"| {rate_kernel:,.0f} /s | {flops * rate_kernel / 1e9:.2f} (effective) "
-        f"| {PEAK_GFLOPS:.0f} |",
+        f"| {peak} |",
         f"| one recall (m = {M_UNITS}, d = 6, s = 3) | {recall_ops:,} | {1 / t_one:,.0f} /s "
-        f"| {recall_ops / t_one / 1e9:.2f} | {PEAK_GFLOPS:.0f} |",
+        f"| {recall_ops / t_one / 1e9:.2f} | {peak} |",
         f"| one fused step of the app's default (m = {default_m}, d = {default_d}, two "
         f"completions) | {gated_ops:,} | {1 / t_predict:,.0f} /s "
-        f"| {gated_ops / t_predict / 1e9:.2f} | {PEAK_GFLOPS:.0f} |",
+        f"| {gated_ops / t_predict / 1e9:.2f} | {peak} |",
     ]
 
 
@@ -315,8 +315,7 @@ def tables() -> None:
     load_before = os.getloadavg()[0]
     P = square_pairs(999)
     warm_up(P)
-    print(f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs; "
-          f"python {platform.python_version()}, numpy {np.__version__}, "
+    print(f"{machine()}; numpy {np.__version__}, "
           f"numba {numba.__version__}, scikit-learn {sklearn.__version__}")
     print()
     print(f"load average at the start: {load_before:.2f}")
