@@ -45,7 +45,7 @@ from ngpca.sequence.similarity import discrete_frechet, dtw_distance, swept_erro
 from ngpca.sequence.skill import fit_skill
 
 from .lasa_data import MOTIONS, Motion, lifted, load
-from .markdown import machine
+from .markdown import commit, machine
 from .peers import DMPPeer, GMRField, ProMPPeer
 
 #: "Reached": the last point within this of the goal, metres.
@@ -425,7 +425,8 @@ def main(argv=None) -> int:
               f"{load_avg[1]:.2f} {load_avg[2]:.2f} on {machine()}")
     command = "python -m benchmarks.lasa " + " ".join(sys.argv[1:] if argv is None else argv)
     title = f"# LASA handwriting benchmark, {'2-D' if args.variant == '2d' else '3-D variant'}"
-    text, md = [header, ""], [title, "", f"Made by `{command}`. _{header}_", ""]
+    text, md = [header, ""], [title, "", f"Made by `{command}` at commit {commit()}. _{header}_",
+                              ""]
     for protocol in protocols:
         rows = summary_rows(results, protocol, methods)
         headers = HEADERS["ring" if protocol == "ring" else "other"]

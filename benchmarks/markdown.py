@@ -13,6 +13,7 @@ import io
 import os
 import platform
 import re
+import subprocess
 import sys
 from collections.abc import Iterator
 from pathlib import Path
@@ -73,6 +74,20 @@ def machine(info: dict[str, str] | None = None) -> str:
             f"Python {platform.python_version()}")
 
 
+def commit() -> str:
+    """The checkout's commit (short), "with uncommitted changes" if the tracked files differ
+    from it; "an unknown commit" outside a git checkout."""
+    here = Path(__file__).resolve().parent
+    try:
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=here,
+                              capture_output=True, text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                               cwd=here, capture_output=True, text=True, check=True).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return "an unknown commit"
+    return f"{head} with uncommitted changes" if dirty.strip() else head
+
+
 class _Tee(io.TextIOBase):
     """Text written to the terminal and kept."""
 
@@ -104,8 +119,8 @@ def page(title: str, intro: str, printed: str, command: str, load: tuple[float, 
     when = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC")
     return "\n".join([
         f"# {title}", "", intro, "",
-        f"Made by `{command}` on {when} ({machine()}; load average {load[0]:.2f} before, "
-        f"{load[1]:.2f} after). Do not edit: run the command again.", "",
+        f"Made by `{command}` at commit {commit()} on {when} ({machine()}; load average "
+        f"{load[0]:.2f} before, {load[1]:.2f} after). Do not edit: run the command again.", "",
         *body, ""])
 
 

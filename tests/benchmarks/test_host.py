@@ -2,9 +2,12 @@
 its widest vector instructions and one core's float64 peak (clock x lanes x 2 x FMA units),
 on planted cpuinfo texts of the two kinds of machine these benchmarks run on."""
 
+import subprocess
+from pathlib import Path
+
 import pytest
 
-from benchmarks.markdown import cpu_info, machine, peak_gflops, vector_isa
+from benchmarks.markdown import commit, cpu_info, machine, peak_gflops, vector_isa
 
 XEON = """processor\t: 0
 model name\t: Intel Xeon Processor (Cascadelake)
@@ -49,3 +52,9 @@ def test_a_host_that_says_nothing_has_no_peak_and_still_a_name():
 def test_the_machine_names_the_model_and_its_vector_instructions():
     assert machine(cpu_info(EPYC)).startswith("AMD EPYC, ")
     assert "AVX2" in machine(cpu_info(EPYC))
+
+
+def test_a_page_names_the_checkouts_commit():
+    head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                          text=True, check=True, cwd=Path(__file__).parent).stdout.strip()
+    assert commit().split()[0] == head
