@@ -128,6 +128,15 @@ GUIDE_REACH = 2.0
 #: its branch, beyond the 2.8 mm its spread and spacing reached, and the step alone strayed
 #: 21.8 mm from it; with this, all 30 skills verify (29 before).
 NOISE_REACH = 2.0
+#: A plan's runs are the skill's own runs from the demonstrations' starts moved this share of
+#: the way towards the demonstration from the same start, at equal shares of their arc
+#: length (their times the own run's): a first-order step draws neighbouring starts together
+#: across the tube, the demonstrations keep its width. Leave one out over the 30 LASA
+#: motions (2-D, training seed 0): the own runs alone (0) median DTW 0.97 mm, at or below
+#: the best peer on 19 of 30; the demonstrations alone (1) 0.90 mm, 20 of 30, but on other
+#: motions (they won heee, JShape, WShape, Multi_Models_2 and 4, lost BendedLine, Leaf_2,
+#: Sine, Spoon); half of each 0.90 mm, 22 of 30.
+DEMONSTRATED = 0.5
 #: A plan uses only the skill's runs that go the way the run from the nearest demonstrated
 #: start goes: within this share of the motion's extent of that run (DTW). The nearest
 #: start decides the branch where one skill holds several motions to one goal (LASA's
@@ -230,6 +239,7 @@ class Skill:
         self._way = np.concatenate([share_of_the_way(Y) for Y in self.paths])
         self._recalls = {}
         self._flows = None
+        self._plan_runs = None
         self._branches = {}
 
     @property
@@ -399,6 +409,22 @@ class Skill:
                 self._flows.append((inner[moving], np.cumsum(seconds)[moving]))
         return self._flows
 
+    def _planned(self) -> list:
+        """The runs a plan blends (``DEMONSTRATED``): each of the own runs that comes home
+        (``_own_flows``) moved towards the demonstration from its start, with its times; None
+        where the own run is; computed once."""
+        if self._plan_runs is None:
+            self._plan_runs = []
+            for flow, path in zip(self._own_flows(), self.paths, strict=True):
+                if flow is None:
+                    self._plan_runs.append(None)
+                    continue
+                X, t = flow
+                shown = np.vstack([self.inside(path), np.zeros(len(self.basis))])  # to the goal
+                at = _points_at(shown, share_of_the_way(X))
+                self._plan_runs.append(((1.0 - DEMONSTRATED) * X + DEMONSTRATED * at, t))
+        return self._plan_runs
+
     def astray(self) -> int:
         """How many of the skill's own runs from the demonstrations' starts do not come
         home (``_own_flows``): 0 for a step without sinks along the demonstrations."""
@@ -435,14 +461,16 @@ class Skill:
 
         A start is guided within ``GUIDE_REACH`` times its branch's spread (plus
         ``CAPTURE_STEPS`` spacings and ``NOISE_REACH`` times the hand's noise) of its
-        branch's starts, and within that of the widest branch's spread: beyond its own branch's reach, the regression below is taken at
-        the edge of that reach, not extrapolated from starts that lie close together (a
-        branch shown once, or twice from nearly one start, as LASA's Multi_Models_3: one
-        held-out run strayed 13.8 mm by the step alone).
+        branch's starts, and within that of the widest branch's spread: beyond its own
+        branch's reach, the regression below is taken at the edge of that reach, not
+        extrapolated from starts that lie close together (a branch shown once, or twice from
+        nearly one start, as LASA's Multi_Models_3: one held-out run strayed 13.8 mm by the
+        step alone).
 
         Each of the skill's own runs from a demonstration's start that comes home
         (``_own_flows``) and goes the way of the run from the start nearest ``y0``
-        (``BRANCH``) is weighted by
+        (``BRANCH``), moved ``DEMONSTRATED`` of the way towards its demonstration, is
+        weighted by
         ``w_k = exp(-d_k^2 / 2 h^2)`` (``d_k`` its start's distance to ``y0``, ``h`` their
         median), and the runs are taken at equal fractions of their arc length. The plan at
         each fraction is their weighted regression on the start evaluated at ``y0``
@@ -455,7 +483,7 @@ class Skill:
         home = np.array([f is not None for f in self._own_flows()])  # the runs that come home
         if not home.any():
             return None
-        flows = [f for f in self._own_flows() if f is not None]
+        flows = [f for f in self._planned() if f is not None]
         starts = self.inside(self.starts)[home]
         nearest = int(np.argmin(np.linalg.norm(starts - y0, axis=1)))
         branch = self._branch(nearest)
@@ -541,9 +569,13 @@ def share_of_the_way(Y: np.ndarray) -> np.ndarray:
 def _at_fractions(X: np.ndarray, t: np.ndarray, fractions: np.ndarray
                   ) -> tuple[np.ndarray, np.ndarray]:
     """A run's points (n, D') and times (n,) at these fractions of its arc length."""
+    return _points_at(X, fractions), np.interp(fractions, share_of_the_way(X), t)
+
+
+def _points_at(X: np.ndarray, fractions: np.ndarray) -> np.ndarray:
+    """A polyline's points (n, D') at these fractions of its arc length."""
     u = share_of_the_way(X)
-    return (np.column_stack([np.interp(fractions, u, X[:, k]) for k in range(X.shape[1])]),
-            np.interp(fractions, u, t))
+    return np.column_stack([np.interp(fractions, u, X[:, k]) for k in range(X.shape[1])])
 
 
 class Guide:

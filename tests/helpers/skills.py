@@ -19,10 +19,11 @@ def planted_wave(s: np.ndarray) -> np.ndarray:
 
 def demonstrations(k: int = 7, seed: int = 0, noise: float = 0.0, spread: float = 0.01,
                    goal_offsets=None, samples: int = 400, duration: float = 2.0,
-                   curve=planted_curve):
+                   curve=planted_curve, fade=None):
     """``k`` demonstrations: the planted ``curve``, each with its start moved by up to
-    ``spread`` (metres) and the move fading out along the motion, timed by a minimum-jerk
-    law (at rest at both ends), plus Gaussian hand noise.
+    ``spread`` (metres) and the move fading out along the motion (by ``fade(s)``, default
+    ``(1 - s)^2``), timed by a minimum-jerk law (at rest at both ends), plus Gaussian hand
+    noise.
 
     Returns
     -------
@@ -35,7 +36,7 @@ def demonstrations(k: int = 7, seed: int = 0, noise: float = 0.0, spread: float 
     demos, times = [], []
     for j in range(k):
         offset = rng.uniform(-spread, spread, 2)
-        X = curve(s) + offset * (1 - s)[:, None] ** 2
+        X = curve(s) + offset * ((1 - s) ** 2 if fade is None else fade(s))[:, None]
         if goal_offsets is not None:
             X = X + np.asarray(goal_offsets[j]) * s[:, None]
         demos.append(X + rng.normal(0.0, noise, X.shape))

@@ -11,6 +11,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from ngpca.sequence import skill as skill_module
 from ngpca.sequence.metrics import distance_to_path
 from ngpca.sequence.similarity import dtw_distance
 from ngpca.sequence.skill import beyond_noise, fit_skill, regressed
@@ -253,3 +254,53 @@ def test_a_noisy_hands_start_is_guided_as_far_from_the_others_as_its_noise_scatt
     assert np.linalg.norm(Y[-1] - GOAL) < 1e-3
     shown = max(float((steps(X) / np.diff(t)).max()) for X, t in zip(demos, times, strict=True))
     assert (steps(Y) / np.diff(T)).max() < 2.0 * shown
+
+
+def held_out_lasa(names):
+    """DTW of each guided held-out run of these LASA motions to its demonstration, metres."""
+    from benchmarks.lasa_data import load
+
+    out = []
+    for name in names:
+        motion = load(name)
+        for k in range(7):
+            keep = [i for i in range(7) if i != k]
+            skill = fit_skill([motion.demos[i] for i in keep], [motion.times[i] for i in keep])
+            out.append(dtw_distance(skill.reproduce(motion.demos[k][0])[0], motion.demos[k]))
+    return np.array(out)
+
+
+@pytest.mark.slow
+def test_lasa_held_out_runs_are_followed_closer_with_the_demonstrations_in_the_plan(
+        monkeypatch):
+    """Where demonstrations cross or run close, the skill's own runs from their starts merge
+    (a first-order step has one way on from a point); a plan of runs moved halfway to the
+    demonstrations keeps their width. Every third LASA motion, all 7 left out in turn."""
+    from benchmarks.lasa_data import MOTIONS
+
+    names = MOTIONS[::3]
+    blended = held_out_lasa(names)
+    monkeypatch.setattr(skill_module, "DEMONSTRATED", 0.0)
+    own = held_out_lasa(names)
+    # training seeds 0-3: mean 0.91-0.93 times the own runs', median 0.87-0.96 times
+    assert np.mean(blended) < 0.97 * np.mean(own)
+    assert np.median(blended) < np.median(own)
+
+
+def test_a_plans_runs_lie_the_set_share_of_the_way_to_the_demonstrations(monkeypatch):
+    """At each share of an own run's arc length, its planned run lies ``DEMONSTRATED`` of the
+    way from it to the demonstration from the same start at that share (taken here
+    independently, by arc length along the demonstration to the goal)."""
+    demos, times = demonstrations(seed=3, spread=0.015)
+    for share in (0.0, 0.5, 1.0):
+        monkeypatch.setattr(skill_module, "DEMONSTRATED", share)
+        skill = fit_skill(demos, times)
+        for (X, t), (P, u), path in zip(skill._own_flows(), skill._planned(), skill.paths,
+                                        strict=True):
+            shown = np.vstack([path - skill.goal, [0.0, 0.0]])
+            length = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(shown, axis=0), axis=1))]
+            own = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(X, axis=0), axis=1))]
+            along = own / own[-1] * length[-1]
+            there = np.column_stack([np.interp(along, length, shown[:, j]) for j in (0, 1)])
+            np.testing.assert_allclose(P, X + share * (there - X), atol=1e-12)
+            np.testing.assert_array_equal(u, t)
