@@ -370,7 +370,15 @@ class Skill:
         inner, seconds = self._run(y, reverse, n_steps, plan, options)
         fading = (1.0 - CAPTURE) ** np.arange(n_steps + 1)
         out = self.goal + inner @ self.basis + fading[:, None] * off
+        seconds[1:] = self.paced(seconds[1:], np.linalg.norm(np.diff(out, axis=0), axis=1))
         return out, np.cumsum(seconds)
+
+    def paced(self, seconds: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+        """Steps' ``seconds``, each at least its length (metres) at the fastest unit's pace
+        (``paces``): a part off a planar motion's plane that comes in moves beside the plan
+        or the step it rides on (LASA 3-D, Multi_Models_1's seventh start, guided within
+        the hand's noise: its first step was 2.9 times the fastest demonstrated speed)."""
+        return np.maximum(seconds, np.asarray(lengths) * float(self.paces.min()))
 
     def _run(self, y: np.ndarray, reverse: bool, n_steps: int, plan: Guide | None,
              options: dict) -> tuple[np.ndarray, np.ndarray]:

@@ -304,3 +304,19 @@ def test_a_plans_runs_lie_the_set_share_of_the_way_to_the_demonstrations(monkeyp
             there = np.column_stack([np.interp(along, length, shown[:, j]) for j in (0, 1)])
             np.testing.assert_allclose(P, X + share * (there - X), atol=1e-12)
             np.testing.assert_array_equal(u, t)
+
+
+@pytest.mark.parametrize("off", [0.02, 0.03])
+def test_a_start_off_a_planar_motions_plane_comes_in_at_no_more_than_the_shown_speed(off):
+    """The planted motion drawn in the plane z = 0: a start 2-3 cm above a
+    demonstrated one is guided along the plan while its height comes in; that coming in
+    takes its time, so no step is faster than the fastest demonstrated speed."""
+    demos, times = demonstrations(seed=2, spread=0.015)
+    flat = [np.c_[X, np.zeros(len(X))] for X in demos]
+    skill = fit_skill(flat[1:], times[1:])
+    assert skill.basis.shape == (2, 3)  # learned in the plane
+    Y, T = skill.reproduce(flat[0][0] + [0.0, 0.0, off])
+    assert abs(Y[-1, 2]) < 1e-4 and np.linalg.norm(Y[-1, :2] - GOAL) < 1e-3
+    shown = max(float((steps(X) / np.diff(t)).max()) for X, t in zip(flat, times, strict=True))
+    moving = np.diff(T) > 0
+    assert (steps(Y)[moving] / np.diff(T)[moving]).max() <= shown
