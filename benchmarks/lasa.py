@@ -200,21 +200,25 @@ def run_motion(motion: Motion, clean: Motion, methods, protocols, results: Resul
                     Y, T = model.reproduce(start)
                     results.runs.append(judge(motion, label, "ring", Y, T, None, None, top))
         if "loo" in protocols:
-            for k in range(K):
-                keep = [i for i in range(K) if i != k]
-                model = fitted(results, key, [motion.demos[i] for i in keep],
-                               [motion.times[i] for i in keep])
-                Y, T = model.reproduce(motion.demos[k][0])
-                results.runs.append(judge(motion, label, "loo", Y, T, references[k],
-                                          motion.times[k], top))
+            leave_one_out(motion, label, "loo", lambda d, t, key=key: fitted(results, key, d, t),
+                          top, results)
     for seed in seeds if "ngpca" in methods else ():
-        for k in range(K):
-            keep = [i for i in range(K) if i != k]
-            model = SkillMethod(seed).fit([motion.demos[i] for i in keep],
-                                          [motion.times[i] for i in keep])
-            Y, T = model.reproduce(motion.demos[k][0])
-            results.runs.append(judge(motion, SkillMethod.name, seed_protocol(seed), Y, T,
-                                      references[k], motion.times[k], top))
+        leave_one_out(motion, SkillMethod.name, seed_protocol(seed),
+                      lambda d, t, seed=seed: SkillMethod(seed).fit(d, t), top, results)
+
+
+def leave_one_out(motion: Motion, label: str, protocol: str, fit, top: float,
+                  results: Results) -> None:
+    """Each demonstration left out in turn: ``fit(demos, times)`` on the others, played from
+    its start and judged against it, appended to ``results`` under ``protocol``."""
+    K = len(motion.demos)
+    references = motion.references or motion.demos
+    for k in range(K):
+        keep = [i for i in range(K) if i != k]
+        model = fit([motion.demos[i] for i in keep], [motion.times[i] for i in keep])
+        Y, T = model.reproduce(motion.demos[k][0])
+        results.runs.append(judge(motion, label, protocol, Y, T, references[k],
+                                  motion.times[k], top))
 
 
 def _median(values) -> float:

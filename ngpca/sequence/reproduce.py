@@ -282,8 +282,8 @@ class Reproducer:
                 previous=before)
             winner = getattr(skill, "last_winner", -1)
         target = skill.goal + following @ skill.basis + (1.0 - CAPTURE) * off
-        self._last_seconds = float(skill.paced(np.array([self._last_seconds]),
-                                               np.array([np.linalg.norm(target - current)]))[0])
+        self._last_seconds = float(skill.paced(self._last_seconds,
+                                               np.linalg.norm(target - current)))
         self._last_step = (current, target)
         first = self._first_unit
         return target + self.offset, (winner + first if first >= 0 and winner >= 0 else -1)

@@ -373,7 +373,8 @@ class Skill:
         seconds[1:] = self.paced(seconds[1:], np.linalg.norm(np.diff(out, axis=0), axis=1))
         return out, np.cumsum(seconds)
 
-    def paced(self, seconds: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    def paced(self, seconds: np.ndarray | float, lengths: np.ndarray | float
+              ) -> np.ndarray:
         """Steps' ``seconds``, each at least its length (metres) at the fastest unit's pace
         (``paces``): a part off a planar motion's plane that comes in moves beside the plan
         or the step it rides on (LASA 3-D, Multi_Models_1's seventh start, guided within
